@@ -1,0 +1,6 @@
+//! flathand: motion planning for robot hands with permanent rolling contacts, by differential flatness.
+#![warn(missing_docs)]
+
+pub mod error;
+
+pub use error::{Error, Result};
