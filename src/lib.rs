@@ -2,5 +2,15 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod forces;
+pub mod hand;
+pub mod interpolation;
+pub mod output;
+pub mod plan;
+pub mod structures;
+pub mod verification;
 
 pub use error::{Error, Result};
+pub use hand::Hand;
+pub use plan::{plan_and_verify, Plan, Structure, Table, VerifiedPlan};
+pub use verification::Report;

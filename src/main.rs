@@ -1,1 +1,121 @@
-fn main() {}
+//! The `flathand` command: a thin layer over the library.
+//!
+//! * `flathand` — plans the default hand into `./out/` and prints a summary;
+//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file.
+//!
+//! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
+//! exits with code 1. Nothing is written unless the plan is complete and verified.
+
+use clap::{Parser, Subcommand};
+use flathand::{output, plan_and_verify, Error, Hand, VerifiedPlan};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The default hand, planned by `flathand` without arguments.
+const DEFAULT_HAND: &str = include_str!("../hands/planar_disc.toml");
+const DEFAULT_HAND_NAME: &str = "hands/planar_disc.toml";
+
+#[derive(Parser)]
+#[command(
+    name = "flathand",
+    version,
+    about = "Motion planning for robot hands with rolling contacts, by differential flatness",
+    long_about = "Motion planning for robot hands with permanent rolling contacts, by differential \
+                  flatness (Kiss, Lévine & Lantos, IJRR 2002). Without a command, plans the default \
+                  hand (hands/planar_disc.toml) into ./out/."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a hand file: writes trajectory.csv, torques.csv, plan.json and report.json into DIR.
+    Plan {
+        /// The hand description (TOML; see docs/hand-format.md).
+        hand: PathBuf,
+        /// Output directory (replaced as a whole when the plan succeeds).
+        #[arg(long, short, default_value = "out")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => Hand::from_toml_str(DEFAULT_HAND, DEFAULT_HAND_NAME)
+            .and_then(|hand| run_plan(&hand, DEFAULT_HAND_NAME, Path::new("out"))),
+        Some(Command::Plan { hand, out }) => {
+            Hand::from_file(&hand).and_then(|h| run_plan(&h, &hand.display().to_string(), &out))
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("flathand: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn run_plan(hand: &Hand, name: &str, out: &Path) -> Result<(), Error> {
+    let verified = plan_and_verify(hand)?;
+    output::write_plan(out, &verified)?;
+    print_summary(name, out, &verified);
+    Ok(())
+}
+
+fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
+    let table = &verified.plan.trajectory;
+    let times = table.times();
+    println!(
+        "{name}: {} — {} samples over [{}, {}] s, {} columns",
+        verified.plan.hand.structure_name(),
+        table.rows(),
+        times[0],
+        times[times.len() - 1],
+        table.columns()
+    );
+    println!("verification (relative figure ≤ tolerance):");
+    for check in &verified.report.checks {
+        println!(
+            "  {:<26} {:>10.3e}  ≤ {:.0e}  {}",
+            check.name,
+            check.relative,
+            check.tolerance,
+            if check.passed { "ok" } else { "FAILED" }
+        );
+    }
+    if !verified.report.contact_forces.is_empty() {
+        println!("contact forces (normal force f_i·n_i > 0 means the finger pushes, (25)):");
+        for c in &verified.report.contact_forces {
+            println!(
+                "  contact {}: min f·n = {:.6} N at t = {:.3} s; max |f_t|/f_n = {:.4}{}",
+                c.contact,
+                c.min_normal_force,
+                c.at_time,
+                c.max_tangential_ratio,
+                if c.pushes_everywhere {
+                    ""
+                } else {
+                    "  — the finger PULLS: (25) fails"
+                }
+            );
+        }
+    }
+    let torques = verified.plan.torque_columns();
+    if !torques.is_empty() {
+        let mut peak = 0.0_f64;
+        for name in &torques {
+            for v in table.expect(name) {
+                peak = peak.max(v.abs());
+            }
+        }
+        println!(
+            "joint torques: {} columns, peak |τ| = {peak:.6}",
+            torques.len()
+        );
+    }
+    println!("wrote {}/", out.display());
+}

@@ -1,0 +1,435 @@
+//! Polynomial interpolation of the flat output, equation (70) of Kiss, Lévine & Lantos (seed 003).
+//!
+//! Every component χ of a flat (or partially flat) output is planned as a polynomial of time. Two
+//! families are provided:
+//!
+//! * **rest-to-rest** (70): from a steady state at $t_I$ to a steady state at $t_F = t_I + T$, with the
+//!   derivatives of orders $1\dots\kappa$ vanishing at both ends,
+//!   $$\chi(t) = \chi_I + (\chi_F - \chi_I)\,\tau^{\kappa+1}\sum_{j=0}^{\kappa} a_j \tau^j,\qquad
+//!   \tau = \frac{t - t_I}{T}.$$
+//!   The coefficients $a_j$ do not depend on the boundary values; [`rest_to_rest_coefficients`] solves
+//!   the $(\kappa+1)\times(\kappa+1)$ linear system $s^{(k)}(1) = \delta_{k0}$, $k = 0..\kappa$, once.
+//! * **Hermite**: arbitrary values and derivatives up to order κ at both ends, the unique polynomial of
+//!   degree $2\kappa + 1$ that matches them ([`Polynomial::hermite`]).
+//!
+//! A [`Polynomial`] stores its coefficients in the normalised time τ and evaluates the value and any
+//! time derivative exactly (Horner's scheme on the differentiated coefficients, scaled by $T^{-k}$).
+//! Evaluation allocates nothing.
+
+use crate::{Error, Result};
+use nalgebra::{DMatrix, DVector};
+
+/// A polynomial of time on the interval $[t_I, t_I + T]$, in the normalised time
+/// $\tau = (t - t_I)/T$: $\chi(t) = \sum_j c_j \tau^j = \sum_j e_j (\tau - 1)^j$.
+///
+/// Both expansions are stored — about τ = 0 and about τ = 1 — and each half of the interval is
+/// evaluated with the nearer one. The boundary conditions are then met to rounding of the values
+/// themselves (a rest-to-rest derivative is exactly zero at both ends), instead of through the
+/// cancellation of large terms that a single expansion suffers at the far end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polynomial {
+    start_time: f64,
+    duration: f64,
+    /// Coefficients $c_j$ in τ, lowest degree first.
+    coefficients: Vec<f64>,
+    /// Coefficients $e_j$ in τ − 1, lowest degree first.
+    end_coefficients: Vec<f64>,
+}
+
+/// The coefficients $a_0..a_\kappa$ of (70) for a given κ: the polynomial
+/// $s(\tau) = \tau^{\kappa+1}\sum_j a_j\tau^j$ has $s(1) = 1$ and $s^{(k)}(1) = 0$ for $k = 1..\kappa$
+/// (its derivatives at τ = 0 vanish by construction).
+///
+/// The κ + 1 conditions at τ = 1 say that $s'$, of degree 2κ, has a zero of order κ at both ends, so
+/// $s'(\tau) = C\,\tau^\kappa (1-\tau)^\kappa$; expanding $(1-\tau)^\kappa$ by the binomial theorem,
+/// integrating, and fixing C by $s(1) = 1$ gives the integers
+/// $$a_j = (-1)^j \binom{\kappa + j}{j}\binom{2\kappa + 1}{\kappa - j},$$
+/// computed here in exact integer arithmetic (for κ = 4: 126, −420, 540, −315, 70). The tests check
+/// them against an LU solution of the linear conditions $\sum_j a_j \frac{(\kappa+1+j)!}{(\kappa+1+j-k)!} =
+/// \delta_{k0}$. κ above [`MAX_KAPPA`] is refused: the monomial coefficients then grow so large that
+/// evaluating the polynomial in double precision loses more than about 1e-10 of the travel.
+pub fn rest_to_rest_coefficients(kappa: usize) -> Result<Vec<f64>> {
+    if kappa > MAX_KAPPA {
+        return Err(Error::field(
+            "motion.kappa",
+            format!("is {kappa}; at most {MAX_KAPPA} vanishing derivatives are supported"),
+        ));
+    }
+    let binomial = |n: u64, k: u64| -> u64 { (0..k).fold(1u64, |acc, i| acc * (n - i) / (i + 1)) };
+    let k = kappa as u64;
+    Ok((0..=k)
+        .map(|j| {
+            let magnitude = binomial(k + j, j) * binomial(2 * k + 1, k - j);
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            sign * magnitude as f64
+        })
+        .collect())
+}
+
+/// Largest κ accepted by the interpolators (degree 2κ + 1 = 17).
+pub const MAX_KAPPA: usize = 8;
+
+/// $n (n-1) \cdots (n-k+1)$, the k-th derivative factor of $\tau^n$ (zero when k > n).
+fn falling_factorial(n: usize, k: usize) -> f64 {
+    if k > n {
+        return 0.0;
+    }
+    ((n - k + 1)..=n).map(|v| v as f64).product()
+}
+
+impl Polynomial {
+    /// The rest-to-rest polynomial (70) from `start_value` at `start_time` to `end_value` at
+    /// `start_time + duration`, with derivatives 1..κ vanishing at both ends.
+    pub fn rest_to_rest(
+        start_time: f64,
+        duration: f64,
+        start_value: f64,
+        end_value: f64,
+        kappa: usize,
+    ) -> Result<Self> {
+        let a = rest_to_rest_coefficients(kappa)?;
+        Self::from_rest_to_rest_coefficients(start_time, duration, start_value, end_value, &a)
+    }
+
+    /// As [`Polynomial::rest_to_rest`], with the coefficients $a_j$ of (70) already solved (they are
+    /// shared by every component of the flat output).
+    pub fn from_rest_to_rest_coefficients(
+        start_time: f64,
+        duration: f64,
+        start_value: f64,
+        end_value: f64,
+        a: &[f64],
+    ) -> Result<Self> {
+        check_interval(start_time, duration)?;
+        let kappa = a.len().saturating_sub(1);
+        let mut coefficients = vec![0.0; 2 * kappa + 2];
+        coefficients[0] = start_value;
+        let delta = end_value - start_value;
+        for (j, aj) in a.iter().enumerate() {
+            coefficients[kappa + 1 + j] = delta * aj;
+        }
+        // The rest-to-rest profile is symmetric, s(τ) = 1 − s(1 − τ) (both sides meet the same
+        // conditions and the polynomial meeting them is unique), so about τ = 1:
+        // χ = χ_F − Δ s(−σ), σ = τ − 1, and e_j = −Δ (−1)^j s_j for j ≥ 1.
+        let mut end_coefficients = vec![0.0; 2 * kappa + 2];
+        end_coefficients[0] = end_value;
+        for (j, aj) in a.iter().enumerate() {
+            let degree = kappa + 1 + j;
+            let sign = if degree % 2 == 0 { -1.0 } else { 1.0 };
+            end_coefficients[degree] = sign * delta * aj;
+        }
+        Ok(Polynomial {
+            start_time,
+            duration,
+            coefficients,
+            end_coefficients,
+        })
+    }
+
+    /// The Hermite polynomial of degree $2\kappa+1$ with prescribed derivatives at both ends:
+    /// `start[k]` $= \chi^{(k)}(t_I)$ and `end[k]` $= \chi^{(k)}(t_I + T)$ for $k = 0..\kappa$, where
+    /// κ + 1 = `start.len()` = `end.len()`. Time derivatives are in SI units (per second).
+    pub fn hermite(start_time: f64, duration: f64, start: &[f64], end: &[f64]) -> Result<Self> {
+        check_interval(start_time, duration)?;
+        if start.is_empty() || start.len() != end.len() {
+            return Err(Error::field(
+                "boundary derivatives",
+                format!(
+                    "need the same non-zero number of conditions at both ends (got {} and {})",
+                    start.len(),
+                    end.len()
+                ),
+            ));
+        }
+        if start.len() > MAX_KAPPA + 1 {
+            return Err(Error::field(
+                "boundary derivatives",
+                format!("at most {} per end are supported", MAX_KAPPA + 1),
+            ));
+        }
+        let n = start.len();
+        let degree_count = 2 * n;
+        // In τ the k-th derivative is T^k times the k-th time derivative.
+        let mut coefficients = vec![0.0; degree_count];
+        // τ = 0 conditions fix the first n coefficients directly: c_k = T^k χ^(k)(t_I) / k!.
+        let mut scale = 1.0;
+        let mut factorial = 1.0;
+        for k in 0..n {
+            if k > 0 {
+                scale *= duration;
+                factorial *= k as f64;
+            }
+            coefficients[k] = start[k] * scale / factorial;
+        }
+        // τ = 1 conditions: sum_j c_j ff(j, k) = T^k χ^(k)(t_F), solved for c_n..c_{2n-1}.
+        let mut matrix = DMatrix::<f64>::zeros(n, n);
+        let mut rhs = DVector::<f64>::zeros(n);
+        let mut scale = 1.0;
+        for k in 0..n {
+            if k > 0 {
+                scale *= duration;
+            }
+            let mut known = 0.0;
+            for (j, c) in coefficients.iter().enumerate().take(n) {
+                known += c * falling_factorial(j, k);
+            }
+            rhs[k] = end[k] * scale - known;
+            for j in 0..n {
+                matrix[(k, j)] = falling_factorial(n + j, k);
+            }
+        }
+        let upper = matrix.lu().solve(&rhs).ok_or_else(|| {
+            Error::field("boundary derivatives", "give a singular Hermite system")
+        })?;
+        coefficients[n..].copy_from_slice(upper.as_slice());
+        // About τ = 1: the low orders are the end conditions themselves, the high ones the Taylor
+        // shift e_k = Σ_j c_j C(j, k) of the solved coefficients.
+        let mut end_coefficients = vec![0.0; degree_count];
+        let mut scale = 1.0;
+        let mut factorial = 1.0;
+        for (k, e) in end_coefficients.iter_mut().enumerate() {
+            if k < n {
+                if k > 0 {
+                    scale *= duration;
+                    factorial *= k as f64;
+                }
+                *e = end[k] * scale / factorial;
+            } else {
+                let k_factorial: f64 = (1..=k).map(|v| v as f64).product();
+                *e = coefficients
+                    .iter()
+                    .enumerate()
+                    .skip(k)
+                    .map(|(j, c)| c * falling_factorial(j, k) / k_factorial)
+                    .sum();
+            }
+        }
+        Ok(Polynomial {
+            start_time,
+            duration,
+            coefficients,
+            end_coefficients,
+        })
+    }
+
+    /// The time $t_I$ at which τ = 0.
+    pub fn start_time(&self) -> f64 {
+        self.start_time
+    }
+
+    /// The duration T (seconds).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The coefficients in the normalised time τ, lowest degree first.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coefficients
+    }
+
+    /// The coefficients of the expansion about the end, in τ − 1, lowest degree first.
+    pub fn end_coefficients(&self) -> &[f64] {
+        &self.end_coefficients
+    }
+
+    /// The polynomial's degree (length of the coefficient list minus one).
+    pub fn degree(&self) -> usize {
+        self.coefficients.len().saturating_sub(1)
+    }
+
+    /// The value $\chi(t)$.
+    pub fn value(&self, t: f64) -> f64 {
+        self.derivative(t, 0)
+    }
+
+    /// The `order`-th time derivative $\chi^{(k)}(t)$ (units of χ per second^k); zero above the degree.
+    pub fn derivative(&self, t: f64, order: usize) -> f64 {
+        let (x, c) = self.expansion(t);
+        let n = c.len();
+        if order >= n {
+            return 0.0;
+        }
+        let mut acc = 0.0;
+        for j in (order..n).rev() {
+            acc = acc * x + c[j] * falling_factorial(j, order);
+        }
+        acc / self.duration.powi(order as i32)
+    }
+
+    /// The variable and the coefficients of the expansion used at time t: τ about 0 on the first
+    /// half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
+    fn expansion(&self, t: f64) -> (f64, &[f64]) {
+        let tau = (t - self.start_time) / self.duration;
+        if tau <= 0.5 {
+            (tau, &self.coefficients)
+        } else {
+            (tau - 1.0, &self.end_coefficients)
+        }
+    }
+
+    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`, one Horner pass per order.
+    pub fn derivatives<const N: usize>(&self, t: f64) -> [f64; N] {
+        let (x, c) = self.expansion(t);
+        let n = c.len();
+        let mut out = [0.0; N];
+        let mut inverse_scale = 1.0;
+        for (order, slot) in out.iter_mut().enumerate() {
+            if order >= n {
+                break;
+            }
+            let mut acc = 0.0;
+            for j in (order..n).rev() {
+                acc = acc * x + c[j] * falling_factorial(j, order);
+            }
+            *slot = acc * inverse_scale;
+            inverse_scale /= self.duration;
+        }
+        out
+    }
+}
+
+fn check_interval(start_time: f64, duration: f64) -> Result<()> {
+    if !start_time.is_finite() {
+        return Err(Error::field("start time", "must be finite"));
+    }
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(Error::field(
+            "motion.duration",
+            format!("must be a finite positive number of seconds (got {duration})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The sample grid of a plan: `samples` equally spaced times from `start_time` to
+/// `start_time + duration`, both included.
+pub fn sample_times(start_time: f64, duration: f64, samples: usize) -> Vec<f64> {
+    let last = (samples.max(2) - 1) as f64;
+    (0..samples)
+        .map(|k| start_time + duration * (k as f64 / last))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn coefficients_solve_the_conditions_of_70() {
+        for kappa in 0..=MAX_KAPPA {
+            let a = rest_to_rest_coefficients(kappa).unwrap();
+            // exact check in integers: s^(k)(1) = Σ_j a_j (κ+1+j)!/(κ+1+j−k)! = δ_k0
+            for k in 0..=kappa {
+                let sum: i128 = a
+                    .iter()
+                    .enumerate()
+                    .map(|(j, aj)| *aj as i128 * falling_factorial(kappa + 1 + j, k) as i128)
+                    .sum();
+                assert_eq!(sum, i128::from(k == 0), "κ={kappa} k={k}");
+            }
+            // and against an LU solution of the same linear system
+            let n = kappa + 1;
+            let matrix = DMatrix::from_fn(n, n, |k, j| falling_factorial(kappa + 1 + j, k));
+            let mut rhs = DVector::<f64>::zeros(n);
+            rhs[0] = 1.0;
+            let solved = matrix.lu().solve(&rhs).unwrap();
+            for (aj, sj) in a.iter().zip(solved.iter()) {
+                assert_relative_eq!(*aj, *sj, max_relative = 1e-6); // LU loses ~cond(A)·ε
+            }
+        }
+        // κ = 4, the case of Figure 8 (seed 003, Example 5): 126 τ⁵ − 420 τ⁶ + 540 τ⁷ − 315 τ⁸ + 70 τ⁹.
+        assert_eq!(
+            rest_to_rest_coefficients(4).unwrap(),
+            vec![126.0, -420.0, 540.0, -315.0, 70.0]
+        );
+    }
+
+    #[test]
+    fn rest_to_rest_meets_its_boundary_conditions() {
+        for kappa in 0..=8 {
+            let p = Polynomial::rest_to_rest(0.5, 2.0, -1.0, 3.0, kappa).unwrap();
+            assert_relative_eq!(p.value(0.5), -1.0, epsilon = 1e-12);
+            assert_relative_eq!(p.value(2.5), 3.0, epsilon = 1e-12);
+            assert_eq!(p.value(0.5), -1.0);
+            assert_eq!(p.value(2.5), 3.0);
+            for k in 1..=kappa {
+                assert_eq!(p.derivative(0.5, k), 0.0, "κ={kappa} k={k}");
+                assert_eq!(p.derivative(2.5, k), 0.0, "κ={kappa} k={k}");
+            }
+            // both expansions describe one polynomial: compare them across the interval
+            for i in 0..=20 {
+                let tau = i as f64 / 20.0;
+                for k in 0..=2 * kappa + 1 {
+                    let near_start: f64 = eval(p.coefficients(), tau, k);
+                    let near_end: f64 = eval(p.end_coefficients(), tau - 1.0, k);
+                    // rounding bound of the two evaluations: the sum of the magnitudes of the terms
+                    let size =
+                        bound(p.coefficients(), tau, k) + bound(p.end_coefficients(), tau - 1.0, k);
+                    assert!(
+                        (near_start - near_end).abs() <= 1e-14 * size,
+                        "κ={kappa} k={k} τ={tau}"
+                    );
+                }
+            }
+            // the first non-vanishing derivative really is non-zero
+            assert!(p.derivative(0.5, kappa + 1).abs() > 1e-3);
+        }
+    }
+
+    fn eval(c: &[f64], x: f64, order: usize) -> f64 {
+        (order..c.len())
+            .map(|j| c[j] * falling_factorial(j, order) * x.powi((j - order) as i32))
+            .sum()
+    }
+
+    fn bound(c: &[f64], x: f64, order: usize) -> f64 {
+        (order..c.len())
+            .map(|j| (c[j] * falling_factorial(j, order) * x.powi((j - order) as i32)).abs())
+            .sum()
+    }
+
+    #[test]
+    fn hermite_meets_arbitrary_conditions() {
+        let start = [1.0, -2.0, 0.5, 3.0];
+        let end = [4.0, 1.0, -1.0, 0.25];
+        let p = Polynomial::hermite(1.0, 1.5, &start, &end).unwrap();
+        assert_eq!(p.degree(), 7);
+        for k in 0..4 {
+            assert_relative_eq!(p.derivative(1.0, k), start[k], epsilon = 1e-11);
+            assert_relative_eq!(p.derivative(2.5, k), end[k], epsilon = 1e-12);
+        }
+        for i in 0..=10 {
+            let tau = i as f64 / 10.0;
+            for k in 0..8 {
+                let a = eval(p.coefficients(), tau, k);
+                let b = eval(p.end_coefficients(), tau - 1.0, k);
+                assert!(
+                    (a - b).abs() < 1e-9 * (1.0 + a.abs()),
+                    "k={k} τ={tau}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn derivatives_agree_with_single_evaluation_and_finite_differences() {
+        let p = Polynomial::rest_to_rest(0.0, 1.3, 0.2, 1.7, 4).unwrap();
+        let t = 0.41;
+        let d: [f64; 4] = p.derivatives(t);
+        for (k, dk) in d.iter().enumerate() {
+            assert_relative_eq!(*dk, p.derivative(t, k), max_relative = 1e-13);
+        }
+        let h = 1e-5;
+        let fd = (p.value(t + h) - p.value(t - h)) / (2.0 * h);
+        assert_relative_eq!(d[1], fd, max_relative = 1e-8);
+    }
+
+    #[test]
+    fn bad_intervals_and_kappa_are_refused() {
+        assert!(Polynomial::rest_to_rest(0.0, 0.0, 0.0, 1.0, 2).is_err());
+        assert!(Polynomial::rest_to_rest(0.0, f64::NAN, 0.0, 1.0, 2).is_err());
+        assert!(Polynomial::rest_to_rest(0.0, 1.0, 0.0, 1.0, MAX_KAPPA + 1).is_err());
+        assert!(Polynomial::hermite(0.0, 1.0, &[0.0], &[0.0, 1.0]).is_err());
+    }
+}

@@ -1,0 +1,155 @@
+//! A plan: the sampled trajectory of every variable of a hand-object structure.
+//!
+//! The flatness method computes every variable — object pose, contact points, joints, forces,
+//! torques — from the flat output and its derivatives at each sample time. A [`Plan`] holds those
+//! samples as a [`Table`]: named columns (the output contract of `conventions.md`), one row per time,
+//! `t` first. The same table is what [`crate::output`] writes and what [`crate::verification`] reads,
+//! so that the checks see exactly what a user exports.
+
+use crate::hand::Hand;
+use crate::verification::Report;
+use crate::Result;
+
+/// Named columns of samples, stored row-major (one row per time sample).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    names: Vec<String>,
+    data: Vec<f64>,
+}
+
+impl Table {
+    /// An empty table with these column names, with room for `rows` rows (one allocation).
+    pub fn with_capacity(names: Vec<String>, rows: usize) -> Self {
+        let data = Vec::with_capacity(names.len() * rows);
+        Table { names, data }
+    }
+
+    /// Appends one row; its length must equal the number of columns.
+    ///
+    /// # Panics
+    /// If the row length differs from the number of columns (a programming error of a planner).
+    pub fn push_row(&mut self, row: &[f64]) {
+        assert_eq!(
+            row.len(),
+            self.names.len(),
+            "row length must match the columns"
+        );
+        self.data.extend_from_slice(row);
+    }
+
+    /// The column names, in order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Number of columns.
+    pub fn columns(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Number of rows (samples).
+    pub fn rows(&self) -> usize {
+        self.data.len().checked_div(self.names.len()).unwrap_or(0)
+    }
+
+    /// Row `i` as a slice, in column order.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let n = self.names.len();
+        &self.data[i * n..(i + 1) * n]
+    }
+
+    /// Index of the column called `name`, if present.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// The column called `name` as a vector of samples, or `None` when absent.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.index(name)?;
+        let n = self.names.len();
+        Some(self.data.iter().skip(j).step_by(n).copied().collect())
+    }
+
+    /// The column called `name`.
+    ///
+    /// # Panics
+    /// If it is absent: for verification code that reads the columns its own structure writes.
+    pub fn expect(&self, name: &str) -> Vec<f64> {
+        self.column(name)
+            .unwrap_or_else(|| panic!("the plan has no column `{name}`"))
+    }
+
+    /// The sample times (the `t` column).
+    pub fn times(&self) -> Vec<f64> {
+        self.expect("t")
+    }
+}
+
+/// The result of planning a hand description: the resolved hand and the sampled trajectory.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The hand description as resolved (defaults filled in); written to `plan.json`.
+    pub hand: Hand,
+    /// Every variable at every sample time; written to `trajectory.csv` (and its `tau…` columns to
+    /// `torques.csv`).
+    pub trajectory: Table,
+}
+
+impl Plan {
+    /// Names of the joint-torque columns (those starting with `tau`), in order.
+    pub fn torque_columns(&self) -> Vec<&str> {
+        self.trajectory
+            .names()
+            .iter()
+            .filter(|n| n.starts_with("tau"))
+            .map(String::as_str)
+            .collect()
+    }
+}
+
+/// A hand-object structure: a type built from its hand description that plans by flatness and checks
+/// the plan with the shared verification harness.
+pub trait Structure {
+    /// Computes the plan: every variable from the flat output and its derivatives, plus quadratures
+    /// of the integral variables. No differential equation is integrated.
+    fn plan(&self) -> Result<Plan>;
+
+    /// Checks a plan of this structure independently of the planning path (Newton–Euler, rolling
+    /// velocities from both bodies, re-integration, boundary conditions, derivative consistency).
+    fn verify(&self, plan: &Plan) -> Result<Report>;
+}
+
+/// A plan together with its verification report, as the CLI writes it.
+#[derive(Debug, Clone)]
+pub struct VerifiedPlan {
+    /// The plan.
+    pub plan: Plan,
+    /// Its verification figures.
+    pub report: Report,
+}
+
+/// Plans and verifies a hand description; fails when a verification figure exceeds its tolerance.
+pub fn plan_and_verify(hand: &Hand) -> Result<VerifiedPlan> {
+    let structure = crate::structures::build(hand)?;
+    let plan = structure.plan()?;
+    let report = structure.verify(&plan)?;
+    report.ensure_passed()?;
+    Ok(VerifiedPlan { plan, report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_rows_and_columns() {
+        let mut t = Table::with_capacity(vec!["t".into(), "x".into()], 2);
+        t.push_row(&[0.0, 1.0]);
+        t.push_row(&[0.5, 2.0]);
+        assert_eq!(t.rows(), 2);
+        assert_eq!(t.column("x").unwrap(), vec![1.0, 2.0]);
+        assert_eq!(t.times(), vec![0.0, 0.5]);
+        assert_eq!(t.row(1), &[0.5, 2.0]);
+        assert!(t.column("y").is_none());
+    }
+}

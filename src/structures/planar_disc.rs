@@ -1,0 +1,776 @@
+//! The planar two-finger hand holding a disc: Examples 3 and 5, Proposition 2 and Section 4.1 of
+//! seed 003.
+//!
+//! # The structure
+//! A disc of radius $R$, mass $m$ and inertia $\Theta$ moves in the xz-plane (z up); its pose is the
+//! centre $p_o = (x_o, z_o)$ and the angle $\varphi_o$ about +y. Two fingers with two prismatic joints
+//! each carry non-rotating circular fingertips of radii $r_i$; by (40) the tip centres are
+//! $d_1 = (q_{12}, q_{11})$ and $d_2 = (r_x - q_{22}, q_{21})$, $r_x$ the distance between the finger
+//! bases. Each tip touches the disc at one point and rolls on it without slipping.
+//!
+//! # The holonomic integral of the contact angle (Proposition 1, Example 5)
+//! Write the contact point on the disc in object coordinates as $R(\cos\xi_i, \sin\xi_i)$; in the base
+//! frame it lies at $p_o + R u_i$ with $u_i = (\cos\alpha_i, \sin\alpha_i)$, $\alpha_i = \xi_i - \varphi_o$
+//! (Ω(φ) of conventions.md), and the tip centre at $d_i = p_o + (R + r_i) u_i$ (the tip is outside the
+//! disc, (72) with $\zeta_i = \alpha_i + \pi$). Rolling without slipping equates the velocities of the two
+//! material points at the contact. The tip does not rotate, so its material velocity is $\dot d_i$; the
+//! disc's is $\dot p_o + \dot\varphi_o (r_z, -r_x) = \dot p_o - R\dot\varphi_o u_i'$ with
+//! $u_i' = (-\sin\alpha_i, \cos\alpha_i)$ and $r = R u_i$. Since
+//! $\dot d_i = \dot p_o + (R + r_i)\dot\alpha_i u_i'$, rolling reads
+//! $(R + r_i)\dot\alpha_i = -R\dot\varphi_o$, i.e.
+//! $$\dot\xi_i = \dot\alpha_i + \dot\varphi_o = \frac{r_i}{r_i + R}\dot\varphi_o
+//! \quad\Longrightarrow\quad \xi_i(t) = \xi_i(t_I) + \frac{r_i}{r_i + R}\bigl(\varphi_o(t) - \varphi_o(t_I)\bigr),$$
+//! the integral of Example 5 (the paper's constant $\xi_{i0}$ absorbs $\varphi_o(t_I)$).
+//!
+//! # The flat output and the plan (Proposition 2, Section 4.1)
+//! $Y = (x_o, z_o, \varphi_o, y_1)$. The pose components are rest-to-rest polynomials (70); the contact
+//! angles, contact points, tip centres and joints (40) follow algebraically with their first and second
+//! derivatives; the forces are the minimum-norm solution (73)–(74), which fixes
+//! $y_1 = \lVert f_1\rVert^2 + \lVert f_2\rVert^2$; the joint torques come from the finger dynamics (42)
+//! as corrected in conventions.md (misprint 4):
+//! $\tau_{i1} = (m_{i1} + m_{i2})(\ddot q_{i1} + g) + f_{iz}$, $\tau_{12} = m_{12}\ddot q_{12} + f_{1x}$,
+//! $\tau_{22} = m_{22}\ddot q_{22} - f_{2x}$.
+
+use crate::forces;
+use crate::hand::{finite, positive, Angle, ForceMethod, Hand, Motion};
+use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::plan::{Plan, Structure, Table};
+use crate::verification::{
+    self, planar_material_velocity, planar_newton_euler, ContactForces, Report, Residual, GRAVITY,
+};
+use crate::{Error, Result};
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Hand description of the planar disc (`structure = "planar_disc"`); see `docs/hand-format.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarDiscHand {
+    /// Timing: duration, samples, κ.
+    pub motion: Motion,
+    /// The disc.
+    pub object: Disc,
+    /// The layout of the hand.
+    pub hand: PlanarHandLayout,
+    /// The two fingers, finger 1 (tip centre $(q_{12}, q_{11})$) first.
+    pub fingers: Vec<PlanarFinger>,
+    /// Initial configuration (a steady state).
+    pub start: PlanarStart,
+    /// Final pose of the disc (a steady state).
+    pub goal: PlanarPose,
+    /// Force distribution (default: minimum norm).
+    #[serde(default)]
+    pub forces: ForceMethod,
+}
+
+/// The disc: the `[object]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disc {
+    /// Mass m, kg.
+    pub mass: f64,
+    /// Radius R, m.
+    pub radius: f64,
+    /// Moment of inertia Θ about the centre, kg m²; default $m R^2 / 2$ (uniform disc).
+    pub inertia: Option<f64>,
+}
+
+/// The `[hand]` table of the planar disc.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarHandLayout {
+    /// $r_x$ of (40), m: horizontal distance from finger 1's base to finger 2's base; finger 2's
+    /// horizontal joint $q_{22}$ is measured from its base towards −x.
+    pub finger_spacing: f64,
+}
+
+/// One finger: the `[[fingers]]` entries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarFinger {
+    /// Fingertip radius $r_i$, m.
+    pub tip_radius: f64,
+    /// Segment masses $(m_{i1}, m_{i2})$, kg: the vertical joint carries both, the horizontal joint
+    /// the second segment with the tip.
+    pub segment_masses: [f64; 2],
+}
+
+/// A pose of the disc: centre (m) and angle about +y.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarPose {
+    /// $x_o$, m.
+    pub x_o: f64,
+    /// $z_o$, m.
+    pub z_o: f64,
+    /// $\varphi_o$, rad (number or expression such as `"pi/6"`).
+    pub phi_o: Angle,
+}
+
+/// The initial configuration: the disc's pose and where the fingers touch it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanarStart {
+    /// $x_o(t_I)$, m.
+    pub x_o: f64,
+    /// $z_o(t_I)$, m.
+    pub z_o: f64,
+    /// $\varphi_o(t_I)$, rad.
+    pub phi_o: Angle,
+    /// Contact angles $(\xi_1, \xi_2)$ on the disc in object coordinates (Example 5): the contact
+    /// point is $R(\cos\xi_i, \sin\xi_i)$ in the object frame. Give these or `joints`.
+    pub contact_angles: Option<[Angle; 2]>,
+    /// Joint coordinates $[[q_{11}, q_{12}], [q_{21}, q_{22}]]$, m. Give these or `contact_angles`;
+    /// they must put each tip on the disc's boundary (distance $R + r_i$ from the centre, to 1e-9 m).
+    pub joints: Option<[[f64; 2]; 2]>,
+}
+
+/// How far from tangency (m, relative to $R + r_i$) a start given by joints may be.
+pub const CONTACT_TOLERANCE: f64 = 1e-9;
+
+impl PlanarDiscHand {
+    /// Validates the description and fills in the defaults (inertia, both forms of the start).
+    pub fn validate(&mut self) -> Result<()> {
+        self.motion.validate("motion")?;
+        positive("object.mass", self.object.mass)?;
+        positive("object.radius", self.object.radius)?;
+        match self.object.inertia {
+            Some(inertia) => positive("object.inertia", inertia)?,
+            None => self.object.inertia = Some(0.5 * self.object.mass * self.object.radius.powi(2)),
+        }
+        positive("hand.finger_spacing", self.hand.finger_spacing)?;
+        if self.fingers.len() != 2 {
+            return Err(Error::field(
+                "fingers",
+                format!(
+                    "has {} entries; the planar disc structure has exactly two fingers",
+                    self.fingers.len()
+                ),
+            ));
+        }
+        for (i, finger) in self.fingers.iter().enumerate() {
+            positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
+            for (j, m) in finger.segment_masses.iter().enumerate() {
+                positive(&format!("fingers[{i}].segment_masses[{j}]"), *m)?;
+            }
+        }
+        finite("start.x_o", self.start.x_o)?;
+        finite("start.z_o", self.start.z_o)?;
+        finite("start.phi_o", self.start.phi_o.radians())?;
+        finite("goal.x_o", self.goal.x_o)?;
+        finite("goal.z_o", self.goal.z_o)?;
+        finite("goal.phi_o", self.goal.phi_o.radians())?;
+        let from_joints = match self.start.joints {
+            Some(joints) => Some(self.contact_angles_from_joints(&joints)?),
+            None => None,
+        };
+        let angles = match (self.start.contact_angles, from_joints) {
+            (None, None) => {
+                return Err(Error::field(
+                    "start",
+                    "needs `contact_angles` (ξ1, ξ2 in the object frame) or `joints`",
+                ))
+            }
+            (Some(given), None) => {
+                for (i, a) in given.iter().enumerate() {
+                    finite(&format!("start.contact_angles[{i}]"), a.radians())?;
+                }
+                given.map(Angle::radians)
+            }
+            (None, Some(derived)) => derived,
+            (Some(given), Some(derived)) => {
+                for i in 0..2 {
+                    let gap = angle_difference(given[i].radians(), derived[i]);
+                    if gap.abs() > 1e-9 {
+                        return Err(Error::field(
+                            format!("start.contact_angles[{i}]"),
+                            format!(
+                                "is {:.12} rad but `start.joints` put the contact at {:.12} rad; \
+                                 give only one of them",
+                                given[i].radians(),
+                                derived[i]
+                            ),
+                        ));
+                    }
+                }
+                derived
+            }
+        };
+        self.start.contact_angles = Some(angles.map(Angle));
+        let start = self.configuration(angles);
+        for i in 0..2 {
+            let tip = start.tip_centres[i];
+            if tip.iter().any(|v| !v.is_finite()) {
+                return Err(Error::field(
+                    format!("start.contact_angles[{i}]"),
+                    "gives a non-finite fingertip position",
+                ));
+            }
+        }
+        let gap = (start.tip_centres[0] - start.tip_centres[1]).norm();
+        let needed = self.fingers[0].tip_radius + self.fingers[1].tip_radius;
+        if gap < needed {
+            return Err(Error::field(
+                "start.contact_angles",
+                format!(
+                    "put the two fingertips {gap:.6} m apart, less than the sum of their radii \
+                     {needed:.6} m: the tips overlap"
+                ),
+            ));
+        }
+        self.start.joints = Some(start.joints);
+        Ok(())
+    }
+
+    /// The contact angles ξ_i that joints put the tips at, refusing tips inside or off the disc.
+    fn contact_angles_from_joints(&self, joints: &[[f64; 2]; 2]) -> Result<[f64; 2]> {
+        let centre = Vector2::new(self.start.x_o, self.start.z_o);
+        let mut angles = [0.0; 2];
+        for i in 0..2 {
+            for (j, q) in joints[i].iter().enumerate() {
+                finite(&format!("start.joints[{i}][{j}]"), *q)?;
+            }
+            let tip = tip_centre(i, &joints[i], self.hand.finger_spacing);
+            let offset = tip - centre;
+            let distance = offset.norm();
+            let touching = self.object.radius + self.fingers[i].tip_radius;
+            let field = format!("start.joints[{i}]");
+            if distance < touching * (1.0 - CONTACT_TOLERANCE) {
+                return Err(Error::field(
+                    field,
+                    format!(
+                        "puts finger {}'s tip inside the object: its centre is {distance:.9} m from \
+                         the disc's centre, less than R + r = {touching:.9} m",
+                        i + 1
+                    ),
+                ));
+            }
+            if distance > touching * (1.0 + CONTACT_TOLERANCE) {
+                return Err(Error::field(
+                    field,
+                    format!(
+                        "leaves finger {}'s tip off the object: its centre is {distance:.9} m from \
+                         the disc's centre, not R + r = {touching:.9} m (give `contact_angles` instead)",
+                        i + 1
+                    ),
+                ));
+            }
+            angles[i] = offset.y.atan2(offset.x) + self.start.phi_o.radians();
+        }
+        Ok(angles)
+    }
+
+    /// Contact points, tip centres and joints of the start pose with contact angles `xi`.
+    fn configuration(&self, xi: [f64; 2]) -> StartConfiguration {
+        let centre = Vector2::new(self.start.x_o, self.start.z_o);
+        let phi = self.start.phi_o.radians();
+        let mut tip_centres = [Vector2::zeros(); 2];
+        let mut joints = [[0.0; 2]; 2];
+        for i in 0..2 {
+            let alpha = xi[i] - phi;
+            let u = Vector2::new(alpha.cos(), alpha.sin());
+            tip_centres[i] = centre + (self.object.radius + self.fingers[i].tip_radius) * u;
+            joints[i] = joints_of_tip(i, &tip_centres[i], self.hand.finger_spacing);
+        }
+        StartConfiguration {
+            tip_centres,
+            joints,
+        }
+    }
+
+    /// The moment of inertia Θ (after validation, the given or the default value).
+    pub fn inertia(&self) -> f64 {
+        self.object
+            .inertia
+            .unwrap_or(0.5 * self.object.mass * self.object.radius.powi(2))
+    }
+}
+
+struct StartConfiguration {
+    tip_centres: [Vector2<f64>; 2],
+    joints: [[f64; 2]; 2],
+}
+
+/// Tip centre of finger `i` (0-based) from its joints $(q_{i1}, q_{i2})$, (40).
+fn tip_centre(i: usize, q: &[f64; 2], finger_spacing: f64) -> Vector2<f64> {
+    match i {
+        0 => Vector2::new(q[1], q[0]),
+        _ => Vector2::new(finger_spacing - q[1], q[0]),
+    }
+}
+
+/// Joints $(q_{i1}, q_{i2})$ of finger `i` (0-based) that put its tip centre at `d`, inverse of (40).
+fn joints_of_tip(i: usize, d: &Vector2<f64>, finger_spacing: f64) -> [f64; 2] {
+    match i {
+        0 => [d.y, d.x],
+        _ => [d.y, finger_spacing - d.x],
+    }
+}
+
+/// Sign of the horizontal joint of finger `i` (0-based) in (40): $\dot d_{ix} = s_i \dot q_{i2}$.
+fn horizontal_sign(i: usize) -> f64 {
+    if i == 0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+fn angle_difference(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
+/// The planar disc structure, ready to plan: its hand description and the flat output's polynomials.
+#[derive(Debug, Clone)]
+pub struct PlanarDisc {
+    hand: PlanarDiscHand,
+    /// $x_o(t)$, $z_o(t)$, $\varphi_o(t)$, rest-to-rest (70).
+    flat_output: [Polynomial; 3],
+    /// $\xi_i(t_I)$.
+    initial_contact_angles: [f64; 2],
+}
+
+/// Column names of the planar disc's trajectory (conventions.md), after `t`.
+pub const COLUMNS: [&str; 44] = [
+    "x_o",
+    "z_o",
+    "phi_o", //
+    "x_o_dot",
+    "z_o_dot",
+    "phi_o_dot", //
+    "x_o_ddot",
+    "z_o_ddot",
+    "phi_o_ddot", //
+    "xi_1",
+    "xi_2", //
+    "c1_x",
+    "c1_z",
+    "c2_x",
+    "c2_z", //
+    "q1_1",
+    "q1_2",
+    "q2_1",
+    "q2_2", //
+    "q1_1_dot",
+    "q1_2_dot",
+    "q2_1_dot",
+    "q2_2_dot", //
+    "q1_1_ddot",
+    "q1_2_ddot",
+    "q2_1_ddot",
+    "q2_2_ddot", //
+    "f1_x",
+    "f1_z",
+    "f2_x",
+    "f2_z", //
+    "tau1_1",
+    "tau1_2",
+    "tau2_1",
+    "tau2_2", //
+    // additional columns: the flat output's force component y1 = |f1|² + |f2|² (Example 5),
+    // the tip centres and the inward normals
+    "y1", //
+    "d1_x",
+    "d1_z",
+    "d2_x",
+    "d2_z", //
+    "n1_x",
+    "n1_z",
+    "n2_x",
+    "n2_z",
+];
+
+/// Length of a trajectory row: `t` and the [`COLUMNS`].
+const ROW: usize = COLUMNS.len() + 1;
+
+impl PlanarDisc {
+    /// Builds the structure from a validated hand description.
+    pub fn new(hand: &PlanarDiscHand) -> Result<Self> {
+        let mut hand = hand.clone();
+        hand.validate()?;
+        let m = &hand.motion;
+        let a = rest_to_rest_coefficients(m.kappa)?;
+        let poly = |from: f64, to: f64| {
+            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from, to, &a)
+        };
+        let flat_output = [
+            poly(hand.start.x_o, hand.goal.x_o)?,
+            poly(hand.start.z_o, hand.goal.z_o)?,
+            poly(hand.start.phi_o.radians(), hand.goal.phi_o.radians())?,
+        ];
+        let initial_contact_angles = hand
+            .start
+            .contact_angles
+            .expect("validation fills the contact angles")
+            .map(Angle::radians);
+        Ok(PlanarDisc {
+            hand,
+            flat_output,
+            initial_contact_angles,
+        })
+    }
+
+    /// The resolved hand description.
+    pub fn hand(&self) -> &PlanarDiscHand {
+        &self.hand
+    }
+
+    /// The object's pose and its first two derivatives at time t: $(p_o, \dot p_o, \ddot p_o)$ and
+    /// $(\varphi_o, \dot\varphi_o, \ddot\varphi_o)$.
+    pub fn object_motion(&self, t: f64) -> ([Vector2<f64>; 3], [f64; 3]) {
+        let x: [f64; 3] = self.flat_output[0].derivatives(t);
+        let z: [f64; 3] = self.flat_output[1].derivatives(t);
+        let phi: [f64; 3] = self.flat_output[2].derivatives(t);
+        (
+            [
+                Vector2::new(x[0], z[0]),
+                Vector2::new(x[1], z[1]),
+                Vector2::new(x[2], z[2]),
+            ],
+            phi,
+        )
+    }
+
+    /// One row of the trajectory at time t (t first, then [`COLUMNS`]).
+    fn sample(&self, t: f64, row: &mut [f64; ROW]) -> Result<()> {
+        let h = &self.hand;
+        let radius = h.object.radius;
+        let mass = h.object.mass;
+        let inertia = h.inertia();
+        let phi_start = h.start.phi_o.radians();
+        let ([p, v, a], [phi, phi_dot, phi_ddot]) = self.object_motion(t);
+
+        let mut xi = [0.0; 2];
+        let mut contact = [Vector2::zeros(); 2];
+        let mut normal = [Vector2::zeros(); 2];
+        let mut r = [Vector2::zeros(); 2];
+        let mut q = [[0.0; 2]; 2];
+        let mut q_dot = [[0.0; 2]; 2];
+        let mut q_ddot = [[0.0; 2]; 2];
+        let mut tips = [Vector2::zeros(); 2];
+        let mut blocks = [nalgebra::SMatrix::<f64, 3, 2>::zeros(); 2];
+        for i in 0..2 {
+            let tip_radius = h.fingers[i].tip_radius;
+            let ratio = tip_radius / (tip_radius + radius);
+            // Example 5: ξ_i = r_i/(r_i + R) (φ_o − φ_o(t_I)) + ξ_i(t_I)
+            xi[i] = self.initial_contact_angles[i] + ratio * (phi - phi_start);
+            // α_i = ξ_i − φ_o: direction of the contact from the centre, base frame
+            let alpha = xi[i] - phi;
+            let alpha_dot = (ratio - 1.0) * phi_dot;
+            let alpha_ddot = (ratio - 1.0) * phi_ddot;
+            let (s, c) = alpha.sin_cos();
+            let u = Vector2::new(c, s);
+            let u_prime = Vector2::new(-s, c);
+            r[i] = radius * u;
+            contact[i] = p + r[i];
+            normal[i] = -u;
+            let arm = radius + tip_radius;
+            let d = p + arm * u;
+            let d_dot = v + arm * alpha_dot * u_prime;
+            let d_ddot = a + arm * (alpha_ddot * u_prime - alpha_dot * alpha_dot * u);
+            tips[i] = d;
+            q[i] = joints_of_tip(i, &d, h.hand.finger_spacing);
+            let sign = horizontal_sign(i);
+            q_dot[i] = [d_dot.y, sign * d_dot.x];
+            q_ddot[i] = [d_ddot.y, sign * d_ddot.x];
+            blocks[i] = forces::planar_block(&r[i]);
+        }
+        // (73): B f = (m ẍ_o, m (z̈_o + g), Θ φ̈_o)
+        let wrench = SVector::<f64, 3>::new(mass * a.x, mass * (a.y + GRAVITY), inertia * phi_ddot);
+        let mut f = [SVector::<f64, 2>::zeros(); 2];
+        match h.forces {
+            ForceMethod::MinNorm => {
+                forces::min_norm(&blocks, &wrench, &mut f).ok_or_else(|| Error::Singular {
+                    time: t,
+                    reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),
+                })?
+            }
+        }
+        // finger dynamics, conventions.md misprint 4
+        let mut tau = [[0.0; 2]; 2];
+        for i in 0..2 {
+            let [m1, m2] = h.fingers[i].segment_masses;
+            tau[i][0] = (m1 + m2) * (q_ddot[i][0] + GRAVITY) + f[i].y;
+            tau[i][1] = m2 * q_ddot[i][1] + horizontal_sign(i) * f[i].x;
+        }
+        let y1 = f[0].norm_squared() + f[1].norm_squared();
+        *row = [
+            t,
+            p.x,
+            p.y,
+            phi,
+            v.x,
+            v.y,
+            phi_dot,
+            a.x,
+            a.y,
+            phi_ddot,
+            xi[0],
+            xi[1],
+            contact[0].x,
+            contact[0].y,
+            contact[1].x,
+            contact[1].y,
+            q[0][0],
+            q[0][1],
+            q[1][0],
+            q[1][1],
+            q_dot[0][0],
+            q_dot[0][1],
+            q_dot[1][0],
+            q_dot[1][1],
+            q_ddot[0][0],
+            q_ddot[0][1],
+            q_ddot[1][0],
+            q_ddot[1][1],
+            f[0].x,
+            f[0].y,
+            f[1].x,
+            f[1].y,
+            tau[0][0],
+            tau[0][1],
+            tau[1][0],
+            tau[1][1],
+            y1,
+            tips[0].x,
+            tips[0].y,
+            tips[1].x,
+            tips[1].y,
+            normal[0].x,
+            normal[0].y,
+            normal[1].x,
+            normal[1].y,
+        ];
+        Ok(())
+    }
+}
+
+impl Structure for PlanarDisc {
+    fn plan(&self) -> Result<Plan> {
+        let m = &self.hand.motion;
+        let names = std::iter::once("t")
+            .chain(COLUMNS)
+            .map(String::from)
+            .collect();
+        let mut table = Table::with_capacity(names, m.samples);
+        let mut row = [0.0; ROW];
+        for t in sample_times(m.start_time, m.duration, m.samples) {
+            self.sample(t, &mut row)?;
+            table.push_row(&row);
+        }
+        Ok(Plan {
+            hand: Hand::PlanarDisc(self.hand.clone()),
+            trajectory: table,
+        })
+    }
+
+    fn verify(&self, plan: &Plan) -> Result<Report> {
+        Ok(verify_planar_disc(&self.hand, plan))
+    }
+}
+
+/// The planar disc's checks, computed from the exported columns alone (and the hand description).
+fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
+    let table = &plan.trajectory;
+    let col = |name: &str| table.expect(name);
+    let times = table.times();
+    let [x, z, phi] = ["x_o", "z_o", "phi_o"].map(col);
+    let [x_dot, z_dot, phi_dot] = ["x_o_dot", "z_o_dot", "phi_o_dot"].map(col);
+    let [x_ddot, z_ddot, phi_ddot] = ["x_o_ddot", "z_o_ddot", "phi_o_ddot"].map(col);
+    let per_finger = |pattern: &str| -> [[Vec<f64>; 2]; 2] {
+        [1, 2].map(|i| {
+            [1, 2].map(|j| {
+                col(&pattern
+                    .replace('I', &i.to_string())
+                    .replace('J', &j.to_string()))
+            })
+        })
+    };
+    let q = per_finger("qI_J");
+    let q_dot = per_finger("qI_J_dot");
+    let q_ddot = per_finger("qI_J_ddot");
+    let tau = per_finger("tauI_J");
+    let contact = [1, 2].map(|i| [col(&format!("c{i}_x")), col(&format!("c{i}_z"))]);
+    let contact_angle = [col("xi_1"), col("xi_2")];
+    let force = [1, 2].map(|i| [col(&format!("f{i}_x")), col(&format!("f{i}_z"))]);
+
+    let radius = hand.object.radius;
+    let mass = hand.object.mass;
+    let inertia = hand.inertia();
+    let spacing = hand.hand.finger_spacing;
+
+    let mut force_balance = Residual::new(
+        "newton_euler_force",
+        "|m p̈_o + m g e_z − Σ f_i| with the exported forces, relative to the largest force",
+        verification::DYNAMICS_TOLERANCE,
+    );
+    let mut moment_balance = Residual::new(
+        "newton_euler_moment",
+        "|Θ φ̈_o − Σ (r_iz f_ix − r_ix f_iz)|, relative to R times the largest force",
+        verification::DYNAMICS_TOLERANCE,
+    );
+    let mut rolling = Residual::new(
+        "rolling_tangential",
+        "tangential velocity of the fingertip's material point (from q̇ through (40)) relative to \
+         the disc's (ṗ_o + φ̇_o (r_z, −r_x)), relative to the largest material speed of the disc",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut separation = Residual::new(
+        "contact_normal_velocity",
+        "normal component of the same relative velocity (the contact neither opens nor penetrates)",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut geometry = Residual::new(
+        "contact_geometry",
+        "| |c_i − p_o| − R |, | |c_i − d_i| − r_i |, the tangency of the two circles at c_i and \
+         the agreement of ξ_i with c_i, relative to R",
+        verification::GEOMETRY_TOLERANCE,
+    );
+    let mut torques = Residual::new(
+        "joint_torques",
+        "exported torques against the finger dynamics of conventions.md (misprint 4), relative to \
+         the largest torque",
+        verification::DYNAMICS_TOLERANCE,
+    );
+    let mut power = Residual::new(
+        "finger_power",
+        "power balance of each finger, Σ τ_ij q̇_ij − dE_i/dt − f_i · ḋ_i, relative to the largest \
+         power term",
+        verification::DYNAMICS_TOLERANCE,
+    );
+    let mut summaries = [ContactForces::new(1), ContactForces::new(2)];
+
+    for k in 0..times.len() {
+        let t = times[k];
+        let p = Vector2::new(x[k], z[k]);
+        let v = Vector2::new(x_dot[k], z_dot[k]);
+        let a = Vector2::new(x_ddot[k], z_ddot[k]);
+        let mut contacts = [(Vector2::zeros(), Vector2::zeros()); 2];
+        force_balance.scale_by(mass * GRAVITY);
+        for i in 0..2 {
+            let c = Vector2::new(contact[i][0][k], contact[i][1][k]);
+            let f = Vector2::new(force[i][0][k], force[i][1][k]);
+            let r = c - p;
+            contacts[i] = (r, f);
+            force_balance.scale_by(f.norm());
+            moment_balance.scale_by(radius * f.norm().max(mass * GRAVITY));
+
+            // fingertip: centre from the joints (40); it translates only
+            let qi = [q[i][0][k], q[i][1][k]];
+            let d = tip_centre(i, &qi, spacing);
+            let d_dot = Vector2::new(horizontal_sign(i) * q_dot[i][1][k], q_dot[i][0][k]);
+            let disc_point = planar_material_velocity(&v, phi_dot[k], &r);
+            let relative = d_dot - disc_point;
+            let inward = -r / r.norm();
+            let tangent = Vector2::new(-inward.y, inward.x);
+            rolling.record(t, relative.dot(&tangent));
+            separation.record(t, relative.dot(&inward));
+            rolling.scale_by(v.norm() + phi_dot[k].abs() * radius);
+            separation.scale_by(v.norm() + phi_dot[k].abs() * radius);
+
+            let tip_radius = hand.fingers[i].tip_radius;
+            let to_tip = d - c;
+            geometry.record(t, r.norm() - radius);
+            // the exported contact angle names the exported contact point: r = R Ω(φ_o)(cos ξ, sin ξ)
+            let alpha = contact_angle[i][k] - phi[k];
+            geometry.record(t, (r - radius * Vector2::new(alpha.cos(), alpha.sin())).norm());
+            geometry.record(t, to_tip.norm() - tip_radius);
+            // tangency: the tip centre lies on the outward normal through c_i
+            geometry.record(t, r.perp(&to_tip) / r.norm());
+            if to_tip.dot(&r) <= 0.0 {
+                geometry.record(t, f64::INFINITY);
+            }
+            geometry.scale_by(radius);
+
+            summaries[i].record(t, f.dot(&inward), f.dot(&tangent));
+
+            let [m1, m2] = hand.fingers[i].segment_masses;
+            let expected = [
+                (m1 + m2) * (q_ddot[i][0][k] + GRAVITY) + f.y,
+                m2 * q_ddot[i][1][k] + horizontal_sign(i) * f.x,
+            ];
+            for j in 0..2 {
+                torques.record(t, tau[i][j][k] - expected[j]);
+                torques.scale_by(tau[i][j][k]);
+            }
+            let actuator = tau[i][0][k] * q_dot[i][0][k] + tau[i][1][k] * q_dot[i][1][k];
+            let energy_rate = (m1 + m2) * q_dot[i][0][k] * (q_ddot[i][0][k] + GRAVITY)
+                + m2 * q_dot[i][1][k] * q_ddot[i][1][k];
+            let delivered = f.dot(&d_dot);
+            power.record(t, actuator - energy_rate - delivered);
+            power.scale_by(
+                (tau[i][0][k] * q_dot[i][0][k]).abs()
+                    + (tau[i][1][k] * q_dot[i][1][k]).abs()
+                    + energy_rate.abs()
+                    + delivered.abs(),
+            );
+        }
+        let (force_residual, moment_residual) =
+            planar_newton_euler(mass, inertia, &a, phi_ddot[k], &contacts);
+        force_balance.record(t, force_residual);
+        moment_balance.record(t, moment_residual);
+    }
+
+    let mut boundary = Residual::new(
+        "boundary",
+        "first and last samples against the start and goal of the hand file, and the vanishing \
+         velocities and accelerations of a rest-to-rest plan",
+        verification::BOUNDARY_TOLERANCE,
+    );
+    let start = &hand.start;
+    let xi = start.contact_angles.map(|a| a.map(Angle::radians));
+    let joints = start.joints;
+    let mut expected_start = vec![
+        ("x_o", start.x_o),
+        ("z_o", start.z_o),
+        ("phi_o", start.phi_o.radians()),
+    ];
+    if let Some(xi) = xi {
+        expected_start.extend([("xi_1", xi[0]), ("xi_2", xi[1])]);
+    }
+    if let Some(q) = joints {
+        expected_start.extend([
+            ("q1_1", q[0][0]),
+            ("q1_2", q[0][1]),
+            ("q2_1", q[1][0]),
+            ("q2_2", q[1][1]),
+        ]);
+    }
+    let goal = &hand.goal;
+    let mut expected_goal = vec![
+        ("x_o", goal.x_o),
+        ("z_o", goal.z_o),
+        ("phi_o", goal.phi_o.radians()),
+    ];
+    let rest: Vec<(&str, f64)> = table
+        .names()
+        .iter()
+        .filter(|n| {
+            (hand.motion.kappa >= 1 && n.ends_with("_dot"))
+                || (hand.motion.kappa >= 2 && n.ends_with("_ddot"))
+        })
+        .map(|n| (n.as_str(), 0.0))
+        .collect();
+    expected_start.extend(rest.iter().copied());
+    expected_goal.extend(rest.iter().copied());
+    verification::boundary(table, 0, &expected_start, &mut boundary);
+    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary);
+
+    let checks = vec![
+        force_balance.finish(),
+        moment_balance.finish(),
+        rolling.finish(),
+        separation.finish(),
+        geometry.finish(),
+        torques.finish(),
+        power.finish(),
+        boundary.finish(),
+        verification::derivative_consistency(table),
+    ];
+    Report::new("planar_disc", times.len(), checks, summaries.to_vec())
+}

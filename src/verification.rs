@@ -1,0 +1,429 @@
+//! Verification: physics checks of a plan that do not share its planning path.
+//!
+//! A plan is trusted only when the exported samples satisfy the physics they claim, measured by
+//! means other than the formulas that produced them. Every structure's `verify` builds a [`Report`]
+//! from the same pieces, written once here:
+//!
+//! * **Newton–Euler** of the object with the exported forces ([`planar_newton_euler`],
+//!   [`spatial_newton_euler`]): $m\ddot p + m g e_z - \sum f_i$ and $\dot{(\Theta\omega)} - \sum r_i\times f_i$;
+//! * **rolling without slipping** from the *material* velocities of both bodies at each contact
+//!   ([`planar_material_velocity`], [`spatial_material_velocity`]), not from the contact-coordinate
+//!   formula of the planner;
+//! * **re-integration** of the kinematics with the planned inputs by an adaptive Runge–Kutta method
+//!   (in the structures, using [`crate::integrate`]);
+//! * **boundary conditions** against the hand description;
+//! * **derivative consistency** ([`derivative_consistency`]): every `X_dot` column against a finite
+//!   difference of `X`, every `X_ddot` against one of `X_dot`. The planner computes derivatives
+//!   analytically; this check catches a derivative that is not the derivative of its value.
+//!
+//! Each figure is a [`Check`]: the largest residual, the scale it is relative to, and a documented
+//! tolerance. A report whose check exceeds its tolerance fails [`Report::ensure_passed`]; the CLI
+//! then writes nothing.
+
+use crate::plan::Table;
+use crate::{Error, Result};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use serde::Serialize;
+
+/// Standard gravity, m/s², along −z of the base frame (conventions.md).
+pub const GRAVITY: f64 = 9.81;
+
+/// Tolerance of the dynamic residuals (Newton–Euler, torques), relative to the force scale.
+pub const DYNAMICS_TOLERANCE: f64 = 1e-9;
+/// Tolerance of the rolling residuals (relative velocity at the contacts), relative to the largest
+/// speed of the object's material points.
+pub const ROLLING_TOLERANCE: f64 = 1e-9;
+/// Tolerance of the contact geometry (distances, tangency), relative to the object's size.
+pub const GEOMETRY_TOLERANCE: f64 = 1e-12;
+/// Tolerance of the boundary conditions, relative to the size of the boundary values (at least 1).
+pub const BOUNDARY_TOLERANCE: f64 = 1e-12;
+/// Tolerance of the re-integration of the kinematics, relative to the object's size.
+pub const REINTEGRATION_TOLERANCE: f64 = 1e-9;
+/// Tolerance of the derivative consistency check, relative to the largest value of the derivative;
+/// the finite-difference truncation error (estimated from two step sizes) is added to it.
+pub const DERIVATIVE_TOLERANCE: f64 = 1e-7;
+
+/// One verification figure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// Name of the check (`newton_euler`, `rolling_tangential`, …).
+    pub name: String,
+    /// What is measured, in one sentence.
+    pub description: String,
+    /// Largest absolute residual over the plan (in the unit of the residual).
+    pub max_abs: f64,
+    /// The scale the residual is divided by (largest force, speed, size, …).
+    pub scale: f64,
+    /// `max_abs / scale`: the figure compared with the tolerance.
+    pub relative: f64,
+    /// The documented tolerance on `relative`.
+    pub tolerance: f64,
+    /// Time at which the largest residual occurs, seconds.
+    pub at_time: f64,
+    /// Whether `relative ≤ tolerance`.
+    pub passed: bool,
+}
+
+/// Accumulates the largest residual of one check over the samples of a plan.
+#[derive(Debug, Clone)]
+pub struct Residual {
+    name: &'static str,
+    description: &'static str,
+    tolerance: f64,
+    max_abs: f64,
+    at_time: f64,
+    scale: f64,
+}
+
+impl Residual {
+    /// A new residual with its name, one-sentence description and tolerance (on the relative figure).
+    pub fn new(name: &'static str, description: &'static str, tolerance: f64) -> Self {
+        Residual {
+            name,
+            description,
+            tolerance,
+            max_abs: 0.0,
+            at_time: f64::NAN,
+            scale: 0.0,
+        }
+    }
+
+    /// Records the size of the residual at time `t` (a NaN counts as infinitely large).
+    pub fn record(&mut self, t: f64, value: f64) {
+        let value = if value.is_nan() {
+            f64::INFINITY
+        } else {
+            value.abs()
+        };
+        if value > self.max_abs || self.at_time.is_nan() {
+            self.max_abs = value;
+            self.at_time = t;
+        }
+    }
+
+    /// Records a candidate for the scale (the scale is the largest recorded value).
+    pub fn scale_by(&mut self, value: f64) {
+        if value.is_finite() {
+            self.scale = self.scale.max(value.abs());
+        }
+    }
+
+    /// The finished check; a zero scale is replaced by 1 (the residual is then absolute).
+    pub fn finish(self) -> Check {
+        let scale = if self.scale > 0.0 { self.scale } else { 1.0 };
+        let relative = self.max_abs / scale;
+        Check {
+            name: self.name.to_string(),
+            description: self.description.to_string(),
+            max_abs: self.max_abs,
+            scale,
+            relative,
+            tolerance: self.tolerance,
+            at_time: self.at_time,
+            passed: relative <= self.tolerance,
+        }
+    }
+}
+
+/// The normal force of one contact along the plan: whether the fingers push (constraint (25),
+/// $f_i \cdot n_i > 0$) or pull.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactForces {
+    /// Contact index, 1-based as in the output columns.
+    pub contact: usize,
+    /// Smallest normal force $f_i \cdot n_i$ along the plan, newtons (negative: the finger pulls).
+    pub min_normal_force: f64,
+    /// Time of the smallest normal force, seconds.
+    pub at_time: f64,
+    /// Largest ratio $\lVert f_{i,t}\rVert / (f_i\cdot n_i)$ over the samples where the finger pushes
+    /// (the friction coefficient the plan needs); infinite if it pulls somewhere.
+    pub max_tangential_ratio: f64,
+    /// Whether (25) holds at every sample.
+    pub pushes_everywhere: bool,
+}
+
+impl ContactForces {
+    /// An empty summary for contact `contact` (1-based).
+    pub fn new(contact: usize) -> Self {
+        ContactForces {
+            contact,
+            min_normal_force: f64::INFINITY,
+            at_time: f64::NAN,
+            max_tangential_ratio: 0.0,
+            pushes_everywhere: true,
+        }
+    }
+
+    /// Records the normal and tangential force magnitudes at time `t`.
+    pub fn record(&mut self, t: f64, normal: f64, tangential: f64) {
+        if normal < self.min_normal_force {
+            self.min_normal_force = normal;
+            self.at_time = t;
+        }
+        if normal > 0.0 {
+            self.max_tangential_ratio = self.max_tangential_ratio.max(tangential.abs() / normal);
+        } else {
+            self.pushes_everywhere = false;
+            self.max_tangential_ratio = f64::INFINITY;
+        }
+    }
+}
+
+/// The verification figures of a plan, written to `report.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The structure's name.
+    pub structure: String,
+    /// Number of samples checked.
+    pub samples: usize,
+    /// Whether every check passed.
+    pub passed: bool,
+    /// The checks, in the order they were made.
+    pub checks: Vec<Check>,
+    /// Normal-force summaries per contact (empty for kinematic structures).
+    pub contact_forces: Vec<ContactForces>,
+}
+
+impl Report {
+    /// A report from its checks and contact summaries.
+    pub fn new(
+        structure: &str,
+        samples: usize,
+        checks: Vec<Check>,
+        contact_forces: Vec<ContactForces>,
+    ) -> Self {
+        let passed = checks.iter().all(|c| c.passed);
+        Report {
+            structure: structure.to_string(),
+            samples,
+            passed,
+            checks,
+            contact_forces,
+        }
+    }
+
+    /// The check called `name`, if present.
+    pub fn check(&self, name: &str) -> Option<&Check> {
+        self.checks.iter().find(|c| c.name == name)
+    }
+
+    /// `Ok` when every check passed; otherwise [`Error::Verification`] for the first failing one.
+    pub fn ensure_passed(&self) -> Result<()> {
+        match self.checks.iter().find(|c| !c.passed) {
+            None => Ok(()),
+            Some(c) => Err(Error::Verification {
+                check: format!("{} (at t = {:.6} s)", c.name, c.at_time),
+                value: c.relative,
+                tolerance: c.tolerance,
+            }),
+        }
+    }
+
+    /// The report as pretty JSON (the content of `report.json`).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a report always serialises")
+    }
+}
+
+/// Velocity of the material point at $r$ (relative to the centre, base frame) of a planar body moving
+/// with centre velocity $\dot p$ and angular rate $\dot\varphi$ about +y:
+/// $\dot p + \dot\varphi\,(r_z, -r_x)$ (the xz-components of $\omega \times r$, $\omega = \dot\varphi e_y$).
+pub fn planar_material_velocity(
+    centre_velocity: &Vector2<f64>,
+    angular_rate: f64,
+    r: &Vector2<f64>,
+) -> Vector2<f64> {
+    centre_velocity + angular_rate * Vector2::new(r.y, -r.x)
+}
+
+/// Velocity of the material point at $r$ (relative to the centre, base frame) of a rigid body:
+/// $\dot p + \omega \times r$.
+pub fn spatial_material_velocity(
+    centre_velocity: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    r: &Vector3<f64>,
+) -> Vector3<f64> {
+    centre_velocity + omega.cross(r)
+}
+
+/// Newton–Euler residual of a planar object (33)–(34): the force rows
+/// $m\ddot p + m g e_z - \sum f_i$ and the moment row $\Theta\ddot\varphi - \sum (r_{iz} f_{ix} - r_{ix} f_{iz})$.
+/// `contacts` holds $(r_i, f_i)$ in the base frame. Returns (force residual norm, moment residual).
+pub fn planar_newton_euler(
+    mass: f64,
+    inertia: f64,
+    acceleration: &Vector2<f64>,
+    angular_acceleration: f64,
+    contacts: &[(Vector2<f64>, Vector2<f64>)],
+) -> (f64, f64) {
+    let mut force = mass * (acceleration + Vector2::new(0.0, GRAVITY));
+    let mut moment = inertia * angular_acceleration;
+    for (r, f) in contacts {
+        force -= f;
+        moment -= r.y * f.x - r.x * f.y;
+    }
+    (force.norm(), moment)
+}
+
+/// Newton–Euler residual of a spatial object: $m\ddot p + m g e_z - \sum f_i$ and
+/// $I\dot\omega + \omega\times I\omega - \sum r_i \times f_i$ with the inertia $I$ in the base frame.
+/// Returns (force residual norm, moment residual norm).
+pub fn spatial_newton_euler(
+    mass: f64,
+    inertia: &Matrix3<f64>,
+    acceleration: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    angular_acceleration: &Vector3<f64>,
+    contacts: &[(Vector3<f64>, Vector3<f64>)],
+) -> (f64, f64) {
+    let mut force = mass * (acceleration + Vector3::new(0.0, 0.0, GRAVITY));
+    let mut moment = inertia * angular_acceleration + omega.cross(&(inertia * omega));
+    for (r, f) in contacts {
+        force -= f;
+        moment -= r.cross(f);
+    }
+    (force.norm(), moment.norm())
+}
+
+/// Largest deviation between the table's first (`row = 0`) or last row and expected values:
+/// `expected` pairs a column name with its value. Records into `residual` and scales it by the values.
+pub fn boundary(table: &Table, row: usize, expected: &[(&str, f64)], residual: &mut Residual) {
+    let t = table.row(row)[0];
+    for (name, value) in expected {
+        let j = table
+            .index(name)
+            .unwrap_or_else(|| panic!("the plan has no column `{name}`"));
+        residual.record(t, table.row(row)[j] - value);
+        residual.scale_by(value.abs().max(1.0));
+    }
+}
+
+/// Derivative consistency of a table: for every pair of columns `X` / `X_dot` and `X_dot` / `X_ddot`,
+/// compares the derivative column with the fourth-order central difference of the other one on the
+/// sample grid (interior samples with a full stencil of step h and 2h; a grid with fewer than 9 samples
+/// is not checked). The allowed error at each sample is the tolerance times the largest value of the
+/// derivative column, plus twice the difference between the step-h and step-2h estimates (a bound on
+/// the truncation error of the finite difference).
+pub fn derivative_consistency(table: &Table) -> Check {
+    let mut residual = Residual::new(
+        "derivatives",
+        "every _dot/_ddot column against a fourth-order finite difference of the column it derives",
+        DERIVATIVE_TOLERANCE,
+    );
+    let times = table.times();
+    let n = times.len();
+    let mut worst_ratio = 0.0_f64;
+    let mut worst_time = f64::NAN;
+    if n >= 9 {
+        let h = times[1] - times[0];
+        for name in table.names() {
+            let Some(base) = name
+                .strip_suffix("_ddot")
+                .map(|b| format!("{b}_dot"))
+                .or_else(|| name.strip_suffix("_dot").map(str::to_string))
+            else {
+                continue;
+            };
+            let (Some(values), Some(derivative)) = (table.column(&base), table.column(name)) else {
+                continue;
+            };
+            let scale = derivative
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(v.abs()))
+                .max(1e-300);
+            for k in 4..n - 4 {
+                let d1 = (8.0 * (values[k + 1] - values[k - 1]) - (values[k + 2] - values[k - 2]))
+                    / (12.0 * h);
+                let d2 = (8.0 * (values[k + 2] - values[k - 2]) - (values[k + 4] - values[k - 4]))
+                    / (24.0 * h);
+                let allowed = DERIVATIVE_TOLERANCE * scale + 2.0 * (d1 - d2).abs();
+                let error = (derivative[k] - d1).abs();
+                let ratio = error / allowed * DERIVATIVE_TOLERANCE;
+                if ratio > worst_ratio || ratio.is_nan() {
+                    worst_ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
+                    worst_time = times[k];
+                }
+            }
+        }
+    }
+    residual.record(worst_time, worst_ratio);
+    residual.scale_by(1.0);
+    let mut check = residual.finish();
+    check
+        .description
+        .push_str(" (figure: error / allowed error × tolerance)");
+    check
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table_of(f: impl Fn(f64) -> [f64; 3], n: usize) -> Table {
+        let names = ["t", "x", "x_dot", "x_ddot"].map(String::from).to_vec();
+        let mut table = Table::with_capacity(names, n);
+        for k in 0..n {
+            let t = k as f64 / (n - 1) as f64;
+            let [x, v, a] = f(t);
+            table.push_row(&[t, x, v, a]);
+        }
+        table
+    }
+
+    #[test]
+    fn consistent_derivatives_pass_and_a_flipped_sign_fails() {
+        let good = table_of(
+            |t| {
+                [
+                    (3.0 * t).sin(),
+                    3.0 * (3.0 * t).cos(),
+                    -9.0 * (3.0 * t).sin(),
+                ]
+            },
+            201,
+        );
+        assert!(derivative_consistency(&good).passed);
+        let flipped = table_of(
+            |t| {
+                [
+                    (3.0 * t).sin(),
+                    3.0 * (3.0 * t).cos(),
+                    9.0 * (3.0 * t).sin(),
+                ]
+            },
+            201,
+        );
+        assert!(!derivative_consistency(&flipped).passed);
+        let scaled = table_of(
+            |t| {
+                [
+                    (3.0 * t).sin(),
+                    3.3 * (3.0 * t).cos(),
+                    -9.0 * (3.0 * t).sin(),
+                ]
+            },
+            201,
+        );
+        assert!(!derivative_consistency(&scaled).passed);
+    }
+
+    #[test]
+    fn residual_keeps_the_largest_and_its_time() {
+        let mut r = Residual::new("x", "test", 1e-3);
+        r.record(0.0, 1e-5);
+        r.record(1.0, -2e-4);
+        r.record(2.0, 1e-4);
+        r.scale_by(0.1);
+        let c = r.finish();
+        assert_eq!(c.at_time, 1.0);
+        assert!((c.relative - 2e-3).abs() < 1e-15);
+        assert!(!c.passed);
+    }
+
+    #[test]
+    fn a_nan_residual_fails() {
+        let mut r = Residual::new("x", "test", 1.0);
+        r.record(0.5, f64::NAN);
+        assert!(!r.finish().passed);
+    }
+}
