@@ -18,7 +18,11 @@ use std::path::Path;
 pub use crate::structures::planar_disc::PlanarDiscHand;
 
 /// A hand description: one variant per hand-object structure, selected by the `structure` key.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+///
+/// Serialised (to `plan.json`) with the `structure` key first and the variant's fields after it.
+/// Read with [`Hand::from_toml_str`] or [`Hand::from_file`], which select the variant by `structure`
+/// and then parse the file directly as that variant, so that errors keep their line and column.
+#[derive(Debug, Clone, Serialize)]
 #[serde(tag = "structure", rename_all = "snake_case")]
 pub enum Hand {
     /// The planar two-finger hand holding a disc (Examples 3 and 5 of seed 003).
@@ -29,10 +33,41 @@ impl Hand {
     /// Parses a hand description from TOML text; `origin` names the text in error messages (a path or
     /// `<string>`). The result is validated and its defaults are filled in.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Hand> {
-        let mut hand: Hand = toml::from_str(text).map_err(|e| Error::Parse {
-            path: origin.to_string(),
-            message: e.to_string().trim_end().replace('\n', " | "),
-        })?;
+        #[derive(Deserialize)]
+        struct Head {
+            structure: Option<toml::Spanned<String>>,
+        }
+        let head: Head = toml::from_str(text).map_err(|e| parse_error(&e, text, origin))?;
+        let Some(name) = head.structure else {
+            return Err(Error::field(
+                "structure",
+                format!(
+                    "is missing: the hand file must start with `structure = \"…\"`, one of {}",
+                    STRUCTURES.join(", ")
+                ),
+            ));
+        };
+        // The variant's tables are parsed from the text itself, with the `structure` line blanked
+        // (same length, so that line and column numbers stay those of the user's file).
+        let span = name.span();
+        let line_start = text[..span.start].rfind('\n').map_or(0, |i| i + 1);
+        let mut body = String::with_capacity(text.len());
+        body.push_str(&text[..line_start]);
+        body.extend(text[line_start..span.end].chars().map(|_| ' '));
+        body.push_str(&text[span.end..]);
+        let parse = |e: toml::de::Error| parse_error(&e, text, origin);
+        let mut hand = match name.get_ref().as_str() {
+            "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
+            other => {
+                return Err(Error::field(
+                    "structure",
+                    format!(
+                        "is \"{other}\", which is not a structure flathand knows; expected one of {}",
+                        STRUCTURES.join(", ")
+                    ),
+                ))
+            }
+        };
         hand.validate()?;
         Ok(hand)
     }
@@ -64,6 +99,29 @@ impl Hand {
     /// The resolved description as pretty JSON (the content of `plan.json`).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a hand description always serialises")
+    }
+}
+
+/// The structures a hand file may name in its `structure` key.
+pub const STRUCTURES: &[&str] = &["planar_disc"];
+
+/// A TOML error as one line: `file:line:column: message (in `the line`)`.
+fn parse_error(error: &toml::de::Error, text: &str, origin: &str) -> Error {
+    let message = error.message().trim().replace('\n', " ");
+    let message = match error.span() {
+        Some(span) => {
+            let start = span.start.min(text.len());
+            let line = text[..start].matches('\n').count() + 1;
+            let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+            let column = text[line_start..start].chars().count() + 1;
+            let line_text = text[line_start..].lines().next().unwrap_or("").trim();
+            format!("line {line}, column {column}: {message} (in `{line_text}`)")
+        }
+        None => message,
+    };
+    Error::Parse {
+        path: origin.to_string(),
+        message,
     }
 }
 
@@ -136,12 +194,17 @@ impl Motion {
 }
 
 /// How the contact forces are chosen among those that balance the object: the `[forces]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ForceMethod {
     /// The minimum-norm forces $f = B^T (B B^T)^{-1} w$ of (73)–(74): no internal (squeezing) force.
-    #[default]
-    MinNorm,
+    MinNorm {},
+}
+
+impl Default for ForceMethod {
+    fn default() -> Self {
+        ForceMethod::MinNorm {}
+    }
 }
 
 /// An angle in radians, read from a number or from an expression such as `"7pi/6"`, `"-π/3"`,

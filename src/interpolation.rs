@@ -34,6 +34,9 @@ pub struct Polynomial {
     coefficients: Vec<f64>,
     /// Coefficients $e_j$ in τ − 1, lowest degree first.
     end_coefficients: Vec<f64>,
+    /// Horner tables of every derivative, computed once: row k holds
+    /// $c_j\,j!/(j-k)!\,/\,T^k$ for $j = k..n$ (then zeros), for each expansion.
+    derivative_tables: [Vec<f64>; 2],
 }
 
 /// The coefficients $a_0..a_\kappa$ of (70) for a given κ: the polynomial
@@ -118,12 +121,12 @@ impl Polynomial {
             let sign = if degree % 2 == 0 { -1.0 } else { 1.0 };
             end_coefficients[degree] = sign * delta * aj;
         }
-        Ok(Polynomial {
+        Ok(Polynomial::assemble(
             start_time,
             duration,
             coefficients,
             end_coefficients,
-        })
+        ))
     }
 
     /// The Hermite polynomial of degree $2\kappa+1$ with prescribed derivatives at both ends:
@@ -204,12 +207,41 @@ impl Polynomial {
                     .sum();
             }
         }
-        Ok(Polynomial {
+        Ok(Polynomial::assemble(
             start_time,
             duration,
             coefficients,
             end_coefficients,
-        })
+        ))
+    }
+
+    /// Builds the derivative tables of both expansions.
+    fn assemble(
+        start_time: f64,
+        duration: f64,
+        coefficients: Vec<f64>,
+        end_coefficients: Vec<f64>,
+    ) -> Self {
+        let table = |c: &[f64]| {
+            let n = c.len();
+            let mut t = vec![0.0; n * n];
+            let mut inverse_scale = 1.0;
+            for k in 0..n {
+                for j in k..n {
+                    t[k * n + j] = c[j] * falling_factorial(j, k) * inverse_scale;
+                }
+                inverse_scale /= duration;
+            }
+            t
+        };
+        let derivative_tables = [table(&coefficients), table(&end_coefficients)];
+        Polynomial {
+            start_time,
+            duration,
+            coefficients,
+            end_coefficients,
+            derivative_tables,
+        }
     }
 
     /// The time $t_I$ at which τ = 0.
@@ -244,48 +276,42 @@ impl Polynomial {
 
     /// The `order`-th time derivative $\chi^{(k)}(t)$ (units of χ per second^k); zero above the degree.
     pub fn derivative(&self, t: f64, order: usize) -> f64 {
-        let (x, c) = self.expansion(t);
-        let n = c.len();
+        let (x, table) = self.expansion(t);
+        let n = self.coefficients.len();
         if order >= n {
             return 0.0;
         }
-        let mut acc = 0.0;
-        for j in (order..n).rev() {
-            acc = acc * x + c[j] * falling_factorial(j, order);
-        }
-        acc / self.duration.powi(order as i32)
+        horner(&table[order * n + order..(order + 1) * n], x)
     }
 
-    /// The variable and the coefficients of the expansion used at time t: τ about 0 on the first
-    /// half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
+    /// The variable and the derivative table of the expansion used at time t: τ about 0 on the
+    /// first half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
     fn expansion(&self, t: f64) -> (f64, &[f64]) {
         let tau = (t - self.start_time) / self.duration;
         if tau <= 0.5 {
-            (tau, &self.coefficients)
+            (tau, &self.derivative_tables[0])
         } else {
-            (tau - 1.0, &self.end_coefficients)
+            (tau - 1.0, &self.derivative_tables[1])
         }
     }
 
-    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`, one Horner pass per order.
+    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`, one Horner pass per order on
+    /// the precomputed tables (no allocation).
     pub fn derivatives<const N: usize>(&self, t: f64) -> [f64; N] {
-        let (x, c) = self.expansion(t);
-        let n = c.len();
+        let (x, table) = self.expansion(t);
+        let n = self.coefficients.len();
         let mut out = [0.0; N];
-        let mut inverse_scale = 1.0;
-        for (order, slot) in out.iter_mut().enumerate() {
-            if order >= n {
-                break;
-            }
-            let mut acc = 0.0;
-            for j in (order..n).rev() {
-                acc = acc * x + c[j] * falling_factorial(j, order);
-            }
-            *slot = acc * inverse_scale;
-            inverse_scale /= self.duration;
+        for (order, slot) in out.iter_mut().enumerate().take(n) {
+            *slot = horner(&table[order * n + order..(order + 1) * n], x);
         }
         out
     }
+}
+
+/// $\sum_i c_i x^i$ by Horner's scheme.
+#[inline]
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, ci| acc * x + ci)
 }
 
 fn check_interval(start_time: f64, duration: f64) -> Result<()> {

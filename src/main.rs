@@ -43,17 +43,30 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        None => Hand::from_toml_str(DEFAULT_HAND, DEFAULT_HAND_NAME)
-            .and_then(|hand| run_plan(&hand, DEFAULT_HAND_NAME, Path::new("out"))),
+    match cli.command {
+        None => plan_command(
+            DEFAULT_HAND_NAME,
+            Hand::from_toml_str(DEFAULT_HAND, DEFAULT_HAND_NAME),
+            Path::new("out"),
+        ),
         Some(Command::Plan { hand, out }) => {
-            Hand::from_file(&hand).and_then(|h| run_plan(&h, &hand.display().to_string(), &out))
+            plan_command(&hand.display().to_string(), Hand::from_file(&hand), &out)
         }
-    };
-    match result {
+    }
+}
+
+/// Plans a loaded hand into `out`; an error is one line on stderr (naming the hand file) and its
+/// exit code.
+fn plan_command(name: &str, hand: Result<Hand, Error>, out: &Path) -> ExitCode {
+    match hand.and_then(|hand| run_plan(&hand, name, out)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("flathand: error: {e}");
+            match e {
+                Error::Parse { .. } | Error::Read { .. } | Error::Output { .. } => {
+                    eprintln!("flathand: error: {e}")
+                }
+                _ => eprintln!("flathand: error: {name}: {e}"),
+            }
             ExitCode::from(e.exit_code() as u8)
         }
     }

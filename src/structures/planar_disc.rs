@@ -484,7 +484,7 @@ impl PlanarDisc {
         let wrench = SVector::<f64, 3>::new(mass * a.x, mass * (a.y + GRAVITY), inertia * phi_ddot);
         let mut f = [SVector::<f64, 2>::zeros(); 2];
         match h.forces {
-            ForceMethod::MinNorm => {
+            ForceMethod::MinNorm {} => {
                 forces::min_norm(&blocks, &wrench, &mut f).ok_or_else(|| Error::Singular {
                     time: t,
                     reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),

@@ -1,0 +1,84 @@
+//! The verification harness every structure's tests call: plan a hand, verify it with the structure's
+//! own checks, and assert the physics figures that every structure must report.
+#![allow(dead_code)]
+
+use flathand::plan::Structure;
+use flathand::{structures, Hand, Plan, Report};
+
+/// Checks every dynamic structure must report, with the tolerance the tests demand of them.
+pub const DYNAMIC_CHECKS: &[(&str, f64)] = &[
+    ("newton_euler_force", 1e-9),
+    ("newton_euler_moment", 1e-9),
+    ("rolling_tangential", 1e-9),
+    ("contact_normal_velocity", 1e-9),
+    ("joint_torques", 1e-9),
+    ("boundary", 1e-12),
+    ("derivatives", 1e-7),
+];
+
+/// Parses a hand from TOML text (panics with the error message if it is refused).
+pub fn hand(text: &str) -> Hand {
+    Hand::from_toml_str(text, "<test>").unwrap_or_else(|e| panic!("hand refused: {e}"))
+}
+
+/// Reads a hand file of the repository's `hands/` directory.
+pub fn hand_file(name: &str) -> Hand {
+    let path = format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"));
+    Hand::from_file(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// Plans and verifies a hand with its structure; returns the plan and the report.
+pub fn plan_and_report(hand: &Hand) -> (Box<dyn Structure>, Plan, Report) {
+    let structure = structures::build(hand).unwrap_or_else(|e| panic!("build: {e}"));
+    let plan = structure.plan().unwrap_or_else(|e| panic!("plan: {e}"));
+    let report = structure
+        .verify(&plan)
+        .unwrap_or_else(|e| panic!("verify: {e}"));
+    (structure, plan, report)
+}
+
+/// Asserts that the report has every named check and that each meets the given tolerance, and that
+/// the report as a whole passed.
+pub fn assert_checks(report: &Report, required: &[(&str, f64)]) {
+    for (name, tolerance) in required {
+        let check = report
+            .check(name)
+            .unwrap_or_else(|| panic!("the report has no check `{name}`"));
+        assert!(
+            check.relative <= *tolerance,
+            "{name}: {:.3e} > {tolerance:.0e} at t = {}",
+            check.relative,
+            check.at_time
+        );
+    }
+    assert!(report.passed, "report failed: {:#?}", report.checks);
+}
+
+/// Asserts that a check exists and fails.
+pub fn assert_fails(report: &Report, name: &str) {
+    let check = report
+        .check(name)
+        .unwrap_or_else(|| panic!("the report has no check `{name}`"));
+    assert!(
+        !check.passed,
+        "{name} should fail but is {:.3e} ≤ {:.0e}",
+        check.relative, check.tolerance
+    );
+    assert!(!report.passed);
+}
+
+/// A copy of a plan with one column transformed (to show that the checks catch a wrong sign).
+pub fn with_column(plan: &Plan, name: &str, f: impl Fn(f64) -> f64) -> Plan {
+    let table = &plan.trajectory;
+    let j = table.index(name).unwrap_or_else(|| panic!("no column {name}"));
+    let mut mutated = flathand::Table::with_capacity(table.names().to_vec(), table.rows());
+    for i in 0..table.rows() {
+        let mut row = table.row(i).to_vec();
+        row[j] = f(row[j]);
+        mutated.push_row(&row);
+    }
+    Plan {
+        hand: plan.hand.clone(),
+        trajectory: mutated,
+    }
+}

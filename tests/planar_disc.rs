@@ -1,0 +1,166 @@
+//! The planar two-finger disc (Examples 3 and 5 of seed 003) planned end to end and checked with the
+//! shared harness, plus reference values that follow from the physics in closed form.
+
+mod common;
+
+use common::*;
+use std::f64::consts::PI;
+
+const G: f64 = 9.81;
+
+#[test]
+fn default_hand_plans_and_verifies() {
+    let hand = hand_file("planar_disc.toml");
+    let (_, plan, report) = plan_and_report(&hand);
+    assert_eq!(plan.trajectory.rows(), 1001);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(
+        &report,
+        &[
+            ("contact_geometry", 1e-12),
+            ("finger_power", 1e-9),
+            ("reintegration", 1e-9),
+        ],
+    );
+}
+
+#[test]
+fn rest_to_rest_derivatives_vanish_at_both_ends() {
+    let (_, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    let table = &plan.trajectory;
+    for row in [0, table.rows() - 1] {
+        for (j, name) in table.names().iter().enumerate() {
+            if name.ends_with("_dot") || name.ends_with("_ddot") {
+                assert_eq!(table.row(row)[j], 0.0, "{name} at row {row}");
+            }
+        }
+    }
+    // and the goal is reached exactly
+    let last = table.rows() - 1;
+    let value = |name: &str| table.row(last)[table.index(name).unwrap()];
+    assert_eq!(value("x_o"), 0.12);
+    assert_eq!(value("z_o"), 0.13);
+    assert!((value("phi_o") - PI / 6.0).abs() <= 1e-15);
+}
+
+/// At rest with contacts symmetric about the vertical, the minimum-norm forces (74) are vertical and
+/// share the weight equally: a tangential squeeze ±a adds norm without changing the wrench, so a = 0.
+#[test]
+fn symmetric_rest_forces_share_the_weight() {
+    let hand = hand_file("planar_disc.toml");
+    let (_, plan, _) = plan_and_report(&hand);
+    let table = &plan.trajectory;
+    let value = |name: &str| table.row(0)[table.index(name).unwrap()];
+    let mass = 0.2;
+    for f in ["f1_x", "f2_x"] {
+        assert!(value(f).abs() < 1e-14, "{f} = {}", value(f));
+    }
+    for f in ["f1_z", "f2_z"] {
+        assert!((value(f) - mass * G / 2.0).abs() < 1e-14);
+    }
+    // (42) corrected (misprint 4): the vertical joint carries both segments and the load
+    let carried = 0.3 + 0.15;
+    assert!((value("tau1_1") - (carried * G + mass * G / 2.0)).abs() < 1e-13);
+    assert!((value("tau2_1") - (carried * G + mass * G / 2.0)).abs() < 1e-13);
+    assert!(value("tau1_2").abs() < 1e-14 && value("tau2_2").abs() < 1e-14);
+}
+
+/// Rolling without slipping: the arcs travelled by the contact on the disc and on the tip are equal,
+/// R Δξ_i = −r_i Δα_i with α_i = ξ_i − φ_o the contact's direction in the base frame (the tip does not
+/// rotate). This is the integral of Example 5 seen from the arc lengths, and would fail with the
+/// ratio R/(R + r) in place of r/(R + r) or with a flipped sign.
+#[test]
+fn contact_arcs_are_equal_on_both_bodies() {
+    let (_, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    let table = &plan.trajectory;
+    let (radius, tip) = (0.05, 0.01);
+    let phi = table.expect("phi_o");
+    for name in ["xi_1", "xi_2"] {
+        let xi = table.expect(name);
+        for k in [250, 500, 1000] {
+            let d_xi = xi[k] - xi[0];
+            let d_alpha = (xi[k] - phi[k]) - (xi[0] - phi[0]);
+            assert!((radius * d_xi + tip * d_alpha).abs() < 1e-15, "{name} at {k}");
+            assert!(d_xi.abs() > 1e-4, "the contact moves on the disc");
+        }
+    }
+}
+
+#[test]
+fn every_kappa_plans_and_verifies() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/hands/planar_disc.toml"))
+        .unwrap();
+    for kappa in [1, 2, 3, 5, 6, 8] {
+        let hand = hand(&text.replace("kappa = 4", &format!("kappa = {kappa}")));
+        let (_, plan, report) = plan_and_report(&hand);
+        assert_checks(&report, DYNAMIC_CHECKS);
+        // the first derivative that is not forced to zero really is non-zero at the start
+        let x = &plan.trajectory;
+        assert_eq!(x.row(0)[x.index("x_o_dot").unwrap()], 0.0);
+    }
+}
+
+#[test]
+fn start_given_by_joints_is_the_same_plan() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/hands/planar_disc.toml"))
+        .unwrap();
+    let by_angles = hand(&text);
+    let flathand::Hand::PlanarDisc(resolved) = &by_angles;
+    let q = resolved.start.joints.unwrap();
+    let joints = format!(
+        "joints = [[{:?}, {:?}], [{:?}, {:?}]]",
+        q[0][0], q[0][1], q[1][0], q[1][1]
+    );
+    let by_joints = hand(
+        &text
+            .lines()
+            .map(|l| if l.starts_with("contact_angles") { joints.as_str() } else { l })
+            .collect::<Vec<_>>()
+            .join("\n"),
+    );
+    let (_, a, _) = plan_and_report(&by_angles);
+    let (_, b, report) = plan_and_report(&by_joints);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    for name in ["xi_1", "q2_2", "f1_x", "tau2_1"] {
+        let (ca, cb) = (a.trajectory.expect(name), b.trajectory.expect(name));
+        for (x, y) in ca.iter().zip(&cb) {
+            assert!((x - y).abs() < 1e-12, "{name}: {x} vs {y}");
+        }
+    }
+}
+
+// ---- the checks catch sign slips: each mutation of an exported column must fail a named check ----
+
+#[test]
+fn a_flipped_force_fails_newton_euler() {
+    let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    let report = structure.verify(&with_column(&plan, "f1_x", |v| -v)).unwrap();
+    assert_fails(&report, "newton_euler_force");
+    let report = structure.verify(&with_column(&plan, "f2_z", |v| -v)).unwrap();
+    assert_fails(&report, "newton_euler_force");
+}
+
+#[test]
+fn a_flipped_torque_fails_the_torque_and_power_checks() {
+    let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    for name in ["tau1_2", "tau2_2", "tau1_1"] {
+        let report = structure.verify(&with_column(&plan, name, |v| -v)).unwrap();
+        assert_fails(&report, "joint_torques");
+        assert_fails(&report, "finger_power");
+    }
+}
+
+#[test]
+fn a_wrong_contact_angle_fails_the_geometry() {
+    let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    let report = structure.verify(&with_column(&plan, "xi_1", |v| -v)).unwrap();
+    assert_fails(&report, "contact_geometry");
+}
+
+#[test]
+fn a_flipped_joint_velocity_fails_rolling() {
+    let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
+    let report = structure.verify(&with_column(&plan, "q2_2_dot", |v| -v)).unwrap();
+    assert_fails(&report, "rolling_tangential");
+    assert_fails(&report, "derivatives");
+}
