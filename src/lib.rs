@@ -2,5 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod quadrature;
+pub mod rotations;
 
 pub use error::{Error, Result};
