@@ -181,11 +181,11 @@ fn neumaier(sum: &mut f64, comp: &mut f64, x: f64) {
 }
 
 /// Cumulative integral over a grid: `out[k] = initial + ∫_{grid[0]}^{grid[k]} integrand(t) dt`,
-/// applying `rule` on each interval [grid[k−1], grid[k]] and summing the intervals with
+/// applying `rule` on each interval `[grid[k−1], grid[k]]` and summing the intervals with
 /// compensation (so `out[0] = initial`).
 ///
 /// The grid is normally increasing (the plan's sample times, s) but any order works (an interval
-/// with grid[k] < grid[k−1] contributes with negative sign). The integrand is called exactly
+/// with `grid[k] < grid[k−1]` contributes with negative sign). The integrand is called exactly
 /// `rule.len() · (grid.len() − 1)` times, strictly inside the intervals (never at a grid point).
 /// Nothing is allocated. An empty grid leaves `out` untouched.
 ///
