@@ -64,6 +64,16 @@ pub enum Error {
         /// The documented tolerance.
         tolerance: f64,
     },
+    /// The independent integrator of the verification ([`crate::integrate::integrate`]) could not
+    /// re-integrate the planned kinematics: step-size underflow, too many steps or a non-finite
+    /// state, typically because the planned inputs drive the state into a singularity.
+    #[error("integration failed at t = {time:.6} s: {reason}")]
+    Integration {
+        /// Time reached by the integrator, seconds.
+        time: f64,
+        /// The integrator's message (see [`crate::integrate::OdeError`]).
+        reason: String,
+    },
     /// The output directory could not be written.
     #[error("cannot write output {path}: {reason}")]
     Output {
@@ -76,10 +86,11 @@ pub enum Error {
 
 impl Error {
     /// Exit code of the command-line tool for this error: 2 for bad input (hand file, configuration,
-    /// forces, output path), 1 when a computed plan failed its own verification.
+    /// forces, output path), 1 when a computed plan failed its own verification (a verification
+    /// figure above tolerance, or a re-integration of the plan that failed).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Verification { .. } => 1,
+            Error::Verification { .. } | Error::Integration { .. } => 1,
             _ => 2,
         }
     }

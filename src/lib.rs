@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod integrate;
 pub mod quadrature;
 pub mod rotations;
 
