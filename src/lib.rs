@@ -4,9 +4,12 @@
 pub mod error;
 pub mod forces;
 pub mod hand;
+pub mod integrate;
 pub mod interpolation;
 pub mod output;
 pub mod plan;
+pub mod quadrature;
+pub mod rotations;
 pub mod structures;
 pub mod verification;
 
