@@ -74,9 +74,11 @@ pub fn read_csv(path: &Path) -> Result<Table> {
         let record = record.map_err(|e| fail(e.to_string()))?;
         row.clear();
         for field in record.iter() {
-            row.push(field.parse::<f64>().map_err(|_| {
-                fail(format!("row {}: `{field}` is not a number", line + 2))
-            })?);
+            row.push(
+                field
+                    .parse::<f64>()
+                    .map_err(|_| fail(format!("row {}: `{field}` is not a number", line + 2)))?,
+            );
         }
         if row.len() != table.columns() {
             return Err(fail(format!("row {} has {} fields", line + 2, row.len())));

@@ -202,6 +202,12 @@ impl Report {
         }
     }
 
+    /// Appends a check (and updates `passed`).
+    pub fn push(&mut self, check: Check) {
+        self.passed &= check.passed;
+        self.checks.push(check);
+    }
+
     /// The check called `name`, if present.
     pub fn check(&self, name: &str) -> Option<&Check> {
         self.checks.iter().find(|c| c.name == name)

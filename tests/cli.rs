@@ -47,7 +47,11 @@ fn plan_writes_the_four_files_of_the_contract() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let trajectory = header(&out.join("trajectory.csv"));
     let contract = planar_disc_contract();
     assert_eq!(&trajectory[..contract.len()], &contract[..]);
@@ -82,7 +86,11 @@ fn plan_writes_the_four_files_of_the_contract() {
 fn without_arguments_the_default_hand_goes_to_out() {
     let dir = tempfile::tempdir().unwrap();
     let status = flathand().current_dir(dir.path()).output().unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     for file in ["trajectory.csv", "torques.csv", "plan.json", "report.json"] {
         assert!(dir.path().join("out").join(file).is_file(), "{file}");
     }
@@ -95,13 +103,26 @@ fn bad_input_exits_with_2_and_writes_nothing() {
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text.replace("radius = 0.05", "radius = -0.05")).unwrap();
     let out = dir.path().join("out");
-    let result = flathand().arg("plan").arg(&bad).arg("--out").arg(&out).output().unwrap();
+    let result = flathand()
+        .arg("plan")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(result.status.code(), Some(2));
     let stderr = String::from_utf8(result.stderr).unwrap();
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("object.radius") && stderr.contains("bad.toml"), "{stderr}");
+    assert!(
+        stderr.contains("object.radius") && stderr.contains("bad.toml"),
+        "{stderr}"
+    );
     assert!(!out.exists());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no stray files");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "no stray files"
+    );
 }
 
 #[test]

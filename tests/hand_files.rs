@@ -4,7 +4,11 @@
 use flathand::{Error, Hand};
 
 fn base() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/hands/planar_disc.toml")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/hands/planar_disc.toml"
+    ))
+    .unwrap()
 }
 
 /// Replaces the first line starting with `key` by `line` (or appends `line` when `key` is empty).
@@ -50,7 +54,10 @@ fn the_default_hand_is_accepted() {
 
 #[test]
 fn unknown_top_level_field() {
-    refused(&format!("colour = \"red\"\n{}", base()), &["unknown field", "colour", "line 1"]);
+    refused(
+        &format!("colour = \"red\"\n{}", base()),
+        &["unknown field", "colour", "line 1"],
+    );
 }
 
 #[test]
@@ -65,7 +72,10 @@ fn unknown_field_in_a_table() {
 
 #[test]
 fn unknown_structure() {
-    refused(&edit("structure", "structure = \"planar_dsc\""), &["planar_dsc"]);
+    refused(
+        &edit("structure", "structure = \"planar_dsc\""),
+        &["planar_dsc"],
+    );
 }
 
 #[test]
@@ -80,7 +90,10 @@ fn missing_duration() {
 
 #[test]
 fn wrong_type() {
-    refused(&edit("samples", "samples = \"many\""), &["samples = \"many\"", "line 19"]);
+    refused(
+        &edit("samples", "samples = \"many\""),
+        &["samples = \"many\"", "line 19"],
+    );
 }
 
 #[test]
@@ -91,12 +104,18 @@ fn negative_mass() {
 
 #[test]
 fn zero_radius() {
-    refused(&edit("radius", "radius = 0.0"), &["object.radius", "positive"]);
+    refused(
+        &edit("radius", "radius = 0.0"),
+        &["object.radius", "positive"],
+    );
 }
 
 #[test]
 fn zero_inertia() {
-    refused(&edit("# inertia", "inertia = 0.0"), &["object.inertia", "positive"]);
+    refused(
+        &edit("# inertia", "inertia = 0.0"),
+        &["object.inertia", "positive"],
+    );
 }
 
 #[test]
@@ -112,17 +131,26 @@ fn infinite_goal() {
 
 #[test]
 fn one_sample() {
-    refused(&edit("samples", "samples = 1"), &["motion.samples", "at least 2"]);
+    refused(
+        &edit("samples", "samples = 1"),
+        &["motion.samples", "at least 2"],
+    );
 }
 
 #[test]
 fn zero_duration() {
-    refused(&edit("duration", "duration = 0.0"), &["motion.duration", "positive"]);
+    refused(
+        &edit("duration", "duration = 0.0"),
+        &["motion.duration", "positive"],
+    );
 }
 
 #[test]
 fn negative_duration() {
-    refused(&edit("duration", "duration = -1.0"), &["motion.duration", "positive"]);
+    refused(
+        &edit("duration", "duration = -1.0"),
+        &["motion.duration", "positive"],
+    );
 }
 
 #[test]
@@ -132,7 +160,10 @@ fn kappa_too_large() {
 
 #[test]
 fn negative_tip_radius() {
-    refused(&edit("tip_radius", "tip_radius = -0.01"), &["fingers[0].tip_radius"]);
+    refused(
+        &edit("tip_radius", "tip_radius = -0.01"),
+        &["fingers[0].tip_radius"],
+    );
 }
 
 #[test]
@@ -146,7 +177,10 @@ fn zero_segment_mass() {
 #[test]
 fn three_fingers() {
     refused(
-        &edit("", "[[fingers]]\ntip_radius = 0.01\nsegment_masses = [0.3, 0.15]"),
+        &edit(
+            "",
+            "[[fingers]]\ntip_radius = 0.01\nsegment_masses = [0.3, 0.15]",
+        ),
         &["fingers", "exactly two"],
     );
 }
@@ -161,7 +195,10 @@ fn unreadable_angle() {
 
 #[test]
 fn no_contact_description() {
-    refused(&edit("contact_angles", ""), &["start", "contact_angles", "joints"]);
+    refused(
+        &edit("contact_angles", ""),
+        &["start", "contact_angles", "joints"],
+    );
 }
 
 #[test]

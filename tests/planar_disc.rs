@@ -80,7 +80,10 @@ fn contact_arcs_are_equal_on_both_bodies() {
         for k in [250, 500, 1000] {
             let d_xi = xi[k] - xi[0];
             let d_alpha = (xi[k] - phi[k]) - (xi[0] - phi[0]);
-            assert!((radius * d_xi + tip * d_alpha).abs() < 1e-15, "{name} at {k}");
+            assert!(
+                (radius * d_xi + tip * d_alpha).abs() < 1e-15,
+                "{name} at {k}"
+            );
             assert!(d_xi.abs() > 1e-4, "the contact moves on the disc");
         }
     }
@@ -88,8 +91,11 @@ fn contact_arcs_are_equal_on_both_bodies() {
 
 #[test]
 fn every_kappa_plans_and_verifies() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/hands/planar_disc.toml"))
-        .unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/hands/planar_disc.toml"
+    ))
+    .unwrap();
     for kappa in [1, 2, 3, 5, 6, 8] {
         let hand = hand(&text.replace("kappa = 4", &format!("kappa = {kappa}")));
         let (_, plan, report) = plan_and_report(&hand);
@@ -102,8 +108,11 @@ fn every_kappa_plans_and_verifies() {
 
 #[test]
 fn start_given_by_joints_is_the_same_plan() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/hands/planar_disc.toml"))
-        .unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/hands/planar_disc.toml"
+    ))
+    .unwrap();
     let by_angles = hand(&text);
     let flathand::Hand::PlanarDisc(resolved) = &by_angles;
     let q = resolved.start.joints.unwrap();
@@ -114,7 +123,13 @@ fn start_given_by_joints_is_the_same_plan() {
     let by_joints = hand(
         &text
             .lines()
-            .map(|l| if l.starts_with("contact_angles") { joints.as_str() } else { l })
+            .map(|l| {
+                if l.starts_with("contact_angles") {
+                    joints.as_str()
+                } else {
+                    l
+                }
+            })
             .collect::<Vec<_>>()
             .join("\n"),
     );
@@ -134,9 +149,13 @@ fn start_given_by_joints_is_the_same_plan() {
 #[test]
 fn a_flipped_force_fails_newton_euler() {
     let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
-    let report = structure.verify(&with_column(&plan, "f1_x", |v| -v)).unwrap();
+    let report = structure
+        .verify(&with_column(&plan, "f1_x", |v| -v))
+        .unwrap();
     assert_fails(&report, "newton_euler_force");
-    let report = structure.verify(&with_column(&plan, "f2_z", |v| -v)).unwrap();
+    let report = structure
+        .verify(&with_column(&plan, "f2_z", |v| -v))
+        .unwrap();
     assert_fails(&report, "newton_euler_force");
 }
 
@@ -153,14 +172,18 @@ fn a_flipped_torque_fails_the_torque_and_power_checks() {
 #[test]
 fn a_wrong_contact_angle_fails_the_geometry() {
     let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
-    let report = structure.verify(&with_column(&plan, "xi_1", |v| -v)).unwrap();
+    let report = structure
+        .verify(&with_column(&plan, "xi_1", |v| -v))
+        .unwrap();
     assert_fails(&report, "contact_geometry");
 }
 
 #[test]
 fn a_flipped_joint_velocity_fails_rolling() {
     let (structure, plan, _) = plan_and_report(&hand_file("planar_disc.toml"));
-    let report = structure.verify(&with_column(&plan, "q2_2_dot", |v| -v)).unwrap();
+    let report = structure
+        .verify(&with_column(&plan, "q2_2_dot", |v| -v))
+        .unwrap();
     assert_fails(&report, "rolling_tangential");
     assert_fails(&report, "derivatives");
 }

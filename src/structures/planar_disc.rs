@@ -570,7 +570,73 @@ impl Structure for PlanarDisc {
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
-        Ok(verify_planar_disc(&self.hand, plan))
+        let mut report = verify_planar_disc(&self.hand, plan);
+        report.push(self.reintegration(plan)?);
+        Ok(report)
+    }
+}
+
+impl PlanarDisc {
+    /// Re-integrates the rolling kinematics with the planned object motion as input and compares the
+    /// fingertip centres with those of the exported joints.
+    ///
+    /// The ODE is the rolling constraint itself, written for the tip centre: the tip translates, so
+    /// its velocity is that of its material point at the contact, which equals the disc's there,
+    /// $$\dot d_i = \dot p_o + \dot\varphi_o\,(r_{iz}, -r_{ix}),\qquad
+    /// r_i = R\,\frac{d_i - p_o}{\lVert d_i - p_o\rVert},$$
+    /// integrated by the adaptive Runge–Kutta method of [`crate::integrate`] from the start
+    /// configuration. Nothing of the contact-angle integral of Example 5 is used.
+    fn reintegration(&self, plan: &Plan) -> Result<verification::Check> {
+        let h = &self.hand;
+        let table = &plan.trajectory;
+        let times = table.times();
+        let radius = h.object.radius;
+        let joints = h.start.joints.expect("validation fills the joints");
+        let d1 = tip_centre(0, &joints[0], h.hand.finger_spacing);
+        let d2 = tip_centre(1, &joints[1], h.hand.finger_spacing);
+        let initial = SVector::<f64, 4>::new(d1.x, d1.y, d2.x, d2.y);
+        let rhs = |t: f64, y: &SVector<f64, 4>| {
+            let ([p, v, _], [_, phi_dot, _]) = self.object_motion(t);
+            let mut dy = SVector::<f64, 4>::zeros();
+            for i in 0..2 {
+                let d = Vector2::new(y[2 * i], y[2 * i + 1]);
+                let offset = d - p;
+                let r = radius * offset / offset.norm();
+                let velocity = planar_material_velocity(&v, phi_dot, &r);
+                dy[2 * i] = velocity.x;
+                dy[2 * i + 1] = velocity.y;
+            }
+            dy
+        };
+        let mut states = Vec::with_capacity(times.len());
+        crate::integrate::integrate(
+            rhs,
+            &times,
+            initial,
+            &crate::integrate::OdeSettings::default(),
+            &mut states,
+        )?;
+        let mut residual = Residual::new(
+            "reintegration",
+            "fingertip centres re-integrated from the rolling constraint (adaptive Runge–Kutta, \
+             DOP853) against those of the exported joints, relative to R",
+            verification::REINTEGRATION_TOLERANCE,
+        );
+        let q = [1, 2].map(|i| {
+            [
+                table.expect(&format!("q{i}_1")),
+                table.expect(&format!("q{i}_2")),
+            ]
+        });
+        for (k, state) in states.iter().enumerate() {
+            for i in 0..2 {
+                let planned = tip_centre(i, &[q[i][0][k], q[i][1][k]], h.hand.finger_spacing);
+                let integrated = Vector2::new(state[2 * i], state[2 * i + 1]);
+                residual.record(times[k], (planned - integrated).norm());
+            }
+        }
+        residual.scale_by(radius);
+        Ok(residual.finish())
     }
 }
 
@@ -678,7 +744,10 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
             geometry.record(t, r.norm() - radius);
             // the exported contact angle names the exported contact point: r = R Ω(φ_o)(cos ξ, sin ξ)
             let alpha = contact_angle[i][k] - phi[k];
-            geometry.record(t, (r - radius * Vector2::new(alpha.cos(), alpha.sin())).norm());
+            geometry.record(
+                t,
+                (r - radius * Vector2::new(alpha.cos(), alpha.sin())).norm(),
+            );
             geometry.record(t, to_tip.norm() - tip_radius);
             // tangency: the tip centre lies on the outward normal through c_i
             geometry.record(t, r.perp(&to_tip) / r.norm());

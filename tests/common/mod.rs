@@ -70,7 +70,9 @@ pub fn assert_fails(report: &Report, name: &str) {
 /// A copy of a plan with one column transformed (to show that the checks catch a wrong sign).
 pub fn with_column(plan: &Plan, name: &str, f: impl Fn(f64) -> f64) -> Plan {
     let table = &plan.trajectory;
-    let j = table.index(name).unwrap_or_else(|| panic!("no column {name}"));
+    let j = table
+        .index(name)
+        .unwrap_or_else(|| panic!("no column {name}"));
     let mut mutated = flathand::Table::with_capacity(table.names().to_vec(), table.rows());
     for i in 0..table.rows() {
         let mut row = table.row(i).to_vec();
