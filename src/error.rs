@@ -45,11 +45,11 @@ pub enum Error {
         reason: String,
     },
     /// No admissible contact force exists at some time of the plan.
-    #[error("infeasible contact forces at t = {time:.6} s (contact {contact}): {reason}")]
+    #[error("infeasible contact forces at t = {time:.4} s: {reason}")]
     Infeasible {
         /// Time of the first infeasible sample, seconds.
         time: f64,
-        /// Index of the contact (1-based, as in the output columns).
+        /// Index of the contact (1-based, as in the output columns; 0 when no contact is singled out).
         contact: usize,
         /// Why no force can be found.
         reason: String,

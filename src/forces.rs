@@ -29,6 +29,19 @@ pub fn min_norm<const R: usize, const K: usize>(
     forces: &mut [SVector<f64, K>],
 ) -> Option<()> {
     debug_assert_eq!(blocks.len(), forces.len());
+    let lambda = min_norm_multiplier(blocks, wrench)?;
+    for (f, b) in forces.iter_mut().zip(blocks) {
+        *f = b.transpose() * lambda;
+    }
+    Some(())
+}
+
+/// The multiplier $\lambda = (B B^T)^{-1} w$ of the minimum-norm forces $f_i = B_i^T\lambda$, or
+/// `None` when $B B^T$ is singular (see [`min_norm`]).
+pub fn min_norm_multiplier<const R: usize, const K: usize>(
+    blocks: &[SMatrix<f64, R, K>],
+    wrench: &SVector<f64, R>,
+) -> Option<SVector<f64, R>> {
     let mut gram = SMatrix::<f64, R, R>::zeros();
     for b in blocks {
         gram += b * b.transpose();
@@ -41,11 +54,7 @@ pub fn min_norm<const R: usize, const K: usize>(
     if (0..R).any(|i| l[(i, i)] * l[(i, i)] <= 1e-10 * largest) {
         return None;
     }
-    let lambda = cholesky.solve(wrench);
-    for (f, b) in forces.iter_mut().zip(blocks) {
-        *f = b.transpose() * lambda;
-    }
-    Some(())
+    Some(cholesky.solve(wrench))
 }
 
 /// The block $B_i$ of a planar contact (73): force rows $(f_x, f_z)$ and the moment about +y,
@@ -103,5 +112,590 @@ mod tests {
         let blocks = [planar_block(&r), planar_block(&r)];
         let mut f = [SVector::<f64, 2>::zeros(); 2];
         assert!(min_norm(&blocks, &SVector::<f64, 3>::zeros(), &mut f).is_none());
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Friction cones: a second-order-cone program per sample, solved with Clarabel.
+// ---------------------------------------------------------------------------------------------------
+
+use crate::{Error, Result};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the friction-cone force distribution (`[forces]` with `method = "friction_cone"`).
+///
+/// At every sample the forces solve
+/// $$\min_f \lVert f - f_{\mathrm{ref}}\rVert_W^2\quad\text{s.t.}\quad B f = w,\quad
+/// \lVert f_i - (f_i\cdot n_i)\,n_i\rVert \le \mu\, f_i\cdot n_i,\quad f_i\cdot n_i \ge f_{\min},$$
+/// a second-order-cone program (in the plane the cone is the pair of linear inequalities
+/// $|f_{i,t}| \le \mu f_{i,n}$). $W$ is diagonal with one weight per contact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionCone {
+    /// Friction coefficient μ ≥ 0 of every contact.
+    pub friction: f64,
+    /// Smallest normal force $f_{\min}$ ≥ 0 each finger must apply, N (default 0).
+    #[serde(default)]
+    pub min_normal_force: f64,
+    /// Weight of each contact in the objective (default 1 for every contact).
+    #[serde(default)]
+    pub weights: Vec<f64>,
+    /// Reference force of each contact, N, in the base frame (default zero: least-norm forces
+    /// inside the cones).
+    #[serde(default)]
+    pub reference: Vec<Vec<f64>>,
+    /// When no admissible force exists at some sample, list every infeasible interval in the error
+    /// instead of stopping at the first infeasible sample (default false).
+    #[serde(default)]
+    pub report_all_infeasible: bool,
+}
+
+impl FrictionCone {
+    /// Validates the settings for `contacts` contacts with `components` force components each,
+    /// filling the default weights and reference; `prefix` names the table in errors.
+    pub fn validate(&mut self, prefix: &str, contacts: usize, components: usize) -> Result<()> {
+        crate::hand::non_negative(&format!("{prefix}.friction"), self.friction)?;
+        crate::hand::non_negative(&format!("{prefix}.min_normal_force"), self.min_normal_force)?;
+        if self.weights.is_empty() {
+            self.weights = vec![1.0; contacts];
+        }
+        if self.weights.len() != contacts {
+            return Err(Error::field(
+                format!("{prefix}.weights"),
+                format!(
+                    "has {} entries; give one weight per contact ({contacts})",
+                    self.weights.len()
+                ),
+            ));
+        }
+        for (i, w) in self.weights.iter().enumerate() {
+            crate::hand::positive(&format!("{prefix}.weights[{i}]"), *w)?;
+        }
+        if self.reference.is_empty() {
+            self.reference = vec![vec![0.0; components]; contacts];
+        }
+        if self.reference.len() != contacts {
+            return Err(Error::field(
+                format!("{prefix}.reference"),
+                format!(
+                    "has {} entries; give one force per contact ({contacts})",
+                    self.reference.len()
+                ),
+            ));
+        }
+        for (i, f) in self.reference.iter().enumerate() {
+            if f.len() != components {
+                return Err(Error::field(
+                    format!("{prefix}.reference[{i}]"),
+                    format!("has {} components; a force here has {components}", f.len()),
+                ));
+            }
+            for (j, v) in f.iter().enumerate() {
+                crate::hand::finite(&format!("{prefix}.reference[{i}][{j}]"), *v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The force-distribution problems of a whole plan: for every sample, its time, one block $B_i$ and
+/// one inward normal $n_i$ per contact, and the wrench $w$ (stored flat, sample-major).
+#[derive(Debug, Clone)]
+pub struct ForceSamples<const R: usize, const K: usize> {
+    /// Number of contacts m.
+    pub contacts: usize,
+    /// Sample times, s.
+    pub times: Vec<f64>,
+    /// $B_i$ of every sample: `blocks[k * contacts + i]`.
+    pub blocks: Vec<SMatrix<f64, R, K>>,
+    /// Inward unit normals: `normals[k * contacts + i]`.
+    pub normals: Vec<SVector<f64, K>>,
+    /// Required wrench $w$ of every sample.
+    pub wrenches: Vec<SVector<f64, R>>,
+}
+
+impl<const R: usize, const K: usize> ForceSamples<R, K> {
+    /// Empty problems for `contacts` contacts, with room for `samples` samples.
+    pub fn with_capacity(contacts: usize, samples: usize) -> Self {
+        ForceSamples {
+            contacts,
+            times: Vec::with_capacity(samples),
+            blocks: Vec::with_capacity(samples * contacts),
+            normals: Vec::with_capacity(samples * contacts),
+            wrenches: Vec::with_capacity(samples),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Whether there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+}
+
+/// How the friction-cone programs are executed (for benchmarks; the default is the fastest).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Execution {
+    /// Reuse one Clarabel solver for consecutive samples, updating its data in place (`update_A`,
+    /// `update_b`), instead of building a fresh one per sample.
+    pub reuse_solver: bool,
+    /// Solve chunks of samples in parallel on rayon's thread pool (`RAYON_NUM_THREADS`).
+    pub parallel: bool,
+}
+
+impl Default for Execution {
+    fn default() -> Self {
+        Execution {
+            reuse_solver: true,
+            parallel: true,
+        }
+    }
+}
+
+/// Samples per chunk of the parallel friction-cone solve. Fixed, so that the result does not depend
+/// on the number of threads (each chunk starts its own solver).
+pub const CHUNK: usize = 64;
+
+/// Solver outcomes of a force distribution, written to `report.json`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct SolverCounts {
+    /// The method (`min_norm` or `friction_cone`).
+    pub method: String,
+    /// Samples solved to full accuracy.
+    pub solved: usize,
+    /// Samples solved to reduced accuracy (Clarabel's `AlmostSolved`; forces accurate to ≈ 1e-5 N).
+    pub almost_solved: usize,
+    /// Largest number of interior-point iterations of one sample.
+    pub max_iterations: u32,
+}
+
+/// Contact forces of every sample by the chosen method; `forces[k * contacts + i]` is $f_i$ at sample
+/// k. Errors name the first time (and contact) where no admissible force exists.
+pub fn distribute<const R: usize, const K: usize>(
+    method: &crate::hand::ForceMethod,
+    samples: &ForceSamples<R, K>,
+) -> Result<(Vec<SVector<f64, K>>, SolverCounts)> {
+    distribute_with(method, samples, Execution::default())
+}
+
+/// As [`distribute`], with an explicit [`Execution`] strategy.
+pub fn distribute_with<const R: usize, const K: usize>(
+    method: &crate::hand::ForceMethod,
+    samples: &ForceSamples<R, K>,
+    execution: Execution,
+) -> Result<(Vec<SVector<f64, K>>, SolverCounts)> {
+    let m = samples.contacts;
+    let mut forces = vec![SVector::<f64, K>::zeros(); samples.len() * m];
+    match method {
+        crate::hand::ForceMethod::MinNorm {} => {
+            for (k, f) in forces.chunks_mut(m).enumerate() {
+                min_norm(&samples.blocks[k * m..(k + 1) * m], &samples.wrenches[k], f)
+                    .ok_or_else(|| singular_gram(samples.times[k]))?;
+            }
+            let counts = SolverCounts {
+                method: "min_norm".into(),
+                solved: samples.len(),
+                ..SolverCounts::default()
+            };
+            Ok((forces, counts))
+        }
+        crate::hand::ForceMethod::FrictionCone(settings) => {
+            let counts = friction_cone_forces(settings, samples, execution, &mut forces)?;
+            Ok((forces, counts))
+        }
+    }
+}
+
+fn singular_gram(time: f64) -> Error {
+    Error::Singular {
+        time,
+        reason: "B Bᵀ is singular: the contacts cannot balance every wrench (coincident contacts?)"
+            .into(),
+    }
+}
+
+/// Outcome of one sample's cone program.
+enum SampleOutcome {
+    Solved {
+        almost: bool,
+        iterations: u32,
+    },
+    /// No admissible force: the contact most responsible (by the infeasibility certificate).
+    Infeasible {
+        contact: usize,
+    },
+    Failed {
+        status: SolverStatus,
+    },
+}
+
+fn friction_cone_forces<const R: usize, const K: usize>(
+    settings: &FrictionCone,
+    samples: &ForceSamples<R, K>,
+    execution: Execution,
+    forces: &mut [SVector<f64, K>],
+) -> Result<SolverCounts> {
+    use rayon::prelude::*;
+    let m = samples.contacts;
+    let solve_chunk = |(chunk, out): (usize, &mut [SVector<f64, K>])| {
+        let mut program = ConeProgram::<R, K>::new(settings, m);
+        let first = chunk * CHUNK;
+        let mut outcomes = Vec::with_capacity(out.len() / m.max(1));
+        for (j, f) in out.chunks_mut(m).enumerate() {
+            let k = first + j;
+            if !execution.reuse_solver {
+                program = ConeProgram::<R, K>::new(settings, m);
+            }
+            let outcome = program.solve(
+                &samples.blocks[k * m..(k + 1) * m],
+                &samples.normals[k * m..(k + 1) * m],
+                &samples.wrenches[k],
+                f,
+            );
+            outcomes.push((k, outcome));
+        }
+        outcomes
+    };
+    let outcomes: Vec<(usize, SampleOutcome)> = if execution.parallel {
+        forces
+            .par_chunks_mut(CHUNK * m)
+            .enumerate()
+            .flat_map_iter(solve_chunk)
+            .collect()
+    } else {
+        forces
+            .chunks_mut(CHUNK * m)
+            .enumerate()
+            .flat_map(solve_chunk)
+            .collect()
+    };
+    let mut counts = SolverCounts {
+        method: "friction_cone".into(),
+        ..SolverCounts::default()
+    };
+    let mut infeasible: Vec<(usize, usize)> = Vec::new();
+    for (k, outcome) in outcomes {
+        let t = samples.times[k];
+        match outcome {
+            SampleOutcome::Solved { almost, iterations } => {
+                if almost {
+                    counts.almost_solved += 1;
+                } else {
+                    counts.solved += 1;
+                }
+                counts.max_iterations = counts.max_iterations.max(iterations);
+            }
+            SampleOutcome::Infeasible { contact } => {
+                if !settings.report_all_infeasible {
+                    return Err(cannot_hold(settings, t, contact, None));
+                }
+                infeasible.push((k, contact));
+            }
+            SampleOutcome::Failed { status } => {
+                return Err(Error::Infeasible {
+                    time: t,
+                    contact: 0,
+                    reason: format!(
+                        "the friction-cone program ended with status {status:?} (not solved); \
+                         check friction and min_normal_force"
+                    ),
+                })
+            }
+        }
+    }
+    if let Some(&(first, contact)) = infeasible.first() {
+        // merge consecutive infeasible samples into intervals
+        let mut intervals: Vec<(usize, usize, usize)> = Vec::new();
+        for &(k, c) in &infeasible {
+            match intervals.last_mut() {
+                Some((_, end, _)) if *end + 1 == k => *end = k,
+                _ => intervals.push((k, k, c)),
+            }
+        }
+        let list = intervals
+            .iter()
+            .map(|(a, b, c)| {
+                format!(
+                    "[{:.4}, {:.4}] s (finger {})",
+                    samples.times[*a],
+                    samples.times[*b],
+                    c + 1
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(cannot_hold(
+            settings,
+            samples.times[first],
+            contact,
+            Some(format!("infeasible on {list}")),
+        ));
+    }
+    Ok(counts)
+}
+
+fn cannot_hold(
+    settings: &FrictionCone,
+    time: f64,
+    contact: usize,
+    intervals: Option<String>,
+) -> Error {
+    let mut reason = format!(
+        "μ = {} cannot hold the object: no force in finger {}'s cone (with f·n ≥ {} N) balances the \
+         load",
+        settings.friction,
+        contact + 1,
+        settings.min_normal_force
+    );
+    if let Some(list) = intervals {
+        reason.push_str("; ");
+        reason.push_str(&list);
+    }
+    Error::Infeasible {
+        time,
+        contact: contact + 1,
+        reason,
+    }
+}
+
+/// One sample's second-order-cone program in Clarabel's form
+/// $\min \tfrac12 x^T P x + q^T x$ s.t. $s = b - A x \in \mathcal K$, with $x = f$ stacked by contact.
+///
+/// Rows of A, in this order (the cone list follows it exactly — Clarabel does not check):
+/// R equality rows $B f = w$ (zero cone); then per contact one row $f_i\cdot n_i \ge f_{\min}$
+/// (nonnegative cone, $A = -n_i^T$, $b = -f_{\min}$) and the friction cone: in space the 3 rows
+/// $(\mu n_i, t_{i1}, t_{i2})^T f_i$ of a second-order cone, in the plane the 2 rows
+/// $(\mu n_i \mp t_i)^T f_i \ge 0$ of a nonnegative cone (with $A$ the negated rows, $b = 0$).
+/// The sparsity pattern is fixed once — every entry of a contact's column block is structural,
+/// zeros included — so that a reused solver can take new values in place.
+struct ConeProgram<const R: usize, const K: usize> {
+    contacts: usize,
+    friction: f64,
+    min_normal_force: f64,
+    weights: Vec<f64>,
+    reference: Vec<SVector<f64, K>>,
+    settings: DefaultSettings<f64>,
+    /// Non-zero values of A in CSC order (rebuilt per sample).
+    a_values: Vec<f64>,
+    a_colptr: Vec<usize>,
+    a_rowval: Vec<usize>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    solver: Option<DefaultSolver<f64>>,
+}
+
+impl<const R: usize, const K: usize> ConeProgram<R, K> {
+    /// Rows of one contact's friction cone: 3 in space, 2 in the plane.
+    const CONE_ROWS: usize = if K == 3 { 3 } else { 2 };
+    /// Rows per contact: the normal-force bound and the cone.
+    const CONTACT_ROWS: usize = 1 + Self::CONE_ROWS;
+
+    fn new(settings: &FrictionCone, contacts: usize) -> Self {
+        let n = K * contacts;
+        let rows = R + contacts * Self::CONTACT_ROWS;
+        let mut a_colptr = Vec::with_capacity(n + 1);
+        let mut a_rowval = Vec::new();
+        a_colptr.push(0);
+        for i in 0..contacts {
+            for _ in 0..K {
+                a_rowval.extend(0..R);
+                let first = R + i * Self::CONTACT_ROWS;
+                a_rowval.extend(first..first + Self::CONTACT_ROWS);
+                a_colptr.push(a_rowval.len());
+            }
+        }
+        let mut cones = vec![SupportedConeT::ZeroConeT(R)];
+        for _ in 0..contacts {
+            cones.push(SupportedConeT::NonnegativeConeT(1));
+            cones.push(if K == 3 {
+                SupportedConeT::SecondOrderConeT(3)
+            } else {
+                SupportedConeT::NonnegativeConeT(2)
+            });
+        }
+        let solver_settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .build()
+            .expect("the friction-cone solver settings are valid");
+        ConeProgram {
+            contacts,
+            friction: settings.friction,
+            min_normal_force: settings.min_normal_force,
+            weights: settings.weights.clone(),
+            reference: settings
+                .reference
+                .iter()
+                .map(|f| SVector::<f64, K>::from_iterator(f.iter().copied()))
+                .collect(),
+            settings: solver_settings,
+            a_values: vec![0.0; a_rowval.len()],
+            a_colptr,
+            a_rowval,
+            b: vec![0.0; rows],
+            cones,
+            solver: None,
+        }
+    }
+
+    /// The cone rows of contact i (before negation): μ n, then the tangent directions.
+    fn cone_rows(&self, normal: &SVector<f64, K>) -> [SVector<f64, K>; 3] {
+        let mu_n = self.friction * normal;
+        let mut rows = [SVector::<f64, K>::zeros(); 3];
+        if K == 3 {
+            let n = nalgebra::Vector3::new(normal[0], normal[1], normal[2]);
+            let helper = if n.x.abs() < 0.9 {
+                nalgebra::Vector3::x()
+            } else {
+                nalgebra::Vector3::y()
+            };
+            let t1 = n.cross(&helper).normalize();
+            let t2 = n.cross(&t1);
+            rows[0] = mu_n;
+            rows[1] = SVector::<f64, K>::from_iterator(t1.iter().copied());
+            rows[2] = SVector::<f64, K>::from_iterator(t2.iter().copied());
+        } else {
+            let t = SVector::<f64, K>::from_iterator([-normal[1], normal[0]]);
+            rows[0] = mu_n - t;
+            rows[1] = mu_n + t;
+        }
+        rows
+    }
+
+    fn solve(
+        &mut self,
+        blocks: &[SMatrix<f64, R, K>],
+        normals: &[SVector<f64, K>],
+        wrench: &SVector<f64, R>,
+        forces: &mut [SVector<f64, K>],
+    ) -> SampleOutcome {
+        // A's values, column by column, in the pattern's order
+        let mut at = 0;
+        for i in 0..self.contacts {
+            let cone = self.cone_rows(&normals[i]);
+            for c in 0..K {
+                for r in 0..R {
+                    self.a_values[at] = blocks[i][(r, c)];
+                    at += 1;
+                }
+                self.a_values[at] = -normals[i][c];
+                at += 1;
+                for row in cone.iter().take(Self::CONE_ROWS) {
+                    self.a_values[at] = -row[c];
+                    at += 1;
+                }
+            }
+        }
+        self.b[..R].copy_from_slice(wrench.as_slice());
+        for i in 0..self.contacts {
+            let first = R + i * Self::CONTACT_ROWS;
+            self.b[first] = -self.min_normal_force;
+            for v in &mut self.b[first + 1..first + Self::CONTACT_ROWS] {
+                *v = 0.0;
+            }
+        }
+        let solver = match self.solver.as_mut() {
+            Some(solver) => {
+                let updated = solver
+                    .update_A(&self.a_values)
+                    .and_then(|_| solver.update_b(&self.b));
+                if updated.is_err() {
+                    self.solver = None;
+                    return self.solve(blocks, normals, wrench, forces);
+                }
+                solver
+            }
+            None => {
+                let n = K * self.contacts;
+                let (p, q) = self.objective();
+                let a = CscMatrix::new(
+                    self.b.len(),
+                    n,
+                    self.a_colptr.clone(),
+                    self.a_rowval.clone(),
+                    self.a_values.clone(),
+                );
+                match DefaultSolver::new(&p, &q, &a, &self.b, &self.cones, self.settings.clone()) {
+                    Ok(solver) => self.solver.insert(solver),
+                    Err(_) => {
+                        return SampleOutcome::Failed {
+                            status: SolverStatus::NumericalError,
+                        }
+                    }
+                }
+            }
+        };
+        solver.solve();
+        let solution = &solver.solution;
+        match solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                for (i, f) in forces.iter_mut().enumerate() {
+                    *f = SVector::<f64, K>::from_iterator(
+                        solution.x[i * K..(i + 1) * K].iter().copied(),
+                    );
+                }
+                polish_equality(blocks, wrench, forces);
+                SampleOutcome::Solved {
+                    almost: solution.status == SolverStatus::AlmostSolved,
+                    iterations: solution.iterations,
+                }
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                // the certificate z weighs the constraints that cannot hold together; blame the
+                // contact whose bound and cone rows carry the most of it
+                let z = &solution.z;
+                let contact = (0..self.contacts)
+                    .map(|i| {
+                        let first = R + i * Self::CONTACT_ROWS;
+                        let weight: f64 = z[first..first + Self::CONTACT_ROWS]
+                            .iter()
+                            .map(|v| v * v)
+                            .sum();
+                        (i, weight)
+                    })
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map_or(0, |(i, _)| i);
+                SampleOutcome::Infeasible { contact }
+            }
+            status => SampleOutcome::Failed { status },
+        }
+    }
+
+    /// $P = W$ (diagonal, upper triangle) and $q = -W f_{\mathrm{ref}}$.
+    fn objective(&self) -> (CscMatrix<f64>, Vec<f64>) {
+        let n = K * self.contacts;
+        let diagonal: Vec<f64> = (0..n).map(|j| self.weights[j / K]).collect();
+        let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diagonal.clone());
+        let q = (0..n)
+            .map(|j| -diagonal[j] * self.reference[j / K][j % K])
+            .collect();
+        (p, q)
+    }
+}
+
+/// Removes the interior-point method's residual from $B f = w$ by the least-norm correction
+/// $f \leftarrow f + B^T (B B^T)^{-1}(w - B f)$: the equality then holds to rounding while the forces
+/// move by the solver's own tolerance (≈ 1e-9 of their size), inside the cones' margin of accuracy.
+fn polish_equality<const R: usize, const K: usize>(
+    blocks: &[SMatrix<f64, R, K>],
+    wrench: &SVector<f64, R>,
+    forces: &mut [SVector<f64, K>],
+) {
+    let mut residual = *wrench;
+    for (b, f) in blocks.iter().zip(forces.iter()) {
+        residual -= b * f;
+    }
+    if let Some(lambda) = min_norm_multiplier(blocks, &residual) {
+        for (f, b) in forces.iter_mut().zip(blocks) {
+            *f += b.transpose() * lambda;
+        }
     }
 }

@@ -199,6 +199,9 @@ impl Motion {
 pub enum ForceMethod {
     /// The minimum-norm forces $f = B^T (B B^T)^{-1} w$ of (73)–(74): no internal (squeezing) force.
     MinNorm {},
+    /// Forces inside friction cones with a smallest normal force, by a second-order-cone program per
+    /// sample (Clarabel); see [`crate::forces::FrictionCone`].
+    FrictionCone(crate::forces::FrictionCone),
 }
 
 impl Default for ForceMethod {

@@ -6,6 +6,7 @@
 //! `t` first. The same table is what [`crate::output`] writes and what [`crate::verification`] reads,
 //! so that the checks see exactly what a user exports.
 
+use crate::forces::SolverCounts;
 use crate::hand::Hand;
 use crate::verification::Report;
 use crate::Result;
@@ -52,6 +53,12 @@ impl Table {
         self.data.len().checked_div(self.names.len()).unwrap_or(0)
     }
 
+    /// Row `i` as a mutable slice, in column order (for planners that fill a row in passes).
+    pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
+        let n = self.names.len();
+        &mut self.data[i * n..(i + 1) * n]
+    }
+
     /// Row `i` as a slice, in column order.
     pub fn row(&self, i: usize) -> &[f64] {
         let n = self.names.len();
@@ -93,9 +100,26 @@ pub struct Plan {
     /// Every variable at every sample time; written to `trajectory.csv` (and its `tau…` columns to
     /// `torques.csv`).
     pub trajectory: Table,
+    /// How the contact forces were computed (dynamic structures): method and solver outcomes.
+    pub force_solver: Option<SolverCounts>,
 }
 
 impl Plan {
+    /// A plan of a kinematic structure (no force distribution).
+    pub fn new(hand: Hand, trajectory: Table) -> Self {
+        Plan {
+            hand,
+            trajectory,
+            force_solver: None,
+        }
+    }
+
+    /// The same plan with the outcomes of its force distribution.
+    pub fn with_force_solver(mut self, counts: SolverCounts) -> Self {
+        self.force_solver = Some(counts);
+        self
+    }
+
     /// Names of the joint-torque columns (those starting with `tau`), in order.
     pub fn torque_columns(&self) -> Vec<&str> {
         self.trajectory

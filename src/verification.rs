@@ -20,6 +20,8 @@
 //! tolerance. A report whose check exceeds its tolerance fails [`Report::ensure_passed`]; the CLI
 //! then writes nothing.
 
+use crate::forces::SolverCounts;
+use crate::hand::ForceMethod;
 use crate::plan::Table;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -39,6 +41,9 @@ pub const GEOMETRY_TOLERANCE: f64 = 1e-12;
 pub const BOUNDARY_TOLERANCE: f64 = 1e-12;
 /// Tolerance of the re-integration of the kinematics, relative to the object's size.
 pub const REINTEGRATION_TOLERANCE: f64 = 1e-9;
+/// Tolerance of the friction-cone and normal-force constraints, relative to the largest force: the
+/// interior-point solver meets them to its feasibility tolerance (1e-8 relative).
+pub const FORCE_CONSTRAINT_TOLERANCE: f64 = 1e-7;
 /// Tolerance of the derivative consistency check, relative to the largest value of the derivative;
 /// the finite-difference truncation error (estimated from two step sizes) is added to it.
 pub const DERIVATIVE_TOLERANCE: f64 = 1e-7;
@@ -182,6 +187,9 @@ pub struct Report {
     pub checks: Vec<Check>,
     /// Normal-force summaries per contact (empty for kinematic structures).
     pub contact_forces: Vec<ContactForces>,
+    /// The force distribution's method and solver outcomes (dynamic structures).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_solver: Option<SolverCounts>,
 }
 
 impl Report {
@@ -199,6 +207,7 @@ impl Report {
             passed,
             checks,
             contact_forces,
+            force_solver: None,
         }
     }
 
@@ -228,6 +237,60 @@ impl Report {
     /// The report as pretty JSON (the content of `report.json`).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a report always serialises")
+    }
+}
+
+/// The constraints of the chosen force method, checked on the exported forces: for `friction_cone`,
+/// $\lVert f_{i,t}\rVert \le \mu f_i\cdot n_i$ (`friction_cone`) and $f_i\cdot n_i \ge f_{\min}$
+/// (`min_normal_force`) at every sample and contact; nothing for `min_norm`, whose forces are only
+/// summarised in [`ContactForces`].
+#[derive(Debug, Clone)]
+pub struct ForceConstraints {
+    limits: Option<(f64, f64)>,
+    cone: Residual,
+    bound: Residual,
+}
+
+impl ForceConstraints {
+    /// The checks for a force method.
+    pub fn new(method: &ForceMethod) -> Self {
+        let limits = match method {
+            ForceMethod::MinNorm {} => None,
+            ForceMethod::FrictionCone(c) => Some((c.friction, c.min_normal_force)),
+        };
+        ForceConstraints {
+            limits,
+            cone: Residual::new(
+                "friction_cone",
+                "violation of |f_t| ≤ μ f·n at every contact, relative to the largest force",
+                FORCE_CONSTRAINT_TOLERANCE,
+            ),
+            bound: Residual::new(
+                "min_normal_force",
+                "violation of f·n ≥ f_min at every contact, relative to the largest force",
+                FORCE_CONSTRAINT_TOLERANCE,
+            ),
+        }
+    }
+
+    /// Records one contact's normal force $f\cdot n$ and tangential magnitude $\lVert f_t\rVert$ at t.
+    pub fn record(&mut self, t: f64, normal: f64, tangential: f64) {
+        if let Some((friction, min_normal)) = self.limits {
+            self.cone
+                .record(t, (tangential.abs() - friction * normal).max(0.0));
+            self.bound.record(t, (min_normal - normal).max(0.0));
+            let size = normal.hypot(tangential);
+            self.cone.scale_by(size);
+            self.bound.scale_by(size);
+        }
+    }
+
+    /// The checks (none for `min_norm`).
+    pub fn finish(self) -> Vec<Check> {
+        match self.limits {
+            None => Vec::new(),
+            Some(_) => vec![self.cone.finish(), self.bound.finish()],
+        }
     }
 }
 

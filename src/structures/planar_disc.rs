@@ -139,6 +139,9 @@ impl PlanarDiscHand {
             None => self.object.inertia = Some(0.5 * self.object.mass * self.object.radius.powi(2)),
         }
         positive("hand.finger_spacing", self.hand.finger_spacing)?;
+        if let ForceMethod::FrictionCone(cone) = &mut self.forces {
+            cone.validate("forces", 2, 2)?;
+        }
         if self.fingers.len() != 2 {
             return Err(Error::field(
                 "fingers",
@@ -387,6 +390,10 @@ pub const COLUMNS: [&str; 44] = [
 
 /// Length of a trajectory row: `t` and the [`COLUMNS`].
 const ROW: usize = COLUMNS.len() + 1;
+/// Row index of `q1_1_ddot` (then q1_2, q2_1, q2_2).
+const Q_DDOT: usize = 24;
+/// Row index of `f1_x` (then f1_z, f2_x, f2_z, tau1_1 … tau2_2, y1).
+const FORCES: usize = 28;
 
 impl PlanarDisc {
     /// Builds the structure from a validated hand description.
@@ -436,8 +443,14 @@ impl PlanarDisc {
         )
     }
 
-    /// One row of the trajectory at time t (t first, then [`COLUMNS`]).
-    fn sample(&self, t: f64, row: &mut [f64; ROW]) -> Result<()> {
+    /// One row of the trajectory at time t (t first, then [`COLUMNS`]) with its kinematics; the
+    /// force-distribution problem of the sample is appended to `problems`.
+    fn kinematics(
+        &self,
+        t: f64,
+        row: &mut [f64; ROW],
+        problems: &mut forces::ForceSamples<3, 2>,
+    ) -> Result<()> {
         let h = &self.hand;
         let radius = h.object.radius;
         let mass = h.object.mass;
@@ -480,25 +493,16 @@ impl PlanarDisc {
             q_ddot[i] = [d_ddot.y, sign * d_ddot.x];
             blocks[i] = forces::planar_block(&r[i]);
         }
-        // (73): B f = (m ẍ_o, m (z̈_o + g), Θ φ̈_o)
+        // (73): B f = (m ẍ_o, m (z̈_o + g), Θ φ̈_o); the forces are distributed for all samples at
+        // once (forces::distribute), then `dynamics` fills the force, torque and y1 columns.
         let wrench = SVector::<f64, 3>::new(mass * a.x, mass * (a.y + GRAVITY), inertia * phi_ddot);
-        let mut f = [SVector::<f64, 2>::zeros(); 2];
-        match h.forces {
-            ForceMethod::MinNorm {} => {
-                forces::min_norm(&blocks, &wrench, &mut f).ok_or_else(|| Error::Singular {
-                    time: t,
-                    reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),
-                })?
-            }
-        }
-        // finger dynamics, conventions.md misprint 4
-        let mut tau = [[0.0; 2]; 2];
-        for i in 0..2 {
-            let [m1, m2] = h.fingers[i].segment_masses;
-            tau[i][0] = (m1 + m2) * (q_ddot[i][0] + GRAVITY) + f[i].y;
-            tau[i][1] = m2 * q_ddot[i][1] + horizontal_sign(i) * f[i].x;
-        }
-        let y1 = f[0].norm_squared() + f[1].norm_squared();
+        problems.times.push(t);
+        problems.blocks.extend_from_slice(&blocks);
+        problems.normals.extend_from_slice(&normal);
+        problems.wrenches.push(wrench);
+        let f = [SVector::<f64, 2>::zeros(); 2];
+        let tau = [[0.0; 2]; 2];
+        let y1 = 0.0;
         *row = [
             t,
             p.x,
@@ -550,6 +554,31 @@ impl PlanarDisc {
     }
 }
 
+impl PlanarDisc {
+    /// Fills the force, torque and y1 columns of a row whose kinematics are computed: the joint
+    /// torques from the finger dynamics (42) as corrected in conventions.md (misprint 4).
+    fn dynamics(&self, row: &mut [f64], f: &[SVector<f64, 2>]) {
+        let mut tau = [[0.0; 2]; 2];
+        for i in 0..2 {
+            let [m1, m2] = self.hand.fingers[i].segment_masses;
+            let q_ddot = [row[Q_DDOT + 2 * i], row[Q_DDOT + 2 * i + 1]];
+            tau[i][0] = (m1 + m2) * (q_ddot[0] + GRAVITY) + f[i].y;
+            tau[i][1] = m2 * q_ddot[1] + horizontal_sign(i) * f[i].x;
+        }
+        row[FORCES..FORCES + 9].copy_from_slice(&[
+            f[0].x,
+            f[0].y,
+            f[1].x,
+            f[1].y,
+            tau[0][0],
+            tau[0][1],
+            tau[1][0],
+            tau[1][1],
+            f[0].norm_squared() + f[1].norm_squared(),
+        ]);
+    }
+}
+
 impl Structure for PlanarDisc {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
@@ -558,20 +587,23 @@ impl Structure for PlanarDisc {
             .map(String::from)
             .collect();
         let mut table = Table::with_capacity(names, m.samples);
+        let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
         let mut row = [0.0; ROW];
         for t in sample_times(m.start_time, m.duration, m.samples) {
-            self.sample(t, &mut row)?;
+            self.kinematics(t, &mut row, &mut problems)?;
             table.push_row(&row);
         }
-        Ok(Plan {
-            hand: Hand::PlanarDisc(self.hand.clone()),
-            trajectory: table,
-        })
+        let (contact_forces, counts) = forces::distribute(&self.hand.forces, &problems)?;
+        for (k, f) in contact_forces.chunks_exact(2).enumerate() {
+            self.dynamics(table.row_mut(k), f);
+        }
+        Ok(Plan::new(Hand::PlanarDisc(self.hand.clone()), table).with_force_solver(counts))
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
         let mut report = verify_planar_disc(&self.hand, plan);
         report.push(self.reintegration(plan)?);
+        report.force_solver = plan.force_solver.clone();
         Ok(report)
     }
 }
@@ -710,6 +742,7 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
         verification::DYNAMICS_TOLERANCE,
     );
     let mut summaries = [ContactForces::new(1), ContactForces::new(2)];
+    let mut constraints = verification::ForceConstraints::new(&hand.forces);
 
     for k in 0..times.len() {
         let t = times[k];
@@ -757,6 +790,7 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
             geometry.scale_by(radius);
 
             summaries[i].record(t, f.dot(&inward), f.dot(&tangent));
+            constraints.record(t, f.dot(&inward), f.dot(&tangent));
 
             let [m1, m2] = hand.fingers[i].segment_masses;
             let expected = [
@@ -830,7 +864,7 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
     verification::boundary(table, 0, &expected_start, &mut boundary);
     verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary);
 
-    let checks = vec![
+    let mut checks = vec![
         force_balance.finish(),
         moment_balance.finish(),
         rolling.finish(),
@@ -841,5 +875,6 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
         boundary.finish(),
         verification::derivative_consistency(table),
     ];
+    checks.extend(constraints.finish());
     Report::new("planar_disc", times.len(), checks, summaries.to_vec())
 }

@@ -80,7 +80,7 @@ pub fn with_column(plan: &Plan, name: &str, f: impl Fn(f64) -> f64) -> Plan {
         mutated.push_row(&row);
     }
     Plan {
-        hand: plan.hand.clone(),
         trajectory: mutated,
+        ..plan.clone()
     }
 }
