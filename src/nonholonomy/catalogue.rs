@@ -19,6 +19,26 @@ fn names_of(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
 }
 
+/// Below this $|\cos|$ a model's $\tan$ or $\sec$ is treated as undefined: the fields are returned as
+/// NaN so that the analysis reports the singularity instead of computing with numbers of size
+/// $10^{16}$ (`tan(π/2)` in floating point).
+pub const SINGULAR_COSINE: f64 = 1e-9;
+
+/// `fields`, or NaN fields if one of `angles` has $|\cos| <$ [`SINGULAR_COSINE`].
+fn guarded<S: Scalar>(fields: Vec<Vec<S>>, angles: &[&S]) -> Vec<Vec<S>> {
+    if angles
+        .iter()
+        .any(|a| a.value().cos().abs() < SINGULAR_COSINE)
+    {
+        fields
+            .iter()
+            .map(|f| vec![S::constant(f64::NAN); f.len()])
+            .collect()
+    } else {
+        fields
+    }
+}
+
 /// Unicycle (Oriolo, kinematic models; Bona, "Example: the unicycle"): $q = (x, y, \theta)$,
 /// $g_1 = (\cos\theta, \sin\theta, 0)$ (driving), $g_2 = (0, 0, 1)$ (steering). Growth vector (2, 3).
 #[derive(Clone, Debug, Default)]
@@ -59,10 +79,11 @@ impl VectorFields for CarRearDrive {
         2
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
-        vec![
+        let fields = vec![
             vec![q[2].cos(), q[2].sin(), q[3].tan() / self.length, k(0.0)],
             vec![k(0.0), k(0.0), k(0.0), k(1.0)],
-        ]
+        ];
+        guarded(fields, &[&q[3]])
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["x", "y", "theta", "phi"])
@@ -174,7 +195,7 @@ impl VectorFields for NTrailer {
         }
         let mut g2 = vec![k(0.0); n];
         g2[2] = k(1.0);
-        vec![g1, g2]
+        guarded(vec![g1, g2], &[&q[2]])
     }
     fn coordinate_names(&self) -> Vec<String> {
         let mut names = names_of(&["x", "y", "phi", "theta0"]);
@@ -209,7 +230,7 @@ impl VectorFields for Firetruck {
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
         let trailer_rate = -((q[5].clone() + q[4].clone() - q[3].clone()).sin()
             / (q[4].cos() * self.trailer_length));
-        vec![
+        let fields = vec![
             vec![
                 q[3].cos(),
                 q[3].sin(),
@@ -220,7 +241,8 @@ impl VectorFields for Firetruck {
             ],
             vec![k(0.0), k(0.0), k(1.0), k(0.0), k(0.0), k(0.0)],
             vec![k(0.0), k(0.0), k(0.0), k(0.0), k(1.0), k(0.0)],
-        ]
+        ];
+        guarded(fields, &[&q[2], &q[4]])
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["x", "y", "phi0", "theta0", "phi1", "theta1"])
@@ -358,10 +380,11 @@ impl VectorFields for FingertipPlane {
         2
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
-        vec![
+        let fields = vec![
             vec![k(0.0), q[0].sec(), -q[4].sin(), -q[4].cos(), -q[0].tan()],
             vec![k(-1.0), k(0.0), -q[4].cos(), q[4].sin(), k(0.0)],
-        ]
+        ];
+        guarded(fields, &[&q[0]])
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["q1", "q2", "q3", "q4", "q5"])
@@ -451,9 +474,7 @@ impl VectorFields for ChainedForm {
         let n = self.dimension;
         let mut g1 = vec![k(0.0); n];
         g1[0] = k(1.0);
-        for i in 2..n {
-            g1[i] = q[i - 1].clone();
-        }
+        g1[2..n].clone_from_slice(&q[1..n - 1]);
         let mut g2 = vec![k(0.0); n];
         g2[1] = k(1.0);
         vec![g1, g2]
@@ -505,7 +526,10 @@ impl VectorFields for SpherePlaneThreeInputs {
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
         let [g1, g2] = sphere_plane_rolling_fields(self.radius, q);
-        vec![g1, g2, vec![k(1.0), k(0.0), k(0.0), k(0.0), k(0.0)]]
+        guarded(
+            vec![g1, g2, vec![k(1.0), k(0.0), k(0.0), k(0.0), k(0.0)]],
+            &[&q[1]],
+        )
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["phi", "theta", "psi", "x_c", "y_c"])
@@ -528,7 +552,10 @@ impl VectorFields for SpherePlaneTwoInputs {
         2
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
-        sphere_plane_rolling_fields(self.radius, q).to_vec()
+        guarded(
+            sphere_plane_rolling_fields(self.radius, q).to_vec(),
+            &[&q[1]],
+        )
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["phi", "theta", "psi", "x_c", "y_c"])
@@ -558,7 +585,7 @@ impl VectorFields for SphereThreePlanes {
         let (s, c) = (q[0].sin(), q[0].cos());
         let (t, sec) = (q[1].tan(), q[1].sec());
         let r = self.radius;
-        vec![
+        let fields = vec![
             vec![k(1.0), k(0.0), k(0.0), k(r), k(0.0), k(0.0)],
             vec![
                 -(t.clone() * s.clone()),
@@ -569,7 +596,8 @@ impl VectorFields for SphereThreePlanes {
                 k(0.0),
             ],
             vec![-(t * c.clone()), s, -(c * sec), k(0.0), k(0.0), k(r)],
-        ]
+        ];
+        guarded(fields, &[&q[1]])
     }
     fn coordinate_names(&self) -> Vec<String> {
         names_of(&["phi", "theta", "psi", "y_c1", "z_c1", "z_c2"])

@@ -113,12 +113,13 @@ pub fn bracket_jets(f: &[Jet], g: &[Jet]) -> Vec<Jet> {
     let n = f.len();
     (0..n)
         .map(|i| {
+            let exact_zero = |x: &Jet| x.is_constant() && x.value() == 0.0;
             let mut sum = Jet::from_constant(0.0);
             for j in 0..n {
-                if !g[i].is_constant() && !(f[j].is_constant() && f[j].value() == 0.0) {
+                if !g[i].is_constant() && !exact_zero(&f[j]) {
                     sum = sum + f[j].clone() * g[i].derivative(j);
                 }
-                if !f[i].is_constant() && !(g[j].is_constant() && g[j].value() == 0.0) {
+                if !f[i].is_constant() && !exact_zero(&g[j]) {
                     sum = sum - g[j].clone() * f[i].derivative(j);
                 }
             }

@@ -66,7 +66,7 @@ pub struct NullSpace<P>(pub P);
 impl<P: PfaffianSystem> NullSpace<P> {
     /// The free (input) coordinates chosen at `q`, 0-based.
     pub fn free_coordinates(&self, q: &[f64]) -> Vec<usize> {
-        let (_, pivots) = eliminate(self.0.eval(q), self.0.dim());
+        let (_, pivots) = eliminate(self.0.eval(q));
         (0..self.0.dim()).filter(|j| !pivots.contains(j)).collect()
     }
 }
@@ -74,7 +74,7 @@ impl<P: PfaffianSystem> NullSpace<P> {
 /// Gauss–Jordan elimination with complete pivoting on values. Returns the reduced rows (row k has 1
 /// in column `pivots[k]` and 0 in the other pivot columns) and the pivot columns; `pivots` is shorter
 /// than the number of rows if $A$ has lost rank.
-fn eliminate<S: Scalar>(mut a: Vec<Vec<S>>, n: usize) -> (Vec<Vec<S>>, Vec<usize>) {
+fn eliminate<S: Scalar>(mut a: Vec<Vec<S>>) -> (Vec<Vec<S>>, Vec<usize>) {
     let p = a.len();
     let scale = a
         .iter()
@@ -92,23 +92,22 @@ fn eliminate<S: Scalar>(mut a: Vec<Vec<S>>, n: usize) -> (Vec<Vec<S>>, Vec<usize
             }
         }
         let (size, r, c) = best;
-        if !(size > PIVOT_TOLERANCE * scale) {
+        if size <= PIVOT_TOLERANCE * scale || size == 0.0 {
             break;
         }
         a.swap(k, r);
         let pivot = a[k][c].clone();
-        for j in 0..n {
-            a[k][j] = a[k][j].clone() / pivot.clone();
-        }
-        for i in 0..p {
+        let pivot_row: Vec<S> = a[k].iter().map(|x| x.clone() / pivot.clone()).collect();
+        for (i, row) in a.iter_mut().enumerate() {
             if i != k {
                 // Eliminate even where the value is 0: a jet may carry nonzero derivatives.
-                let factor = a[i][c].clone();
-                for j in 0..n {
-                    a[i][j] = a[i][j].clone() - factor.clone() * a[k][j].clone();
+                let factor = row[c].clone();
+                for (x, y) in row.iter_mut().zip(&pivot_row) {
+                    *x = x.clone() - factor.clone() * y.clone();
                 }
             }
         }
+        a[k] = pivot_row;
         pivots.push(c);
     }
     (a, pivots)
@@ -123,7 +122,7 @@ impl<P: PfaffianSystem> VectorFields for NullSpace<P> {
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
         let n = self.0.dim();
-        let (reduced, pivots) = eliminate(self.0.eval(q), n);
+        let (reduced, pivots) = eliminate(self.0.eval(q));
         let count = n - self.0.constraints();
         if pivots.len() < self.0.constraints() {
             return vec![vec![S::constant(f64::NAN); n]; count];
