@@ -120,10 +120,13 @@ pub struct JetSpace {
     degree_end: Vec<usize>,
     /// Index of the monomial $x_j$ (degree 1).
     linear: Vec<usize>,
-    /// Products `(i, j, k)`: monomial i times monomial j is monomial k; sorted by degree of k.
-    products: Vec<(u32, u32, u32)>,
-    /// `product_end[d]` = number of products whose result has degree ≤ d.
-    product_end: Vec<usize>,
+    /// Degree of each monomial.
+    degrees: Vec<usize>,
+    /// Multiplication table by rows: monomial i times monomial j (j in graded order, degree ≤
+    /// K − deg i) is monomial `products[row_start[i] + j]`.
+    products: Vec<u32>,
+    /// Start of row i in `products`.
+    row_start: Vec<usize>,
     /// For each variable j: `(source, target, factor)`, ∂/∂x_j of monomial `source` is
     /// `factor` × monomial `target`; sorted by degree of the source.
     derivatives: Vec<Vec<(u32, u32, f64)>>,
@@ -177,8 +180,10 @@ impl JetSpace {
         let degree = |i: usize| degree_end.iter().position(|&end| i < end).unwrap_or(0);
         let degrees: Vec<usize> = (0..monomials.len()).map(degree).collect();
         let mut products = Vec::new();
+        let mut row_start = Vec::with_capacity(monomials.len());
         let mut buffer = vec![0u8; variables];
         for (i, a) in monomials.iter().enumerate() {
+            row_start.push(products.len());
             for (j, b) in monomials.iter().enumerate() {
                 if degrees[i] + degrees[j] > order {
                     break; // graded order: all later b have higher degree
@@ -186,13 +191,9 @@ impl JetSpace {
                 for v in 0..variables {
                     buffer[v] = a[v] + b[v];
                 }
-                products.push((i as u32, j as u32, index[&buffer] as u32));
+                products.push(index[&buffer] as u32);
             }
         }
-        products.sort_by_key(|&(_, _, k)| k);
-        let product_end = (0..=order)
-            .map(|d| products.partition_point(|&(_, _, k)| (k as usize) < degree_end[d]))
-            .collect();
         let mut derivatives = Vec::with_capacity(variables);
         let mut derivative_end = Vec::with_capacity(variables);
         for v in 0..variables {
@@ -224,8 +225,9 @@ impl JetSpace {
             order,
             degree_end,
             linear,
+            degrees,
             products,
-            product_end,
+            row_start,
             derivatives,
             derivative_end,
         }
@@ -394,11 +396,21 @@ impl Jet {
             (None, Some(_)) => other.map_coefficients(|c| c * self.coefficients[0]),
             (Some(space), Some(_)) => {
                 let order = self.order.min(other.order);
-                let a = self.truncated(order);
-                let b = other.truncated(order);
+                let (mut a, mut b) = (self.truncated(order), other.truncated(order));
+                let nonzero = |x: &[f64]| x.iter().filter(|&&c| c != 0.0).count();
+                if nonzero(a) > nonzero(b) {
+                    std::mem::swap(&mut a, &mut b);
+                }
                 let mut coefficients = vec![0.0; space.degree_end[order]];
-                for &(i, j, k) in &space.products[..space.product_end[order]] {
-                    coefficients[k as usize] += a[i as usize] * b[j as usize];
+                for (i, &ai) in a.iter().enumerate() {
+                    if ai == 0.0 {
+                        continue;
+                    }
+                    let width = space.degree_end[order - space.degrees[i]];
+                    let row = &space.products[space.row_start[i]..space.row_start[i] + width];
+                    for (&k, &bj) in row.iter().zip(&b[..width]) {
+                        coefficients[k as usize] += ai * bj;
+                    }
                 }
                 Jet {
                     space: Some(space.clone()),
