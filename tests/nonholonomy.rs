@@ -690,3 +690,117 @@ fn analyze_rejects_bad_input_with_named_fields() {
     );
     assert!(filtration(&Unicycle, &[0.0, 0.0], &FiltrationOptions::default()).is_err());
 }
+
+// ---------------------------------------------------------------- sinusoidal steering
+
+/// The test's own integrator (independent of the library's): RK4 with a different step count.
+fn integrate_chained(
+    z0: &[f64],
+    plan: &flathand::nonholonomy::steering::SinusoidalPlan,
+    steps: usize,
+) -> Vec<f64> {
+    let n = z0.len();
+    let rate = |z: &[f64], u: [f64; 2]| -> Vec<f64> {
+        (0..n)
+            .map(|i| match i {
+                0 => u[0],
+                1 => u[1],
+                _ => z[i - 1] * u[0],
+            })
+            .collect()
+    };
+    let mut z = z0.to_vec();
+    let total = steps * plan.segments.len();
+    let h = plan.duration() / total as f64;
+    for s in 0..total {
+        // Stay inside one segment per step: evaluate the segment's own inputs.
+        let seg = &plan.segments[s / steps];
+        let t = (s % steps) as f64 * h;
+        let add = |z: &[f64], k: &[f64], c: f64| -> Vec<f64> {
+            z.iter().zip(k).map(|(a, b)| a + c * b).collect()
+        };
+        let k1 = rate(&z, seg.inputs(t));
+        let k2 = rate(&add(&z, &k1, h / 2.0), seg.inputs(t + h / 2.0));
+        let k3 = rate(&add(&z, &k2, h / 2.0), seg.inputs(t + h / 2.0));
+        let k4 = rate(&add(&z, &k3, h), seg.inputs(t + h));
+        for i in 0..n {
+            z[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    z
+}
+
+#[test]
+fn sinusoidal_steering_reaches_the_goal() {
+    // MLS Section 8.2.3, Algorithm 3 / Proposition 8.3: u1 = a sin 2πt, u2 = b cos 2πkt moves only
+    // z_{k+2} (by a^k b / ((4π)^k k!)) among z_1..z_{k+2}.
+    use flathand::nonholonomy::steering::{simulate, steer_chained_form, Segment};
+    let a = 4.0 * std::f64::consts::PI;
+    let segment = Segment {
+        frequency: 2,
+        a,
+        b: 3.0,
+    };
+    let z = simulate(&[0.1, 0.2, 0.3, 0.4, 0.5], &segment, 3000);
+    let expected_change = a * a * 3.0 / ((4.0 * std::f64::consts::PI).powi(2) * 2.0);
+    assert_close(&z[..3], &[0.1, 0.2, 0.3], 1e-10);
+    assert!((z[3] - 0.4 - expected_change).abs() < 1e-9, "{z:?}");
+    for n in 3..=6 {
+        let start: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+        let goal: Vec<f64> = (0..n)
+            .map(|i| 0.7 - 0.2 * (i * i) as f64 / n as f64)
+            .collect();
+        let plan = steer_chained_form(&start, &goal, a).unwrap();
+        assert_eq!(plan.segments.len(), n - 1);
+        let reached = integrate_chained(&start, &plan, 5000);
+        for (r, g) in reached.iter().zip(&goal) {
+            assert!(
+                (r - g).abs() < 1e-7,
+                "n = {n}: reached {reached:?}, goal {goal:?}"
+            );
+        }
+    }
+    assert!(steer_chained_form(&[0.0; 3], &[0.0; 4], a).is_err());
+    assert!(steer_chained_form(&[0.0; 3], &[0.0; 3], 0.0).is_err());
+}
+
+#[test]
+fn bona_bicycle_chained_form_coordinates() {
+    // Bona "Chained form: the bicycle": z1 = x, z2 = sec³θ tan φ / ℓ, z3 = tan θ, z4 = y turns the
+    // rear-drive model into ż3 = z2 ż1, ż4 = z3 ż1 along both fields. The slide prints z3 = tan φ,
+    // which fails (a misprint). Push-forward dz = (∂z/∂q) g computed with jets.
+    let l = 1.3;
+    let car = CarRearDrive { length: l };
+    let transform = |q: &[Jet], z3_from_phi: bool| -> Vec<Jet> {
+        let sec = q[2].sec();
+        vec![
+            q[0].clone(),
+            sec.clone() * sec.clone() * sec * q[3].tan() / l,
+            if z3_from_phi { q[3].tan() } else { q[2].tan() },
+            q[1].clone(),
+        ]
+    };
+    for q in points(4, 0.4) {
+        let space = JetSpace::new(4, 1);
+        let vars = space.variables_at(&q);
+        for misprint in [false, true] {
+            let z = transform(&vars, misprint);
+            let mut chained = true;
+            for g in car.eval(&q) {
+                let dz: Vec<f64> = z
+                    .iter()
+                    .map(|c| (0..4).map(|j| c.gradient(j) * g[j]).sum())
+                    .collect();
+                let e3 = dz[2] - z[1].value() * dz[0];
+                let e4 = dz[3] - z[2].value() * dz[0];
+                chained &= e3.abs() < 1e-12 && e4.abs() < 1e-12;
+            }
+            assert_eq!(
+                chained,
+                !misprint,
+                "z3 = tan {} at {q:?}",
+                if misprint { "φ" } else { "θ" }
+            );
+        }
+    }
+}

@@ -20,3 +20,4 @@ pub mod fields;
 pub mod filtration;
 pub mod hall;
 pub mod pfaffian;
+pub mod steering;
