@@ -156,7 +156,7 @@ pub fn jacobian(system: &dyn DynVectorFields, field: usize, q: &[f64]) -> Result
         .collect())
 }
 
-/// The Lie bracket $[g_a, g_b](q)$ of two generators (0-based indices) at `q` (MLS (7.4)).
+/// The Lie bracket $[g_a, g_b]$ of two generators (0-based indices), evaluated at `q` (MLS (7.4)).
 pub fn lie_bracket(
     system: &dyn DynVectorFields,
     a: usize,

@@ -10,7 +10,8 @@
 //! unit length; a vector whose norm is at most `tolerance` × (largest norm in the set) counts as zero,
 //! and a singular value counts if it exceeds `tolerance` × (largest singular value). The default
 //! [`DEFAULT_TOLERANCE`] $= 10^{-8}$ sits far above the rounding of AD-computed brackets (≈ $10^{-15}$
-//! relative) and far below the genuine singular values of the catalogue at its test points (≥ $10^{-4}$).
+//! relative) and far below the genuine singular values of the catalogue (≥ 0.1 × the largest at the
+//! CLI's default points).
 
 use nalgebra::DMatrix;
 
