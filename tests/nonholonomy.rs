@@ -689,6 +689,13 @@ fn analyze_rejects_bad_input_with_named_fields() {
         "--at"
     );
     assert!(filtration(&Unicycle, &[0.0, 0.0], &FiltrationOptions::default()).is_err());
+    // A request whose jets would be too large is refused, not attempted.
+    let options = FiltrationOptions {
+        max_level: Some(20),
+        ..FiltrationOptions::default()
+    };
+    let err = filtration(&ChainedForm { dimension: 10 }, &[0.1; 10], &options).unwrap_err();
+    assert_eq!(field_of(err), "max_level");
 }
 
 // ---------------------------------------------------------------- sinusoidal steering

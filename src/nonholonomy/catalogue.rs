@@ -852,7 +852,7 @@ pub const ENTRIES: &[Entry] = &[
         name: "n_trailer",
         summary: "car with N trailers (MLS Chapter 7 Exercise 6; Oriolo N-trailer)",
         parameters: &[
-            parameter("trailers", 2.0, "number of trailers N, integer 0..=12"),
+            parameter("trailers", 2.0, "number of trailers N, integer 0..=6"),
             parameter("length", 1.0, "car wheelbase l (m), > 0"),
             parameter("hitch", 1.0, "hitch length d of every trailer (m), > 0"),
         ],
@@ -916,7 +916,7 @@ pub const ENTRIES: &[Entry] = &[
     Entry {
         name: "chained_form",
         summary: "(2, n) chained form (MLS Section 8.2.2; Oriolo)",
-        parameters: &[parameter("n", 4.0, "dimension n, integer 2..=12")],
+        parameters: &[parameter("n", 4.0, "dimension n, integer 2..=10")],
     },
     Entry {
         name: "sphere_plane_3",
@@ -1073,7 +1073,7 @@ pub fn build(name: &str, params: &[(String, f64)]) -> Result<Model> {
             length: positive("length")?,
         }),
         "n_trailer" => Model::Fields(Box::new(NTrailer {
-            trailers: integer("trailers", 0, 12)?,
+            trailers: integer("trailers", 0, 6)?,
             length: positive("length")?,
             hitch: positive("hitch")?,
         })),

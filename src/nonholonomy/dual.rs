@@ -233,6 +233,12 @@ impl JetSpace {
         }
     }
 
+    /// Number of entries of the multiplication table of the space of `variables` variables and
+    /// degree `order`: the pairs of monomials of total degree ≤ `order`, $\binom{2n + K}{K}$.
+    pub fn table_size(variables: usize, order: usize) -> f64 {
+        (1..=order).fold(1.0, |acc, i| acc * (2 * variables + i) as f64 / i as f64)
+    }
+
     /// Number of variables $n$.
     pub fn variables(&self) -> usize {
         self.variables

@@ -73,6 +73,10 @@ pub fn check_point(q: &[f64], dim: usize, field: &str) -> Result<()> {
     Ok(())
 }
 
+/// Largest jet multiplication table (entries) the analysis builds; beyond it the cost in time and
+/// memory (4 bytes an entry) is refused with an error rather than attempted.
+pub const MAX_TABLE_SIZE: f64 = 2e7;
+
 /// The generators as jets of order `order` around `q` (all partial derivatives up to `order`).
 ///
 /// Errors if a field is not finite at `q` (a singularity of the model).
@@ -82,6 +86,16 @@ pub fn generator_jets(
     order: usize,
 ) -> Result<Vec<Vec<Jet>>> {
     check_point(q, system.dim(), "q")?;
+    let size = JetSpace::table_size(system.dim(), order.max(1));
+    if size > MAX_TABLE_SIZE {
+        return Err(Error::field(
+            "max_level",
+            format!(
+                "jets of order {order} in {} variables need a multiplication table of {size:.3e} entries (limit {MAX_TABLE_SIZE:.0e}): lower the level or the dimension",
+                system.dim()
+            ),
+        ));
+    }
     let space = JetSpace::new(system.dim(), order.max(1));
     let fields = system.eval_jet(&space.variables_at(q));
     check_fields(&fields, system.dim(), system.count())?;

@@ -118,12 +118,12 @@ impl<P: PfaffianSystem> VectorFields for NullSpace<P> {
         self.0.dim()
     }
     fn count(&self) -> usize {
-        self.0.dim() - self.0.constraints()
+        self.0.dim().saturating_sub(self.0.constraints())
     }
     fn eval<S: Scalar>(&self, q: &[S]) -> Vec<Vec<S>> {
         let n = self.0.dim();
         let (reduced, pivots) = eliminate(self.0.eval(q));
-        let count = n - self.0.constraints();
+        let count = n.saturating_sub(self.0.constraints());
         if pivots.len() < self.0.constraints() {
             return vec![vec![S::constant(f64::NAN); n]; count];
         }
