@@ -29,7 +29,7 @@ pub enum Error {
         message: String,
     },
     /// A field of the hand description has a value the physics cannot accept.
-    #[error("invalid hand: `{field}` {reason}")]
+    #[error("invalid `{field}`: {reason}")]
     InvalidField {
         /// Dotted path of the field in the hand file, e.g. `object.radius` or `fingers[1].tip_radius`.
         field: String,

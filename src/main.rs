@@ -1,7 +1,9 @@
 //! The `flathand` command: a thin layer over the library.
 //!
 //! * `flathand` — plans the default hand into `./out/` and prints a summary;
-//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file.
+//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file;
+//! * `flathand analyze SYSTEM [--param k=v]… [--at q1,q2,…]` — nonholonomy analysis of a catalogue
+//!   system.
 //!
 //! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
 //! exits with code 1. Nothing is written unless the plan is complete and verified.
@@ -39,6 +41,18 @@ enum Command {
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
     },
+    /// Nonholonomy analysis of a catalogue system at a point: Lie brackets, ranks, growth vector,
+    /// degree of nonholonomy, rank condition (see docs/nonholonomy.md).
+    Analyze {
+        /// Catalogue system (e.g. unicycle, car_rear_drive, n_trailer, sphere_three_planes).
+        system: String,
+        /// Parameter `name=value` (repeatable), e.g. `--param trailers=3`.
+        #[arg(long = "param", value_name = "K=V")]
+        params: Vec<String>,
+        /// The point q as comma-separated coordinates (default q_k = 0.1 k).
+        #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
+        at: Option<String>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -51,6 +65,23 @@ fn main() -> ExitCode {
         ),
         Some(Command::Plan { hand, out }) => {
             plan_command(&hand.display().to_string(), Hand::from_file(&hand), &out)
+        }
+        Some(Command::Analyze { system, params, at }) => {
+            run_analyze(&system, &params, at.as_deref())
+        }
+    }
+}
+
+/// `flathand analyze`: prints the report on stdout, or the error on one line on stderr (exit 2).
+fn run_analyze(system: &str, params: &[String], at: Option<&str>) -> ExitCode {
+    match flathand::nonholonomy::cli::analyze(system, params, at) {
+        Ok(report) => {
+            print!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(error) => {
+            eprintln!("flathand: error: {error}");
+            ExitCode::from(error.exit_code() as u8)
         }
     }
 }
