@@ -9,14 +9,15 @@ use std::hint::black_box;
 const HAND: &str = include_str!("../hands/planar_disc.toml");
 
 fn planar_disc(c: &mut Criterion) {
-    let Hand::PlanarDisc(hand) = Hand::from_toml_str(HAND, "planar_disc.toml").unwrap();
+    let parsed = Hand::from_toml_str(HAND, "planar_disc.toml").unwrap();
+    let hand = parsed.as_planar_disc().unwrap();
     c.bench_function("planar_disc/plan_1001", |b| {
         b.iter(|| {
-            let structure = PlanarDisc::new(black_box(&hand)).unwrap();
+            let structure = PlanarDisc::new(black_box(hand)).unwrap();
             black_box(structure.plan().unwrap())
         })
     });
-    let structure = PlanarDisc::new(&hand).unwrap();
+    let structure = PlanarDisc::new(hand).unwrap();
     let plan = structure.plan().unwrap();
     c.bench_function("planar_disc/verify_1001", |b| {
         b.iter(|| black_box(structure.verify(black_box(&plan)).unwrap()))

@@ -96,6 +96,24 @@ impl Hand {
         }
     }
 
+    /// The planar disc description, if this is one.
+    pub fn as_planar_disc(&self) -> Option<&PlanarDiscHand> {
+        #[allow(unreachable_patterns)]
+        match self {
+            Hand::PlanarDisc(h) => Some(h),
+            _ => None,
+        }
+    }
+
+    /// How the contact forces are chosen, for structures with dynamics.
+    pub fn force_method(&self) -> Option<&ForceMethod> {
+        #[allow(unreachable_patterns)]
+        match self {
+            Hand::PlanarDisc(h) => Some(&h.forces),
+            _ => None,
+        }
+    }
+
     /// The resolved description as pretty JSON (the content of `plan.json`).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a hand description always serialises")

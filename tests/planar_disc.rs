@@ -114,7 +114,7 @@ fn start_given_by_joints_is_the_same_plan() {
     ))
     .unwrap();
     let by_angles = hand(&text);
-    let flathand::Hand::PlanarDisc(resolved) = &by_angles;
+    let resolved = by_angles.as_planar_disc().unwrap();
     let q = resolved.start.joints.unwrap();
     let joints = format!(
         "joints = [[{:?}, {:?}], [{:?}, {:?}]]",

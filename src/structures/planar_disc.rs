@@ -443,6 +443,18 @@ impl PlanarDisc {
         )
     }
 
+    /// The force-distribution problems of the plan (blocks of (73), inward normals, wrenches), one
+    /// per sample — what [`forces::distribute`] solves inside [`Structure::plan`].
+    pub fn force_samples(&self) -> Result<forces::ForceSamples<3, 2>> {
+        let m = &self.hand.motion;
+        let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
+        let mut row = [0.0; ROW];
+        for t in sample_times(m.start_time, m.duration, m.samples) {
+            self.kinematics(t, &mut row, &mut problems)?;
+        }
+        Ok(problems)
+    }
+
     /// One row of the trajectory at time t (t first, then [`COLUMNS`]) with its kinematics; the
     /// force-distribution problem of the sample is appended to `problems`.
     fn kinematics(

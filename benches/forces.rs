@@ -1,0 +1,50 @@
+//! Force distribution over 1001 samples of the planar disc's side grasp: minimum norm, and friction
+//! cones (Clarabel) with a fresh solver per sample, a reused solver, serial and parallel.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use flathand::forces::{distribute_with, Execution, ForceSamples};
+use flathand::structures::planar_disc::PlanarDisc;
+use flathand::{Hand, Structure};
+use std::hint::black_box;
+
+const HAND: &str = include_str!("../hands/planar_disc_friction.toml");
+
+fn planar_problems() -> (Hand, ForceSamples<3, 2>) {
+    let hand = Hand::from_toml_str(HAND, "planar_disc_friction.toml").unwrap();
+    let structure = PlanarDisc::new(hand.as_planar_disc().unwrap()).unwrap();
+    let samples = structure.force_samples().unwrap();
+    (hand, samples)
+}
+
+fn forces(c: &mut Criterion) {
+    let (hand, samples) = planar_problems();
+    let cone = hand.force_method().unwrap();
+    let min_norm = flathand::hand::ForceMethod::MinNorm {};
+    let mut group = c.benchmark_group("planar_forces_1001");
+    group.sample_size(20);
+    group.bench_function("min_norm", |b| {
+        b.iter(|| distribute_with(&min_norm, black_box(&samples), Execution::default()).unwrap())
+    });
+    for (name, reuse_solver, parallel) in [
+        ("cone_fresh_serial", false, false),
+        ("cone_reused_serial", true, false),
+        ("cone_fresh_parallel", false, true),
+        ("cone_reused_parallel", true, true),
+    ] {
+        let execution = Execution {
+            reuse_solver,
+            parallel,
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| distribute_with(cone, black_box(&samples), execution).unwrap())
+        });
+    }
+    group.finish();
+    let structure = PlanarDisc::new(hand.as_planar_disc().unwrap()).unwrap();
+    c.bench_function("planar_disc_friction/plan_1001", |b| {
+        b.iter(|| black_box(structure.plan().unwrap()))
+    });
+}
+
+criterion_group!(benches, forces);
+criterion_main!(benches);
