@@ -295,16 +295,37 @@ impl Polynomial {
         }
     }
 
-    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`, one Horner pass per order on
-    /// the precomputed tables (no allocation).
+    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`.
+    ///
+    /// One pass of Horner's scheme carries the Taylor coefficients of every order together
+    /// (`acc[k]` accumulates $p^{(k)}/k!$), so that the cost is N fused multiply-adds per coefficient
+    /// — three for value, velocity and acceleration — with no allocation.
     pub fn derivatives<const N: usize>(&self, t: f64) -> [f64; N] {
-        let (x, table) = self.expansion(t);
-        let n = self.coefficients.len();
-        let mut out = [0.0; N];
-        for (order, slot) in out.iter_mut().enumerate().take(n) {
-            *slot = horner(&table[order * n + order..(order + 1) * n], x);
+        let tau = (t - self.start_time) / self.duration;
+        let (x, c) = if tau <= 0.5 {
+            (tau, self.coefficients.as_slice())
+        } else {
+            (tau - 1.0, self.end_coefficients.as_slice())
+        };
+        let mut acc = [0.0; N];
+        for &cj in c.iter().rev() {
+            for k in (1..N).rev() {
+                acc[k] = acc[k] * x + acc[k - 1];
+            }
+            if N > 0 {
+                acc[0] = acc[0] * x + cj;
+            }
         }
-        out
+        // p^(k)(x) = k! acc[k]; d^k/dt^k = T^-k d^k/dτ^k
+        let mut factor = 1.0;
+        let inverse_duration = 1.0 / self.duration;
+        for (k, a) in acc.iter_mut().enumerate() {
+            if k > 0 {
+                factor *= k as f64 * inverse_duration;
+            }
+            *a *= factor;
+        }
+        acc
     }
 }
 
