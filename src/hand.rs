@@ -16,6 +16,8 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::Path;
 
 pub use crate::structures::planar_disc::PlanarDiscHand;
+pub use crate::structures::sphere_plane::SpherePlaneHand;
+pub use crate::structures::sphere_three_planes::SphereThreePlanesHand;
 
 /// A hand description: one variant per hand-object structure, selected by the `structure` key.
 ///
@@ -27,6 +29,10 @@ pub use crate::structures::planar_disc::PlanarDiscHand;
 pub enum Hand {
     /// The planar two-finger hand holding a disc (Examples 3 and 5 of seed 003).
     PlanarDisc(PlanarDiscHand),
+    /// A sphere rolling on a moving plane (Example 1, Section 4.2 of seed 003).
+    SpherePlane(SpherePlaneHand),
+    /// A sphere between three moving planes (Example 2, Section 4.3 of seed 003).
+    SphereThreePlanes(SphereThreePlanesHand),
 }
 
 impl Hand {
@@ -58,13 +64,17 @@ impl Hand {
         let parse = |e: toml::de::Error| parse_error(&e, text, origin);
         let mut hand = match name.get_ref().as_str() {
             "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
-            other => return Err(Error::field(
-                "structure",
-                format!(
+            "sphere_plane" => Hand::SpherePlane(toml::from_str(&body).map_err(parse)?),
+            "sphere_three_planes" => Hand::SphereThreePlanes(toml::from_str(&body).map_err(parse)?),
+            other => {
+                return Err(Error::field(
+                    "structure",
+                    format!(
                     "is \"{other}\", which is not a structure flathand knows; expected one of {}",
                     STRUCTURES.join(", ")
                 ),
-            )),
+                ))
+            }
         };
         hand.validate()?;
         Ok(hand)
@@ -84,6 +94,8 @@ impl Hand {
     pub fn validate(&mut self) -> Result<()> {
         match self {
             Hand::PlanarDisc(h) => h.validate(),
+            Hand::SpherePlane(h) => h.validate(),
+            Hand::SphereThreePlanes(h) => h.validate(),
         }
     }
 
@@ -91,6 +103,8 @@ impl Hand {
     pub fn structure_name(&self) -> &'static str {
         match self {
             Hand::PlanarDisc(_) => "planar_disc",
+            Hand::SpherePlane(_) => "sphere_plane",
+            Hand::SphereThreePlanes(_) => "sphere_three_planes",
         }
     }
 
@@ -101,7 +115,7 @@ impl Hand {
 }
 
 /// The structures a hand file may name in its `structure` key.
-pub const STRUCTURES: &[&str] = &["planar_disc"];
+pub const STRUCTURES: &[&str] = &["planar_disc", "sphere_plane", "sphere_three_planes"];
 
 /// A TOML error as one line: `file:line:column: message (in `the line`)`.
 fn parse_error(error: &toml::de::Error, text: &str, origin: &str) -> Error {

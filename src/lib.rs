@@ -6,6 +6,7 @@ pub mod forces;
 pub mod hand;
 pub mod integrate;
 pub mod interpolation;
+pub mod jet;
 pub mod output;
 pub mod plan;
 pub mod quadrature;

@@ -5,6 +5,8 @@
 //! harness of [`crate::verification`].
 
 pub mod planar_disc;
+pub mod sphere_plane;
+pub mod sphere_three_planes;
 
 use crate::hand::Hand;
 use crate::plan::Structure;
@@ -14,5 +16,7 @@ use crate::Result;
 pub fn build(hand: &Hand) -> Result<Box<dyn Structure>> {
     Ok(match hand {
         Hand::PlanarDisc(h) => Box::new(planar_disc::PlanarDisc::new(h)?),
+        Hand::SpherePlane(h) => Box::new(sphere_plane::SpherePlane::new(h)?),
+        Hand::SphereThreePlanes(h) => Box::new(sphere_three_planes::SphereThreePlanes::new(h)?),
     })
 }

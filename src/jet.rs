@@ -1,0 +1,208 @@
+//! Truncated Taylor series ("jets") for exact derivatives of long formula chains.
+//!
+//! The idea: some flat outputs reach the state and the inputs only through several nested time
+//! derivatives — the three-input sphere on a plane (Proposition 3 of seed 003) needs the fourth
+//! derivative of its flat output to produce the inputs. Writing those derivatives out by hand is
+//! error prone; instead every quantity is carried as its Taylor expansion about the sample time,
+//! $$f(t + h) = \sum_{k=0}^{N-1} c_k h^k + O(h^N),\qquad c_k = \frac{f^{(k)}(t)}{k!},$$
+//! and the arithmetic below propagates the coefficients exactly (Cauchy products, the division
+//! recurrence, and the sine–cosine recurrence). A time derivative shifts the coefficients, so after
+//! $j$ derivatives only the first $N - j$ coefficients are meaningful; the callers size $N$ for
+//! that. This is forward-mode automatic differentiation, not finite differences: the result is
+//! exact up to rounding. A [`Jet`] is `Copy` and fixed-size; nothing allocates.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A truncated Taylor series: `coefficients[k]` $= f^{(k)}(t)/k!$ for $k < N$.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jet<const N: usize> {
+    /// The Taylor coefficients $c_k = f^{(k)}(t)/k!$.
+    pub coefficients: [f64; N],
+}
+
+impl<const N: usize> Jet<N> {
+    /// The jet of a constant.
+    pub fn constant(value: f64) -> Self {
+        let mut coefficients = [0.0; N];
+        if N > 0 {
+            coefficients[0] = value;
+        }
+        Jet { coefficients }
+    }
+
+    /// The jet of a function from its value and derivatives $(f, \dot f, \ddot f, \dots)$.
+    pub fn from_derivatives(derivatives: &[f64; N]) -> Self {
+        let mut coefficients = [0.0; N];
+        let mut factorial = 1.0;
+        for (k, (c, d)) in coefficients.iter_mut().zip(derivatives).enumerate() {
+            if k > 0 {
+                factorial *= k as f64;
+            }
+            *c = d / factorial;
+        }
+        Jet { coefficients }
+    }
+
+    /// The value and derivatives $(f, \dot f, \ddot f, \dots)$ of the jet.
+    pub fn derivatives(&self) -> [f64; N] {
+        let mut out = [0.0; N];
+        let mut factorial = 1.0;
+        for (k, (o, c)) in out.iter_mut().zip(&self.coefficients).enumerate() {
+            if k > 0 {
+                factorial *= k as f64;
+            }
+            *o = c * factorial;
+        }
+        out
+    }
+
+    /// The value $f(t)$.
+    pub fn value(&self) -> f64 {
+        self.coefficients[0]
+    }
+
+    /// The time derivative: $c'_k = (k + 1) c_{k+1}$; the last coefficient becomes 0 (it is unknown).
+    pub fn derivative(&self) -> Self {
+        let mut coefficients = [0.0; N];
+        for k in 0..N.saturating_sub(1) {
+            coefficients[k] = (k + 1) as f64 * self.coefficients[k + 1];
+        }
+        Jet { coefficients }
+    }
+
+    /// $(\sin f, \cos f)$ by the recurrences
+    /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$.
+    pub fn sin_cos(&self) -> (Self, Self) {
+        let mut s = [0.0; N];
+        let mut c = [0.0; N];
+        if N == 0 {
+            return (Jet { coefficients: s }, Jet { coefficients: c });
+        }
+        (s[0], c[0]) = self.coefficients[0].sin_cos();
+        for k in 1..N {
+            let mut sk = 0.0;
+            let mut ck = 0.0;
+            for j in 1..=k {
+                let w = j as f64 * self.coefficients[j];
+                sk += w * c[k - j];
+                ck -= w * s[k - j];
+            }
+            s[k] = sk / k as f64;
+            c[k] = ck / k as f64;
+        }
+        (Jet { coefficients: s }, Jet { coefficients: c })
+    }
+}
+
+impl<const N: usize> Add for Jet<N> {
+    type Output = Self;
+    fn add(mut self, other: Self) -> Self {
+        for (a, b) in self.coefficients.iter_mut().zip(other.coefficients) {
+            *a += b;
+        }
+        self
+    }
+}
+
+impl<const N: usize> Sub for Jet<N> {
+    type Output = Self;
+    fn sub(mut self, other: Self) -> Self {
+        for (a, b) in self.coefficients.iter_mut().zip(other.coefficients) {
+            *a -= b;
+        }
+        self
+    }
+}
+
+impl<const N: usize> Neg for Jet<N> {
+    type Output = Self;
+    fn neg(mut self) -> Self {
+        for a in self.coefficients.iter_mut() {
+            *a = -*a;
+        }
+        self
+    }
+}
+
+impl<const N: usize> Mul for Jet<N> {
+    type Output = Self;
+    /// The Cauchy product, truncated at order N − 1.
+    fn mul(self, other: Self) -> Self {
+        let mut coefficients = [0.0; N];
+        for (k, c) in coefficients.iter_mut().enumerate() {
+            for j in 0..=k {
+                *c += self.coefficients[j] * other.coefficients[k - j];
+            }
+        }
+        Jet { coefficients }
+    }
+}
+
+impl<const N: usize> Mul<f64> for Jet<N> {
+    type Output = Self;
+    fn mul(mut self, factor: f64) -> Self {
+        for a in self.coefficients.iter_mut() {
+            *a *= factor;
+        }
+        self
+    }
+}
+
+impl<const N: usize> Div for Jet<N> {
+    type Output = Self;
+    /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$; a zero $b_0$ gives
+    /// non-finite coefficients (the callers check their denominators first).
+    fn div(self, other: Self) -> Self {
+        let mut q = [0.0; N];
+        for k in 0..N {
+            let mut v = self.coefficients[k];
+            for j in 1..=k {
+                v -= other.coefficients[j] * q[k - j];
+            }
+            q[k] = v / other.coefficients[0];
+        }
+        Jet { coefficients: q }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jets_reproduce_known_derivatives() {
+        // f(t) = sin(t²) / (1 + t) at t = 0.7, derivatives by hand-expanded closed forms checked
+        // against the composition of the jet rules.
+        let t = 0.7;
+        let time = Jet::<5>::from_derivatives(&[t, 1.0, 0.0, 0.0, 0.0]);
+        let (s, _) = (time * time).sin_cos();
+        let f = s / (time + Jet::constant(1.0));
+        let d = f.derivatives();
+        // reference: Taylor coefficients by a high-order polynomial fit of the exact function is
+        // avoided; use the identity f (1 + t) = sin(t²) differentiated once:
+        // f' (1 + t) + f = 2 t cos(t²).
+        assert!((d[0] - (t * t).sin() / (1.0 + t)).abs() < 1e-15);
+        assert!((d[1] * (1.0 + t) + d[0] - 2.0 * t * (t * t).cos()).abs() < 1e-14);
+        // second derivative: f'' (1 + t) + 2 f' = 2 cos(t²) − 4 t² sin(t²)
+        let rhs = 2.0 * (t * t).cos() - 4.0 * t * t * (t * t).sin();
+        assert!((d[2] * (1.0 + t) + 2.0 * d[1] - rhs).abs() < 1e-13);
+        // derivative() of the jet is the jet of the derivative (lower orders)
+        let fd = f.derivative().derivatives();
+        for k in 0..4 {
+            assert!((fd[k] - d[k + 1]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn sin_cos_of_a_line_is_exact() {
+        let x = Jet::<6>::from_derivatives(&[0.3, 2.0, 0.0, 0.0, 0.0, 0.0]);
+        let (s, c) = x.sin_cos();
+        let (ds, dc) = (s.derivatives(), c.derivatives());
+        for k in 0..6 {
+            let phase = 0.3 + k as f64 * std::f64::consts::FRAC_PI_2;
+            let scale = 2f64.powi(k as i32);
+            assert!((ds[k] - scale * phase.sin()).abs() < 1e-13, "sin order {k}");
+            assert!((dc[k] - scale * phase.cos()).abs() < 1e-13, "cos order {k}");
+        }
+    }
+}

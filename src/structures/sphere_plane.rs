@@ -1,0 +1,1071 @@
+//! A sphere rolling on a moving plane: Example 1, Propositions 3 and 4 and Section 4.2 of seed 003
+//! (Figures 3 and 9). Derivations in `docs/spheres.md`.
+//!
+//! # The structure
+//! A sphere of radius $R$ with RPY orientation $(\varphi, \theta, \psi)$ ($\Omega = R_z(\varphi)
+//! R_y(\theta) R_x(\psi)$, conventions.md) rests on a horizontal plane (the finger) that translates in
+//! x and y. Its centre stays at the origin of $K_b$ (Section 3.2 with misprint 6: the plane moves by
+//! $\dot x_d = -\dot x_C$, $\dot y_d = -\dot y_C$), so the plane sits at height $-R$ and its position is
+//! $(x_d, y_d) = -(x_C, y_C)$, where $(x_C, y_C)$ is the contact point in the plane's frame. The contact
+//! is at $r = (0, 0, -R)$ from the centre. Rolling without slipping equates the velocity of the sphere's
+//! material point there, $\omega \times r = (-R\omega_y, R\omega_x, 0)$, with the plane's
+//! $(\dot x_d, \dot y_d, 0)$:
+//! $$\dot x_C = R\omega_y = R(\dot\theta\cos\varphi + \dot\psi\sin\varphi\cos\theta),\qquad
+//! \dot y_C = -R\omega_x = R(\dot\theta\sin\varphi - \dot\psi\cos\varphi\cos\theta),$$
+//! which is (11) and the first two rows of (62). The inputs are $u_1 = \dot x_C$, $u_2 = \dot y_C$ and,
+//! when pivoting is actuated, $u_3 = \omega_z = \dot\varphi - \dot\psi\sin\theta$; inverted, (63).
+//!
+//! # Three planners (the hand file's `planner`)
+//! * `no_pivoting` — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
+//!   $\psi(\theta) = a_0 + a_1\theta + a_2\theta^2 + a_3\theta^3$ (75); the non-pivoting constraint
+//!   $d\varphi/d\theta = \sin\theta\, d\psi/d\theta$ (76) integrates in closed form to
+//!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] + 3a_3 [-s^2\cos s + 2s\sin s
+//!   + 2\cos s]$ between $\theta_I$ and $\theta$; the coefficients solve the four linear conditions
+//!   $\varphi(\theta_F) = \varphi_F$, $\psi(\theta_I) = \psi_I$, $\psi(\theta_F) = \psi_F$,
+//!   $\psi''(\theta_F) = 0$. $\theta(t)$ is the rest-to-rest polynomial (70); the inputs are (62) with
+//!   misprint 3; $x_C, y_C$ are quadratures of $u_1, u_2$. **$\theta_I = \theta_F$ is refused**: θ is
+//!   the parameter of the whole path, and with $\theta_I = \theta_F$ the conditions on $\psi$ are
+//!   contradictory (unless $\psi_I = \psi_F$) and the one on $\varphi$ is void. Give a different goal
+//!   pitch (or plan in two legs through an intermediate pitch).
+//! * `flat_output` — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
+//!   (58) is Hermite-interpolated between two states *with their rates*; the boundary derivatives
+//!   of $Y$ are those of the motion with constant inputs through each boundary state (a Taylor
+//!   expansion of (63)), so the plan starts and ends at the given five-dimensional states
+//!   (orientation **and** contact point) with the given rates. State and inputs follow from $Y$ by
+//!   (60), (61) and misprint 7. Rest states lie on the singular set of this flat output (both rows of
+//!   the system (58)/(60) vanish with $\dot\varphi = \dot\theta = 0$), so both ends must move; a plan
+//!   that comes near or crosses the singular set is refused with the time.
+//! * `rest_to_rest` — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
+//!   (62), $u_3$ from (63) ($u_3 = \dot\varphi - \dot\psi\sin\theta$), $x_C, y_C$ by quadrature
+//!   (not prescribable, as in Remark 6).
+//!
+//! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
+//! ([`crate::jet`]), never by finite differences.
+
+use crate::hand::{finite, positive, Angle, Hand, Motion};
+use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::jet::Jet;
+use crate::plan::{Plan, Structure, Table};
+use crate::quadrature::{self, GaussLegendre};
+use crate::rotations::{self, angular_velocity, check_chart};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
+use crate::{Error, Result};
+use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+/// Hand description of the sphere on a plane (`structure = "sphere_plane"`); see
+/// `docs/hand-format.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpherePlaneHand {
+    /// Which planner (default `no_pivoting`, the paper's Section 4.2).
+    #[serde(default)]
+    pub planner: SpherePlanePlanner,
+    /// Timing: duration, samples, κ (κ is not used by `flat_output`).
+    pub motion: Motion,
+    /// The sphere.
+    pub object: Sphere,
+    /// Initial state.
+    pub start: SpherePlaneState,
+    /// Final state.
+    pub goal: SpherePlaneState,
+}
+
+/// The planners of the sphere on a plane (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpherePlanePlanner {
+    /// Two inputs, no pivoting: Section 4.2 (ψ a cubic in θ, Proposition 4).
+    #[default]
+    NoPivoting,
+    /// Three inputs: Hermite interpolation of the flat output (58) between states with rates.
+    FlatOutput,
+    /// Three inputs: rest-to-rest polynomials (70) for all three angles, $u_3$ from (63).
+    RestToRest,
+}
+
+/// A sphere: the `[object]` table of the sphere structures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sphere {
+    /// Radius R, m.
+    pub radius: f64,
+}
+
+/// A state of the sphere on a plane: orientation, contact point on the plane, and (for the
+/// `flat_output` planner) the RPY rates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpherePlaneState {
+    /// Roll–pitch–yaw angle φ (about z), rad.
+    pub phi: Angle,
+    /// θ (about y), rad; |θ| < π/2 (RPY chart).
+    pub theta: Angle,
+    /// ψ (about x), rad.
+    pub psi: Angle,
+    /// Contact point $x_C$ on the plane (plane frame), m. At the start default 0; at the goal only
+    /// with `flat_output` (an integral variable otherwise, Remark 6).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_c: Option<f64>,
+    /// Contact point $y_C$, m; as `x_c`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_c: Option<f64>,
+    /// RPY rates $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s: required by `flat_output` at both
+    /// ends (they must not vanish together: rest is singular for the flat output (58)); refused
+    /// otherwise (the other planners go from rest to rest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rates: Option<[f64; 3]>,
+}
+
+impl SpherePlaneState {
+    fn angles(&self) -> Vector3<f64> {
+        Vector3::new(self.phi.radians(), self.theta.radians(), self.psi.radians())
+    }
+}
+
+impl SpherePlaneHand {
+    /// Validates the description and fills in the defaults (start contact point 0).
+    pub fn validate(&mut self) -> Result<()> {
+        self.motion.validate("motion")?;
+        positive("object.radius", self.object.radius)?;
+        let flat = self.planner == SpherePlanePlanner::FlatOutput;
+        for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
+            finite(&format!("{name}.phi"), state.phi.radians())?;
+            finite(&format!("{name}.theta"), state.theta.radians())?;
+            finite(&format!("{name}.psi"), state.psi.radians())?;
+            if state.theta.radians().cos() < rotations::CHART_TOLERANCE {
+                return Err(Error::field(
+                    format!("{name}.theta"),
+                    format!(
+                        "is {} rad; the RPY chart needs |θ| < π/2 (cos θ ≥ {:.0e})",
+                        state.theta.radians(),
+                        rotations::CHART_TOLERANCE
+                    ),
+                ));
+            }
+            for (field, value) in [("x_c", &mut state.x_c), ("y_c", &mut state.y_c)] {
+                match value {
+                    Some(v) => finite(&format!("{name}.{field}"), *v)?,
+                    None if name == "start" || !flat => {
+                        if name == "start" {
+                            *value = Some(0.0);
+                        }
+                    }
+                    None => {
+                        return Err(Error::field(
+                            format!("goal.{field}"),
+                            "is required by the flat_output planner (the final contact point)",
+                        ))
+                    }
+                }
+                if name == "goal" && !flat && value.is_some() {
+                    return Err(Error::field(
+                        format!("goal.{field}"),
+                        "cannot be prescribed with this planner: the contact point is an \
+                         integral variable (Remark 6); use planner = \"flat_output\"",
+                    ));
+                }
+            }
+            match (&state.rates, flat) {
+                (Some(rates), true) => {
+                    for (i, r) in rates.iter().enumerate() {
+                        finite(&format!("{name}.rates[{i}]"), *r)?;
+                    }
+                }
+                (None, true) => {
+                    return Err(Error::field(
+                        format!("{name}.rates"),
+                        "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all \
+                         zero (rest lies on the singular set of the flat output (58))",
+                    ))
+                }
+                (Some(_), false) => {
+                    return Err(Error::field(
+                        format!("{name}.rates"),
+                        "is only used by planner = \"flat_output\"; this planner goes from rest \
+                         to rest",
+                    ))
+                }
+                (None, false) => {}
+            }
+        }
+        if self.planner == SpherePlanePlanner::NoPivoting
+            && self.start.theta.radians() == self.goal.theta.radians()
+        {
+            return Err(Error::field(
+                "goal.theta",
+                "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ and φ as \
+                 functions of θ, so θ must change; choose another goal pitch, plan in two legs \
+                 through an intermediate pitch, or use a three-input planner",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Column names for the two-input planner (conventions.md, then the plane's position and velocity).
+pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
+    "phi",
+    "theta",
+    "psi",
+    "phi_dot",
+    "theta_dot",
+    "psi_dot",
+    "x_c",
+    "y_c",
+    "u1",
+    "u2",
+    "omega_x",
+    "omega_y",
+    "omega_z",
+    // added after the contract: the plane's position (x_d, y_d) = −(x_C, y_C) and velocity
+    "x_d",
+    "y_d",
+    "x_d_dot",
+    "y_d_dot",
+];
+
+/// Column names for the three-input planners (conventions.md, the plane, and the flat output's ζ with
+/// its rate; ζ is NaN for `rest_to_rest`, which does not use it).
+pub const COLUMNS_THREE_INPUTS: [&str; 20] = [
+    "phi",
+    "theta",
+    "psi",
+    "phi_dot",
+    "theta_dot",
+    "psi_dot",
+    "x_c",
+    "y_c",
+    "u1",
+    "u2",
+    "u3",
+    "omega_x",
+    "omega_y",
+    "omega_z",
+    "x_d",
+    "y_d",
+    "x_d_dot",
+    "y_d_dot",
+    "zeta",
+    "zeta_dot",
+];
+
+/// Largest row (three inputs, with `t`).
+const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
+
+/// Smallest admissible distance to the singular set of the flat output (58), dimensionless: the
+/// sine of the angle between the rows $(p, q)$ and $(a, b)$ of the linear system (58)/(60), and
+/// $\sqrt{p^2 + q^2}/\sqrt{\dot\varphi^2 + \dot\theta^2}$, the normalised denominator of (61).
+pub const FLAT_SINGULARITY_TOLERANCE: f64 = 1e-6;
+
+/// Number of Gauss–Legendre nodes per sample interval for the integral variables: exact for
+/// polynomials of degree 7; with the plans' steps the truncation error is below rounding (the
+/// tests compare with an 8-point rule to 1e-14).
+pub const QUADRATURE_POINTS: usize = 4;
+
+/// The kinematics at one time: angles, RPY rates and inputs $(u_1, u_2, u_3)$ (for the two-input
+/// planner $u_3 = 0$).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereKinematics {
+    /// (φ, θ, ψ), rad.
+    pub angles: Vector3<f64>,
+    /// $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s.
+    pub rates: Vector3<f64>,
+    /// $(u_1, u_2, u_3) = (\dot x_C, \dot y_C, \omega_z)$ in m/s, m/s, rad/s.
+    pub inputs: Vector3<f64>,
+    /// Contact point $(x_C, y_C)$, m, when it is a function of the flat output (`flat_output`);
+    /// NaN for the planners where it is an integral variable.
+    pub contact: Vector2<f64>,
+    /// $(\zeta, \dot\zeta)$ of (58) (`flat_output` only, NaN otherwise).
+    pub zeta: [f64; 2],
+}
+
+/// The planned motion.
+#[derive(Debug, Clone)]
+enum Planned {
+    NoPivoting {
+        theta: Polynomial,
+        /// $a_0..a_3$ of (75).
+        psi: [f64; 4],
+        theta_start: f64,
+        phi_start: f64,
+    },
+    FlatOutput {
+        phi: Polynomial,
+        theta: Polynomial,
+        zeta: Polynomial,
+    },
+    RestToRest {
+        angles: [Polynomial; 3],
+    },
+}
+
+/// The sphere on a plane, ready to plan.
+#[derive(Debug, Clone)]
+pub struct SpherePlane {
+    hand: SpherePlaneHand,
+    planned: Planned,
+    rule: GaussLegendre,
+}
+
+impl SpherePlane {
+    /// Builds the structure: validates the hand and solves for the planner's polynomials.
+    ///
+    /// # Errors
+    /// Invalid fields; [`Error::Singular`] when a boundary state of `flat_output` lies on the flat
+    /// output's singular set; a singular system (75)–(76) for `no_pivoting`.
+    pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
+        let mut hand = hand.clone();
+        hand.validate()?;
+        let m = &hand.motion;
+        let (t0, duration) = (m.start_time, m.duration);
+        let radius = hand.object.radius;
+        let planned = match hand.planner {
+            SpherePlanePlanner::NoPivoting => {
+                let (start, goal) = (hand.start.angles(), hand.goal.angles());
+                let psi = no_pivoting_coefficients(&start, &goal)?;
+                let theta = Polynomial::rest_to_rest(t0, duration, start[1], goal[1], m.kappa)?;
+                Planned::NoPivoting {
+                    theta,
+                    psi,
+                    theta_start: start[1],
+                    phi_start: start[0],
+                }
+            }
+            SpherePlanePlanner::RestToRest => {
+                let a = rest_to_rest_coefficients(m.kappa)?;
+                let (start, goal) = (hand.start.angles(), hand.goal.angles());
+                let poly = |i: usize| {
+                    Polynomial::from_rest_to_rest_coefficients(t0, duration, start[i], goal[i], &a)
+                };
+                Planned::RestToRest {
+                    angles: [poly(0)?, poly(1)?, poly(2)?],
+                }
+            }
+            SpherePlanePlanner::FlatOutput => {
+                let boundary = |state: &SpherePlaneState, time: f64| -> Result<[[f64; 5]; 3]> {
+                    let angles = state.angles();
+                    let rates = Vector3::from(state.rates.expect("validated"));
+                    let inputs = inputs_from_rates(&angles, &rates, radius);
+                    let x = [
+                        angles[0],
+                        angles[1],
+                        angles[2],
+                        state.x_c.expect("validated"),
+                        state.y_c.expect("validated"),
+                    ];
+                    let y = flat_output_derivatives(&x, &inputs, radius);
+                    let jets = y.map(|d| Jet::<5>::from_derivatives(&d));
+                    singular_set_distance(&jets[0], &jets[1]).check(time)?;
+                    Ok(y)
+                };
+                let start = boundary(&hand.start, t0)?;
+                let end = boundary(&hand.goal, t0 + duration)?;
+                Planned::FlatOutput {
+                    phi: Polynomial::hermite(t0, duration, &start[0], &end[0])?,
+                    theta: Polynomial::hermite(t0, duration, &start[1], &end[1])?,
+                    // ζ enters the state through ζ, ζ̇, ζ̈ and the inputs through ζ⃛: four conditions
+                    zeta: Polynomial::hermite(t0, duration, &start[2][..4], &end[2][..4])?,
+                }
+            }
+        };
+        Ok(SpherePlane {
+            hand,
+            planned,
+            rule: GaussLegendre::new(QUADRATURE_POINTS),
+        })
+    }
+
+    /// The resolved hand description.
+    pub fn hand(&self) -> &SpherePlaneHand {
+        &self.hand
+    }
+
+    /// The planned kinematics at any time t (s) of the plan, from the polynomials.
+    pub fn kinematics(&self, t: f64) -> SphereKinematics {
+        let radius = self.hand.object.radius;
+        let nan2 = Vector2::new(f64::NAN, f64::NAN);
+        match &self.planned {
+            Planned::NoPivoting {
+                theta,
+                psi,
+                theta_start,
+                phi_start,
+            } => {
+                let [th, th_dot]: [f64; 2] = theta.derivatives(t);
+                let [a0, a1, a2, a3] = *psi;
+                let psi_value = a0 + th * (a1 + th * (a2 + th * a3));
+                let slope = a1 + th * (2.0 * a2 + th * 3.0 * a3); // dψ/dθ
+                let phi = phi_start + phi_of_theta(psi, *theta_start, th);
+                let (st, _) = th.sin_cos();
+                // (76): φ̇ = sin θ ψ'(θ) θ̇, ψ̇ = ψ'(θ) θ̇
+                let rates = Vector3::new(st * slope * th_dot, th_dot, slope * th_dot);
+                let angles = Vector3::new(phi, th, psi_value);
+                let inputs = inputs_from_rates(&angles, &rates, radius);
+                SphereKinematics {
+                    angles,
+                    rates,
+                    inputs: Vector3::new(inputs[0], inputs[1], 0.0),
+                    contact: nan2,
+                    zeta: [f64::NAN; 2],
+                }
+            }
+            Planned::RestToRest { angles } => {
+                let [p, pd]: [f64; 2] = angles[0].derivatives(t);
+                let [th, thd]: [f64; 2] = angles[1].derivatives(t);
+                let [s, sd]: [f64; 2] = angles[2].derivatives(t);
+                let angles = Vector3::new(p, th, s);
+                let rates = Vector3::new(pd, thd, sd);
+                SphereKinematics {
+                    angles,
+                    rates,
+                    inputs: inputs_from_rates(&angles, &rates, radius),
+                    contact: nan2,
+                    zeta: [f64::NAN; 2],
+                }
+            }
+            Planned::FlatOutput { phi, theta, zeta } => {
+                let z4: [f64; 4] = zeta.derivatives(t);
+                let y = [
+                    phi.derivatives(t),
+                    theta.derivatives(t),
+                    [z4[0], z4[1], z4[2], z4[3], 0.0],
+                ];
+                state_from_flat_output(&y, radius).kinematics
+            }
+        }
+    }
+
+    /// One row: `t` then the columns of the planner. `contact` is $(x_C, y_C)$ when it is an
+    /// integral variable (ignored for `flat_output`).
+    fn sample(&self, t: f64, contact: &SVector<f64, 2>, row: &mut [f64; ROW]) -> Result<usize> {
+        let k = self.kinematics(t);
+        check_chart(k.angles[1], t)?;
+        let (x_c, y_c) = match self.planned {
+            Planned::FlatOutput { .. } => (k.contact[0], k.contact[1]),
+            _ => (contact[0], contact[1]),
+        };
+        let omega = angular_velocity(&k.angles, &k.rates);
+        let (a, r, u) = (k.angles, k.rates, k.inputs);
+        let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
+        row[..11].copy_from_slice(&head);
+        let tail = [omega[0], omega[1], omega[2], -x_c, -y_c, -u[0], -u[1]];
+        if self.hand.planner == SpherePlanePlanner::NoPivoting {
+            row[11..18].copy_from_slice(&tail);
+            Ok(COLUMNS_TWO_INPUTS.len() + 1)
+        } else {
+            row[11] = u[2];
+            row[12..19].copy_from_slice(&tail);
+            row[19] = k.zeta[0];
+            row[20] = k.zeta[1];
+            Ok(ROW)
+        }
+    }
+
+    /// The column names of this planner (after `t`).
+    pub fn columns(&self) -> &'static [&'static str] {
+        match self.hand.planner {
+            SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
+            _ => &COLUMNS_THREE_INPUTS,
+        }
+    }
+}
+
+/// The inputs $(u_1, u_2, u_3)$ of given RPY angles and rates, (62) with misprint 3:
+/// $u_1 = R(\dot\theta\cos\varphi + \dot\psi\sin\varphi\cos\theta)$,
+/// $u_2 = R(\dot\theta\sin\varphi - \dot\psi\cos\varphi\cos\theta)$, $u_3 = \dot\varphi - \dot\psi\sin\theta$.
+pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f64) -> Vector3<f64> {
+    let (sf, cf) = angles[0].sin_cos();
+    let (st, ct) = angles[1].sin_cos();
+    let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+    Vector3::new(
+        radius * (dt * cf + dp * sf * ct),
+        radius * (dt * sf - dp * cf * ct),
+        df - dp * st,
+    )
+}
+
+/// The right-hand side of (63) (and, with $u_3 = 0$, (64)) for the state
+/// $(\varphi, \theta, \psi, x_C, y_C)$ and inputs $u$: the RPY rates and $(\dot x_C, \dot y_C) = (u_1, u_2)$.
+pub fn kinematics_rhs(
+    state: &SVector<f64, 5>,
+    inputs: &Vector3<f64>,
+    radius: f64,
+) -> SVector<f64, 5> {
+    let (sf, cf) = state[0].sin_cos();
+    let (st, ct) = state[1].sin_cos();
+    let (v1, v2) = (inputs[0] / radius, inputs[1] / radius);
+    let lateral = (v1 * sf - v2 * cf) / ct;
+    SVector::<f64, 5>::new(
+        lateral * st + inputs[2],
+        v1 * cf + v2 * sf,
+        lateral,
+        inputs[0],
+        inputs[1],
+    )
+}
+
+/// $\varphi(\theta) - \varphi_I$ of Section 4.2: the closed-form integral of (76) from $\theta_I$.
+fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
+    let antiderivative = |s: f64| {
+        let (ss, cs) = s.sin_cos();
+        a[1] * (-cs)
+            + 2.0 * a[2] * (ss - s * cs)
+            + 3.0 * a[3] * (-s * s * cs + 2.0 * s * ss + 2.0 * cs)
+    };
+    antiderivative(theta) - antiderivative(theta_start)
+}
+
+/// The coefficients $a_0..a_3$ of (75) from the four linear conditions of Section 4.2.
+fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result<[f64; 4]> {
+    let (ti, tf) = (start[1], goal[1]);
+    // φ(θ_F) − φ_I is linear in a: the coefficient of a_j is phi_of_theta with a = e_j
+    let unit = |j: usize| {
+        let mut e = [0.0; 4];
+        e[j] = 1.0;
+        phi_of_theta(&e, ti, tf)
+    };
+    let matrix = Matrix4::new(
+        0.0,
+        unit(1),
+        unit(2),
+        unit(3),
+        1.0,
+        ti,
+        ti * ti,
+        ti.powi(3),
+        1.0,
+        tf,
+        tf * tf,
+        tf.powi(3),
+        0.0,
+        0.0,
+        1.0,
+        3.0 * tf,
+    );
+    let rhs = Vector4::new(goal[0] - start[0], start[2], goal[2], 0.0);
+    let solution = matrix
+        .lu()
+        .solve(&rhs)
+        .filter(|s| s.iter().all(|v| v.is_finite()));
+    match solution {
+        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => Ok([a[0], a[1], a[2], a[3]]),
+        _ => Err(Error::field(
+            "goal",
+            format!(
+                "gives a singular system for the cubic ψ(θ) of Section 4.2 (θ from {ti} to {tf} \
+                 rad): φ(θ_F) does not depend on the cubic's coefficients; choose another goal pitch"
+            ),
+        )),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The flat output of Proposition 3 and its two maps
+// ---------------------------------------------------------------------------------------------
+
+/// $p = \dot\varphi\sin\varphi\cos\theta + \dot\theta\cos\varphi\sin\theta$ and
+/// $q = -\dot\varphi\cos\varphi\cos\theta + \dot\theta\sin\varphi\sin\theta$, the row of (58).
+fn row_58<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> (Jet<N>, Jet<N>) {
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let (df, dt) = (phi.derivative(), theta.derivative());
+    (df * sf * ct + dt * cf * st, dt * sf * st - df * cf * ct)
+}
+
+/// The flat output $\zeta$ of (58) as a jet, from the jets of the state
+/// $(\varphi, \theta, \psi, x_C, y_C)$: $\zeta = (p y_1 + q y_2)/R$ with $y = AX$ (56), (59):
+/// $y_1 = R(\theta\cos\varphi + \psi\sin\varphi\cos\theta) - x_C$,
+/// $y_2 = R(\theta\sin\varphi - \psi\cos\varphi\cos\theta) - y_C$.
+fn zeta_of_state<const N: usize>(x: &[Jet<N>; 5], radius: f64) -> Jet<N> {
+    let (sf, cf) = x[0].sin_cos();
+    let (_, ct) = x[1].sin_cos();
+    let y1 = (x[1] * cf + x[2] * sf * ct) * radius - x[3];
+    let y2 = (x[1] * sf - x[2] * cf * ct) * radius - x[4];
+    let (p, q) = row_58(&x[0], &x[1]);
+    (p * y1 + q * y2) * (1.0 / radius)
+}
+
+/// The flat output (58) of a state $(\varphi, \theta, \psi, x_C, y_C)$ with inputs $u$ (m/s, m/s,
+/// rad/s): $(\varphi, \theta, \zeta)$, with $\dot\varphi, \dot\theta$ from (63).
+///
+/// # Errors
+/// [`Error::Singular`] outside the RPY chart (at `time`).
+pub fn flat_output(
+    state: &[f64; 5],
+    inputs: &Vector3<f64>,
+    radius: f64,
+    time: f64,
+) -> Result<Vector3<f64>> {
+    check_chart(state[1], time)?;
+    let rates = kinematics_rhs(&SVector::<f64, 5>::from(*state), inputs, radius);
+    let jet = |v: f64, d: f64| Jet::<2>::from_derivatives(&[v, d]);
+    let x = [
+        jet(state[0], rates[0]),
+        jet(state[1], rates[1]),
+        jet(state[2], rates[2]),
+        jet(state[3], rates[3]),
+        jet(state[4], rates[4]),
+    ];
+    Ok(Vector3::new(
+        state[0],
+        state[1],
+        zeta_of_state(&x, radius).value(),
+    ))
+}
+
+/// The derivatives (orders 0–4) of the flat output $(\varphi, \theta, \zeta)$ along the motion that
+/// leaves `state` with constant `inputs`: the state's Taylor expansion is obtained from (63) by the
+/// recursion $x_{k+1} = [f(x, u)]_k / (k + 1)$, then mapped through (58). These are the boundary
+/// conditions that make the forward map reproduce the state and the inputs.
+pub fn flat_output_derivatives(
+    state: &[f64; 5],
+    inputs: &Vector3<f64>,
+    radius: f64,
+) -> [[f64; 5]; 3] {
+    const M: usize = 6;
+    let mut x = state.map(Jet::<M>::constant);
+    let (v1, v2, u3) = (inputs[0] / radius, inputs[1] / radius, inputs[2]);
+    for k in 0..M - 1 {
+        let (sf, cf) = x[0].sin_cos();
+        let (st, ct) = x[1].sin_cos();
+        let lateral = (sf * v1 - cf * v2) / ct;
+        let f = [
+            lateral * st + Jet::constant(u3),
+            cf * v1 + sf * v2,
+            lateral,
+            Jet::constant(inputs[0]),
+            Jet::constant(inputs[1]),
+        ];
+        for i in 0..5 {
+            x[i].coefficients[k + 1] = f[i].coefficients[k] / (k + 1) as f64;
+        }
+    }
+    let zeta = zeta_of_state(&x, radius);
+    let five = |j: &Jet<M>| {
+        let d = j.derivatives();
+        [d[0], d[1], d[2], d[3], d[4]]
+    };
+    [five(&x[0]), five(&x[1]), five(&zeta)]
+}
+
+/// Distance of a flat-output sample to the singular set (see [`FLAT_SINGULARITY_TOLERANCE`]).
+#[derive(Debug, Clone, Copy)]
+struct SingularDistance {
+    /// $|pb - qa| / (\lVert(p, q)\rVert \lVert(a, b)\rVert)$.
+    rows: f64,
+    /// $\sqrt{p^2 + q^2} / \sqrt{\dot\varphi^2 + \dot\theta^2}$.
+    denominator: f64,
+}
+
+impl SingularDistance {
+    fn check(&self, time: f64) -> Result<()> {
+        if self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
+        {
+            return Ok(());
+        }
+        Err(Error::Singular {
+            time,
+            reason: format!(
+                "the flat output Y = (φ, θ, ζ) of (58) is singular here: the system (58)/(60) for \
+                 y = AX has rows at sine {:.3e} and the denominator of (61) is {:.3e} of the pitch \
+                 and yaw rates (both must be ≥ {FLAT_SINGULARITY_TOLERANCE:.0e}); rest states \
+                 (φ̇ = θ̇ = 0) lie on this set — give boundary rates that keep the sphere rolling \
+                 (typically φ̇ ≠ 0 of one sign along the whole plan)",
+                self.rows, self.denominator
+            ),
+        })
+    }
+}
+
+fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> SingularDistance {
+    let (p, q) = row_58(phi, theta);
+    let (a, b) = (p.derivative(), q.derivative());
+    let (p, q, a, b) = (p.value(), q.value(), a.value(), b.value());
+    let determinant = p * b - q * a;
+    let rates = phi.derivative().value().hypot(theta.derivative().value());
+    let first = p.hypot(q);
+    SingularDistance {
+        rows: (determinant / (first * a.hypot(b))).abs(),
+        denominator: first / rates,
+    }
+    .nan_is_singular()
+}
+
+impl SingularDistance {
+    fn nan_is_singular(mut self) -> Self {
+        if self.rows.is_nan() {
+            self.rows = 0.0;
+        }
+        if self.denominator.is_nan() {
+            self.denominator = 0.0;
+        }
+        self
+    }
+}
+
+/// What the forward map of Proposition 3 gives at one time.
+#[derive(Debug, Clone, Copy)]
+pub struct FlatSample {
+    /// Angles, rates, inputs, contact point and ζ.
+    pub kinematics: SphereKinematics,
+    /// The sign-carrying determinant $pb - qa$ of (58)/(60).
+    pub determinant: f64,
+    distance: SingularDistance,
+}
+
+impl FlatSample {
+    /// Whether the sample is at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set; the error
+    /// names `time`.
+    pub fn check_regular(&self, time: f64) -> Result<()> {
+        self.distance.check(time)
+    }
+}
+
+/// The forward map of Proposition 3: from the flat output $(\varphi, \theta, \zeta)$ and its
+/// derivatives (orders 0–4; ζ's fourth is not used) to the state and the inputs:
+/// solve $\frac1R\begin{pmatrix}p & q\\ a & b\end{pmatrix} y = (\zeta, \dot\zeta + \theta\dot\varphi^2\cos\theta)$
+/// ((58), (60)), then $\psi$ from (61) — both of its forms, combined as
+/// $\psi = \bigl(-q(\dot y_1/R + \theta\dot\varphi\sin\varphi) + p(\dot y_2/R - \theta\dot\varphi\cos\varphi)\bigr)/(p^2 + q^2)$ —
+/// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
+/// All derivatives are exact (jets).
+pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
+    let phi = Jet::<5>::from_derivatives(&y[0]);
+    let theta = Jet::<5>::from_derivatives(&y[1]);
+    let zeta = Jet::<5>::from_derivatives(&y[2]);
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let phi_dot = phi.derivative();
+    let (p, q) = row_58(&phi, &theta);
+    let (a, b) = (p.derivative(), q.derivative());
+    let r1 = zeta * radius;
+    let r2 = (zeta.derivative() + theta * phi_dot * phi_dot * ct) * radius;
+    let det = p * b - q * a;
+    let y1 = (b * r1 - q * r2) / det;
+    let y2 = (p * r2 - a * r1) / det;
+    let n1 = y1.derivative() * (1.0 / radius) + theta * phi_dot * sf;
+    let n2 = y2.derivative() * (1.0 / radius) - theta * phi_dot * cf;
+    let psi = (p * n2 - q * n1) / (p * p + q * q);
+    let x_c = (theta * cf + psi * sf * ct) * radius - y1;
+    let y_c = (theta * sf - psi * cf * ct) * radius - y2;
+    let rates = Vector3::new(
+        phi_dot.value(),
+        theta.derivative().value(),
+        psi.derivative().value(),
+    );
+    let u3 = rates[0] - rates[2] * st.value();
+    FlatSample {
+        kinematics: SphereKinematics {
+            angles: Vector3::new(phi.value(), theta.value(), psi.value()),
+            rates,
+            inputs: Vector3::new(x_c.derivative().value(), y_c.derivative().value(), u3),
+            contact: Vector2::new(x_c.value(), y_c.value()),
+            zeta: [zeta.value(), zeta.derivative().value()],
+        },
+        determinant: det.value(),
+        distance: singular_set_distance(&phi, &theta),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Planning and verification
+// ---------------------------------------------------------------------------------------------
+
+impl Structure for SpherePlane {
+    fn plan(&self) -> Result<Plan> {
+        let m = &self.hand.motion;
+        let times = sample_times(m.start_time, m.duration, m.samples);
+        let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
+        match &self.planned {
+            Planned::FlatOutput { phi, theta, zeta } => {
+                // the contact point is algebraic; refuse a plan near or across the singular set
+                let radius = self.hand.object.radius;
+                let mut previous: Option<f64> = None;
+                for &t in &times {
+                    let z4: [f64; 4] = zeta.derivatives(t);
+                    let y = [
+                        phi.derivatives(t),
+                        theta.derivatives(t),
+                        [z4[0], z4[1], z4[2], z4[3], 0.0],
+                    ];
+                    let sample = state_from_flat_output(&y, radius);
+                    sample.check_regular(t)?;
+                    if let Some(d) = previous {
+                        if d.signum() != sample.determinant.signum() {
+                            return Err(Error::Singular {
+                                time: t,
+                                reason: "the plan crosses the singular set of the flat output \
+                                         (58): the determinant of (58)/(60) changes sign between \
+                                         this sample and the previous one; change the boundary \
+                                         rates or the duration"
+                                    .into(),
+                            });
+                        }
+                    }
+                    previous = Some(sample.determinant);
+                }
+            }
+            _ => {
+                let start = SVector::<f64, 2>::new(
+                    self.hand.start.x_c.unwrap_or(0.0),
+                    self.hand.start.y_c.unwrap_or(0.0),
+                );
+                quadrature::cumulative_vector(
+                    &self.rule,
+                    |t| {
+                        let u = self.kinematics(t).inputs;
+                        SVector::<f64, 2>::new(u[0], u[1])
+                    },
+                    &times,
+                    start,
+                    &mut contact,
+                );
+            }
+        }
+        let columns = self.columns();
+        let names = std::iter::once("t")
+            .chain(columns.iter().copied())
+            .map(String::from)
+            .collect();
+        let mut table = Table::with_capacity(names, times.len());
+        let mut row = [0.0; ROW];
+        for (k, &t) in times.iter().enumerate() {
+            let len = self.sample(t, &contact[k], &mut row)?;
+            table.push_row(&row[..len]);
+        }
+        Ok(Plan {
+            hand: Hand::SpherePlane(self.hand.clone()),
+            trajectory: table,
+        })
+    }
+
+    fn verify(&self, plan: &Plan) -> Result<Report> {
+        let mut report = verify_columns(&self.hand, plan);
+        let (reintegration, quadrature) = self.reintegration(plan)?;
+        report.push(reintegration);
+        if let Some(q) = quadrature {
+            report.push(q);
+        }
+        Ok(report)
+    }
+}
+
+impl SpherePlane {
+    /// Re-integrates (64) (two inputs) or (63) (three inputs) with the planned inputs by DOP853 from
+    /// the start state and compares with the exported states; also returns the `quadrature` check
+    /// (exported integral variables against the re-integrated ones) when they are quadratures.
+    fn reintegration(&self, plan: &Plan) -> Result<(Check, Option<Check>)> {
+        let h = &self.hand;
+        let radius = h.object.radius;
+        let table = &plan.trajectory;
+        let times = table.times();
+        let columns = ["phi", "theta", "psi", "x_c", "y_c"].map(|c| table.expect(c));
+        let start = h.start.angles();
+        let initial = SVector::<f64, 5>::new(
+            start[0],
+            start[1],
+            start[2],
+            h.start.x_c.unwrap_or(0.0),
+            h.start.y_c.unwrap_or(0.0),
+        );
+        let rhs =
+            |t: f64, x: &SVector<f64, 5>| kinematics_rhs(x, &self.kinematics(t).inputs, radius);
+        let settings = crate::integrate::OdeSettings {
+            rtol: 1e-13,
+            atol: 1e-15 * radius.max(1.0),
+            ..Default::default()
+        };
+        let mut states = Vec::with_capacity(times.len());
+        crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
+        let mut residual = Residual::new(
+            "reintegration",
+            "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated from the planned inputs by (64) or (63) \
+             (adaptive Runge–Kutta, DOP853) against the exported columns",
+            verification::REINTEGRATION_TOLERANCE,
+        );
+        let mut quadrature = Residual::new(
+            "quadrature",
+            "integral variables x_C, y_C (Gauss–Legendre quadrature of u1, u2) against the \
+             re-integrated ones, relative to max(R, |x_C|, |y_C|)",
+            1e-12,
+        );
+        quadrature.scale_by(radius);
+        for (k, x) in states.iter().enumerate() {
+            let t = times[k];
+            for i in 0..3 {
+                residual.record(t, x[i] - columns[i][k]);
+            }
+            for i in 3..5 {
+                residual.record(t, (x[i] - columns[i][k]) / radius);
+                quadrature.record(t, x[i] - columns[i][k]);
+                quadrature.scale_by(columns[i][k]);
+            }
+        }
+        residual.scale_by(1.0);
+        let quadrature = (h.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
+        Ok((residual.finish(), quadrature))
+    }
+}
+
+/// The checks that read the exported columns only (and the hand description).
+fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
+    let table = &plan.trajectory;
+    let times = table.times();
+    let col = |name: &str| table.expect(name);
+    let radius = hand.object.radius;
+    let [phi, theta, psi] = ["phi", "theta", "psi"].map(col);
+    let [phi_dot, theta_dot, psi_dot] = ["phi_dot", "theta_dot", "psi_dot"].map(col);
+    let [x_d_dot, y_d_dot] = ["x_d_dot", "y_d_dot"].map(col);
+    let omega_columns = ["omega_x", "omega_y", "omega_z"].map(col);
+    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
+    let u3 = three_inputs.then(|| col("u3"));
+
+    let mut rolling = Residual::new(
+        "rolling_tangential",
+        "tangential velocity of the sphere's material point at the contact (ṗ_o + ω × r, ω from (10) \
+         of the exported angles and rates, r = (0, 0, −R)) relative to the plane's (exported \
+         x_d_dot, y_d_dot), relative to the largest R|ω|",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut normal = Residual::new(
+        "contact_normal_velocity",
+        "normal (z) component of the same relative velocity",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut omega_check = Residual::new(
+        "angular_velocity",
+        "exported omega columns against (10) of the exported angles and rates, relative to max |ω|",
+        verification::GEOMETRY_TOLERANCE,
+    );
+    let mut pivoting = Residual::new(
+        "pivoting",
+        "ω_z = φ̇ − ψ̇ sin θ from the exported rates against the pivoting input (0 for no_pivoting, \
+         (12); u3 otherwise, (63)), relative to max |ω|",
+        verification::GEOMETRY_TOLERANCE,
+    );
+    for k in 0..times.len() {
+        let t = times[k];
+        let angles = Vector3::new(phi[k], theta[k], psi[k]);
+        let rates = Vector3::new(phi_dot[k], theta_dot[k], psi_dot[k]);
+        let omega = angular_velocity(&angles, &rates);
+        let r = Vector3::new(0.0, 0.0, -radius);
+        let sphere = spatial_material_velocity(&Vector3::zeros(), &omega, &r);
+        let plane = Vector3::new(x_d_dot[k], y_d_dot[k], 0.0);
+        let relative = sphere - plane;
+        rolling.record(t, relative.xy().norm());
+        normal.record(t, relative.z);
+        rolling.scale_by(radius * omega.norm());
+        normal.scale_by(radius * omega.norm());
+        let exported = Vector3::new(
+            omega_columns[0][k],
+            omega_columns[1][k],
+            omega_columns[2][k],
+        );
+        omega_check.record(t, (exported - omega).norm());
+        omega_check.scale_by(omega.norm());
+        let pivot_input = u3.as_ref().map_or(0.0, |u| u[k]);
+        pivoting.record(t, omega.z - pivot_input);
+        pivoting.scale_by(omega.norm());
+    }
+
+    let mut boundary = Residual::new(
+        "boundary",
+        "first and last samples against the start and goal of the hand file (orientation, contact \
+         point where prescribed, and the rates: zero for rest-to-rest plans, the given ones and \
+         their inputs (62) for flat_output)",
+        verification::BOUNDARY_TOLERANCE,
+    );
+    let last = table.rows() - 1;
+    for (row, state) in [(0, &hand.start), (last, &hand.goal)] {
+        let angles = state.angles();
+        let mut expected = vec![("phi", angles[0]), ("theta", angles[1]), ("psi", angles[2])];
+        if let Some(x) = state.x_c {
+            expected.push(("x_c", x));
+        }
+        if let Some(y) = state.y_c {
+            expected.push(("y_c", y));
+        }
+        let rates = match state.rates {
+            Some(r) => Some(Vector3::from(r)),
+            None => (hand.motion.kappa >= 1).then(Vector3::zeros),
+        };
+        if let Some(rates) = rates {
+            let u = inputs_from_rates(&angles, &rates, radius);
+            expected.extend([
+                ("phi_dot", rates[0]),
+                ("theta_dot", rates[1]),
+                ("psi_dot", rates[2]),
+                ("u1", u[0] / radius),
+                ("u2", u[1] / radius),
+            ]);
+            if three_inputs {
+                expected.push(("u3", u[2]));
+            }
+        }
+        // velocities are compared in rad/s: u1, u2 are divided by R below
+        let scaled: Vec<(&str, f64)> = expected.clone();
+        boundary_scaled(table, row, &scaled, radius, &mut boundary);
+    }
+
+    let mut checks = vec![
+        rolling.finish(),
+        normal.finish(),
+        omega_check.finish(),
+        pivoting.finish(),
+        boundary.finish(),
+        verification::derivative_consistency(table),
+    ];
+    if hand.planner == SpherePlanePlanner::FlatOutput {
+        checks.push(flat_output_check(table, radius));
+    }
+    Report::new("sphere_plane", times.len(), checks, Vec::new())
+}
+
+/// Boundary values where `u1`, `u2` (and `x_c`, `y_c`) are compared after division by R, so that
+/// every entry is an angle (rad) or a rate (rad/s).
+fn boundary_scaled(
+    table: &Table,
+    row: usize,
+    expected: &[(&str, f64)],
+    radius: f64,
+    residual: &mut Residual,
+) {
+    let t = table.row(row)[0];
+    for (name, value) in expected {
+        let j = table.index(name).expect("own column");
+        let got = table.row(row)[j];
+        let (got, value) = match *name {
+            "u1" | "u2" => (got / radius, *value),
+            "x_c" | "y_c" => (got / radius, value / radius),
+            _ => (got, *value),
+        };
+        residual.record(t, got - value);
+        residual.scale_by(value.abs().max(1.0));
+    }
+}
+
+/// The inverse map of Proposition 3 on the exported columns: (58) of the exported state and inputs
+/// against the exported ζ.
+fn flat_output_check(table: &Table, radius: f64) -> Check {
+    let times = table.times();
+    let c = [
+        "phi", "theta", "psi", "x_c", "y_c", "u1", "u2", "u3", "zeta",
+    ]
+    .map(|n| table.expect(n));
+    let mut residual = Residual::new(
+        "flat_output",
+        "ζ of (58) from the exported state and inputs (rates by (63)) against the exported ζ, \
+         relative to max |ζ|",
+        verification::ROLLING_TOLERANCE,
+    );
+    for k in 0..times.len() {
+        let state = [c[0][k], c[1][k], c[2][k], c[3][k], c[4][k]];
+        let inputs = Vector3::new(c[5][k], c[6][k], c[7][k]);
+        match flat_output(&state, &inputs, radius, times[k]) {
+            Ok(y) => residual.record(times[k], y[2] - c[8][k]),
+            Err(_) => residual.record(times[k], f64::NAN),
+        }
+        residual.scale_by(c[8][k]);
+    }
+    residual.finish()
+}

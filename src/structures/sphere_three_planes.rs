@@ -1,0 +1,575 @@
+//! A sphere between three moving planes: Example 2, Proposition 5 and Section 4.3 of seed 003
+//! (Figures 4, 10 and 11). Derivations in `docs/spheres.md`.
+//!
+//! # The structure
+//! A sphere of radius $R$, centre $p_o = (x_o, y_o, z_o)$ and RPY orientation $(\varphi, \theta, \psi)$
+//! touches three planes parallel to $x = 0$, $y = 0$ and $z = 0$ at the points $p_o + R e_i$ with
+//! $e_1 = (-1, 0, 0)$, $e_2 = (0, 1, 0)$, $e_3 = (0, 0, -1)$. Each plane $i$ translates (its position
+//! $p_{di}$, orientation that of $K_b$; all three directions, misprint 8); the contact point in its
+//! frame is $p^d_{Ci} = p_o - p_{di} + R e_i$, of which $x^d_{C1} = y^d_{C2} = z^d_{C3} = 0$, giving
+//! (15).
+//!
+//! # Rolling and the inputs
+//! Rolling without slipping at $C_i$ equates the sphere's material velocity $\dot p_o + \omega \times
+//! R e_i$ with the plane's $\dot p_{di}$ (16), so $\dot p^d_{Ci} = -R\,\omega\times e_i$:
+//! $\dot y_{C1} = R\omega_z$, $\dot z_{C1} = -R\omega_y$; $\dot x_{C2} = R\omega_z$, $\dot z_{C2} = -R\omega_x$;
+//! $\dot x_{C3} = R\omega_y$, $\dot y_{C3} = -R\omega_x$. With the inputs $\dot y_{C1} = R u_1$,
+//! $\dot z_{C1} = R u_2$, $\dot z_{C2} = R u_3$ (misprint 2): $u = (\omega_z, -\omega_y, -\omega_x)$ and
+//! the other three contact coordinates are the integrals (18) with misprint 1,
+//! $x_{C2} - x_{C2}(0) = y_{C1} - y_{C1}(0)$, $x_{C3} - x_{C3}(0) = -(z_{C1} - z_{C1}(0))$,
+//! $y_{C3} - y_{C3}(0) = z_{C2} - z_{C2}(0)$.
+//!
+//! # The plan (Proposition 5, Section 4.3)
+//! $Y = (\varphi, \theta, \psi)$ and $p_o$ are rest-to-rest polynomials (70); $\omega$ is (10), the
+//! inputs follow, $y_{C1}, z_{C1}, z_{C2}$ are Gauss–Legendre quadratures of $R u$ on the sample grid
+//! (analytic integrand), the other contact coordinates come from (18) and the plane positions from
+//! (15). The final contact points are not prescribable (Remark 7).
+
+use crate::hand::{finite, Angle, Hand, Motion};
+use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::plan::{Plan, Structure, Table};
+use crate::quadrature::{self, GaussLegendre};
+use crate::rotations::{self, angular_velocity, check_chart};
+use crate::structures::sphere_plane::{Sphere, QUADRATURE_POINTS};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
+use crate::{Error, Result};
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Hand description of the sphere between three planes (`structure = "sphere_three_planes"`); see
+/// `docs/hand-format.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereThreePlanesHand {
+    /// Timing: duration, samples, κ.
+    pub motion: Motion,
+    /// The sphere.
+    pub object: Sphere,
+    /// Initial pose (a steady state) and contact points on the planes.
+    pub start: ThreePlanesStart,
+    /// Final pose (a steady state).
+    pub goal: SpherePose,
+}
+
+/// A pose of the sphere: centre (m) and RPY angles (rad).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpherePose {
+    /// $x_o$, m.
+    pub x_o: f64,
+    /// $y_o$, m.
+    pub y_o: f64,
+    /// $z_o$, m.
+    pub z_o: f64,
+    /// φ (about z), rad.
+    pub phi: Angle,
+    /// θ (about y), rad; |θ| < π/2.
+    pub theta: Angle,
+    /// ψ (about x), rad.
+    pub psi: Angle,
+}
+
+/// The initial pose and the initial contact points in the planes' frames (default 0, m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThreePlanesStart {
+    /// $x_o(t_I)$, m.
+    pub x_o: f64,
+    /// $y_o(t_I)$, m.
+    pub y_o: f64,
+    /// $z_o(t_I)$, m.
+    pub z_o: f64,
+    /// φ(t_I), rad.
+    pub phi: Angle,
+    /// θ(t_I), rad.
+    pub theta: Angle,
+    /// ψ(t_I), rad.
+    pub psi: Angle,
+    /// $y^d_{C1}(t_I)$, m (contact on plane 1, the one parallel to x = 0).
+    #[serde(default)]
+    pub y_c1: f64,
+    /// $z^d_{C1}(t_I)$, m.
+    #[serde(default)]
+    pub z_c1: f64,
+    /// $x^d_{C2}(t_I)$, m (plane 2, parallel to y = 0).
+    #[serde(default)]
+    pub x_c2: f64,
+    /// $z^d_{C2}(t_I)$, m.
+    #[serde(default)]
+    pub z_c2: f64,
+    /// $x^d_{C3}(t_I)$, m (plane 3, parallel to z = 0, below the sphere).
+    #[serde(default)]
+    pub x_c3: f64,
+    /// $y^d_{C3}(t_I)$, m.
+    #[serde(default)]
+    pub y_c3: f64,
+}
+
+impl ThreePlanesStart {
+    fn pose(&self) -> [f64; 6] {
+        [
+            self.x_o,
+            self.y_o,
+            self.z_o,
+            self.phi.radians(),
+            self.theta.radians(),
+            self.psi.radians(),
+        ]
+    }
+
+    /// $(y_{C1}, z_{C1}, x_{C2}, z_{C2}, x_{C3}, y_{C3})$ at the start.
+    fn contacts(&self) -> [f64; 6] {
+        [
+            self.y_c1, self.z_c1, self.x_c2, self.z_c2, self.x_c3, self.y_c3,
+        ]
+    }
+}
+
+impl SpherePose {
+    fn pose(&self) -> [f64; 6] {
+        [
+            self.x_o,
+            self.y_o,
+            self.z_o,
+            self.phi.radians(),
+            self.theta.radians(),
+            self.psi.radians(),
+        ]
+    }
+}
+
+/// Names of the pose fields in the order of [`SpherePose::pose`].
+const POSE_FIELDS: [&str; 6] = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
+/// Names of the contact coordinates in the order of [`ThreePlanesStart::contacts`].
+const CONTACT_FIELDS: [&str; 6] = ["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"];
+
+impl SphereThreePlanesHand {
+    /// Validates the description (defaults are filled by serde: contact points 0).
+    pub fn validate(&mut self) -> Result<()> {
+        self.motion.validate("motion")?;
+        crate::hand::positive("object.radius", self.object.radius)?;
+        for (i, v) in self.start.pose().iter().enumerate() {
+            finite(&format!("start.{}", POSE_FIELDS[i]), *v)?;
+        }
+        for (i, v) in self.start.contacts().iter().enumerate() {
+            finite(&format!("start.{}", CONTACT_FIELDS[i]), *v)?;
+        }
+        for (i, v) in self.goal.pose().iter().enumerate() {
+            finite(&format!("goal.{}", POSE_FIELDS[i]), *v)?;
+        }
+        for (name, theta) in [
+            ("start.theta", self.start.theta.radians()),
+            ("goal.theta", self.goal.theta.radians()),
+        ] {
+            if theta.cos() < rotations::CHART_TOLERANCE {
+                return Err(Error::field(
+                    name,
+                    format!(
+                        "is {theta} rad; the RPY chart needs |θ| < π/2 (cos θ ≥ {:.0e})",
+                        rotations::CHART_TOLERANCE
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Column names (conventions.md), then the planes' velocities and ω.
+pub const COLUMNS: [&str; 42] = [
+    "x_o",
+    "y_o",
+    "z_o",
+    "phi",
+    "theta",
+    "psi",
+    "x_o_dot",
+    "y_o_dot",
+    "z_o_dot",
+    "phi_dot",
+    "theta_dot",
+    "psi_dot",
+    "u1",
+    "u2",
+    "u3",
+    "y_c1",
+    "z_c1",
+    "x_c2",
+    "z_c2",
+    "x_c3",
+    "y_c3",
+    "x_d1",
+    "y_d1",
+    "z_d1",
+    "x_d2",
+    "y_d2",
+    "z_d2",
+    "x_d3",
+    "y_d3",
+    "z_d3",
+    // added after the contract
+    "x_d1_dot",
+    "y_d1_dot",
+    "z_d1_dot",
+    "x_d2_dot",
+    "y_d2_dot",
+    "z_d2_dot",
+    "x_d3_dot",
+    "y_d3_dot",
+    "z_d3_dot",
+    "omega_x",
+    "omega_y",
+    "omega_z",
+];
+
+const ROW: usize = COLUMNS.len() + 1;
+
+/// The directions $e_i$ from the centre to the contacts (Example 2).
+pub const CONTACT_DIRECTIONS: [[f64; 3]; 3] = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]];
+
+/// The pose, its rate, ω and the inputs at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThreePlanesKinematics {
+    /// $p_o$, m.
+    pub centre: Vector3<f64>,
+    /// $\dot p_o$, m/s.
+    pub velocity: Vector3<f64>,
+    /// (φ, θ, ψ), rad.
+    pub angles: Vector3<f64>,
+    /// RPY rates, rad/s.
+    pub rates: Vector3<f64>,
+    /// ω of (10), rad/s.
+    pub omega: Vector3<f64>,
+    /// $u = (\omega_z, -\omega_y, -\omega_x)$, rad/s (misprint 2).
+    pub inputs: Vector3<f64>,
+}
+
+/// The sphere between three planes, ready to plan.
+#[derive(Debug, Clone)]
+pub struct SphereThreePlanes {
+    hand: SphereThreePlanesHand,
+    /// $x_o, y_o, z_o, \varphi, \theta, \psi$ (70).
+    pose: [Polynomial; 6],
+    rule: GaussLegendre,
+}
+
+impl SphereThreePlanes {
+    /// Builds the structure from a hand description (validated here).
+    pub fn new(hand: &SphereThreePlanesHand) -> Result<Self> {
+        let mut hand = hand.clone();
+        hand.validate()?;
+        let m = &hand.motion;
+        let a = rest_to_rest_coefficients(m.kappa)?;
+        let (from, to) = (hand.start.pose(), hand.goal.pose());
+        let poly = |i: usize| {
+            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from[i], to[i], &a)
+        };
+        let pose = [poly(0)?, poly(1)?, poly(2)?, poly(3)?, poly(4)?, poly(5)?];
+        Ok(SphereThreePlanes {
+            hand,
+            pose,
+            rule: GaussLegendre::new(QUADRATURE_POINTS),
+        })
+    }
+
+    /// The resolved hand description.
+    pub fn hand(&self) -> &SphereThreePlanesHand {
+        &self.hand
+    }
+
+    /// The planned kinematics at any time t (s).
+    pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
+        let d: [[f64; 2]; 6] = std::array::from_fn(|i| self.pose[i].derivatives(t));
+        let angles = Vector3::new(d[3][0], d[4][0], d[5][0]);
+        let rates = Vector3::new(d[3][1], d[4][1], d[5][1]);
+        let omega = angular_velocity(&angles, &rates);
+        ThreePlanesKinematics {
+            centre: Vector3::new(d[0][0], d[1][0], d[2][0]),
+            velocity: Vector3::new(d[0][1], d[1][1], d[2][1]),
+            angles,
+            rates,
+            omega,
+            inputs: Vector3::new(omega.z, -omega.y, -omega.x),
+        }
+    }
+
+    fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<()> {
+        let k = self.kinematics(t);
+        check_chart(k.angles[1], t)?;
+        let radius = self.hand.object.radius;
+        let c0 = self.hand.start.contacts();
+        let (y_c1, z_c1, z_c2) = (integral[0], integral[1], integral[2]);
+        // (18), misprint 1
+        let x_c2 = c0[2] + (y_c1 - c0[0]);
+        let x_c3 = c0[4] - (z_c1 - c0[1]);
+        let y_c3 = c0[5] + (z_c2 - c0[3]);
+        let (p, v, u) = (k.centre, k.velocity, k.inputs);
+        // (15), misprint 8
+        let planes = [
+            [p.x - radius, p.y - y_c1, p.z - z_c1],
+            [p.x - x_c2, p.y + radius, p.z - z_c2],
+            [p.x - x_c3, p.y - y_c3, p.z - radius],
+        ];
+        // their derivatives: ẏ_C1 = R u1, ż_C1 = R u2, ż_C2 = R u3, ẋ_C2 = ẏ_C1, ẋ_C3 = −ż_C1, ẏ_C3 = ż_C2
+        let ru = u * radius;
+        let plane_velocities = [
+            [v.x, v.y - ru[0], v.z - ru[1]],
+            [v.x - ru[0], v.y, v.z - ru[2]],
+            [v.x + ru[1], v.y - ru[2], v.z],
+        ];
+        let (a, r) = (k.angles, k.rates);
+        let values = [
+            t, p.x, p.y, p.z, a[0], a[1], a[2], v.x, v.y, v.z, r[0], r[1], r[2], u[0], u[1], u[2],
+            y_c1, z_c1, x_c2, z_c2, x_c3, y_c3,
+        ];
+        row[..22].copy_from_slice(&values);
+        for i in 0..3 {
+            row[22 + 3 * i..25 + 3 * i].copy_from_slice(&planes[i]);
+            row[31 + 3 * i..34 + 3 * i].copy_from_slice(&plane_velocities[i]);
+        }
+        row[40] = k.omega.x;
+        row[41] = k.omega.y;
+        row[42] = k.omega.z;
+        Ok(())
+    }
+}
+
+impl Structure for SphereThreePlanes {
+    fn plan(&self) -> Result<Plan> {
+        let m = &self.hand.motion;
+        let radius = self.hand.object.radius;
+        let times = sample_times(m.start_time, m.duration, m.samples);
+        let c0 = self.hand.start.contacts();
+        let mut integral = vec![SVector::<f64, 3>::zeros(); times.len()];
+        quadrature::cumulative_vector(
+            &self.rule,
+            |t| self.kinematics(t).inputs * radius,
+            &times,
+            SVector::<f64, 3>::new(c0[0], c0[1], c0[3]),
+            &mut integral,
+        );
+        let names = std::iter::once("t")
+            .chain(COLUMNS)
+            .map(String::from)
+            .collect();
+        let mut table = Table::with_capacity(names, times.len());
+        let mut row = [0.0; ROW];
+        for (k, &t) in times.iter().enumerate() {
+            self.sample(t, &integral[k], &mut row)?;
+            table.push_row(&row);
+        }
+        Ok(Plan {
+            hand: Hand::SphereThreePlanes(self.hand.clone()),
+            trajectory: table,
+        })
+    }
+
+    fn verify(&self, plan: &Plan) -> Result<Report> {
+        let mut report = verify_columns(&self.hand, plan);
+        let (reintegration, quadrature) = self.reintegration(plan)?;
+        report.push(reintegration);
+        report.push(quadrature);
+        Ok(report)
+    }
+}
+
+impl SphereThreePlanes {
+    /// Re-integrates the three-plane kinematics with the planned inputs: the RPY rates by (65)
+    /// corrected by misprint 2, $\dot\varphi = u_1 - \tan\theta(u_2\sin\varphi + u_3\cos\varphi)$,
+    /// $\dot\theta = -u_2\cos\varphi + u_3\sin\varphi$, $\dot\psi = -(u_2\sin\varphi + u_3\cos\varphi)/\cos\theta$,
+    /// and all six contact coordinates by rolling, $\dot p^d_{Ci} = -R\,\omega\times e_i$ with ω from
+    /// (10) of the integrated angles and rates (so neither (18) nor the input definition is
+    /// assumed), by DOP853; compares with the exported columns. Returns `reintegration` (angles in
+    /// rad, contacts relative to R) and `quadrature` (the three integral variables).
+    fn reintegration(&self, plan: &Plan) -> Result<(Check, Check)> {
+        let radius = self.hand.object.radius;
+        let table = &plan.trajectory;
+        let times = table.times();
+        let names = [
+            "phi", "theta", "psi", "y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3",
+        ];
+        let columns = names.map(|n| table.expect(n));
+        let start = self.hand.start.pose();
+        let c = self.hand.start.contacts();
+        let initial = SVector::<f64, 9>::from([
+            start[3], start[4], start[5], c[0], c[1], c[2], c[3], c[4], c[5],
+        ]);
+        let e = CONTACT_DIRECTIONS.map(Vector3::from);
+        let rhs = |t: f64, x: &SVector<f64, 9>| {
+            let u = self.kinematics(t).inputs;
+            let (sf, cf) = x[0].sin_cos();
+            let (st, ct) = x[1].sin_cos();
+            let lateral = u[1] * sf + u[2] * cf;
+            let rates = Vector3::new(
+                u[0] - st / ct * lateral,
+                -u[1] * cf + u[2] * sf,
+                -lateral / ct,
+            );
+            let omega = angular_velocity(&Vector3::new(x[0], x[1], x[2]), &rates);
+            let v = e.map(|ei| -radius * omega.cross(&ei));
+            SVector::<f64, 9>::from([
+                rates[0], rates[1], rates[2], v[0].y, v[0].z, v[1].x, v[1].z, v[2].x, v[2].y,
+            ])
+        };
+        let settings = crate::integrate::OdeSettings {
+            rtol: 1e-13,
+            atol: 1e-15 * radius.max(1.0),
+            ..Default::default()
+        };
+        let mut states = Vec::with_capacity(times.len());
+        crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
+        let mut residual = Residual::new(
+            "reintegration",
+            "orientation and the six contact coordinates (relative to R) re-integrated from the \
+             planned inputs by (65) with misprint 2 and rolling at each plane (DOP853) against the \
+             exported columns",
+            verification::REINTEGRATION_TOLERANCE,
+        );
+        let mut quadrature = Residual::new(
+            "quadrature",
+            "integral variables y_C1, z_C1, z_C2 (Gauss–Legendre quadrature of R u) against the \
+             re-integrated ones, relative to max(R, their largest value)",
+            1e-12,
+        );
+        quadrature.scale_by(radius);
+        for (k, x) in states.iter().enumerate() {
+            let t = times[k];
+            for i in 0..3 {
+                residual.record(t, x[i] - columns[i][k]);
+            }
+            for i in 3..9 {
+                residual.record(t, (x[i] - columns[i][k]) / radius);
+            }
+            for i in [3, 4, 6] {
+                quadrature.record(t, x[i] - columns[i][k]);
+                quadrature.scale_by(columns[i][k]);
+            }
+        }
+        residual.scale_by(1.0);
+        Ok((residual.finish(), quadrature.finish()))
+    }
+}
+
+/// The checks that read the exported columns only (and the hand description).
+fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
+    let table = &plan.trajectory;
+    let times = table.times();
+    let col = |name: &str| table.expect(name);
+    let radius = hand.object.radius;
+    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"].map(col);
+    let rate = [
+        "x_o_dot",
+        "y_o_dot",
+        "z_o_dot",
+        "phi_dot",
+        "theta_dot",
+        "psi_dot",
+    ]
+    .map(col);
+    let inputs = ["u1", "u2", "u3"].map(col);
+    let contact = CONTACT_FIELDS.map(col);
+    let planes: [[Vec<f64>; 3]; 3] =
+        [1, 2, 3].map(|i| ["x", "y", "z"].map(|a| col(&format!("{a}_d{i}"))));
+    let plane_velocities: [[Vec<f64>; 3]; 3] =
+        [1, 2, 3].map(|i| ["x", "y", "z"].map(|a| col(&format!("{a}_d{i}_dot"))));
+
+    let mut rolling = Residual::new(
+        "rolling_tangential",
+        "tangential velocity, at each of the three contacts, of the sphere's material point \
+         (ṗ_o + ω × r_i, ω from (10) of the exported angles and rates, r_i from the exported plane \
+         positions and contact points) relative to the plane's (exported x_di_dot …), relative to \
+         the largest material speed of the sphere",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut normal = Residual::new(
+        "contact_normal_velocity",
+        "normal component of the same relative velocities",
+        verification::ROLLING_TOLERANCE,
+    );
+    let mut geometry = Residual::new(
+        "contact_geometry",
+        "contact point in K_b (plane position + contact point in the plane's frame) minus the \
+         centre, against R e_i, relative to R",
+        verification::GEOMETRY_TOLERANCE,
+    );
+    let mut input_check = Residual::new(
+        "inputs",
+        "exported inputs against (ω_z, −ω_y, −ω_x) of (10) from the exported angles and rates \
+         (misprint 2), relative to max |ω|",
+        verification::GEOMETRY_TOLERANCE,
+    );
+    for k in 0..times.len() {
+        let t = times[k];
+        let p = Vector3::new(pose[0][k], pose[1][k], pose[2][k]);
+        let v = Vector3::new(rate[0][k], rate[1][k], rate[2][k]);
+        let angles = Vector3::new(pose[3][k], pose[4][k], pose[5][k]);
+        let rates = Vector3::new(rate[3][k], rate[4][k], rate[5][k]);
+        let omega = angular_velocity(&angles, &rates);
+        let in_plane = [
+            Vector3::new(0.0, contact[0][k], contact[1][k]),
+            Vector3::new(contact[2][k], 0.0, contact[3][k]),
+            Vector3::new(contact[4][k], contact[5][k], 0.0),
+        ];
+        for i in 0..3 {
+            let plane = Vector3::new(planes[i][0][k], planes[i][1][k], planes[i][2][k]);
+            let plane_velocity = Vector3::new(
+                plane_velocities[i][0][k],
+                plane_velocities[i][1][k],
+                plane_velocities[i][2][k],
+            );
+            let r = plane + in_plane[i] - p;
+            geometry.record(
+                t,
+                (r - radius * Vector3::from(CONTACT_DIRECTIONS[i])).norm(),
+            );
+            let relative = spatial_material_velocity(&v, &omega, &r) - plane_velocity;
+            let outward = r / r.norm();
+            let along = relative.dot(&outward);
+            normal.record(t, along);
+            rolling.record(t, (relative - along * outward).norm());
+            let speed = v.norm() + radius * omega.norm();
+            rolling.scale_by(speed);
+            normal.scale_by(speed);
+        }
+        geometry.scale_by(radius);
+        let expected = Vector3::new(omega.z, -omega.y, -omega.x);
+        let exported = Vector3::new(inputs[0][k], inputs[1][k], inputs[2][k]);
+        input_check.record(t, (exported - expected).norm());
+        input_check.scale_by(omega.norm());
+    }
+
+    let mut boundary = Residual::new(
+        "boundary",
+        "first and last samples against the start and goal of the hand file (pose, initial contact \
+         points) and the vanishing rates, inputs and plane velocities of a rest-to-rest plan",
+        verification::BOUNDARY_TOLERANCE,
+    );
+    let start = hand.start.pose();
+    let contacts = hand.start.contacts();
+    let goal = hand.goal.pose();
+    let mut expected_start: Vec<(&str, f64)> = POSE_FIELDS.iter().copied().zip(start).collect();
+    expected_start.extend(CONTACT_FIELDS.iter().copied().zip(contacts));
+    let mut expected_goal: Vec<(&str, f64)> = POSE_FIELDS.iter().copied().zip(goal).collect();
+    if hand.motion.kappa >= 1 {
+        let rest: Vec<(&str, f64)> = table
+            .names()
+            .iter()
+            .filter(|n| n.ends_with("_dot") || n.starts_with('u') || n.starts_with("omega"))
+            .map(|n| (n.as_str(), 0.0))
+            .collect();
+        expected_start.extend(rest.iter().copied());
+        expected_goal.extend(rest.iter().copied());
+    }
+    verification::boundary(table, 0, &expected_start, &mut boundary);
+    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary);
+
+    let checks = vec![
+        rolling.finish(),
+        normal.finish(),
+        geometry.finish(),
+        input_check.finish(),
+        boundary.finish(),
+        verification::derivative_consistency(table),
+    ];
+    Report::new("sphere_three_planes", times.len(), checks, Vec::new())
+}
