@@ -64,8 +64,12 @@ impl<const N: usize> Jet<N> {
     /// The time derivative: $c'_k = (k + 1) c_{k+1}$; the last coefficient becomes 0 (it is unknown).
     pub fn derivative(&self) -> Self {
         let mut coefficients = [0.0; N];
-        for k in 0..N.saturating_sub(1) {
-            coefficients[k] = (k + 1) as f64 * self.coefficients[k + 1];
+        for (k, c) in coefficients
+            .iter_mut()
+            .enumerate()
+            .take(N.saturating_sub(1))
+        {
+            *c = (k + 1) as f64 * self.coefficients[k + 1];
         }
         Jet { coefficients }
     }

@@ -19,8 +19,8 @@
 //! * `no_pivoting` — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
 //!   $\psi(\theta) = a_0 + a_1\theta + a_2\theta^2 + a_3\theta^3$ (75); the non-pivoting constraint
 //!   $d\varphi/d\theta = \sin\theta\, d\psi/d\theta$ (76) integrates in closed form to
-//!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] + 3a_3 [-s^2\cos s + 2s\sin s
-//!   + 2\cos s]$ between $\theta_I$ and $\theta$; the coefficients solve the four linear conditions
+//!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] +
+//!   3a_3 [-s^2\cos s + 2s\sin s + 2\cos s]$ between $\theta_I$ and $\theta$; the coefficients solve the four linear conditions
 //!   $\varphi(\theta_F) = \varphi_F$, $\psi(\theta_I) = \psi_I$, $\psi(\theta_F) = \psi_F$,
 //!   $\psi''(\theta_F) = 0$. $\theta(t)$ is the rest-to-rest polynomial (70); the inputs are (62) with
 //!   misprint 3; $x_C, y_C$ are quadratures of $u_1, u_2$. **$\theta_I = \theta_F$ is refused**: θ is
@@ -99,7 +99,7 @@ pub struct Sphere {
 pub struct SpherePlaneState {
     /// Roll–pitch–yaw angle φ (about z), rad.
     pub phi: Angle,
-    /// θ (about y), rad; |θ| < π/2 (RPY chart).
+    /// θ (about y), rad; cos θ ≠ 0 (RPY chart), and a plan never crosses θ = ±π/2.
     pub theta: Angle,
     /// ψ (about x), rad.
     pub psi: Angle,
@@ -133,11 +133,11 @@ impl SpherePlaneHand {
             finite(&format!("{name}.phi"), state.phi.radians())?;
             finite(&format!("{name}.theta"), state.theta.radians())?;
             finite(&format!("{name}.psi"), state.psi.radians())?;
-            if state.theta.radians().cos() < rotations::CHART_TOLERANCE {
+            if state.theta.radians().cos().abs() < rotations::CHART_TOLERANCE {
                 return Err(Error::field(
                     format!("{name}.theta"),
                     format!(
-                        "is {} rad; the RPY chart needs |θ| < π/2 (cos θ ≥ {:.0e})",
+                        "is {} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
                         state.theta.radians(),
                         rotations::CHART_TOLERANCE
                     ),
@@ -225,8 +225,8 @@ pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
     "y_d_dot",
 ];
 
-/// Column names for the three-input planners (conventions.md, the plane, and the flat output's ζ with
-/// its rate; ζ is NaN for `rest_to_rest`, which does not use it).
+/// Column names for the three-input planners (conventions.md, the plane, and — for `flat_output`
+/// only — the flat output's ζ with its rate; `rest_to_rest` writes the first 18).
 pub const COLUMNS_THREE_INPUTS: [&str; 20] = [
     "phi",
     "theta",
@@ -452,22 +452,53 @@ impl SpherePlane {
         let tail = [omega[0], omega[1], omega[2], -x_c, -y_c, -u[0], -u[1]];
         if self.hand.planner == SpherePlanePlanner::NoPivoting {
             row[11..18].copy_from_slice(&tail);
-            Ok(COLUMNS_TWO_INPUTS.len() + 1)
         } else {
             row[11] = u[2];
             row[12..19].copy_from_slice(&tail);
             row[19] = k.zeta[0];
             row[20] = k.zeta[1];
-            Ok(ROW)
         }
+        Ok(self.columns().len() + 1)
     }
 
     /// The column names of this planner (after `t`).
     pub fn columns(&self) -> &'static [&'static str] {
         match self.hand.planner {
             SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
-            _ => &COLUMNS_THREE_INPUTS,
+            SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
+            SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
         }
+    }
+}
+
+/// Detects a plan that crosses the RPY singularity cos θ = 0 between two samples (where
+/// [`check_chart`] at the samples would not see it): cos θ changes sign.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ChartCrossing {
+    previous: Option<f64>,
+}
+
+impl ChartCrossing {
+    /// Checks the pitch θ (rad) of the sample at `time` (s) against the chart (see [`check_chart`])
+    /// and against the previous sample.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] naming `time` when |cos θ| is below [`rotations::CHART_TOLERANCE`] or
+    /// cos θ changed sign since the previous sample.
+    pub fn check(&mut self, theta: f64, time: f64) -> Result<()> {
+        check_chart(theta, time)?;
+        let c = theta.cos();
+        if let Some(previous) = self.previous.replace(c) {
+            if previous.signum() != c.signum() {
+                return Err(Error::Singular {
+                    time,
+                    reason: format!(
+                        "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock)                          between the previous sample and this one (θ = {theta:.9} rad); keep the                          pitch on one side of ±π/2 along the whole plan"
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -781,6 +812,7 @@ impl Structure for SpherePlane {
                 // the contact point is algebraic; refuse a plan near or across the singular set
                 let radius = self.hand.object.radius;
                 let mut previous: Option<f64> = None;
+                let mut chart = ChartCrossing::default();
                 for &t in &times {
                     let z4: [f64; 4] = zeta.derivatives(t);
                     let y = [
@@ -789,6 +821,7 @@ impl Structure for SpherePlane {
                         [z4[0], z4[1], z4[2], z4[3], 0.0],
                     ];
                     let sample = state_from_flat_output(&y, radius);
+                    chart.check(sample.kinematics.angles[1], t)?;
                     sample.check_regular(t)?;
                     if let Some(d) = previous {
                         if d.signum() != sample.determinant.signum() {
@@ -829,8 +862,10 @@ impl Structure for SpherePlane {
             .collect();
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
+        let mut chart = ChartCrossing::default();
         for (k, &t) in times.iter().enumerate() {
             let len = self.sample(t, &contact[k], &mut row)?;
+            chart.check(row[2], t)?;
             table.push_row(&row[..len]);
         }
         Ok(Plan {
@@ -916,6 +951,7 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
     let [phi, theta, psi] = ["phi", "theta", "psi"].map(col);
     let [phi_dot, theta_dot, psi_dot] = ["phi_dot", "theta_dot", "psi_dot"].map(col);
     let [x_d_dot, y_d_dot] = ["x_d_dot", "y_d_dot"].map(col);
+    let [u1, u2] = ["u1", "u2"].map(col);
     let omega_columns = ["omega_x", "omega_y", "omega_z"].map(col);
     let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
     let u3 = three_inputs.then(|| col("u3"));
@@ -924,7 +960,7 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
         "rolling_tangential",
         "tangential velocity of the sphere's material point at the contact (ṗ_o + ω × r, ω from (10) \
          of the exported angles and rates, r = (0, 0, −R)) relative to the plane's (exported \
-         x_d_dot, y_d_dot), relative to the largest R|ω|",
+         x_d_dot, y_d_dot, and −(u1, u2) by Section 3.2), relative to the largest R|ω|",
         verification::ROLLING_TOLERANCE,
     );
     let mut normal = Residual::new(
@@ -950,10 +986,15 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
         let omega = angular_velocity(&angles, &rates);
         let r = Vector3::new(0.0, 0.0, -radius);
         let sphere = spatial_material_velocity(&Vector3::zeros(), &omega, &r);
-        let plane = Vector3::new(x_d_dot[k], y_d_dot[k], 0.0);
-        let relative = sphere - plane;
-        rolling.record(t, relative.xy().norm());
-        normal.record(t, relative.z);
+        // the plane's velocity, exported twice: its own columns and −(u1, u2) (misprint 6)
+        for plane in [
+            Vector3::new(x_d_dot[k], y_d_dot[k], 0.0),
+            Vector3::new(-u1[k], -u2[k], 0.0),
+        ] {
+            let relative = sphere - plane;
+            rolling.record(t, relative.xy().norm());
+            normal.record(t, relative.z);
+        }
         rolling.scale_by(radius * omega.norm());
         normal.scale_by(radius * omega.norm());
         let exported = Vector3::new(
@@ -1002,9 +1043,8 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
                 expected.push(("u3", u[2]));
             }
         }
-        // velocities are compared in rad/s: u1, u2 are divided by R below
-        let scaled: Vec<(&str, f64)> = expected.clone();
-        boundary_scaled(table, row, &scaled, radius, &mut boundary);
+        // velocities are compared in rad/s: u1, u2 are divided by R (and x_c, y_c by R)
+        boundary_scaled(table, row, &expected, radius, &mut boundary);
     }
 
     let mut checks = vec![

@@ -29,8 +29,8 @@ use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, GaussLegendre};
-use crate::rotations::{self, angular_velocity, check_chart};
-use crate::structures::sphere_plane::{Sphere, QUADRATURE_POINTS};
+use crate::rotations::{self, angular_velocity};
+use crate::structures::sphere_plane::{ChartCrossing, Sphere, QUADRATURE_POINTS};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -63,7 +63,7 @@ pub struct SpherePose {
     pub z_o: f64,
     /// φ (about z), rad.
     pub phi: Angle,
-    /// θ (about y), rad; |θ| < π/2.
+    /// θ (about y), rad; cos θ ≠ 0, and the plan must not cross θ = ±π/2.
     pub theta: Angle,
     /// ψ (about x), rad.
     pub psi: Angle,
@@ -161,11 +161,11 @@ impl SphereThreePlanesHand {
             ("start.theta", self.start.theta.radians()),
             ("goal.theta", self.goal.theta.radians()),
         ] {
-            if theta.cos() < rotations::CHART_TOLERANCE {
+            if theta.cos().abs() < rotations::CHART_TOLERANCE {
                 return Err(Error::field(
                     name,
                     format!(
-                        "is {theta} rad; the RPY chart needs |θ| < π/2 (cos θ ≥ {:.0e})",
+                        "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
                         rotations::CHART_TOLERANCE
                     ),
                 ));
@@ -295,7 +295,6 @@ impl SphereThreePlanes {
 
     fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<()> {
         let k = self.kinematics(t);
-        check_chart(k.angles[1], t)?;
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
         let (y_c1, z_c1, z_c2) = (integral[0], integral[1], integral[2]);
@@ -354,8 +353,10 @@ impl Structure for SphereThreePlanes {
             .collect();
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
+        let mut chart = ChartCrossing::default();
         for (k, &t) in times.iter().enumerate() {
             self.sample(t, &integral[k], &mut row)?;
+            chart.check(row[5], t)?;
             table.push_row(&row);
         }
         Ok(Plan {

@@ -16,6 +16,15 @@ pub const DYNAMIC_CHECKS: &[(&str, f64)] = &[
     ("derivatives", 1e-7),
 ];
 
+/// Checks every kinematic structure (no forces) must report, with the tolerance the tests demand.
+pub const KINEMATIC_CHECKS: &[(&str, f64)] = &[
+    ("rolling_tangential", 1e-9),
+    ("contact_normal_velocity", 1e-9),
+    ("reintegration", 1e-9),
+    ("boundary", 1e-12),
+    ("derivatives", 1e-7),
+];
+
 /// Parses a hand from TOML text (panics with the error message if it is refused).
 pub fn hand(text: &str) -> Hand {
     Hand::from_toml_str(text, "<test>").unwrap_or_else(|e| panic!("hand refused: {e}"))

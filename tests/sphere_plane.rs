@@ -1,0 +1,383 @@
+//! The sphere on a plane (Example 1, Propositions 3 and 4, Section 4.2 of seed 003): the paper's
+//! two-input case, the three-input flat planner reaching a five-dimensional state, the flat output's
+//! round trip, the errors, and mutations that the named checks must catch.
+
+mod common;
+
+use common::*;
+use flathand::structures::sphere_plane::{
+    flat_output, flat_output_derivatives, state_from_flat_output,
+};
+use flathand::{Error, Hand};
+use nalgebra::{Matrix4, Vector3, Vector4};
+use std::f64::consts::PI;
+
+fn text(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn refused(text: &str) -> Error {
+    match Hand::from_toml_str(text, "<test>") {
+        Err(e) => e,
+        Ok(hand) => match flathand::structures::build(&hand) {
+            Err(e) => e,
+            Ok(s) => s.plan().expect_err("the plan should be refused"),
+        },
+    }
+}
+
+fn value(plan: &flathand::Plan, row: usize, name: &str) -> f64 {
+    let t = &plan.trajectory;
+    t.row(row)[t.index(name).unwrap()]
+}
+
+#[test]
+fn paper_case_verifies() {
+    let (_, plan, report) = plan_and_report(&hand_file("sphere_plane.toml"));
+    assert_eq!(plan.trajectory.rows(), 1001);
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(
+        &report,
+        &[
+            ("quadrature", 1e-12),
+            ("pivoting", 1e-12),
+            ("angular_velocity", 1e-12),
+        ],
+    );
+    // the contract of conventions.md, in its order; no u3 without a pivoting input
+    let contract = [
+        "t",
+        "phi",
+        "theta",
+        "psi",
+        "phi_dot",
+        "theta_dot",
+        "psi_dot",
+        "x_c",
+        "y_c",
+        "u1",
+        "u2",
+        "omega_x",
+        "omega_y",
+        "omega_z",
+    ];
+    assert_eq!(&plan.trajectory.names()[..contract.len()], &contract);
+    assert!(plan.trajectory.index("u3").is_none());
+}
+
+/// Section 4.2, Figure 9 (seed 003): (φ, θ, ψ) from (π/3, π/4, 0) to (π/4, 0, π/3) in 10 s, with ψ
+/// a cubic in θ satisfying ψ''(θ_F) = 0 and the non-pivoting constraint (12) along the way.
+#[test]
+fn paper_case_is_the_section_4_2_construction() {
+    let (_, plan, _) = plan_and_report(&hand_file("sphere_plane.toml"));
+    let last = plan.trajectory.rows() - 1;
+    // boundary values of Figure 9
+    for (name, start, goal) in [
+        ("phi", PI / 3.0, PI / 4.0),
+        ("theta", PI / 4.0, 0.0),
+        ("psi", 0.0, PI / 3.0),
+    ] {
+        assert!((value(&plan, 0, name) - start).abs() < 1e-15, "{name}");
+        assert!((value(&plan, last, name) - goal).abs() < 1e-14, "{name}");
+    }
+    // ψ lies on one cubic in θ: fit it through four samples, check every other sample
+    let theta = plan.trajectory.expect("theta");
+    let psi = plan.trajectory.expect("psi");
+    let pick = [100, 300, 600, 900];
+    let vandermonde = Matrix4::from_fn(|i, j| theta[pick[i]].powi(j as i32));
+    let a = vandermonde
+        .lu()
+        .solve(&Vector4::from_fn(|i, _| psi[pick[i]]))
+        .unwrap();
+    for k in (0..theta.len()).step_by(50) {
+        let cubic = a[0] + theta[k] * (a[1] + theta[k] * (a[2] + theta[k] * a[3]));
+        assert!((cubic - psi[k]).abs() < 1e-9, "sample {k}");
+    }
+    // ψ''(θ_F) = 2 a2 + 6 a3 θ_F = 0 with θ_F = 0
+    assert!(a[2].abs() < 1e-8, "a2 = {}", a[2]);
+    // no pivoting: φ̇ = ψ̇ sin θ (12)
+    let phi_dot = plan.trajectory.expect("phi_dot");
+    let psi_dot = plan.trajectory.expect("psi_dot");
+    for k in 0..theta.len() {
+        assert!((phi_dot[k] - psi_dot[k] * theta[k].sin()).abs() < 1e-15);
+    }
+    // the contact point moved (it is the result of the quadrature, Remark 6)
+    assert!(value(&plan, last, "x_c").abs() + value(&plan, last, "y_c").abs() > 1e-3);
+}
+
+#[test]
+fn equal_start_and_goal_pitch_is_refused() {
+    let t = text("sphere_plane.toml").replace("theta = 0.0", "theta = \"pi/4\"");
+    let e = refused(&t);
+    let message = e.to_string();
+    assert!(
+        message.contains("goal.theta") && message.contains("θ must change"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_prescribed_final_contact_is_refused_without_the_flat_planner() {
+    let t = text("sphere_plane.toml").replace("psi = \"pi/3\"", "psi = \"pi/3\"\nx_c = 0.01");
+    assert!(refused(&t).to_string().contains("goal.x_c"));
+}
+
+#[test]
+fn a_pitch_outside_the_rpy_chart_is_refused() {
+    let t = text("sphere_plane.toml").replace("theta = \"pi/4\"", "theta = \"pi/2\"");
+    assert!(refused(&t).to_string().contains("start.theta"));
+}
+
+/// Both boundary pitches are inside the chart but on either side of π/2: every planner is refused at
+/// the sample where the pitch crosses it, with its time (θ(t) is monotone, so for the two-input
+/// planner the crossing is where θ passes π/2).
+#[test]
+fn a_plan_through_gimbal_lock_is_refused_with_its_time() {
+    for planner in ["no_pivoting", "rest_to_rest"] {
+        let t = text("sphere_plane.toml")
+            .replace("\"no_pivoting\"", &format!("\"{planner}\""))
+            .replace("theta = \"pi/4\"", "theta = 1.4")
+            .replace("theta = 0.0", "theta = 1.8");
+        match refused(&t) {
+            Error::Singular { time, reason } => {
+                // the rest-to-rest profile (70) is symmetric: π/2 is passed at τ with
+                // s(τ) = (π/2 − 1.4)/0.4 ≈ 0.427, i.e. a bit before the middle
+                assert!(time > 3.0 && time < 5.0, "{planner}: {time}");
+                assert!(reason.contains("RPY"), "{reason}");
+            }
+            other => panic!("expected a singular RPY chart, got {other}"),
+        }
+    }
+}
+
+/// The RPY singularity takes precedence over the flat output's: a pitch that overshoots π/2 on a
+/// Hermite path of the flat planner is refused with its time.
+#[test]
+fn a_flat_plan_through_gimbal_lock_is_refused_with_its_time() {
+    // h(t) = cos θ (cos φ, sin φ) runs on a circle through the origin (curvature ≠ 0, away from
+    // the flat output's singular set) while θ passes π/2.
+    let t = text("sphere_plane_three_inputs.toml")
+        .replace("phi = 0.0", "phi = 1.3")
+        .replace("theta = 0.1", "theta = 1.3277")
+        .replace("rates = [0.3, 0.1, 0.2]", "rates = [0.15, 0.134, 0.0]")
+        .replace("phi = 1.0", "phi = 1.85")
+        .replace("theta = 0.3", "theta = 1.821")
+        .replace("rates = [0.25, -0.05, 0.1]", "rates = [0.15, 0.134, 0.0]");
+    match refused(&t) {
+        Error::Singular { time, reason } => {
+            assert!(time > 0.0 && time < 4.0, "{time}");
+            assert!(reason.contains("RPY"), "{reason}");
+        }
+        other => panic!("expected a singular RPY chart, got {other}"),
+    }
+}
+
+#[test]
+fn rest_is_on_the_singular_set_of_the_flat_output() {
+    let t = text("sphere_plane_three_inputs.toml")
+        .replace("rates = [0.3, 0.1, 0.2]", "rates = [0.0, 0.0, 0.0]");
+    match refused(&t) {
+        Error::Singular { time, reason } => {
+            assert_eq!(time, 0.0);
+            assert!(reason.contains("(58)"), "{reason}");
+        }
+        other => panic!("expected the flat output's singular set, got {other}"),
+    }
+}
+
+/// φ̇ > 0 at the start and φ̇ < 0 at the goal: with θ small the determinant of (58)/(60) is
+/// ≈ φ̇ (φ̇² + θ̇²), so the plan must cross the singular set somewhere inside.
+#[test]
+fn a_plan_across_the_singular_set_is_refused_with_its_time() {
+    let t = text("sphere_plane_three_inputs.toml")
+        .replace("rates = [0.25, -0.05, 0.1]", "rates = [-0.25, -0.05, 0.1]");
+    match refused(&t) {
+        Error::Singular { time, reason } => {
+            assert!(time > 0.0 && time < 4.0, "{time}");
+            assert!(reason.contains("(58)"), "{reason}");
+        }
+        other => panic!("expected the flat output's singular set, got {other}"),
+    }
+}
+
+#[test]
+fn three_input_planner_reaches_the_five_dimensional_state() {
+    let (_, plan, report) = plan_and_report(&hand_file("sphere_plane_three_inputs.toml"));
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(&report, &[("flat_output", 1e-9), ("pivoting", 1e-12)]);
+    let radius = 0.01;
+    let last = plan.trajectory.rows() - 1;
+    // hands/sphere_plane_three_inputs.toml
+    let goal = [
+        ("phi", 1.0),
+        ("theta", 0.3),
+        ("psi", 0.5),
+        ("phi_dot", 0.25),
+        ("theta_dot", -0.05),
+        ("psi_dot", 0.1),
+    ];
+    for (name, v) in goal {
+        assert!((value(&plan, last, name) - v).abs() < 1e-9, "{name}");
+    }
+    assert!((value(&plan, last, "x_c") - 0.004).abs() < 1e-9 * radius);
+    assert!((value(&plan, last, "y_c") + 0.002).abs() < 1e-9 * radius);
+    let start = [
+        ("phi", 0.0),
+        ("theta", 0.1),
+        ("psi", 0.0),
+        ("x_c", 0.0),
+        ("y_c", 0.0),
+    ];
+    for (name, v) in start {
+        assert!((value(&plan, 0, name) - v).abs() < 1e-12, "{name}");
+    }
+    // the three inputs are not zero and u3 = ω_z (63)
+    let u3 = plan.trajectory.expect("u3");
+    assert!(u3.iter().any(|v| v.abs() > 0.1));
+}
+
+/// Tiny deterministic generator (xorshift64*).
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let bits = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+        lo + (hi - lo) * (bits as f64 / (1u64 << 53) as f64)
+    }
+}
+
+/// State and inputs → Y and its derivatives (58) → state and inputs ((60), (61), misprint 7), at
+/// random points away from the singular set.
+#[test]
+fn flat_output_round_trip_at_random_points() {
+    let mut rng = Rng(0x5eed_1234_abcd_0001);
+    let mut tested = 0;
+    for _ in 0..200 {
+        let radius = rng.uniform(0.005, 0.2);
+        let state = [
+            rng.uniform(-PI, PI),
+            rng.uniform(-1.2, 1.2),
+            rng.uniform(-PI, PI),
+            rng.uniform(-0.1, 0.1),
+            rng.uniform(-0.1, 0.1),
+        ];
+        let inputs = Vector3::new(
+            radius * rng.uniform(-1.0, 1.0),
+            radius * rng.uniform(-1.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+        );
+        let y = flat_output_derivatives(&state, &inputs, radius);
+        let back = state_from_flat_output(&y, radius);
+        if back.check_regular(0.0).is_err() {
+            continue;
+        }
+        tested += 1;
+        let zeta = flat_output(&state, &inputs, radius, 0.0).unwrap();
+        assert!((zeta[2] - y[2][0]).abs() <= 1e-12 * (1.0 + zeta[2].abs()));
+        let k = back.kinematics;
+        let scale = 1.0 + state.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        for i in 0..3 {
+            assert!(
+                (k.angles[i] - state[i]).abs() < 1e-9 * scale,
+                "angle {i}: {state:?}"
+            );
+        }
+        assert!((k.contact[0] - state[3]).abs() < 1e-9 * radius * scale);
+        assert!((k.contact[1] - state[4]).abs() < 1e-9 * radius * scale);
+        for i in 0..2 {
+            assert!(
+                (k.inputs[i] - inputs[i]).abs() < 1e-9 * radius,
+                "u{}",
+                i + 1
+            );
+        }
+        assert!((k.inputs[2] - inputs[2]).abs() < 1e-9, "u3");
+    }
+    assert!(tested > 150, "only {tested} regular points");
+}
+
+#[test]
+fn rest_to_rest_three_input_planner_verifies() {
+    let t = text("sphere_plane.toml").replace("\"no_pivoting\"", "\"rest_to_rest\"");
+    let (_, plan, report) = plan_and_report(&hand(&t));
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(&report, &[("quadrature", 1e-12), ("pivoting", 1e-12)]);
+    // all three angles are rest-to-rest polynomials: here u3 = φ̇ − ψ̇ sin θ does not vanish
+    assert!(plan.trajectory.expect("u3").iter().any(|v| v.abs() > 1e-3));
+}
+
+/// With φ and θ fixed and only ψ moving, (62) integrates in closed form:
+/// x_C = R sin φ cos θ Δψ, y_C = −R cos φ cos θ Δψ.
+#[test]
+fn quadrature_matches_the_closed_form() {
+    let t = text("sphere_plane.toml")
+        .replace("\"no_pivoting\"", "\"rest_to_rest\"")
+        .replace("phi = \"pi/4\"", "phi = \"pi/3\"")
+        .replace("theta = 0.0", "theta = \"pi/4\"")
+        .replace("x_c = 0.0", "x_c = 0.003");
+    let (_, plan, report) = plan_and_report(&hand(&t));
+    assert_checks(&report, KINEMATIC_CHECKS);
+    let radius = 0.01;
+    let (phi, theta) = (PI / 3.0, PI / 4.0);
+    let psi = plan.trajectory.expect("psi");
+    let x = plan.trajectory.expect("x_c");
+    let y = plan.trajectory.expect("y_c");
+    for k in 0..psi.len() {
+        let dpsi = psi[k] - psi[0];
+        let x_exact = 0.003 + radius * phi.sin() * theta.cos() * dpsi;
+        let y_exact = -radius * phi.cos() * theta.cos() * dpsi;
+        assert!((x[k] - x_exact).abs() <= 1e-12 * radius, "x at {k}");
+        assert!((y[k] - y_exact).abs() <= 1e-12 * radius, "y at {k}");
+    }
+}
+
+// ---- mutations: each flipped column must fail a named check ----
+
+#[test]
+fn flipped_columns_fail_named_checks() {
+    let (structure, plan, _) = plan_and_report(&hand_file("sphere_plane.toml"));
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "psi_dot",
+            &["rolling_tangential", "derivatives", "pivoting"],
+        ),
+        ("theta_dot", &["rolling_tangential", "derivatives"]),
+        ("u1", &["rolling_tangential"]),
+        ("u2", &["rolling_tangential"]),
+        ("x_d_dot", &["rolling_tangential", "derivatives"]),
+        ("x_c", &["reintegration", "quadrature"]),
+        ("y_c", &["reintegration", "quadrature"]),
+        ("psi", &["reintegration", "derivatives"]),
+        ("omega_y", &["angular_velocity"]),
+    ];
+    for (column, checks) in cases {
+        let report = structure
+            .verify(&with_column(&plan, column, |v| -v))
+            .unwrap();
+        for check in *checks {
+            assert_fails(&report, check);
+        }
+    }
+}
+
+#[test]
+fn flipped_columns_of_the_flat_planner_fail_named_checks() {
+    let (structure, plan, _) = plan_and_report(&hand_file("sphere_plane_three_inputs.toml"));
+    let cases: &[(&str, &[&str])] = &[
+        ("u3", &["pivoting", "flat_output"]),
+        ("zeta", &["flat_output", "derivatives"]),
+        ("x_c", &["reintegration", "flat_output", "boundary"]),
+        // φ̇ enters ω_z only: the rolling check cannot see it, the pivoting and boundary checks do
+        ("phi_dot", &["pivoting", "boundary", "derivatives"]),
+    ];
+    for (column, checks) in cases {
+        let report = structure
+            .verify(&with_column(&plan, column, |v| -v))
+            .unwrap();
+        for check in *checks {
+            assert_fails(&report, check);
+        }
+    }
+}

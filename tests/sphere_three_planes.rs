@@ -1,0 +1,159 @@
+//! The sphere between three planes (Example 2, Proposition 5, Section 4.3 of seed 003): the paper's
+//! case with R = 1 cm, closed-form integral variables, errors, and mutations caught by named checks.
+
+mod common;
+
+use common::*;
+use flathand::{Error, Hand};
+use std::f64::consts::PI;
+
+fn text() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/hands/sphere_three_planes.toml"
+    ))
+    .unwrap()
+}
+
+const THREE_PLANE_CHECKS: &[(&str, f64)] = &[
+    ("quadrature", 1e-12),
+    ("contact_geometry", 1e-12),
+    ("inputs", 1e-12),
+];
+
+#[test]
+fn paper_case_verifies() {
+    let hand = hand_file("sphere_three_planes.toml");
+    let Hand::SphereThreePlanes(h) = &hand else {
+        panic!("wrong structure")
+    };
+    // Section 4.3: "a sphere of radius R = 1cm"
+    assert_eq!(h.object.radius, 0.01);
+    let (_, plan, report) = plan_and_report(&hand);
+    assert_eq!(plan.trajectory.rows(), 1001);
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(&report, THREE_PLANE_CHECKS);
+    let mut contract = vec!["t"];
+    contract.extend(["x_o", "y_o", "z_o", "phi", "theta", "psi"]);
+    contract.extend([
+        "x_o_dot",
+        "y_o_dot",
+        "z_o_dot",
+        "phi_dot",
+        "theta_dot",
+        "psi_dot",
+    ]);
+    contract.extend(["u1", "u2", "u3"]);
+    contract.extend(["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"]);
+    contract.extend([
+        "x_d1", "y_d1", "z_d1", "x_d2", "y_d2", "z_d2", "x_d3", "y_d3", "z_d3",
+    ]);
+    assert_eq!(&plan.trajectory.names()[..contract.len()], &contract[..]);
+    // misprint 8: each plane translates in all three directions
+    for plane in 1..=3 {
+        for axis in ["x", "y", "z"] {
+            let c = plan.trajectory.expect(&format!("{axis}_d{plane}"));
+            assert!((c[c.len() - 1] - c[0]).abs() > 1e-4, "{axis}_d{plane}");
+        }
+    }
+}
+
+/// With θ and φ fixed and only ψ moving, ω = ψ̇ (cos φ cos θ, sin φ cos θ, −sin θ), so (19) with
+/// misprint 2 integrates in closed form: y_C1 = −R sin θ Δψ, z_C1 = −R sin φ cos θ Δψ,
+/// z_C2 = −R cos φ cos θ Δψ; and (18) with misprint 1 gives the others.
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn integral_variables_match_the_closed_form() {
+    let t = text()
+        .replace("phi = \"pi/4\"", "phi = \"pi/3\"")
+        .replace("theta = 0.0", "theta = \"pi/4\"")
+        .replace("y_c1 = 0.0", "y_c1 = 0.001")
+        .replace("z_c2 = 0.0", "z_c2 = -0.002")
+        .replace("x_c3 = 0.0", "x_c3 = 0.003");
+    let (_, plan, report) = plan_and_report(&hand(&t));
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(&report, THREE_PLANE_CHECKS);
+    let r = 0.01;
+    let (phi, theta) = (PI / 3.0, PI / 4.0);
+    let col = |n: &str| plan.trajectory.expect(n);
+    let psi = col("psi");
+    let exact = |k: usize| {
+        let d = psi[k] - psi[0];
+        let y_c1 = 0.001 - r * theta.sin() * d;
+        let z_c1 = -r * phi.sin() * theta.cos() * d;
+        let z_c2 = -0.002 - r * phi.cos() * theta.cos() * d;
+        // (18), misprint 1
+        [y_c1, z_c1, y_c1 - 0.001, z_c2, 0.003 - z_c1, z_c2 + 0.002]
+    };
+    let names = ["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"];
+    let columns = names.map(col);
+    for k in 0..psi.len() {
+        let e = exact(k);
+        for i in 0..6 {
+            assert!(
+                (columns[i][k] - e[i]).abs() <= 1e-12 * r,
+                "{} at {k}: {} vs {}",
+                names[i],
+                columns[i][k],
+                e[i]
+            );
+        }
+    }
+}
+
+/// Only φ moving: ω = φ̇ e_z, the sphere spins about the vertical, so it rolls on planes 1 and 2
+/// only: y_C1 = x_C2 = R Δφ, and plane 3 (below) sees pure pivoting.
+#[test]
+fn a_pure_yaw_rolls_on_the_vertical_planes_only() {
+    let t = text()
+        .replace("theta = \"pi/4\"", "theta = 0.0")
+        .replace("psi = \"pi/3\"", "psi = 0.0");
+    let (_, plan, report) = plan_and_report(&hand(&t));
+    assert_checks(&report, THREE_PLANE_CHECKS);
+    let col = |n: &str| plan.trajectory.expect(n);
+    let (phi, y_c1, x_c2) = (col("phi"), col("y_c1"), col("x_c2"));
+    for k in 0..phi.len() {
+        let arc = 0.01 * (phi[k] - phi[0]);
+        assert!((y_c1[k] - arc).abs() < 1e-15 && (x_c2[k] - arc).abs() < 1e-15);
+    }
+    for n in ["z_c1", "z_c2", "x_c3", "y_c3"] {
+        assert!(col(n).iter().all(|v| v.abs() < 1e-17), "{n}");
+    }
+}
+
+#[test]
+fn a_goal_in_gimbal_lock_is_refused() {
+    let t = text().replace("theta = 0.0", "theta = \"pi/2\"");
+    let e = Hand::from_toml_str(&t, "<test>").unwrap_err();
+    assert!(matches!(e, Error::InvalidField { .. }));
+    assert!(e.to_string().contains("goal.theta"), "{e}");
+}
+
+#[test]
+fn an_unknown_field_is_refused_with_its_line() {
+    let t = text().replace("radius = 0.01", "radius = 0.01\ncolour = 1");
+    let e = Hand::from_toml_str(&t, "<test>").unwrap_err();
+    assert!(e.to_string().contains("colour"), "{e}");
+}
+
+#[test]
+fn flipped_columns_fail_named_checks() {
+    let (structure, plan, _) = plan_and_report(&hand_file("sphere_three_planes.toml"));
+    let cases: &[(&str, &[&str])] = &[
+        ("z_c1", &["reintegration", "quadrature", "contact_geometry"]),
+        ("x_c3", &["reintegration", "contact_geometry"]),
+        ("u2", &["inputs"]),
+        ("psi_dot", &["rolling_tangential", "derivatives", "inputs"]),
+        ("x_d3_dot", &["rolling_tangential", "derivatives"]),
+        ("z_d2", &["contact_geometry", "derivatives"]),
+        ("theta", &["reintegration", "derivatives"]),
+    ];
+    for (column, checks) in cases {
+        let report = structure
+            .verify(&with_column(&plan, column, |v| -v))
+            .unwrap();
+        for check in *checks {
+            assert_fails(&report, check);
+        }
+    }
+}
