@@ -287,8 +287,10 @@ enum Planned {
         theta: Polynomial,
         /// $a_0..a_3$ of (75).
         psi: [f64; 4],
-        theta_start: f64,
+        /// $\varphi_I$.
         phi_start: f64,
+        /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
+        antiderivative_start: f64,
     },
     FlatOutput {
         phi: Polynomial,
@@ -328,8 +330,11 @@ impl SpherePlane {
                 Planned::NoPivoting {
                     theta,
                     psi,
-                    theta_start: start[1],
                     phi_start: start[0],
+                    antiderivative_start: {
+                        let (si, ci) = start[1].sin_cos();
+                        phi_antiderivative(&psi, start[1], si, ci)
+                    },
                 }
             }
             SpherePlanePlanner::RestToRest => {
@@ -389,23 +394,27 @@ impl SpherePlane {
             Planned::NoPivoting {
                 theta,
                 psi,
-                theta_start,
                 phi_start,
+                antiderivative_start,
             } => {
                 let [th, th_dot]: [f64; 2] = theta.derivatives(t);
                 let [a0, a1, a2, a3] = *psi;
                 let psi_value = a0 + th * (a1 + th * (a2 + th * a3));
                 let slope = a1 + th * (2.0 * a2 + th * 3.0 * a3); // dψ/dθ
-                let phi = phi_start + phi_of_theta(psi, *theta_start, th);
-                let (st, _) = th.sin_cos();
+                let (st, ct) = th.sin_cos();
+                let phi = phi_start + (phi_antiderivative(psi, th, st, ct) - antiderivative_start);
                 // (76): φ̇ = sin θ ψ'(θ) θ̇, ψ̇ = ψ'(θ) θ̇
-                let rates = Vector3::new(st * slope * th_dot, th_dot, slope * th_dot);
+                let psi_dot = slope * th_dot;
+                let rates = Vector3::new(st * psi_dot, th_dot, psi_dot);
                 let angles = Vector3::new(phi, th, psi_value);
-                let inputs = inputs_from_rates(&angles, &rates, radius);
+                // (62) with misprint 3 (as inputs_from_rates, sharing sin θ, cos θ)
+                let (sf, cf) = phi.sin_cos();
+                let u1 = radius * (th_dot * cf + psi_dot * sf * ct);
+                let u2 = radius * (th_dot * sf - psi_dot * cf * ct);
                 SphereKinematics {
                     angles,
                     rates,
-                    inputs: Vector3::new(inputs[0], inputs[1], 0.0),
+                    inputs: Vector3::new(u1, u2, 0.0),
                     contact: nan2,
                     zeta: [f64::NAN; 2],
                 }
@@ -538,13 +547,14 @@ pub fn kinematics_rhs(
 
 /// $\varphi(\theta) - \varphi_I$ of Section 4.2: the closed-form integral of (76) from $\theta_I$.
 fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
-    let antiderivative = |s: f64| {
-        let (ss, cs) = s.sin_cos();
-        a[1] * (-cs)
-            + 2.0 * a[2] * (ss - s * cs)
-            + 3.0 * a[3] * (-s * s * cs + 2.0 * s * ss + 2.0 * cs)
-    };
-    antiderivative(theta) - antiderivative(theta_start)
+    let (ss, cs) = theta.sin_cos();
+    let (si, ci) = theta_start.sin_cos();
+    phi_antiderivative(a, theta, ss, cs) - phi_antiderivative(a, theta_start, si, ci)
+}
+
+/// An antiderivative of $\sin s\,\psi'(s)$ for the cubic (75), at $s$ with $(\sin s, \cos s)$ given.
+fn phi_antiderivative(a: &[f64; 4], s: f64, ss: f64, cs: f64) -> f64 {
+    a[1] * (-cs) + 2.0 * a[2] * (ss - s * cs) + 3.0 * a[3] * (-s * s * cs + 2.0 * s * ss + 2.0 * cs)
 }
 
 /// The coefficients $a_0..a_3$ of (75) from the four linear conditions of Section 4.2.
