@@ -9,7 +9,9 @@ use std::hint::black_box;
 const HAND: &str = include_str!("../hands/planar_disc.toml");
 
 fn planar_disc(c: &mut Criterion) {
-    let Hand::PlanarDisc(hand) = Hand::from_toml_str(HAND, "planar_disc.toml").unwrap();
+    let Hand::PlanarDisc(hand) = Hand::from_toml_str(HAND, "planar_disc.toml").unwrap() else {
+        panic!("planar_disc.toml is a planar disc")
+    };
     c.bench_function("planar_disc/plan_1001", |b| {
         b.iter(|| {
             let structure = PlanarDisc::new(black_box(&hand)).unwrap();

@@ -16,6 +16,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::Path;
 
 pub use crate::structures::planar_disc::PlanarDiscHand;
+pub use crate::structures::special_hand::SpecialHand;
 
 /// A hand description: one variant per hand-object structure, selected by the `structure` key.
 ///
@@ -27,6 +28,9 @@ pub use crate::structures::planar_disc::PlanarDiscHand;
 pub enum Hand {
     /// The planar two-finger hand holding a disc (Examples 3 and 5 of seed 003).
     PlanarDisc(PlanarDiscHand),
+    /// The hand with special morphology: spherical trackball fingertips holding a sphere (Examples
+    /// 4 and 6 of seed 003).
+    SpecialHand(SpecialHand),
 }
 
 impl Hand {
@@ -58,13 +62,16 @@ impl Hand {
         let parse = |e: toml::de::Error| parse_error(&e, text, origin);
         let mut hand = match name.get_ref().as_str() {
             "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
-            other => return Err(Error::field(
-                "structure",
-                format!(
+            "special_hand" => Hand::SpecialHand(toml::from_str(&body).map_err(parse)?),
+            other => {
+                return Err(Error::field(
+                    "structure",
+                    format!(
                     "is \"{other}\", which is not a structure flathand knows; expected one of {}",
                     STRUCTURES.join(", ")
                 ),
-            )),
+                ))
+            }
         };
         hand.validate()?;
         Ok(hand)
@@ -84,6 +91,7 @@ impl Hand {
     pub fn validate(&mut self) -> Result<()> {
         match self {
             Hand::PlanarDisc(h) => h.validate(),
+            Hand::SpecialHand(h) => h.validate(),
         }
     }
 
@@ -91,6 +99,7 @@ impl Hand {
     pub fn structure_name(&self) -> &'static str {
         match self {
             Hand::PlanarDisc(_) => "planar_disc",
+            Hand::SpecialHand(_) => "special_hand",
         }
     }
 
@@ -101,7 +110,7 @@ impl Hand {
 }
 
 /// The structures a hand file may name in its `structure` key.
-pub const STRUCTURES: &[&str] = &["planar_disc"];
+pub const STRUCTURES: &[&str] = &["planar_disc", "special_hand"];
 
 /// A TOML error as one line: `file:line:column: message (in `the line`)`.
 fn parse_error(error: &toml::de::Error, text: &str, origin: &str) -> Error {

@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// The default hand, planned by `flathand` without arguments.
-const DEFAULT_HAND: &str = include_str!("../hands/planar_disc.toml");
-const DEFAULT_HAND_NAME: &str = "hands/planar_disc.toml";
+const DEFAULT_HAND: &str = include_str!("../hands/special_hand.toml");
+const DEFAULT_HAND_NAME: &str = "hands/special_hand.toml";
 
 #[derive(Parser)]
 #[command(
@@ -22,7 +22,7 @@ const DEFAULT_HAND_NAME: &str = "hands/planar_disc.toml";
     about = "Motion planning for robot hands with rolling contacts, by differential flatness",
     long_about = "Motion planning for robot hands with permanent rolling contacts, by differential \
                   flatness (Kiss, Lévine & Lantos, IJRR 2002). Without a command, plans the default \
-                  hand (hands/planar_disc.toml) into ./out/."
+                  hand (hands/special_hand.toml, Example 6) into ./out/."
 )]
 struct Cli {
     #[command(subcommand)]

@@ -114,7 +114,9 @@ fn start_given_by_joints_is_the_same_plan() {
     ))
     .unwrap();
     let by_angles = hand(&text);
-    let flathand::Hand::PlanarDisc(resolved) = &by_angles;
+    let flathand::Hand::PlanarDisc(resolved) = &by_angles else {
+        panic!("planar_disc.toml is a planar disc")
+    };
     let q = resolved.start.joints.unwrap();
     let joints = format!(
         "joints = [[{:?}, {:?}], [{:?}, {:?}]]",

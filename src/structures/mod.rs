@@ -5,6 +5,7 @@
 //! harness of [`crate::verification`].
 
 pub mod planar_disc;
+pub mod special_hand;
 
 use crate::hand::Hand;
 use crate::plan::Structure;
@@ -14,5 +15,6 @@ use crate::Result;
 pub fn build(hand: &Hand) -> Result<Box<dyn Structure>> {
     Ok(match hand {
         Hand::PlanarDisc(h) => Box::new(planar_disc::PlanarDisc::new(h)?),
+        Hand::SpecialHand(h) => Box::new(special_hand::SpecialHandStructure::new(h)?),
     })
 }

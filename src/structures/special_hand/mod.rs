@@ -1,0 +1,918 @@
+//! The hand with special morphology: m ≥ 2 fingers with spherical, trackball-driven fingertips
+//! holding a sphere (Examples 4 and 6, Conditions 1–3, Proposition 6 and Section 4.4 of seed 003).
+//!
+//! # The mechanism (conventions.md, "The special-morphology hand")
+//! The object is a sphere of radius $R$, mass $m$ and inertia $\Theta$ (object frame), with pose
+//! $(p_o, \varphi_o)$, $\varphi_o = (\varphi, \theta, \psi)$ the RPY angles of (79),
+//! $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$. Finger $i$ is a Cartesian gantry: prismatic joints
+//! along z, y, x put the centre of its spherical tip (radius $r$) at
+//! $$d_i = \mathrm{base}_i + (q_{i3}, q_{i2}, q_{i1}) \qquad (44)$$
+//! and the tip is turned like a trackball by two rollers about fixed orthogonal unit axes
+//! $a_i, b_i$ of $K_b$: $\omega_{\mathrm{tip},i} = \dot q_{i4} a_i + \dot q_{i5} b_i$. The roller angles
+//! are cyclic coordinates (Condition 2) and do not orient any joint axis (Condition 3).
+//!
+//! # The partially flat output (Proposition 6, Example 6)
+//! $Y = (p_o, \varphi_o, \sigma_{i1}, \sigma_{i2}, y_i)$ with the contact points in the polar
+//! coordinates (77) of the object frame, $p^o_{C_i} = R(\cos\sigma_{i1}\cos\sigma_{i2},
+//! \cos\sigma_{i1}\sin\sigma_{i2}, \sin\sigma_{i1})$. Pose and contact coordinates are rest-to-rest
+//! polynomials (70); everything below is algebraic in $Y, \dot Y, \ddot Y$ except the roller angles,
+//! which are integral variables (quadratures).
+//!
+//! **Contact, normal, tip centre.** $c_i = p_o + \Omega p^o_{C_i}$, inward normal
+//! $n_i = \Omega n^o(\sigma_i)$ ($= -\Omega p^o_{C_i}/R$ for the sphere). The tip is outside the
+//! object and touches it at $c_i$, so its centre lies on the *outward* normal:
+//! $d_i = c_i - r n_i = p_o + (1 + r/R)\Omega p^o_{C_i}$, which is (44). The joints follow from (44)
+//! with their velocities and accelerations, by the chain rule through $\Omega$ ($\dot\Omega =
+//! [\omega\times]\Omega$) and through $\sigma$.
+//!
+//! **Rolling (69).** The material point of the tip at the contact moves like the object's:
+//! $$\dot d_i + \omega_{\mathrm{tip},i}\times t_i = \dot p_o + \omega_o \times (c_i - p_o),
+//! \qquad t_i = c_i - d_i = r n_i .$$
+//! With $Q_i = [a_i\ b_i]$ and $v_i = \dot p_o + \omega_o\times(c_i - p_o) - \dot d_i$ this is
+//! $-[t_i\times] Q_i \dot\xi_i = v_i$, $\dot\xi_i = (\dot q_{i4}, \dot q_{i5})$. The left side is
+//! tangent ($\perp t_i$) and so is $v_i$ (differentiate $d_i = c_i - r n_i$): the normal row is an
+//! identity, and the two tangential rows $W_i^T$ (any orthonormal basis of the tangent plane) give
+//! the 2×2 system (69)
+//! $$A_i\dot\xi_i = W_i^T v_i,\qquad A_i = -W_i^T [t_i\times] Q_i,\qquad
+//! \det A_i = r^2\, n_i\cdot(a_i\times b_i).$$
+//! It loses rank when the normal lies in the plane of the roller axes (not only when an axis is
+//! parallel to the normal); the plan refuses $|n_i\cdot(a_i\times b_i)| < $
+//! [`ROLLER_RANK_TOLERANCE`]. Differentiating the *vector* identity
+//! $-[t_i\times] Q_i\dot\xi_i = v_i$ (which holds exactly, for all t) gives the accelerations without
+//! any derivative of the basis: $A_i \ddot\xi_i = W_i^T(\dot v_i + \dot t_i\times Q_i\dot\xi_i)$.
+//! The roller angles are $\xi_i(t) = \xi_i(t_I) + \int \dot\xi_i$, by Gauss–Legendre quadrature of
+//! the analytic rates ([`crate::quadrature::cumulative_vector`]).
+//!
+//! **Forces (Example 6).** $B f = w$ with $B_i = [I; [r_i\times]]$, $r_i = c_i - p_o$ in $K_b$
+//! (misprint 5), $w = (m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$,
+//! $\Theta_b = \Omega\Theta\Omega^T$; minimum norm $f = B^T(BB^T)^{-1}w$, which fixes the $3m-6$
+//! internal force components of the flat output (for m = 3 the paper's $y_i = \lVert f_i\rVert^2$,
+//! exported as `y1…ym`). See [`distribution`] for two fingers, where $B$ has rank 5.
+//!
+//! **Torques** (conventions.md): $\tau_{i1} = M_{i1}(\ddot q_{i1} + g) + f_{iz}$,
+//! $\tau_{i2} = M_{i2}\ddot q_{i2} + f_{iy}$, $\tau_{i3} = M_{i3}\ddot q_{i3} + f_{ix}$,
+//! $\tau_{i4} = I_{\mathrm{tip}}\ddot q_{i4} + a_i\cdot(t_i\times f_i)$,
+//! $\tau_{i5} = I_{\mathrm{tip}}\ddot q_{i5} + b_i\cdot(t_i\times f_i)$, $M_{ij}$ the mass joint j
+//! carries. The derivations are in `docs/special-hand.md`.
+//!
+//! # The polar singularity of (77)
+//! At $\cos\sigma_{i1} = 0$ the chart (77) is singular ($\partial p^o/\partial\sigma_2 = 0$), but
+//! the planner needs only the point, the normal and their derivatives *along the planned σ(t)*,
+//! which are smooth there, and it solves (69) in a basis built from the normal, not from the chart.
+//! So the pole is no singularity of the plan (Example 6 keeps finger 3 on it throughout); it would
+//! matter only to recover σ from a contact point, which flathand never does.
+
+pub mod distribution;
+pub mod surface;
+mod verify;
+
+use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
+use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::plan::{Plan, Structure, Table};
+use crate::quadrature::{cumulative_vector, GaussLegendre};
+use crate::rotations::{angular_acceleration, angular_velocity, check_chart, rpy_matrix};
+use crate::verification::{Report, GRAVITY};
+use crate::{Error, Result};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, SMatrix, SVector, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+use surface::{Sphere, Surface};
+
+/// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
+/// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).
+///
+/// The roller rates are $A_i^{-1}W_i^Tv_i$, so an error in $v_i$ is amplified by up to
+/// $1/|n_i\cdot(a_i\times b_i)|$; below 10⁻⁶ the rates (and the torques through $\ddot q_{i4}$)
+/// would be both huge and inaccurate, so the plan is refused, as the RPY chart is at
+/// [`crate::rotations::CHART_TOLERANCE`].
+pub const ROLLER_RANK_TOLERANCE: f64 = 1e-6;
+
+/// Number of Gauss–Legendre points per sample interval for the roller angles (the integrand is
+/// analytic; on the plan's intervals the 4-point rule, exact to degree 7, is far below 1e-12).
+pub const ROLLER_QUADRATURE_POINTS: usize = 4;
+
+/// Hand description of the special-morphology hand (`structure = "special_hand"`); see
+/// `docs/hand-format.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecialHand {
+    /// Timing: duration, samples, κ.
+    pub motion: Motion,
+    /// The spherical object.
+    pub object: SphereObject,
+    /// The fingers (at least two), finger 1 first.
+    pub fingers: Vec<SpecialFinger>,
+    /// Initial configuration (a steady state).
+    pub start: SpecialStart,
+    /// Final configuration (a steady state).
+    pub goal: SpecialPose,
+    /// Force distribution (default: minimum norm).
+    #[serde(default)]
+    pub forces: ForceMethod,
+}
+
+/// The object: the `[object]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereObject {
+    /// Mass m, kg.
+    pub mass: f64,
+    /// Radius R, m.
+    pub radius: f64,
+    /// Principal moments of inertia about the object frame's axes through the centre, kg m²;
+    /// default $(2/5) m R^2$ each (a uniform ball, conventions.md).
+    pub inertia: Option<[f64; 3]>,
+}
+
+/// One finger: the `[[fingers]]` entries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecialFinger {
+    /// $(d_{xi}, d_{yi}, d_{zi})$ of (44), m: the tip centre is base + $(q_{i3}, q_{i2}, q_{i1})$.
+    pub base: [f64; 3],
+    /// Fingertip radius r, m.
+    pub tip_radius: f64,
+    /// Masses of the three gantry segments, kg: segment 1 moves along z with joint 1, segment 2
+    /// along z and y, segment 3 along z, y and x (it holds the rollers and the tip).
+    pub segment_masses: [f64; 3],
+    /// Mass of the spherical tip, kg (carried by all three prismatic joints).
+    pub tip_mass: f64,
+    /// Moment of inertia of the tip about any axis through its centre, kg m²; default
+    /// $(2/5)\,m_{\mathrm{tip}} r^2$ (a uniform ball).
+    pub tip_inertia: Option<f64>,
+    /// The roller axes $[a_i, b_i]$ in $K_b$ (normalised on reading; they must be orthogonal);
+    /// default $[e_x, e_y]$.
+    pub roller_axes: Option<[[f64; 3]; 2]>,
+}
+
+/// A pose of the object and the contact coordinates on it: the `[goal]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecialPose {
+    /// Centre $(x_o, y_o, z_o)$, m.
+    pub position: [f64; 3],
+    /// RPY angles $(\varphi, \theta, \psi)$ of (79), rad.
+    pub orientation: [Angle; 3],
+    /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
+    pub contacts: Vec<[Angle; 2]>,
+}
+
+/// The initial configuration: the `[start]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecialStart {
+    /// Centre $(x_o, y_o, z_o)$, m.
+    pub position: [f64; 3],
+    /// RPY angles $(\varphi, \theta, \psi)$, rad.
+    pub orientation: [Angle; 3],
+    /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
+    pub contacts: Vec<[Angle; 2]>,
+    /// Initial roller angles $(q_{i4}, q_{i5})$, one pair per finger, rad; default 0.
+    pub roller_angles: Option<Vec<[Angle; 2]>>,
+}
+
+impl SpecialHand {
+    /// Validates the description and fills in the defaults (inertias, roller axes, roller angles).
+    pub fn validate(&mut self) -> Result<()> {
+        self.motion.validate("motion")?;
+        let o = &mut self.object;
+        positive("object.mass", o.mass)?;
+        positive("object.radius", o.radius)?;
+        match o.inertia {
+            Some(inertia) => {
+                for (k, v) in inertia.iter().enumerate() {
+                    positive(&format!("object.inertia[{k}]"), *v)?;
+                }
+            }
+            None => o.inertia = Some([0.4 * o.mass * o.radius * o.radius; 3]),
+        }
+        let m = self.fingers.len();
+        if m < 2 {
+            return Err(Error::field(
+                "fingers",
+                format!("has {m} entries; the special-morphology hand needs at least two fingers"),
+            ));
+        }
+        for (i, finger) in self.fingers.iter_mut().enumerate() {
+            for (k, v) in finger.base.iter().enumerate() {
+                finite(&format!("fingers[{i}].base[{k}]"), *v)?;
+            }
+            positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
+            for (j, v) in finger.segment_masses.iter().enumerate() {
+                non_negative(&format!("fingers[{i}].segment_masses[{j}]"), *v)?;
+            }
+            non_negative(&format!("fingers[{i}].tip_mass"), finger.tip_mass)?;
+            match finger.tip_inertia {
+                Some(v) => non_negative(&format!("fingers[{i}].tip_inertia"), v)?,
+                None => {
+                    finger.tip_inertia =
+                        Some(0.4 * finger.tip_mass * finger.tip_radius * finger.tip_radius)
+                }
+            }
+            let axes = finger
+                .roller_axes
+                .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+            let mut unit = [Vector3::zeros(); 2];
+            for (k, axis) in axes.iter().enumerate() {
+                let field = format!("fingers[{i}].roller_axes[{k}]");
+                for v in axis {
+                    finite(&field, *v)?;
+                }
+                let v = Vector3::from(*axis);
+                if v.norm() == 0.0 {
+                    return Err(Error::field(field, "is the zero vector; give a direction"));
+                }
+                unit[k] = v.normalize();
+            }
+            let cosine = unit[0].dot(&unit[1]);
+            if cosine.abs() > 1e-9 {
+                return Err(Error::field(
+                    format!("fingers[{i}].roller_axes"),
+                    format!(
+                        "are not orthogonal (cosine {cosine:.3e}); the trackball's two rollers turn \
+                         the tip about orthogonal axes"
+                    ),
+                ));
+            }
+            finger.roller_axes = Some(unit.map(|v| [v.x, v.y, v.z]));
+        }
+        let angles_of = |field: &str, v: &[Angle; 3]| -> Result<()> {
+            for (k, a) in v.iter().enumerate() {
+                finite(&format!("{field}[{k}]"), a.radians())?;
+            }
+            Ok(())
+        };
+        for (table, position, orientation, contacts) in [
+            (
+                "start",
+                &self.start.position,
+                &self.start.orientation,
+                &self.start.contacts,
+            ),
+            (
+                "goal",
+                &self.goal.position,
+                &self.goal.orientation,
+                &self.goal.contacts,
+            ),
+        ] {
+            for (k, v) in position.iter().enumerate() {
+                finite(&format!("{table}.position[{k}]"), *v)?;
+            }
+            angles_of(&format!("{table}.orientation"), orientation)?;
+            if contacts.len() != m {
+                return Err(Error::field(
+                    format!("{table}.contacts"),
+                    format!(
+                        "has {} pairs (σ_i1, σ_i2) but the hand has {m} fingers",
+                        contacts.len()
+                    ),
+                ));
+            }
+            for (i, pair) in contacts.iter().enumerate() {
+                for (k, a) in pair.iter().enumerate() {
+                    finite(&format!("{table}.contacts[{i}][{k}]"), a.radians())?;
+                }
+            }
+        }
+        match &self.start.roller_angles {
+            None => self.start.roller_angles = Some(vec![[Angle(0.0); 2]; m]),
+            Some(angles) => {
+                if angles.len() != m {
+                    return Err(Error::field(
+                        "start.roller_angles",
+                        format!(
+                            "has {} pairs (q_i4, q_i5) but the hand has {m} fingers",
+                            angles.len()
+                        ),
+                    ));
+                }
+                for (i, pair) in angles.iter().enumerate() {
+                    for (k, a) in pair.iter().enumerate() {
+                        finite(&format!("start.roller_angles[{i}][{k}]"), a.radians())?;
+                    }
+                }
+            }
+        }
+        self.check_tips_apart(
+            "start",
+            &self.start.position,
+            &self.start.orientation,
+            &self.start.contacts,
+        )?;
+        self.check_tips_apart(
+            "goal",
+            &self.goal.position,
+            &self.goal.orientation,
+            &self.goal.contacts,
+        )?;
+        Ok(())
+    }
+
+    /// Refuses a configuration where two fingertips overlap (their centres closer than the sum of
+    /// their radii).
+    fn check_tips_apart(
+        &self,
+        table: &str,
+        position: &[f64; 3],
+        orientation: &[Angle; 3],
+        contacts: &[[Angle; 2]],
+    ) -> Result<()> {
+        let sphere = Sphere {
+            radius: self.object.radius,
+        };
+        let rotation = rpy_matrix(&Vector3::from(orientation.map(Angle::radians)));
+        let centre = Vector3::from(*position);
+        let tips: Vec<Vector3<f64>> = contacts
+            .iter()
+            .zip(&self.fingers)
+            .map(|(sigma, finger)| {
+                let sigma = Vector2::from(sigma.map(Angle::radians));
+                let c = centre + rotation * sphere.point(&sigma).value;
+                let n = rotation * sphere.inward_normal(&sigma).value;
+                c - finger.tip_radius * n
+            })
+            .collect();
+        for i in 0..tips.len() {
+            for j in i + 1..tips.len() {
+                let gap = (tips[i] - tips[j]).norm();
+                let needed = self.fingers[i].tip_radius + self.fingers[j].tip_radius;
+                if gap < needed {
+                    return Err(Error::field(
+                        format!("{table}.contacts"),
+                        format!(
+                            "put the tips of fingers {} and {} {gap:.6} m apart, less than the sum \
+                             of their radii {needed:.6} m: the tips overlap",
+                            i + 1,
+                            j + 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The model of one finger, resolved from its description.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FingerModel {
+    /// Base position (44), m.
+    pub base: Vector3<f64>,
+    /// Tip radius r, m.
+    pub tip_radius: f64,
+    /// Masses carried by joints 1, 2, 3 (z, y, x), kg.
+    pub carried_masses: [f64; 3],
+    /// Tip inertia $I_{\mathrm{tip}}$, kg m².
+    pub tip_inertia: f64,
+    /// Roller axes $Q_i = [a_i\ b_i]$ (unit, orthogonal, $K_b$).
+    pub roller_axes: Matrix3x2<f64>,
+}
+
+impl FingerModel {
+    fn new(finger: &SpecialFinger) -> Self {
+        let [m1, m2, m3] = finger.segment_masses;
+        let tip = finger.tip_mass;
+        let [a, b] = finger
+            .roller_axes
+            .expect("validation fills the roller axes")
+            .map(Vector3::from);
+        FingerModel {
+            base: Vector3::from(finger.base),
+            tip_radius: finger.tip_radius,
+            carried_masses: [m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip],
+            tip_inertia: finger
+                .tip_inertia
+                .expect("validation fills the tip inertia"),
+            roller_axes: Matrix3x2::from_columns(&[a, b]),
+        }
+    }
+
+    /// The tip centre of joints $(q_{i1}, q_{i2}, q_{i3})$, (44).
+    pub fn tip_centre(&self, q: &[f64; 3]) -> Vector3<f64> {
+        self.base + Vector3::new(q[2], q[1], q[0])
+    }
+
+    /// The joint torques (conventions.md) from the joint accelerations `q_ddot` (five joints), the
+    /// force `force` the finger applies to the object and the lever $t_i = c_i - d_i$.
+    pub fn torques(
+        &self,
+        q_ddot: &[f64; 5],
+        force: &Vector3<f64>,
+        lever: &Vector3<f64>,
+    ) -> [f64; 5] {
+        let [m1, m2, m3] = self.carried_masses;
+        let moment = lever.cross(force);
+        [
+            m1 * (q_ddot[0] + GRAVITY) + force.z,
+            m2 * q_ddot[1] + force.y,
+            m3 * q_ddot[2] + force.x,
+            self.tip_inertia * q_ddot[3] + self.roller_axes.column(0).dot(&moment),
+            self.tip_inertia * q_ddot[4] + self.roller_axes.column(1).dot(&moment),
+        ]
+    }
+}
+
+/// The object's motion at one time: pose and its derivatives, orientation matrix, spatial angular
+/// velocity and acceleration.
+#[derive(Debug, Clone, Copy)]
+pub struct ObjectState {
+    /// $p_o, \dot p_o, \ddot p_o$ (m, m/s, m/s²).
+    pub position: [Vector3<f64>; 3],
+    /// RPY angles, rates, accelerations.
+    pub angles: [Vector3<f64>; 3],
+    /// $\Omega(\varphi_o)$.
+    pub rotation: Matrix3<f64>,
+    /// $\omega_o$ (10), rad/s, $K_b$.
+    pub omega: Vector3<f64>,
+    /// $\dot\omega_o$, rad/s², $K_b$.
+    pub omega_dot: Vector3<f64>,
+}
+
+/// One finger's kinematics at one time, all in $K_b$.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FingerState {
+    /// $\sigma_i, \dot\sigma_i, \ddot\sigma_i$.
+    pub sigma: [Vector2<f64>; 3],
+    /// Contact point $c_i$ and its first two derivatives.
+    pub contact: [Vector3<f64>; 3],
+    /// Inward normal $n_i$ and its first two derivatives.
+    pub normal: [Vector3<f64>; 3],
+    /// Tip centre $d_i$ and its first two derivatives.
+    pub tip: [Vector3<f64>; 3],
+    /// Roller rates $(\dot q_{i4}, \dot q_{i5})$.
+    pub roller_rates: Vector2<f64>,
+    /// Roller accelerations $(\ddot q_{i4}, \ddot q_{i5})$.
+    pub roller_accelerations: Vector2<f64>,
+}
+
+/// The special-morphology hand, ready to plan: its description, the object surface and the flat
+/// output's polynomials.
+#[derive(Debug, Clone)]
+pub struct SpecialHandStructure {
+    hand: SpecialHand,
+    surface: Sphere,
+    fingers: Vec<FingerModel>,
+    /// $x_o, y_o, z_o, \varphi, \theta, \psi$, rest-to-rest (70).
+    pose: [Polynomial; 6],
+    /// $\sigma_{i1}, \sigma_{i2}$ per finger, rest-to-rest (70).
+    contacts: Vec<[Polynomial; 2]>,
+    /// The object's inertia in its own frame.
+    inertia: Matrix3<f64>,
+    names: Vec<String>,
+}
+
+/// Column names of the special hand for `fingers` fingers (conventions.md, then additional columns),
+/// `t` first.
+pub fn columns(fingers: usize) -> Vec<String> {
+    let mut names = vec!["t".to_string()];
+    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
+    for suffix in ["", "_dot", "_ddot"] {
+        names.extend(pose.iter().map(|c| format!("{c}{suffix}")));
+    }
+    let per = |pattern: &dyn Fn(usize) -> Vec<String>| -> Vec<String> {
+        (1..=fingers).flat_map(pattern).collect()
+    };
+    for suffix in ["", "_dot"] {
+        names.extend(per(&|i| {
+            (1..=2).map(|j| format!("sigma{i}_{j}{suffix}")).collect()
+        }));
+    }
+    for suffix in ["", "_dot", "_ddot"] {
+        names.extend(per(&|i| {
+            (1..=5).map(|j| format!("q{i}_{j}{suffix}")).collect()
+        }));
+    }
+    names.extend(per(&|i| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|a| format!("c{i}_{a}"))
+            .collect()
+    }));
+    names.extend(per(&|i| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|a| format!("f{i}_{a}"))
+            .collect()
+    }));
+    names.extend(per(&|i| (1..=5).map(|j| format!("tau{i}_{j}")).collect()));
+    names.extend((1..=fingers).map(|i| format!("cos_{i}")));
+    // additional columns
+    names.extend(per(&|i| {
+        (1..=2).map(|j| format!("sigma{i}_{j}_ddot")).collect()
+    }));
+    names.extend(per(&|i| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|a| format!("d{i}_{a}"))
+            .collect()
+    }));
+    names.extend(per(&|i| {
+        ["x", "y", "z"]
+            .iter()
+            .map(|a| format!("n{i}_{a}"))
+            .collect()
+    }));
+    names.extend(["omega_x", "omega_y", "omega_z"].map(String::from));
+    names.extend((1..=fingers).map(|i| format!("y{i}")));
+    names
+}
+
+/// Reusable per-sample buffers (allocated once per plan).
+struct Scratch {
+    states: Vec<FingerState>,
+    blocks: Vec<SMatrix<f64, 6, 3>>,
+    normals: Vec<Vector3<f64>>,
+    forces: Vec<Vector3<f64>>,
+    torques: Vec<[f64; 5]>,
+}
+
+impl SpecialHandStructure {
+    /// Builds the structure from a hand description (validated here).
+    pub fn new(hand: &SpecialHand) -> Result<Self> {
+        let mut hand = hand.clone();
+        hand.validate()?;
+        let m = &hand.motion;
+        let a = rest_to_rest_coefficients(m.kappa)?;
+        let poly = |from: f64, to: f64| {
+            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from, to, &a)
+        };
+        let (s, g) = (&hand.start, &hand.goal);
+        let pose = [
+            poly(s.position[0], g.position[0])?,
+            poly(s.position[1], g.position[1])?,
+            poly(s.position[2], g.position[2])?,
+            poly(s.orientation[0].radians(), g.orientation[0].radians())?,
+            poly(s.orientation[1].radians(), g.orientation[1].radians())?,
+            poly(s.orientation[2].radians(), g.orientation[2].radians())?,
+        ];
+        let contacts = s
+            .contacts
+            .iter()
+            .zip(&g.contacts)
+            .map(|(from, to)| {
+                Ok([
+                    poly(from[0].radians(), to[0].radians())?,
+                    poly(from[1].radians(), to[1].radians())?,
+                ])
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let fingers = hand.fingers.iter().map(FingerModel::new).collect();
+        let inertia = Matrix3::from_diagonal(&Vector3::from(
+            hand.object.inertia.expect("validation fills the inertia"),
+        ));
+        let names = columns(hand.fingers.len());
+        Ok(SpecialHandStructure {
+            surface: Sphere {
+                radius: hand.object.radius,
+            },
+            hand,
+            fingers,
+            pose,
+            contacts,
+            inertia,
+            names,
+        })
+    }
+
+    /// The resolved hand description.
+    pub fn hand(&self) -> &SpecialHand {
+        &self.hand
+    }
+
+    /// The resolved finger models.
+    pub fn fingers(&self) -> &[FingerModel] {
+        &self.fingers
+    }
+
+    /// The object's surface.
+    pub fn surface(&self) -> &Sphere {
+        &self.surface
+    }
+
+    /// The object's motion at time t (s).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] when the pitch comes within [`crate::rotations::CHART_TOLERANCE`] of
+    /// ±π/2 (the RPY chart).
+    pub fn object_state(&self, t: f64) -> Result<ObjectState> {
+        let d: [[f64; 3]; 6] = std::array::from_fn(|k| self.pose[k].derivatives::<3>(t));
+        let vector = |order: usize, first: usize| {
+            Vector3::new(d[first][order], d[first + 1][order], d[first + 2][order])
+        };
+        let position = [vector(0, 0), vector(1, 0), vector(2, 0)];
+        let angles = [vector(0, 3), vector(1, 3), vector(2, 3)];
+        check_chart(angles[0][1], t)?;
+        Ok(ObjectState {
+            position,
+            angles,
+            rotation: rpy_matrix(&angles[0]),
+            omega: angular_velocity(&angles[0], &angles[1]),
+            omega_dot: angular_acceleration(&angles[0], &angles[1], &angles[2]),
+        })
+    }
+
+    /// Finger `i`'s (0-based) kinematics at time `t` for the object state `object`: contact,
+    /// normal, tip centre with two derivatives, and the roller rates and accelerations from (69).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
+    pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
+        let finger = &self.fingers[i];
+        let s1: [f64; 3] = self.contacts[i][0].derivatives(t);
+        let s2: [f64; 3] = self.contacts[i][1].derivatives(t);
+        let sigma = [
+            Vector2::new(s1[0], s2[0]),
+            Vector2::new(s1[1], s2[1]),
+            Vector2::new(s1[2], s2[2]),
+        ];
+        let to_base = |jet: [Vector3<f64>; 3]| object_to_base(object, &jet);
+        let r = to_base(self.surface.point(&sigma[0]).along(&sigma[1], &sigma[2]));
+        let normal = to_base(
+            self.surface
+                .inward_normal(&sigma[0])
+                .along(&sigma[1], &sigma[2]),
+        );
+        let p = &object.position;
+        let contact = [p[0] + r[0], p[1] + r[1], p[2] + r[2]];
+        let radius = finger.tip_radius;
+        let tip: [Vector3<f64>; 3] = std::array::from_fn(|k| contact[k] - radius * normal[k]);
+        // (69): the tip's material point at the contact moves like the object's.
+        let lever = radius * normal[0];
+        let lever_dot = radius * normal[1];
+        let slip = p[1] + object.omega.cross(&r[0]) - tip[1];
+        let slip_dot = p[2] + object.omega_dot.cross(&r[0]) + object.omega.cross(&r[1]) - tip[2];
+        let (w1, w2) = tangent_basis(&normal[0]);
+        let q = &finger.roller_axes;
+        // columns of −[t×]Q: a × t, b × t
+        let m1 = q.column(0).cross(&lever);
+        let m2 = q.column(1).cross(&lever);
+        let system = Matrix2::new(w1.dot(&m1), w1.dot(&m2), w2.dot(&m1), w2.dot(&m2));
+        let rank = normal[0].dot(&q.column(0).cross(&q.column(1)));
+        if rank.is_nan() || rank.abs() < ROLLER_RANK_TOLERANCE {
+            return Err(Error::Singular {
+                time: t,
+                reason: format!(
+                    "finger {}: the rolling system (69) loses rank: the inward normal \
+                     ({:.6}, {:.6}, {:.6}) lies in the plane of the roller axes \
+                     (|n·(a×b)| = {:.3e} < {ROLLER_RANK_TOLERANCE:.0e}), so the rollers cannot \
+                     roll the tip in every tangent direction; choose roller axes whose normal a×b \
+                     stays away from the contact's tangent plane",
+                    i + 1,
+                    normal[0].x,
+                    normal[0].y,
+                    normal[0].z,
+                    rank.abs()
+                ),
+            });
+        }
+        let inverse = inverse_2x2(&system);
+        let rates = inverse * Vector2::new(w1.dot(&slip), w2.dot(&slip));
+        let tip_omega = q * rates;
+        let rhs = slip_dot + lever_dot.cross(&tip_omega);
+        let accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
+        Ok(FingerState {
+            sigma,
+            contact,
+            normal,
+            tip,
+            roller_rates: rates,
+            roller_accelerations: accelerations,
+        })
+    }
+
+    /// The roller rates $(\dot q_{i4}, \dot q_{i5})$ of finger `i` at time `t`: the integrand of the
+    /// integral variables.
+    pub fn roller_rates(&self, i: usize, t: f64) -> Result<Vector2<f64>> {
+        let object = self.object_state(t)?;
+        Ok(self.finger_state(i, t, &object)?.roller_rates)
+    }
+
+    /// The roller angles of every finger on `grid` by quadrature of the rates from their initial
+    /// values: `out[i][k]` = $(q_{i4}, q_{i5})$ at `grid[k]`.
+    fn roller_angles(&self, grid: &[f64]) -> Result<Vec<Vec<Vector2<f64>>>> {
+        let rule = GaussLegendre::new(ROLLER_QUADRATURE_POINTS);
+        let initial = self
+            .hand
+            .start
+            .roller_angles
+            .as_ref()
+            .expect("validation fills the roller angles");
+        let mut all = Vec::with_capacity(self.fingers.len());
+        for (i, start) in initial.iter().enumerate() {
+            // a singular start is reported at t_I, not at the first quadrature node
+            if let Some(&first) = grid.first() {
+                self.roller_rates(i, first)?;
+            }
+            let mut failure: Option<Error> = None;
+            let mut out = vec![SVector::<f64, 2>::zeros(); grid.len()];
+            cumulative_vector(
+                &rule,
+                |t| match self.roller_rates(i, t) {
+                    Ok(rates) => rates,
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        Vector2::zeros()
+                    }
+                },
+                grid,
+                Vector2::new(start[0].radians(), start[1].radians()),
+                &mut out,
+            );
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            all.push(out);
+        }
+        Ok(all)
+    }
+
+    /// The wrench (Example 6) the contact forces must produce at object state `object`:
+    /// $(m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$.
+    pub fn required_wrench(&self, object: &ObjectState) -> SVector<f64, 6> {
+        let mass = self.hand.object.mass;
+        let inertia = object.rotation * self.inertia * object.rotation.transpose();
+        let force = mass * (object.position[2] + Vector3::new(0.0, 0.0, GRAVITY));
+        let moment = inertia * object.omega_dot + object.omega.cross(&(inertia * object.omega));
+        SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
+    }
+
+    /// The object's inertia in its own frame (diagonal), kg m².
+    pub fn inertia(&self) -> Matrix3<f64> {
+        self.inertia
+    }
+
+    /// One row of the trajectory at time `t`, sample `k`, into `row` (in [`columns`] order).
+    fn sample(
+        &self,
+        t: f64,
+        angles: &[Vector2<f64>],
+        scratch: &mut Scratch,
+        row: &mut Vec<f64>,
+    ) -> Result<()> {
+        let object = self.object_state(t)?;
+        let m = self.fingers.len();
+        for i in 0..m {
+            let state = self.finger_state(i, t, &object)?;
+            scratch.states[i] = state;
+            scratch.blocks[i] =
+                crate::forces::spatial_block(&(state.contact[0] - object.position[0]));
+            scratch.normals[i] = state.normal[0];
+        }
+        let wrench = self.required_wrench(&object);
+        distribution::contact_forces(
+            &self.hand.forces,
+            &scratch.blocks,
+            &scratch.normals,
+            &wrench,
+            &mut scratch.forces,
+            t,
+        )?;
+        for i in 0..m {
+            let s = &scratch.states[i];
+            let q_ddot = [
+                s.tip[2].z,
+                s.tip[2].y,
+                s.tip[2].x,
+                s.roller_accelerations[0],
+                s.roller_accelerations[1],
+            ];
+            let lever = s.contact[0] - s.tip[0];
+            scratch.torques[i] = self.fingers[i].torques(&q_ddot, &scratch.forces[i], &lever);
+        }
+
+        row.clear();
+        row.push(t);
+        for order in 0..3 {
+            row.extend(object.position[order].iter());
+            row.extend(object.angles[order].iter());
+        }
+        for order in 0..2 {
+            for s in &scratch.states {
+                row.extend(s.sigma[order].iter());
+            }
+        }
+        for order in 0..3 {
+            for (i, s) in scratch.states.iter().enumerate() {
+                let d = &s.tip[order];
+                let base = if order == 0 {
+                    self.fingers[i].base
+                } else {
+                    Vector3::zeros()
+                };
+                let rollers = match order {
+                    0 => angles[i],
+                    1 => s.roller_rates,
+                    _ => s.roller_accelerations,
+                };
+                row.extend([
+                    d.z - base.z,
+                    d.y - base.y,
+                    d.x - base.x,
+                    rollers[0],
+                    rollers[1],
+                ]);
+            }
+        }
+        for s in &scratch.states {
+            row.extend(s.contact[0].iter());
+        }
+        for f in &scratch.forces {
+            row.extend(f.iter());
+        }
+        for tau in &scratch.torques {
+            row.extend(tau.iter());
+        }
+        for (f, n) in scratch.forces.iter().zip(&scratch.normals) {
+            let norm = f.norm();
+            row.push(if norm > 0.0 { f.dot(n) / norm } else { 0.0 });
+        }
+        for s in &scratch.states {
+            row.extend(s.sigma[2].iter());
+        }
+        for s in &scratch.states {
+            row.extend(s.tip[0].iter());
+        }
+        for n in &scratch.normals {
+            row.extend(n.iter());
+        }
+        row.extend(object.omega.iter());
+        for f in &scratch.forces {
+            row.push(f.norm_squared());
+        }
+        debug_assert_eq!(row.len(), self.names.len());
+        Ok(())
+    }
+}
+
+impl Structure for SpecialHandStructure {
+    fn plan(&self) -> Result<Plan> {
+        let motion = &self.hand.motion;
+        let times = sample_times(motion.start_time, motion.duration, motion.samples);
+        let angles = self.roller_angles(&times)?;
+        let m = self.fingers.len();
+        let mut scratch = Scratch {
+            states: vec![FingerState::default(); m],
+            blocks: vec![SMatrix::<f64, 6, 3>::zeros(); m],
+            normals: vec![Vector3::zeros(); m],
+            forces: vec![Vector3::zeros(); m],
+            torques: vec![[0.0; 5]; m],
+        };
+        let mut table = Table::with_capacity(self.names.clone(), times.len());
+        let mut row = Vec::with_capacity(self.names.len());
+        let mut at_sample = vec![Vector2::zeros(); m];
+        for (k, &t) in times.iter().enumerate() {
+            for i in 0..m {
+                at_sample[i] = angles[i][k];
+            }
+            self.sample(t, &at_sample, &mut scratch, &mut row)?;
+            table.push_row(&row);
+        }
+        Ok(Plan {
+            hand: Hand::SpecialHand(self.hand.clone()),
+            trajectory: table,
+        })
+    }
+
+    fn verify(&self, plan: &Plan) -> Result<Report> {
+        verify::verify(self, plan)
+    }
+}
+
+/// A vector given in the object frame with its time derivatives *relative to the object*
+/// (`jet` = $s, \dot s, \ddot s$), expressed in $K_b$ with its absolute derivatives:
+/// $x = \Omega s$, $\dot x = \omega\times x + \Omega\dot s$,
+/// $\ddot x = \dot\omega\times x + \omega\times(\omega\times x) + 2\,\omega\times\Omega\dot s +
+/// \Omega\ddot s$.
+fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64>; 3] {
+    let (w, w_dot) = (&object.omega, &object.omega_dot);
+    let x = object.rotation * jet[0];
+    let relative_rate = object.rotation * jet[1];
+    let x_dot = w.cross(&x) + relative_rate;
+    let x_ddot = w_dot.cross(&x)
+        + w.cross(&w.cross(&x))
+        + 2.0 * w.cross(&relative_rate)
+        + object.rotation * jet[2];
+    [x, x_dot, x_ddot]
+}
+
+/// An orthonormal basis $(w_1, w_2)$ of the plane orthogonal to the unit vector `n`, with
+/// $w_1\times w_2 = n$ (built from the coordinate axis least aligned with n).
+pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let abs = n.abs();
+    let axis = if abs.x <= abs.y && abs.x <= abs.z {
+        Vector3::x()
+    } else if abs.y <= abs.z {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let w1 = axis.cross(n).normalize();
+    let w2 = n.cross(&w1);
+    (w1, w2)
+}
+
+/// Inverse of a 2×2 matrix whose determinant the caller has checked.
+fn inverse_2x2(a: &Matrix2<f64>) -> Matrix2<f64> {
+    let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    Matrix2::new(a[(1, 1)], -a[(0, 1)], -a[(1, 0)], a[(0, 0)]) / det
+}

@@ -1,0 +1,161 @@
+//! The object's surface, seen through its surface coordinates σ = (σ₁, σ₂).
+//!
+//! The special-morphology hand needs, at every contact, the contact point on the object, the inward
+//! unit normal there and their first and second derivatives along the motion of the contact on the
+//! surface. Everything else — tip centres, joints, roller rates, forces — is built from these in the
+//! object-independent code of the parent module. A smooth convex object other than the sphere is a
+//! new implementation of [`Surface`]: a parametrisation, its normal, and the closest-point map the
+//! verification uses.
+//!
+//! All quantities here are in the **object frame** (the frame of $p^o_{C_i}$ in (44)); the planner
+//! rotates them into $K_b$ with $\Omega(\varphi_o)$.
+
+use nalgebra::{Vector2, Vector3};
+
+/// A vector field on the surface with its first and second derivatives with respect to the surface
+/// coordinates σ (object frame): `first[k]` $= \partial v/\partial\sigma_{k+1}$,
+/// `second[k][l]` $= \partial^2 v/\partial\sigma_{k+1}\partial\sigma_{l+1}$ (symmetric).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceJet {
+    /// The value $v(\sigma)$.
+    pub value: Vector3<f64>,
+    /// $\partial v / \partial \sigma_1$, $\partial v / \partial \sigma_2$.
+    pub first: [Vector3<f64>; 2],
+    /// The Hessian $\partial^2 v / \partial\sigma_k \partial\sigma_l$.
+    pub second: [[Vector3<f64>; 2]; 2],
+}
+
+impl SurfaceJet {
+    /// The value and its first two time derivatives along a motion σ(t) with rates `rate` = σ̇ and
+    /// accelerations `acceleration` = σ̈ (chain rule):
+    /// $\dot v = \sum_k v_{,k}\dot\sigma_k$, $\ddot v = \sum_k v_{,k}\ddot\sigma_k +
+    /// \sum_{k,l} v_{,kl}\dot\sigma_k\dot\sigma_l$.
+    pub fn along(&self, rate: &Vector2<f64>, acceleration: &Vector2<f64>) -> [Vector3<f64>; 3] {
+        let velocity = self.first[0] * rate[0] + self.first[1] * rate[1];
+        let mut accel = self.first[0] * acceleration[0] + self.first[1] * acceleration[1];
+        for k in 0..2 {
+            for l in 0..2 {
+                accel += self.second[k][l] * (rate[k] * rate[l]);
+            }
+        }
+        [self.value, velocity, accel]
+    }
+
+    /// The jet of `factor · v`.
+    pub fn scaled(&self, factor: f64) -> SurfaceJet {
+        SurfaceJet {
+            value: self.value * factor,
+            first: self.first.map(|v| v * factor),
+            second: self.second.map(|row| row.map(|v| v * factor)),
+        }
+    }
+}
+
+/// A smooth, strictly convex object surface in its own frame, parametrised by two surface
+/// coordinates σ (seed 003, (3)–(4) and (77)).
+pub trait Surface {
+    /// The surface point $p^o_C(\sigma)$ (m, object frame) with its σ-derivatives.
+    fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet;
+
+    /// The inward unit normal $n^o(\sigma)$ at $p^o_C(\sigma)$ (object frame) with its σ-derivatives.
+    fn inward_normal(&self, sigma: &Vector2<f64>) -> SurfaceJet;
+
+    /// The point of the surface closest to `point` (object frame, m), for a point outside the object
+    /// (a fingertip centre). Used by the verification's re-integration, which follows the tip centre
+    /// and must find its contact without the surface coordinates.
+    fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64>;
+
+    /// A length that sets the scale of the object (m): residuals of positions are relative to it.
+    fn size(&self) -> f64;
+}
+
+/// The sphere of radius $R$ centred on the object frame's origin in the polar coordinates of (77):
+/// $$p^o_C(\sigma) = R\,(\cos\sigma_1\cos\sigma_2,\ \cos\sigma_1\sin\sigma_2,\ \sin\sigma_1),
+/// \qquad n^o(\sigma) = -p^o_C(\sigma)/R.$$
+/// σ₁ is the latitude, σ₂ the longitude. The parametrisation is singular at the poles
+/// (cos σ₁ = 0, where $\partial p/\partial\sigma_2 = 0$), but the point, the normal and all their
+/// derivatives stay smooth there, and the planner never uses $\partial p/\partial\sigma_2$ as a
+/// tangent direction, so the poles are harmless (Example 6 keeps finger 3 on the north pole).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sphere {
+    /// Radius $R$, m.
+    pub radius: f64,
+}
+
+impl Sphere {
+    /// The unit direction $u(\sigma) = p^o_C(\sigma)/R$ with its σ-derivatives.
+    fn direction(sigma: &Vector2<f64>) -> SurfaceJet {
+        let (s1, c1) = sigma[0].sin_cos();
+        let (s2, c2) = sigma[1].sin_cos();
+        let value = Vector3::new(c1 * c2, c1 * s2, s1);
+        let d1 = Vector3::new(-s1 * c2, -s1 * s2, c1);
+        let d2 = Vector3::new(-c1 * s2, c1 * c2, 0.0);
+        let d11 = Vector3::new(-c1 * c2, -c1 * s2, -s1);
+        let d12 = Vector3::new(s1 * s2, -s1 * c2, 0.0);
+        let d22 = Vector3::new(-c1 * c2, -c1 * s2, 0.0);
+        SurfaceJet {
+            value,
+            first: [d1, d2],
+            second: [[d11, d12], [d12, d22]],
+        }
+    }
+}
+
+impl Surface for Sphere {
+    fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+        Self::direction(sigma).scaled(self.radius)
+    }
+
+    fn inward_normal(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+        Self::direction(sigma).scaled(-1.0)
+    }
+
+    fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
+        point * (self.radius / point.norm())
+    }
+
+    fn size(&self) -> f64 {
+        self.radius
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The analytic σ-derivatives of the sphere against central differences.
+    #[test]
+    fn sphere_derivatives_match_finite_differences() {
+        let sphere = Sphere { radius: 0.1 };
+        let h = 1e-5;
+        for sigma in [
+            Vector2::new(0.3, -0.7),
+            Vector2::new(std::f64::consts::FRAC_PI_2, 0.4),
+            Vector2::new(-2.0, 3.0),
+        ] {
+            for jet_of in [
+                |s: &Sphere, x: &Vector2<f64>| s.point(x),
+                |s: &Sphere, x: &Vector2<f64>| s.inward_normal(x),
+            ] {
+                let jet = jet_of(&sphere, &sigma);
+                for k in 0..2 {
+                    let mut e = Vector2::zeros();
+                    e[k] = h;
+                    let plus = jet_of(&sphere, &(sigma + e));
+                    let minus = jet_of(&sphere, &(sigma - e));
+                    let first = (plus.value - minus.value) / (2.0 * h);
+                    assert!((first - jet.first[k]).norm() < 1e-9);
+                    for l in 0..2 {
+                        let second = (plus.first[l] - minus.first[l]) / (2.0 * h);
+                        assert!((second - jet.second[k][l]).norm() < 1e-9);
+                    }
+                }
+            }
+            let p = sphere.point(&sigma).value;
+            let n = sphere.inward_normal(&sigma).value;
+            assert!((p.norm() - 0.1).abs() < 1e-16);
+            assert!((n + p / 0.1).norm() < 1e-15);
+            assert!((sphere.closest_point(&(p * 1.2)) - p).norm() < 1e-16);
+        }
+    }
+}

@@ -1,0 +1,588 @@
+//! The hand with special morphology (Examples 4 and 6 of seed 003) planned end to end and checked
+//! with the shared harness; reference values that follow from the physics in closed form; and
+//! mutations of the exported columns that each named check must catch.
+
+mod common;
+
+use common::*;
+use flathand::forces::{min_norm, spatial_block};
+use flathand::{Error, Hand, Plan};
+use nalgebra::{SMatrix, SVector, Vector3};
+use std::f64::consts::PI;
+
+const G: f64 = 9.81;
+
+/// The checks every special-hand plan must pass, beyond [`DYNAMIC_CHECKS`].
+const SPECIAL_CHECKS: &[(&str, f64)] = &[
+    ("contact_geometry", 1e-12),
+    ("finger_power", 1e-9),
+    ("contact_cosines", 1e-12),
+    ("reintegration", 1e-9),
+    ("roller_quadrature", 1e-9),
+];
+
+fn example_6_text() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/hands/special_hand.toml"
+    ))
+    .unwrap()
+}
+
+fn value(plan: &Plan, row: usize, name: &str) -> f64 {
+    let table = &plan.trajectory;
+    table.row(row)[table
+        .index(name)
+        .unwrap_or_else(|| panic!("no column {name}"))]
+}
+
+/// A copy of `plan` with whole columns replaced.
+fn with_columns(plan: &Plan, replaced: &[(String, Vec<f64>)]) -> Plan {
+    let table = &plan.trajectory;
+    let indices: Vec<usize> = replaced
+        .iter()
+        .map(|(n, _)| table.index(n).unwrap())
+        .collect();
+    let mut mutated = flathand::Table::with_capacity(table.names().to_vec(), table.rows());
+    for i in 0..table.rows() {
+        let mut row = table.row(i).to_vec();
+        for (j, (_, values)) in indices.iter().zip(replaced) {
+            row[*j] = values[i];
+        }
+        mutated.push_row(&row);
+    }
+    Plan {
+        hand: plan.hand.clone(),
+        trajectory: mutated,
+    }
+}
+
+#[test]
+fn example_6_plans_and_verifies() {
+    let hand = hand_file("special_hand.toml");
+    let (_, plan, report) = plan_and_report(&hand);
+    assert_eq!(plan.trajectory.rows(), 1001);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(&report, SPECIAL_CHECKS);
+    for check in &report.checks {
+        println!(
+            "{:<24} {:.3e} (tolerance {:.0e})",
+            check.name, check.relative, check.tolerance
+        );
+    }
+    // the goal is reached
+    let last = plan.trajectory.rows() - 1;
+    assert_eq!(value(&plan, last, "z_o"), 0.2);
+    assert!((value(&plan, last, "phi") - PI / 6.0).abs() < 1e-15);
+    assert!((value(&plan, last, "sigma1_2") + PI / 2.0).abs() < 1e-15);
+}
+
+/// conventions.md: the `special_hand` column contract, in its order, and 15 joint torques.
+#[test]
+fn columns_follow_the_contract_and_torques_csv_has_15_torques() {
+    let (_, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let mut contract = vec!["t".to_string()];
+    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
+    for suffix in ["", "_dot", "_ddot"] {
+        contract.extend(pose.iter().map(|c| format!("{c}{suffix}")));
+    }
+    for suffix in ["", "_dot"] {
+        for i in 1..=3 {
+            for j in 1..=2 {
+                contract.push(format!("sigma{i}_{j}{suffix}"));
+            }
+        }
+    }
+    for suffix in ["", "_dot", "_ddot"] {
+        for i in 1..=3 {
+            for j in 1..=5 {
+                contract.push(format!("q{i}_{j}{suffix}"));
+            }
+        }
+    }
+    for prefix in ["c", "f"] {
+        for i in 1..=3 {
+            for a in ["x", "y", "z"] {
+                contract.push(format!("{prefix}{i}_{a}"));
+            }
+        }
+    }
+    let mut torques = Vec::new();
+    for i in 1..=3 {
+        for j in 1..=5 {
+            torques.push(format!("tau{i}_{j}"));
+        }
+    }
+    contract.extend(torques.iter().cloned());
+    contract.extend((1..=3).map(|i| format!("cos_{i}")));
+    assert_eq!(&plan.trajectory.names()[..contract.len()], &contract[..]);
+    assert_eq!(plan.torque_columns(), torques);
+    let csv = flathand::output::torques_csv(&plan.trajectory).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 16);
+    assert_eq!(header[0], "t");
+    assert_eq!(text.lines().count(), 1002);
+}
+
+/// Misprint 9: at t = 0 of Example 6 the contact vectors sum to zero, so the minimum-norm forces are
+/// m g/3 upward on every finger; finger 3 (on top) pulls along the whole plan and the report says so.
+#[test]
+fn example_6_minimum_norm_forces_at_rest_and_the_pulling_finger() {
+    let (_, plan, report) = plan_and_report(&hand_file("special_hand.toml"));
+    let (mass, tip_radius) = (0.2, 0.02);
+    let weight_share = mass * G / 3.0;
+    for i in 1..=3 {
+        assert!(value(&plan, 0, &format!("f{i}_x")).abs() < 1e-14);
+        assert!(value(&plan, 0, &format!("f{i}_y")).abs() < 1e-14);
+        assert!((value(&plan, 0, &format!("f{i}_z")) - weight_share).abs() < 1e-14);
+    }
+    // the sum of the contact vectors vanishes at t = 0 (Example 6's start)
+    let mut sum = Vector3::zeros();
+    for i in 1..=3 {
+        let c = Vector3::new(
+            value(&plan, 0, &format!("c{i}_x")),
+            value(&plan, 0, &format!("c{i}_y")),
+            value(&plan, 0, &format!("c{i}_z")),
+        );
+        sum += c - Vector3::new(0.1, 0.1, 0.1);
+    }
+    assert!(sum.norm() < 1e-16, "{sum}");
+    // Figure 13: cos_1 = cos_2 = 0.5 (the normals of fingers 1, 2 rise at 30°), cos_3 = −1
+    assert!((value(&plan, 0, "cos_1") - 0.5).abs() < 1e-14);
+    assert!((value(&plan, 0, "cos_2") - 0.5).abs() < 1e-14);
+    assert!((value(&plan, 0, "cos_3") + 1.0).abs() < 1e-14);
+    let third = &report.contact_forces[2];
+    assert!(!third.pushes_everywhere, "finger 3 pulls: (25) fails");
+    assert!(third.min_normal_force < -0.5);
+    let cos_3 = plan.trajectory.expect("cos_3");
+    assert!(cos_3.iter().all(|c| *c < 0.0), "finger 3 pulls throughout");
+    // torques at rest (conventions.md): τ_i1 = M_i1 g + m g/3, τ_i2 = τ_i3 = 0, and the rollers hold
+    // the moment of the contact force about the tip centre, t × f = r (m g/3) n × e_z
+    let carried = 0.3 + 0.2 + 0.1 + 0.05;
+    let contacts = [(7.0 * PI / 6.0, -PI / 4.0), (11.0 * PI / 6.0, -PI / 4.0)];
+    for (i, (s1, s2)) in contacts.iter().enumerate() {
+        let i = i + 1;
+        let n = -Vector3::new(s1.cos() * s2.cos(), s1.cos() * s2.sin(), s1.sin());
+        assert!(
+            (value(&plan, 0, &format!("tau{i}_1")) - (carried * G + weight_share)).abs() < 1e-13
+        );
+        assert!(value(&plan, 0, &format!("tau{i}_2")).abs() < 1e-14);
+        assert!(value(&plan, 0, &format!("tau{i}_3")).abs() < 1e-14);
+        let moment = tip_radius * weight_share * n.cross(&Vector3::z());
+        assert!((value(&plan, 0, &format!("tau{i}_4")) - moment.x).abs() < 1e-15);
+        assert!((value(&plan, 0, &format!("tau{i}_5")) - moment.y).abs() < 1e-15);
+    }
+    assert!(value(&plan, 0, "tau3_4").abs() < 1e-15 && value(&plan, 0, "tau3_5").abs() < 1e-15);
+    let json = report.to_json();
+    assert!(json.contains("\"pushes_everywhere\": false"));
+}
+
+/// A tip rolling over a ball at rest along a meridian (σ₂ = 0, below the equator) with rollers about
+/// x and y: rolling without slipping gives r ω_tip × u = (R + r) σ̇₁ ∂u/∂σ₁, so ω_tip =
+/// −(R + r)/r σ̇₁ e_y: q̇₄ = 0 and q₅(T) − q₅(0) = −(R + r)/r Δσ₁. A sign slip in (69) flips it.
+#[test]
+fn a_tip_rolling_over_a_resting_ball_turns_by_the_radius_ratio() {
+    let text = example_6_text()
+        .replace(
+            "orientation = [\"pi/6\", \"pi/8\", \"-pi/8\"]",
+            "orientation = [0.0, 0.0, 0.0]",
+        )
+        .replace("position = [0.15, 0.15, 0.2]", "position = [0.1, 0.1, 0.1]")
+        .replace(
+            "contacts = [[\"7pi/6\", \"-pi/4\"], [\"11pi/6\", \"-pi/4\"], [\"pi/2\", \"-pi/4\"]]",
+            "contacts = [[\"-pi/3\", 0.0], [\"11pi/6\", \"3pi/4\"], [\"pi/2\", \"-pi/4\"]]",
+        )
+        .replace(
+            "contacts = [[\"7pi/6\", \"-pi/2\"], [\"11pi/6\", \"-pi/4\"], [\"pi/2\", \"-pi/4\"]]",
+            "contacts = [[\"-pi/6\", 0.0], [\"11pi/6\", \"3pi/4\"], [\"pi/2\", \"-pi/4\"]]",
+        );
+    let (_, plan, report) = plan_and_report(&hand(&text));
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(&report, SPECIAL_CHECKS);
+    let last = plan.trajectory.rows() - 1;
+    let (radius, tip) = (0.1, 0.02);
+    let expected = -(radius + tip) / tip * (PI / 6.0);
+    assert!(
+        (value(&plan, last, "q1_5") - expected).abs() < 1e-12,
+        "{}",
+        value(&plan, last, "q1_5")
+    );
+    for q in plan.trajectory.expect("q1_4") {
+        assert!(q.abs() < 1e-14);
+    }
+    // the other fingers do not move
+    for name in ["q2_4", "q2_5", "q3_4", "q3_5", "q2_1_dot", "q3_3_dot"] {
+        assert!(
+            plan.trajectory.expect(name).iter().all(|v| v.abs() < 1e-14),
+            "{name}"
+        );
+    }
+}
+
+/// A pure translation with fixed contacts: the tips translate with the ball and do not turn.
+#[test]
+fn a_translated_ball_needs_no_rolling() {
+    let text = example_6_text()
+        .replace(
+            "orientation = [\"pi/6\", \"pi/8\", \"-pi/8\"]",
+            "orientation = [0.0, 0.0, 0.0]",
+        )
+        .replace(
+            "contacts = [[\"7pi/6\", \"-pi/2\"]",
+            "contacts = [[\"7pi/6\", \"-pi/4\"]",
+        );
+    let (_, plan, report) = plan_and_report(&hand(&text));
+    assert_checks(&report, DYNAMIC_CHECKS);
+    for i in 1..=3 {
+        for j in [4, 5] {
+            let q = plan.trajectory.expect(&format!("q{i}_{j}_dot"));
+            assert!(q.iter().all(|v| v.abs() < 1e-14));
+        }
+        // q̇_i1 = ż_o: the tip centre moves with the ball
+        let (a, b) = (
+            plan.trajectory.expect(&format!("q{i}_1_dot")),
+            plan.trajectory.expect("z_o_dot"),
+        );
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-15));
+    }
+}
+
+fn four_fingers() -> Hand {
+    hand_file("special_hand_four_fingers.toml")
+}
+
+#[test]
+fn a_four_finger_hand_plans_and_verifies() {
+    let (_, plan, report) = plan_and_report(&four_fingers());
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(&report, SPECIAL_CHECKS);
+    assert_eq!(plan.torque_columns().len(), 20);
+    assert_eq!(report.contact_forces.len(), 4);
+}
+
+/// Two antipodal fingers on the equator, the ball turning about z only: B (6×6) has rank 5, the
+/// required wrench has no moment about the grasp axis, and the pseudo-inverse gives the
+/// minimum-norm forces.
+const TWO_FINGERS: &str = r#"
+structure = "special_hand"
+[motion]
+duration = 1.0
+samples = 401
+[object]
+mass = 0.2
+radius = 0.1
+[[fingers]]
+base = [-0.2, 0.1, 0.0]
+tip_radius = 0.02
+segment_masses = [0.3, 0.2, 0.1]
+tip_mass = 0.05
+roller_axes = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+[[fingers]]
+base = [0.4, 0.1, 0.0]
+tip_radius = 0.02
+segment_masses = [0.3, 0.2, 0.1]
+tip_mass = 0.05
+roller_axes = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+[start]
+position = [0.1, 0.1, 0.1]
+orientation = [0.0, 0.0, 0.0]
+contacts = [[0.0, 0.0], [0.0, "pi"]]
+[goal]
+position = [0.12, 0.08, 0.15]
+orientation = ["pi/6", 0.0, 0.0]
+contacts = [[0.0, 0.2], [0.0, "pi + 0.2"]]
+"#;
+
+#[test]
+fn a_two_finger_hand_plans_and_verifies() {
+    let text = TWO_FINGERS.replace("\"pi + 0.2\"", &format!("{:?}", PI + 0.2));
+    let (_, plan, report) = plan_and_report(&hand(&text));
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(&report, SPECIAL_CHECKS);
+    assert_eq!(plan.torque_columns().len(), 10);
+    // no squeeze: the forces have no component along the grasp axis
+    for k in [0, 200, 400] {
+        let axis = Vector3::new(
+            value(&plan, k, "c1_x") - value(&plan, k, "c2_x"),
+            value(&plan, k, "c1_y") - value(&plan, k, "c2_y"),
+            value(&plan, k, "c1_z") - value(&plan, k, "c2_z"),
+        );
+        let f1 = Vector3::new(
+            value(&plan, k, "f1_x"),
+            value(&plan, k, "f1_y"),
+            value(&plan, k, "f1_z"),
+        );
+        let f2 = Vector3::new(
+            value(&plan, k, "f2_x"),
+            value(&plan, k, "f2_y"),
+            value(&plan, k, "f2_z"),
+        );
+        assert!((f1 - f2).dot(&axis).abs() < 1e-12);
+    }
+}
+
+/// Two fingers cannot twist the ball about the line through their contacts: refused with the time.
+#[test]
+fn a_two_finger_twist_about_the_grasp_axis_is_refused() {
+    let text = TWO_FINGERS
+        .replace("\"pi + 0.2\"", &format!("{:?}", PI))
+        .replace("contacts = [[0.0, 0.2]", "contacts = [[0.0, 0.0]")
+        .replace(
+            "orientation = [\"pi/6\", 0.0, 0.0]",
+            "orientation = [0.0, 0.0, \"pi/6\"]",
+        );
+    let structure = flathand::structures::build(&hand(&text)).unwrap();
+    match structure.plan() {
+        Err(Error::Singular { time, reason }) => {
+            assert!(time > 0.0 && time < 1.0);
+            assert!(reason.contains("line through them"), "{reason}");
+        }
+        other => panic!("expected a singular wrench, got {:?}", other.map(|_| ())),
+    }
+}
+
+/// Loss of rank in (69): finger 3 touches the top of the ball (n = −e_z) and its rollers turn about
+/// x and z, so the normal lies in the roller plane.
+#[test]
+fn rollers_in_the_plane_of_the_normal_are_refused_naming_the_finger() {
+    let text = example_6_text();
+    let mut count = 0;
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("roller_axes") {
+                count += 1;
+                if count == 3 {
+                    return "roller_axes = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]".to_string();
+                }
+            }
+            l.to_string()
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let structure = flathand::structures::build(&hand(&text)).unwrap();
+    match structure.plan() {
+        Err(Error::Singular { time, reason }) => {
+            assert_eq!(time, 0.0);
+            assert!(
+                reason.contains("finger 3") && reason.contains("(69)"),
+                "{reason}"
+            );
+        }
+        other => panic!(
+            "expected a singular rolling system, got {:?}",
+            other.map(|_| ())
+        ),
+    }
+}
+
+#[test]
+fn bad_hands_are_refused_naming_the_field() {
+    let text = example_6_text();
+    let cases = [
+        (
+            text.replace(
+                "roller_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]   # MODEL",
+                "roller_axes = [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]   #",
+            ),
+            "fingers[0].roller_axes",
+        ),
+        (
+            text.replace("contacts = [[\"7pi/6\", \"-pi/2\"], ", "contacts = ["),
+            "goal.contacts",
+        ),
+        (
+            text.replace("radius = 0.1 ", "radius = 0.0 "),
+            "object.radius",
+        ),
+        (
+            text.replace(
+                "tip_radius = 0.02                # r",
+                "tip_radius = -1.0 #",
+            ),
+            "fingers[0].tip_radius",
+        ),
+        (
+            text.replace("[\"pi/2\", \"-pi/4\"]]   #", "[\"7pi/6\", \"-pi/4\"]]   #"),
+            "start.contacts",
+        ),
+    ];
+    for (bad, field) in cases {
+        assert_ne!(bad, text, "the edit for {field} did not apply");
+        match Hand::from_toml_str(&bad, "bad.toml") {
+            Err(e) => assert!(e.to_string().contains(field), "{e} should name {field}"),
+            Ok(_) => panic!("{field}: accepted"),
+        }
+    }
+    // one finger is not a hand
+    let one = TWO_FINGERS
+        .replace("\"pi + 0.2\"", "3.3")
+        .replacen("[[fingers]]\nbase = [0.4, 0.1, 0.0]\ntip_radius = 0.02\nsegment_masses = [0.3, 0.2, 0.1]\ntip_mass = 0.05\nroller_axes = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n", "", 1);
+    let e = Hand::from_toml_str(&one, "one.toml").unwrap_err();
+    assert!(e.to_string().contains("at least two fingers"), "{e}");
+}
+
+// ---- the checks catch sign slips: each mutation of the exported columns must fail a named check ----
+
+#[test]
+fn a_flipped_roller_rate_fails_rolling() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    for name in ["q1_4_dot", "q1_5_dot", "q2_4_dot", "q3_5_dot"] {
+        let report = structure.verify(&with_column(&plan, name, |v| -v)).unwrap();
+        assert_fails(&report, "rolling_tangential");
+    }
+    // both rates of a finger flipped: (69) with the sign of its right-hand side slipped
+    let flipped = with_column(&with_column(&plan, "q1_4_dot", |v| -v), "q1_5_dot", |v| -v);
+    let report = structure.verify(&flipped).unwrap();
+    assert_fails(&report, "rolling_tangential");
+    assert_fails(&report, "derivatives");
+    // (the finger's power balance holds joint by joint for the rollers, (τ − I q̈ − a·(t×f)) q̇ = 0,
+    // so it cannot see a rate sign: rolling and the derivative check do)
+}
+
+#[test]
+fn a_wrong_roller_angle_fails_the_reintegration() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let report = structure
+        .verify(&with_column(&plan, "q2_5", |v| -v))
+        .unwrap();
+    assert_fails(&report, "roller_quadrature");
+}
+
+#[test]
+fn a_flipped_prismatic_velocity_fails_rolling() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let report = structure
+        .verify(&with_column(&plan, "q2_3_dot", |v| -v))
+        .unwrap();
+    assert_fails(&report, "rolling_tangential");
+    assert_fails(&report, "derivatives");
+}
+
+#[test]
+fn a_flipped_torque_fails_the_torque_and_power_checks() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    for name in ["tau1_1", "tau1_2", "tau2_3", "tau1_4", "tau3_5", "tau2_5"] {
+        let report = structure.verify(&with_column(&plan, name, |v| -v)).unwrap();
+        assert_fails(&report, "joint_torques");
+        assert_fails(&report, "finger_power");
+    }
+}
+
+#[test]
+fn a_flipped_force_fails_newton_euler() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    for name in ["f1_x", "f2_y", "f3_z"] {
+        let report = structure.verify(&with_column(&plan, name, |v| -v)).unwrap();
+        assert_fails(&report, "newton_euler_force");
+    }
+}
+
+/// Forces computed with wrong moment rows of B — [−r_i×] (a sign slip) or object-frame contact
+/// vectors (misprint 5) — still balance the force rows but not the moments.
+#[test]
+fn forces_from_wrong_moment_rows_fail_newton_euler_moment() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let table = &plan.trajectory;
+    let rows = table.rows();
+    for mutation in ["sign", "object frame"] {
+        let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
+        for i in 1..=3 {
+            for a in ["x", "y", "z"] {
+                columns.push((format!("f{i}_{a}"), vec![0.0; rows]));
+            }
+        }
+        for k in 0..rows {
+            let p = Vector3::new(
+                value(&plan, k, "x_o"),
+                value(&plan, k, "y_o"),
+                value(&plan, k, "z_o"),
+            );
+            let angles = Vector3::new(
+                value(&plan, k, "phi"),
+                value(&plan, k, "theta"),
+                value(&plan, k, "psi"),
+            );
+            let rotation = flathand::rotations::rpy_matrix(&angles);
+            let blocks: Vec<SMatrix<f64, 6, 3>> = (1..=3)
+                .map(|i| {
+                    let c = Vector3::new(
+                        value(&plan, k, &format!("c{i}_x")),
+                        value(&plan, k, &format!("c{i}_y")),
+                        value(&plan, k, &format!("c{i}_z")),
+                    );
+                    let r = c - p;
+                    match mutation {
+                        "sign" => spatial_block(&-r),
+                        _ => spatial_block(&(rotation.transpose() * r)),
+                    }
+                })
+                .collect();
+            // the true wrench, recomputed from the exported forces with the correct B
+            let mut wrench = SVector::<f64, 6>::zeros();
+            for i in 1..=3 {
+                let f = Vector3::new(
+                    value(&plan, k, &format!("f{i}_x")),
+                    value(&plan, k, &format!("f{i}_y")),
+                    value(&plan, k, &format!("f{i}_z")),
+                );
+                let c = Vector3::new(
+                    value(&plan, k, &format!("c{i}_x")),
+                    value(&plan, k, &format!("c{i}_y")),
+                    value(&plan, k, &format!("c{i}_z")),
+                );
+                wrench += spatial_block(&(c - p)) * f;
+            }
+            let mut forces = [Vector3::zeros(); 3];
+            min_norm(&blocks, &wrench, &mut forces).unwrap();
+            for (i, f) in forces.iter().enumerate() {
+                for a in 0..3 {
+                    columns[3 * i + a].1[k] = f[a];
+                }
+            }
+        }
+        let report = structure.verify(&with_columns(&plan, &columns)).unwrap();
+        assert_fails(&report, "newton_euler_moment");
+        assert!(
+            report.check("newton_euler_force").unwrap().passed,
+            "{mutation}: force rows stay right"
+        );
+    }
+}
+
+#[test]
+fn a_moved_contact_fails_geometry_and_the_moment_balance() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let report = structure
+        .verify(&with_column(&plan, "c2_y", |v| v + 1e-3))
+        .unwrap();
+    assert_fails(&report, "contact_geometry");
+    assert_fails(&report, "newton_euler_moment");
+    let report = structure
+        .verify(&with_column(&plan, "sigma1_2", |v| -v))
+        .unwrap();
+    assert_fails(&report, "contact_geometry");
+}
+
+#[test]
+fn a_wrong_cosine_fails() {
+    let (structure, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let report = structure
+        .verify(&with_column(&plan, "cos_3", |v| -v))
+        .unwrap();
+    assert_fails(&report, "contact_cosines");
+}
+
+#[test]
+fn every_kappa_plans_and_verifies() {
+    let text = example_6_text();
+    for kappa in [1, 2, 3, 6] {
+        let text = text
+            .replace("kappa = 4 ", &format!("kappa = {kappa} "))
+            .replace("samples = 1001", "samples = 501");
+        let (_, _, report) = plan_and_report(&hand(&text));
+        assert_checks(&report, DYNAMIC_CHECKS);
+        assert_checks(&report, SPECIAL_CHECKS);
+    }
+}
