@@ -586,3 +586,25 @@ fn every_kappa_plans_and_verifies() {
         assert_checks(&report, SPECIAL_CHECKS);
     }
 }
+
+/// The roller angles are integrated on a subdivided grid when few samples are written, so a coarse
+/// plan is as accurate as a fine one (the 4-point rule on 10 intervals alone misses by ≈ 2e-8).
+#[test]
+fn a_coarse_plan_keeps_accurate_roller_angles() {
+    let text = example_6_text()
+        .replace("samples = 1001", "samples = 11")
+        .replace("kappa = 4 ", "kappa = 8 ");
+    let (_, plan, report) = plan_and_report(&hand(&text));
+    assert_eq!(plan.trajectory.rows(), 11);
+    let check = report.check("roller_quadrature").unwrap();
+    assert!(check.relative < 1e-12, "{:.3e}", check.relative);
+    // (the harness's finite-difference check of the derivatives is not meant for 11 samples)
+    for name in [
+        "reintegration",
+        "rolling_tangential",
+        "newton_euler_moment",
+        "joint_torques",
+    ] {
+        assert!(report.check(name).unwrap().passed, "{name}");
+    }
+}

@@ -86,9 +86,16 @@ use surface::{Sphere, Surface};
 /// [`crate::rotations::CHART_TOLERANCE`].
 pub const ROLLER_RANK_TOLERANCE: f64 = 1e-6;
 
-/// Number of Gauss–Legendre points per sample interval for the roller angles (the integrand is
-/// analytic; on the plan's intervals the 4-point rule, exact to degree 7, is far below 1e-12).
+/// Number of Gauss–Legendre points per quadrature interval for the roller angles. The integrand
+/// is analytic; with at least [`ROLLER_QUADRATURE_INTERVALS`] intervals the 4-point rule (exact to
+/// degree 7) integrates Example 6 to ≈ 1e-14 rad (measured against DOP853; the 2-point rule gives
+/// 2e-9 at 100 intervals, which is why 4 are used).
 pub const ROLLER_QUADRATURE_POINTS: usize = 4;
+
+/// Smallest number of quadrature intervals for the roller angles: a coarser sample grid is
+/// subdivided (each sample interval into equal parts) so that the accuracy does not depend on
+/// the number of samples written.
+pub const ROLLER_QUADRATURE_INTERVALS: usize = 200;
 
 /// Hand description of the special-morphology hand (`structure = "special_hand"`); see
 /// `docs/hand-format.md`.
@@ -426,6 +433,35 @@ pub struct ObjectState {
     pub omega: Vector3<f64>,
     /// $\dot\omega_o$, rad/s², $K_b$.
     pub omega_dot: Vector3<f64>,
+    /// The rest-to-rest profile at this time, from which the contact coordinates follow.
+    profile: ProfileValue,
+}
+
+/// The normalised rest-to-rest profile $s(\tau)$ of (70) (from 0 to 1) and its first two time
+/// derivatives at one time. Every component of the flat output is $\chi_I + (\chi_F - \chi_I)s$:
+/// the coefficients $a_j$ of (70) "are the same for all trajectories", so one evaluation serves
+/// them all.
+#[derive(Debug, Clone, Copy)]
+struct ProfileValue {
+    /// $s, \dot s, \ddot s$.
+    s: [f64; 3],
+    /// Whether the time is in the second half of the motion, where the value is formed from the
+    /// goal, $\chi_F - (\chi_F - \chi_I)(1 - s)$, so that the goal is met exactly.
+    tail: bool,
+}
+
+impl ProfileValue {
+    /// The component from `ends[0]` (at $t_I$) to `ends[1]` (at $t_F$): value, rate, acceleration.
+    fn component(&self, ends: &[f64; 2]) -> [f64; 3] {
+        let [from, to] = *ends;
+        let delta = to - from;
+        let value = if self.tail {
+            to - delta * (1.0 - self.s[0])
+        } else {
+            from + delta * self.s[0]
+        };
+        [value, delta * self.s[1], delta * self.s[2]]
+    }
 }
 
 /// One finger's kinematics at one time, all in $K_b$.
@@ -452,10 +488,14 @@ pub struct SpecialHandStructure {
     hand: SpecialHand,
     surface: Sphere,
     fingers: Vec<FingerModel>,
-    /// $x_o, y_o, z_o, \varphi, \theta, \psi$, rest-to-rest (70).
-    pose: [Polynomial; 6],
-    /// $\sigma_{i1}, \sigma_{i2}$ per finger, rest-to-rest (70).
-    contacts: Vec<[Polynomial; 2]>,
+    /// The normalised rest-to-rest profile $s$ of (70), from 0 at $t_I$ to 1 at $t_F$.
+    profile: Polynomial,
+    /// Start and goal of $x_o, y_o, z_o, \varphi, \theta, \psi$.
+    pose: [[f64; 2]; 6],
+    /// Start and goal of $\sigma_{i1}, \sigma_{i2}$ per finger.
+    contacts: Vec<[[f64; 2]; 2]>,
+    /// Middle of the motion, $t_I + T/2$.
+    midpoint: f64,
     /// The object's inertia in its own frame.
     inertia: Matrix3<f64>,
     names: Vec<String>,
@@ -533,29 +573,29 @@ impl SpecialHandStructure {
         hand.validate()?;
         let m = &hand.motion;
         let a = rest_to_rest_coefficients(m.kappa)?;
-        let poly = |from: f64, to: f64| {
-            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from, to, &a)
-        };
+        let profile =
+            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, 0.0, 1.0, &a)?;
+        let midpoint = m.start_time + 0.5 * m.duration;
         let (s, g) = (&hand.start, &hand.goal);
         let pose = [
-            poly(s.position[0], g.position[0])?,
-            poly(s.position[1], g.position[1])?,
-            poly(s.position[2], g.position[2])?,
-            poly(s.orientation[0].radians(), g.orientation[0].radians())?,
-            poly(s.orientation[1].radians(), g.orientation[1].radians())?,
-            poly(s.orientation[2].radians(), g.orientation[2].radians())?,
+            [s.position[0], g.position[0]],
+            [s.position[1], g.position[1]],
+            [s.position[2], g.position[2]],
+            [s.orientation[0].radians(), g.orientation[0].radians()],
+            [s.orientation[1].radians(), g.orientation[1].radians()],
+            [s.orientation[2].radians(), g.orientation[2].radians()],
         ];
         let contacts = s
             .contacts
             .iter()
             .zip(&g.contacts)
             .map(|(from, to)| {
-                Ok([
-                    poly(from[0].radians(), to[0].radians())?,
-                    poly(from[1].radians(), to[1].radians())?,
-                ])
+                [
+                    [from[0].radians(), to[0].radians()],
+                    [from[1].radians(), to[1].radians()],
+                ]
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect();
         let fingers = hand.fingers.iter().map(FingerModel::new).collect();
         let inertia = Matrix3::from_diagonal(&Vector3::from(
             hand.object.inertia.expect("validation fills the inertia"),
@@ -567,8 +607,10 @@ impl SpecialHandStructure {
             },
             hand,
             fingers,
+            profile,
             pose,
             contacts,
+            midpoint,
             inertia,
             names,
         })
@@ -595,7 +637,17 @@ impl SpecialHandStructure {
     /// [`Error::Singular`] when the pitch comes within [`crate::rotations::CHART_TOLERANCE`] of
     /// ±π/2 (the RPY chart).
     pub fn object_state(&self, t: f64) -> Result<ObjectState> {
-        let d: [[f64; 3]; 6] = std::array::from_fn(|k| self.pose[k].derivatives::<3>(t));
+        self.object_motion(t, true)
+    }
+
+    /// [`SpecialHandStructure::object_state`], with $\dot\omega_o$ computed only when
+    /// `accelerations` is set (it is left zero otherwise).
+    fn object_motion(&self, t: f64, accelerations: bool) -> Result<ObjectState> {
+        let profile = ProfileValue {
+            s: self.profile.derivatives::<3>(t),
+            tail: t > self.midpoint,
+        };
+        let d: [[f64; 3]; 6] = std::array::from_fn(|k| profile.component(&self.pose[k]));
         let vector = |order: usize, first: usize| {
             Vector3::new(d[first][order], d[first + 1][order], d[first + 2][order])
         };
@@ -607,7 +659,12 @@ impl SpecialHandStructure {
             angles,
             rotation: rpy_matrix(&angles[0]),
             omega: angular_velocity(&angles[0], &angles[1]),
-            omega_dot: angular_acceleration(&angles[0], &angles[1], &angles[2]),
+            omega_dot: if accelerations {
+                angular_acceleration(&angles[0], &angles[1], &angles[2])
+            } else {
+                Vector3::zeros()
+            },
+            profile,
         })
     }
 
@@ -618,20 +675,17 @@ impl SpecialHandStructure {
     /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
     pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
         let finger = &self.fingers[i];
-        let s1: [f64; 3] = self.contacts[i][0].derivatives(t);
-        let s2: [f64; 3] = self.contacts[i][1].derivatives(t);
+        let s1 = object.profile.component(&self.contacts[i][0]);
+        let s2 = object.profile.component(&self.contacts[i][1]);
         let sigma = [
             Vector2::new(s1[0], s2[0]),
             Vector2::new(s1[1], s2[1]),
             Vector2::new(s1[2], s2[2]),
         ];
         let to_base = |jet: [Vector3<f64>; 3]| object_to_base(object, &jet);
-        let r = to_base(self.surface.point(&sigma[0]).along(&sigma[1], &sigma[2]));
-        let normal = to_base(
-            self.surface
-                .inward_normal(&sigma[0])
-                .along(&sigma[1], &sigma[2]),
-        );
+        let (point, inward) = self.surface.point_and_normal(&sigma[0]);
+        let r = to_base(point.along(&sigma[1], &sigma[2]));
+        let normal = to_base(inward.along(&sigma[1], &sigma[2]));
         let p = &object.position;
         let contact = [p[0] + r[0], p[1] + r[1], p[2] + r[2]];
         let radius = finger.tip_radius;
@@ -687,10 +741,70 @@ impl SpecialHandStructure {
         Ok(self.finger_state(i, t, &object)?.roller_rates)
     }
 
+    /// The roller rates of finger `i` at time `t` from first-order kinematics only — the integrand
+    /// of the quadrature, evaluated at every node, so written for speed and without a tangent
+    /// basis. Crossing the rolling condition $\omega_{\mathrm{tip}}\times(r n) = v$ with $n$ gives
+    /// $r(\omega_{\mathrm{tip}} - (n\cdot\omega_{\mathrm{tip}})n) = n\times v$; with
+    /// $\omega_{\mathrm{tip}} = Q\dot\xi$, $Q^TQ = I$ and $g = Q^Tn$ this is
+    /// $(I - gg^T)\dot\xi = Q^T(n\times v)/r$, solved by Sherman–Morrison:
+    /// $\dot\xi = h + g\,(g\cdot h)/(1 - \lVert g\rVert^2)$, $h = Q^T(n\times v)/r$, where
+    /// $1 - \lVert g\rVert^2 = (n\cdot(a\times b))^2$ — the same rank condition as (69). Here
+    /// $v = \dot p_o + \omega_o\times r_i - \dot d_i = r\dot n_i - \Omega\dot p^o_{C_i}$ (the
+    /// velocity of the tip centre cancels the object's rigid motion). The exported rates come from
+    /// the (69) form of [`SpecialHandStructure::finger_state`]; the verification's
+    /// re-integration, which uses those, checks that both agree.
+    fn roller_rates_first_order(
+        &self,
+        i: usize,
+        t: f64,
+        object: &ObjectState,
+    ) -> Result<Vector2<f64>> {
+        let finger = &self.fingers[i];
+        let s1 = object.profile.component(&self.contacts[i][0]);
+        let s2 = object.profile.component(&self.contacts[i][1]);
+        let (point, inward) = self.surface.point_and_normal(&Vector2::new(s1[0], s2[0]));
+        let point_rate = point.first[0] * s1[1] + point.first[1] * s2[1];
+        let normal_rate = inward.first[0] * s1[1] + inward.first[1] * s2[1];
+        let rotation = &object.rotation;
+        let n = rotation * inward.value;
+        let n_dot = object.omega.cross(&n) + rotation * normal_rate;
+        let slip = finger.tip_radius * n_dot - rotation * point_rate;
+        let q = &finger.roller_axes;
+        let g = q.transpose() * n;
+        let det = 1.0 - g.norm_squared();
+        if det.is_nan() || det < ROLLER_RANK_TOLERANCE * ROLLER_RANK_TOLERANCE {
+            // the (69) form reports the loss of rank with its details
+            let object = self.object_state(t)?;
+            self.finger_state(i, t, &object)?;
+        }
+        let h = q.transpose() * n.cross(&slip) / finger.tip_radius;
+        Ok(h + g * (g.dot(&h) / det))
+    }
+
     /// The roller angles of every finger on `grid` by quadrature of the rates from their initial
-    /// values: `out[i][k]` = $(q_{i4}, q_{i5})$ at `grid[k]`.
-    fn roller_angles(&self, grid: &[f64]) -> Result<Vec<Vec<Vector2<f64>>>> {
+    /// values: `out[i][k]` = $(q_{i4}, q_{i5})$ at `grid[k]`. A grid with fewer than
+    /// [`ROLLER_QUADRATURE_INTERVALS`] intervals is subdivided for the quadrature.
+    fn roller_angles(&self, samples: &[f64]) -> Result<Vec<Vec<Vector2<f64>>>> {
         let rule = GaussLegendre::new(ROLLER_QUADRATURE_POINTS);
+        let intervals = samples.len().saturating_sub(1).max(1);
+        let split = ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals);
+        let refined: Vec<f64>;
+        let grid = if split > 1 {
+            refined = std::iter::once(samples[0])
+                .chain(samples.windows(2).flat_map(|w| {
+                    (1..=split).map(move |j| {
+                        if j == split {
+                            w[1]
+                        } else {
+                            w[0] + (w[1] - w[0]) * (j as f64 / split as f64)
+                        }
+                    })
+                }))
+                .collect();
+            &refined[..]
+        } else {
+            samples
+        };
         let initial = self
             .hand
             .start
@@ -698,6 +812,11 @@ impl SpecialHandStructure {
             .as_ref()
             .expect("validation fills the roller angles");
         let mut all = Vec::with_capacity(self.fingers.len());
+        // The object's state at each quadrature node, computed for the first finger and reused by
+        // the others (the nodes are visited in the same order; a node whose time differs is
+        // recomputed).
+        let mut nodes: Vec<(f64, ObjectState)> =
+            Vec::with_capacity(rule.len() * grid.len().saturating_sub(1));
         for (i, start) in initial.iter().enumerate() {
             // a singular start is reported at t_I, not at the first quadrature node
             if let Some(&first) = grid.first() {
@@ -705,13 +824,27 @@ impl SpecialHandStructure {
             }
             let mut failure: Option<Error> = None;
             let mut out = vec![SVector::<f64, 2>::zeros(); grid.len()];
+            let mut node = 0;
             cumulative_vector(
                 &rule,
-                |t| match self.roller_rates(i, t) {
-                    Ok(rates) => rates,
-                    Err(e) => {
-                        failure.get_or_insert(e);
-                        Vector2::zeros()
+                |t| {
+                    let object = match nodes.get(node) {
+                        Some((time, object)) if *time == t => Ok(*object),
+                        _ => self.object_motion(t, false),
+                    };
+                    node += 1;
+                    let rates = object.and_then(|object| {
+                        if i == 0 {
+                            nodes.push((t, object));
+                        }
+                        self.roller_rates_first_order(i, t, &object)
+                    });
+                    match rates {
+                        Ok(rates) => rates,
+                        Err(e) => {
+                            failure.get_or_insert(e);
+                            Vector2::zeros()
+                        }
                     }
                 },
                 grid,
@@ -720,6 +853,9 @@ impl SpecialHandStructure {
             );
             if let Some(e) = failure {
                 return Err(e);
+            }
+            if split > 1 {
+                out = out.into_iter().step_by(split).collect();
             }
             all.push(out);
         }

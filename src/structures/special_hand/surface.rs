@@ -60,6 +60,12 @@ pub trait Surface {
     /// The inward unit normal $n^o(\sigma)$ at $p^o_C(\sigma)$ (object frame) with its σ-derivatives.
     fn inward_normal(&self, sigma: &Vector2<f64>) -> SurfaceJet;
 
+    /// Both jets at once ([`Surface::point`], [`Surface::inward_normal`]); an implementation may
+    /// share their work (the sphere's normal is its scaled point).
+    fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
+        (self.point(sigma), self.inward_normal(sigma))
+    }
+
     /// The point of the surface closest to `point` (object frame, m), for a point outside the object
     /// (a fingertip centre). Used by the verification's re-integration, which follows the tip centre
     /// and must find its contact without the surface coordinates.
@@ -110,6 +116,11 @@ impl Surface for Sphere {
         Self::direction(sigma).scaled(-1.0)
     }
 
+    fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
+        let direction = Self::direction(sigma);
+        (direction.scaled(self.radius), direction.scaled(-1.0))
+    }
+
     fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
         point * (self.radius / point.norm())
     }
@@ -153,6 +164,11 @@ mod tests {
             }
             let p = sphere.point(&sigma).value;
             let n = sphere.inward_normal(&sigma).value;
+            let (both_p, both_n) = sphere.point_and_normal(&sigma);
+            assert_eq!(
+                (both_p, both_n),
+                (sphere.point(&sigma), sphere.inward_normal(&sigma))
+            );
             assert!((p.norm() - 0.1).abs() < 1e-16);
             assert!((n + p / 0.1).norm() < 1e-15);
             assert!((sphere.closest_point(&(p * 1.2)) - p).norm() < 1e-16);
