@@ -61,15 +61,15 @@ fn with_columns(plan: &Plan, replaced: &[(String, Vec<f64>)]) -> Plan {
 fn example_6_plans_and_verifies() {
     let hand = hand_file("special_hand.toml");
     let (_, plan, report) = plan_and_report(&hand);
-    assert_eq!(plan.trajectory.rows(), 1001);
-    assert_checks(&report, DYNAMIC_CHECKS);
-    assert_checks(&report, SPECIAL_CHECKS);
     for check in &report.checks {
         println!(
             "{:<24} {:.3e} (tolerance {:.0e})",
             check.name, check.relative, check.tolerance
         );
     }
+    assert_eq!(plan.trajectory.rows(), 1001);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(&report, SPECIAL_CHECKS);
     // the goal is reached
     let last = plan.trajectory.rows() - 1;
     assert_eq!(value(&plan, last, "z_o"), 0.2);
