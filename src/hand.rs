@@ -16,6 +16,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::path::Path;
 
 pub use crate::structures::planar_disc::PlanarDiscHand;
+pub use crate::structures::special_hand::SpecialHand;
 pub use crate::structures::sphere_plane::SpherePlaneHand;
 pub use crate::structures::sphere_three_planes::SphereThreePlanesHand;
 
@@ -33,6 +34,9 @@ pub enum Hand {
     SpherePlane(SpherePlaneHand),
     /// A sphere between three moving planes (Example 2, Section 4.3 of seed 003).
     SphereThreePlanes(SphereThreePlanesHand),
+    /// The hand with special morphology: spherical trackball fingertips holding a sphere (Examples
+    /// 4 and 6 of seed 003).
+    SpecialHand(SpecialHand),
 }
 
 impl Hand {
@@ -66,6 +70,7 @@ impl Hand {
             "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
             "sphere_plane" => Hand::SpherePlane(toml::from_str(&body).map_err(parse)?),
             "sphere_three_planes" => Hand::SphereThreePlanes(toml::from_str(&body).map_err(parse)?),
+            "special_hand" => Hand::SpecialHand(toml::from_str(&body).map_err(parse)?),
             other => {
                 return Err(Error::field(
                     "structure",
@@ -96,6 +101,7 @@ impl Hand {
             Hand::PlanarDisc(h) => h.validate(),
             Hand::SpherePlane(h) => h.validate(),
             Hand::SphereThreePlanes(h) => h.validate(),
+            Hand::SpecialHand(h) => h.validate(),
         }
     }
 
@@ -105,6 +111,7 @@ impl Hand {
             Hand::PlanarDisc(_) => "planar_disc",
             Hand::SpherePlane(_) => "sphere_plane",
             Hand::SphereThreePlanes(_) => "sphere_three_planes",
+            Hand::SpecialHand(_) => "special_hand",
         }
     }
 
@@ -122,6 +129,7 @@ impl Hand {
         #[allow(unreachable_patterns)]
         match self {
             Hand::PlanarDisc(h) => Some(&h.forces),
+            Hand::SpecialHand(h) => Some(&h.forces),
             _ => None,
         }
     }
@@ -133,7 +141,12 @@ impl Hand {
 }
 
 /// The structures a hand file may name in its `structure` key.
-pub const STRUCTURES: &[&str] = &["planar_disc", "sphere_plane", "sphere_three_planes"];
+pub const STRUCTURES: &[&str] = &[
+    "planar_disc",
+    "sphere_plane",
+    "sphere_three_planes",
+    "special_hand",
+];
 
 /// A TOML error as one line: `file:line:column: message (in `the line`)`.
 fn parse_error(error: &toml::de::Error, text: &str, origin: &str) -> Error {

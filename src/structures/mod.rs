@@ -5,6 +5,7 @@
 //! harness of [`crate::verification`].
 
 pub mod planar_disc;
+pub mod special_hand;
 pub mod sphere_plane;
 pub mod sphere_three_planes;
 
@@ -18,5 +19,6 @@ pub fn build(hand: &Hand) -> Result<Box<dyn Structure>> {
         Hand::PlanarDisc(h) => Box::new(planar_disc::PlanarDisc::new(h)?),
         Hand::SpherePlane(h) => Box::new(sphere_plane::SpherePlane::new(h)?),
         Hand::SphereThreePlanes(h) => Box::new(sphere_three_planes::SphereThreePlanes::new(h)?),
+        Hand::SpecialHand(h) => Box::new(special_hand::SpecialHandStructure::new(h)?),
     })
 }
