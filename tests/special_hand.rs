@@ -52,8 +52,8 @@ fn with_columns(plan: &Plan, replaced: &[(String, Vec<f64>)]) -> Plan {
         mutated.push_row(&row);
     }
     Plan {
-        hand: plan.hand.clone(),
         trajectory: mutated,
+        ..plan.clone()
     }
 }
 
