@@ -188,3 +188,39 @@ fn execution_strategies_agree() {
     }
     assert_eq!(run(true, true), run(true, false));
 }
+
+/// Example 6 under friction cones: every finger pushes at least f_min inside its cone (finger 3, on
+/// top of the ball, pulls with minimum-norm forces), and Newton–Euler holds to 1e-9.
+#[test]
+fn example_6_inside_friction_cones() {
+    let (_, plan, report) = plan_and_report(&hand_file("special_hand_friction.toml"));
+    assert_checks(&report, DYNAMIC_CHECKS);
+    assert_checks(
+        &report,
+        &[("friction_cone", 1e-7), ("min_normal_force", 1e-7)],
+    );
+    let (mu, f_min) = (0.5, 0.5);
+    let table = &plan.trajectory;
+    for i in 1..=3 {
+        let f = ["x", "y", "z"].map(|c| table.expect(&format!("f{i}_{c}")));
+        let n = ["x", "y", "z"].map(|c| table.expect(&format!("n{i}_{c}")));
+        for k in 0..table.rows() {
+            let fv = nalgebra::Vector3::new(f[0][k], f[1][k], f[2][k]);
+            let nv = nalgebra::Vector3::new(n[0][k], n[1][k], n[2][k]);
+            let normal = fv.dot(&nv);
+            let tangential = (fv - normal * nv).norm();
+            assert!(
+                normal >= f_min - 1e-7,
+                "finger {i}: f·n = {normal} at row {k}"
+            );
+            assert!(
+                tangential <= mu * normal + 1e-7,
+                "finger {i} outside its cone at row {k}"
+            );
+        }
+    }
+    assert!(report.contact_forces.iter().all(|c| c.pushes_everywhere));
+    // the minimum-norm plan of the same hand pulls with finger 3 (conventions.md, misprint 9)
+    let (_, _, min_norm) = plan_and_report(&hand_file("special_hand.toml"));
+    assert!(!min_norm.contact_forces[2].pushes_everywhere);
+}
