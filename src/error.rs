@@ -74,6 +74,15 @@ pub enum Error {
         /// The integrator's message (see [`crate::integrate::OdeError`]).
         reason: String,
     },
+    /// A plan directory (or one of its files) cannot be drawn: a missing file, a column or parameter
+    /// that a picture needs, a structure the pictures do not know.
+    #[error("cannot draw {path}: {reason}")]
+    Figure {
+        /// The plan directory or the file concerned.
+        path: PathBuf,
+        /// What is missing or wrong.
+        reason: String,
+    },
     /// The output directory could not be written.
     #[error("cannot write output {path}: {reason}")]
     Output {

@@ -1,13 +1,15 @@
 //! The `flathand` command: a thin layer over the library.
 //!
 //! * `flathand` — plans the default hand into `./out/` and prints a summary;
-//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file.
+//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file;
+//! * `flathand plot DIR [--out FIGDIR]` — draws the plan in DIR (PNG and SVG, the paper's figures);
+//! * `flathand animate DIR [--out FILE]` — writes an animation of the plan in DIR (one SVG file).
 //!
 //! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
 //! exits with code 1. Nothing is written unless the plan is complete and verified.
 
 use clap::{Parser, Subcommand};
-use flathand::{output, plan_and_verify, Error, Hand, VerifiedPlan};
+use flathand::{figures, output, plan_and_verify, Error, Hand, VerifiedPlan};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -39,6 +41,23 @@ enum Command {
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
     },
+    /// Draw the plan in DIR: the paper's figures for its structure and the joint torques, as PNG and
+    /// SVG files in FIGDIR.
+    Plot {
+        /// A plan directory written by `flathand plan`.
+        dir: PathBuf,
+        /// Where the figures go (created if needed); default DIR/figures.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
+    /// Animate the plan in DIR: one self-contained SVG file (SMIL; open it in a browser).
+    Animate {
+        /// A plan directory written by `flathand plan`.
+        dir: PathBuf,
+        /// The animation file; default DIR/animation.svg.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -51,6 +70,32 @@ fn main() -> ExitCode {
         ),
         Some(Command::Plan { hand, out }) => {
             plan_command(&hand.display().to_string(), Hand::from_file(&hand), &out)
+        }
+        Some(Command::Plot { dir, out }) => {
+            let out = out.unwrap_or_else(|| dir.join("figures"));
+            report(figures::plot_directory(&dir, &out).map(|files| {
+                for file in files {
+                    println!("wrote {}", file.display());
+                }
+            }))
+        }
+        Some(Command::Animate { dir, out }) => {
+            let out = out.unwrap_or_else(|| dir.join("animation.svg"));
+            report(
+                figures::animate_directory(&dir, &out)
+                    .map(|file| println!("wrote {}", file.display())),
+            )
+        }
+    }
+}
+
+/// Exit status of a drawing command: an error is one line on stderr.
+fn report(result: Result<(), Error>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("flathand: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
         }
     }
 }
