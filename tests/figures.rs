@@ -18,8 +18,9 @@ fn planar_disc_plan(dir: &Path) -> PathBuf {
     out
 }
 
-/// A synthetic plan directory of `structure` with the contract's `columns` (smooth, made-up values;
-/// contact columns `c{i}_{x,y,z}` on the sphere around `x_o, y_o, z_o`).
+/// A synthetic plan directory of `structure` with the contract's `columns`: smooth made-up values,
+/// made geometrically coherent where the pictures show geometry (the object moves a few centimetres,
+/// contact points lie on the sphere, the planes' positions follow (15)).
 fn synthetic_plan(dir: &Path, structure: &str, columns: &[String]) -> PathBuf {
     let mut names = vec!["t".to_string()];
     names.extend(columns.iter().cloned());
@@ -28,29 +29,64 @@ fn synthetic_plan(dir: &Path, structure: &str, columns: &[String]) -> PathBuf {
     let mut table = Table::with_capacity(names.clone(), rows);
     for k in 0..rows {
         let t = k as f64 / (rows - 1) as f64;
-        let row: Vec<f64> = names
+        let mut values: std::collections::HashMap<&str, f64> = names
             .iter()
             .enumerate()
             .map(|(j, name)| {
-                if name == "t" {
-                    return t;
-                }
                 let j = j as f64;
-                if let Some(rest) = name.strip_prefix('c') {
-                    if let Some((i, axis)) = rest.split_once('_') {
-                        if let (Ok(i), Some(a)) = (i.parse::<f64>(), "xyz".find(axis)) {
-                            let angle = 2.1 * i + t;
-                            let dir = [angle.cos() * 0.8, angle.sin() * 0.8, 0.6 - 0.4 * i];
-                            return 0.02 * t + radius * dir[a] / 1.0f64.max(dir_norm(&dir));
-                        }
-                    }
-                }
-                if name.starts_with("cos_") {
-                    return (3.0 * t + j).cos();
-                }
-                0.3 * (1.0 + j * 0.1) * (2.0 * t + 0.7 * j).sin() + 0.01 * j
+                let v = if name.starts_with("cos_") {
+                    (3.0 * t + j).cos()
+                } else {
+                    0.3 * (1.0 + j * 0.1) * (2.0 * t + 0.7 * j).sin() + 0.01 * j
+                };
+                (name.as_str(), v)
             })
             .collect();
+        values.insert("t", t);
+        let p = [0.03 * t, 0.02 * t * t, 0.1 + 0.02 * t];
+        for (axis, v) in ["x_o", "y_o", "z_o"].iter().zip(p) {
+            values.insert(axis, v);
+        }
+        values.insert("x_c", 0.2 * (1.5 * t).sin());
+        values.insert("y_c", 0.1 * (1.0 - (2.0 * t).cos()));
+        for i in 1..=3 {
+            let angle = 2.1 * i as f64 + t;
+            let d = [angle.cos() * 0.8, angle.sin() * 0.8, 0.6 - 0.4 * i as f64];
+            let norm = dir_norm(&d);
+            for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+                let name = format!("c{i}_{axis}");
+                if let Some(key) = names.iter().find(|n| **n == name) {
+                    values.insert(key.as_str(), p[a] + radius * d[a] / norm);
+                }
+            }
+        }
+        // sphere_three_planes: in-plane contact coordinates and the planes' positions by (15).
+        let (c1, c2, c3) = (
+            (0.01 * t, 0.02 * t),
+            (0.015 * t, -0.01 * t),
+            (-0.01 * t, 0.02 * t),
+        );
+        values.insert("y_c1", c1.0);
+        values.insert("z_c1", c1.1);
+        values.insert("x_c2", c2.0);
+        values.insert("z_c2", c2.1);
+        values.insert("x_c3", c3.0);
+        values.insert("y_c3", c3.1);
+        let planes = [
+            ("x_d1", p[0] - radius),
+            ("y_d1", p[1] - c1.0),
+            ("z_d1", p[2] - c1.1),
+            ("x_d2", p[0] - c2.0),
+            ("y_d2", p[1] + radius),
+            ("z_d2", p[2] - c2.1),
+            ("x_d3", p[0] - c3.0),
+            ("y_d3", p[1] - c3.1),
+            ("z_d3", p[2] - radius),
+        ];
+        for (name, v) in planes {
+            values.insert(name, v);
+        }
+        let row: Vec<f64> = names.iter().map(|n| values[n.as_str()]).collect();
         table.push_row(&row);
     }
     let out = dir.join(structure);
@@ -133,7 +169,11 @@ fn contract_columns(structure: &str) -> Vec<String> {
 fn assert_png(bytes: &[u8], width: u32, height: u32, what: &str) {
     assert!(bytes.len() > 1000, "{what}: PNG of {} bytes", bytes.len());
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{what}: not a PNG");
-    assert_eq!(&bytes[12..16], b"IHDR", "{what}: IHDR is not the first chunk");
+    assert_eq!(
+        &bytes[12..16],
+        b"IHDR",
+        "{what}: IHDR is not the first chunk"
+    );
     let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
     assert_eq!((w, h), (width, height), "{what}: PNG size");
@@ -158,7 +198,9 @@ fn distinct_colours(bytes: &[u8]) -> usize {
 /// Asserts an SVG document: well-formed tags (every element closed, in order), an `<svg` root
 /// with the expected width and height.
 fn assert_svg(text: &str, width: u32, height: u32, what: &str) {
-    let start = text.find("<svg").unwrap_or_else(|| panic!("{what}: no <svg"));
+    let start = text
+        .find("<svg")
+        .unwrap_or_else(|| panic!("{what}: no <svg"));
     let root_tag = &text[start..start + text[start..].find('>').unwrap()];
     assert!(
         root_tag.contains(&format!("width=\"{width}\"")),
@@ -173,14 +215,18 @@ fn assert_svg(text: &str, width: u32, height: u32, what: &str) {
     let mut rest = text;
     let mut elements = 0;
     while let Some(open) = rest.find('<') {
-        let close = rest[open..].find('>').unwrap_or_else(|| panic!("{what}: `<` unclosed"));
+        let close = rest[open..]
+            .find('>')
+            .unwrap_or_else(|| panic!("{what}: `<` unclosed"));
         let tag = &rest[open + 1..open + close];
         rest = &rest[open + close + 1..];
         if tag.starts_with('?') || tag.starts_with('!') {
             continue;
         }
         if let Some(name) = tag.strip_prefix('/') {
-            let top = stack.pop().unwrap_or_else(|| panic!("{what}: stray </{name}>"));
+            let top = stack
+                .pop()
+                .unwrap_or_else(|| panic!("{what}: stray </{name}>"));
             assert_eq!(top, name.trim(), "{what}: </{name}> closes <{top}>");
         } else {
             elements += 1;
@@ -203,14 +249,24 @@ fn check_every_figure(dir: &Path, expected: &[FigureKind]) -> Vec<Figure> {
     let list = figures::figures(&plan).unwrap();
     let kinds: Vec<FigureKind> = list.iter().map(|f| f.kind).collect();
     assert_eq!(kinds, expected, "{}", plan.structure);
+    // FLATHAND_KEEP_FIGURES=DIR keeps the pictures (to look at them).
+    let keep = std::env::var_os("FLATHAND_KEEP_FIGURES").map(PathBuf::from);
     for figure in &list {
         let what = format!("{} {}", plan.structure, figure.name);
         let png = figures::render(&plan, figure, Format::Png).unwrap();
+        if let Some(keep) = &keep {
+            std::fs::create_dir_all(keep).unwrap();
+            let name = format!("{}_{}.png", plan.structure, figure.name);
+            std::fs::write(keep.join(name), &png).unwrap();
+        }
         assert_png(&png, figure.width, figure.height, &what);
         let svg = String::from_utf8(figures::render(&plan, figure, Format::Svg).unwrap()).unwrap();
         assert_svg(&svg, figure.width, figure.height, &what);
     }
     let svg = figures::animation_svg(&plan).unwrap();
+    if let Some(keep) = &keep {
+        std::fs::write(keep.join(format!("{}_animation.svg", plan.structure)), &svg).unwrap();
+    }
     assert_svg(
         &svg,
         figures::animate::WIDTH,
@@ -218,7 +274,10 @@ fn check_every_figure(dir: &Path, expected: &[FigureKind]) -> Vec<Figure> {
         &format!("{} animation", plan.structure),
     );
     assert!(svg.contains("<animate "), "the animation does not move");
-    assert!(!svg.contains("<script"), "the animation must not need a script");
+    assert!(
+        !svg.contains("<script"),
+        "the animation must not need a script"
+    );
     list
 }
 
@@ -307,7 +366,10 @@ fn bad_plan_directories_are_clear_errors() {
     let root = tempfile::tempdir().unwrap();
     let missing = root.path().join("nothing-here");
     let e = PlanFiles::read(&missing).unwrap_err().to_string();
-    assert!(e.contains("nothing-here") && e.contains("not a plan directory"), "{e}");
+    assert!(
+        e.contains("nothing-here") && e.contains("not a plan directory"),
+        "{e}"
+    );
 
     let empty = root.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
@@ -351,7 +413,10 @@ fn bad_plan_directories_are_clear_errors() {
     std::fs::write(dir.join("plan.json"), r#"{"structure": "planar_disc"}"#).unwrap();
     let plan = PlanFiles::read(&dir).unwrap();
     let e = figures::animation_svg(&plan).unwrap_err().to_string();
-    assert!(e.contains("plan.json") && e.contains("object.radius"), "{e}");
+    assert!(
+        e.contains("plan.json") && e.contains("object.radius"),
+        "{e}"
+    );
 }
 
 trait TapCreate {
@@ -378,11 +443,19 @@ fn cli_plot_and_animate() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert!(out.join("figure8_configurations.png").is_file());
     assert!(out.join("torques.svg").is_file());
     let run = Command::new(bin).arg("animate").arg(&dir).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert!(dir.join("animation.svg").is_file());
 
     for command in ["plot", "animate"] {

@@ -69,9 +69,11 @@ const MARK_DOT: &str = r##"fill="#21468c""##;
 const CONTACT_STYLE: &str = r##"fill="#c80000""##;
 const FORCE_STYLE: &str =
     r##"stroke="#c80000" stroke-width="2.5" marker-end="url(#arrow)" fill="none""##;
-const ARM_STYLE: &str = r##"stroke="#787878" stroke-width="5" fill="none" stroke-linejoin="round""##;
+const ARM_STYLE: &str =
+    r##"stroke="#787878" stroke-width="5" fill="none" stroke-linejoin="round""##;
 const GROUND_STYLE: &str = r##"stroke="#000000" stroke-width="3""##;
-const PATH_STYLE: &str = r##"stroke="#999999" stroke-width="1.5" stroke-dasharray="5 4" fill="none""##;
+const PATH_STYLE: &str =
+    r##"stroke="#999999" stroke-width="1.5" stroke-dasharray="5 4" fill="none""##;
 const TIP_STYLES: [&str; 3] = [
     r##"fill="#e67814" fill-opacity="0.45" stroke="#e67814" stroke-width="2""##,
     r##"fill="#28963c" fill-opacity="0.45" stroke="#28963c" stroke-width="2""##,
@@ -84,7 +86,8 @@ const GREAT_CIRCLES: [&str; 3] = [
     r##"fill="none" stroke="#6b8fc2" stroke-width="1.5""##,
     r##"fill="none" stroke="#6b8fc2" stroke-width="1.5""##,
 ];
-const PLANE_STYLE: &str = r##"fill="#e8e8e0" fill-opacity="0.8" stroke="#8a8a70" stroke-width="1.5""##;
+const PLANE_STYLE: &str =
+    r##"fill="#e8e8e0" fill-opacity="0.8" stroke="#8a8a70" stroke-width="1.5""##;
 const GRID_STYLE: &str = r##"stroke="#c0c0b0" stroke-width="1" fill="none""##;
 const PLANE_MARK: &str = r##"stroke="#505040" stroke-width="2" fill="none""##;
 
@@ -131,7 +134,8 @@ pub fn animation_svg(plan: &PlanFiles) -> Result<String> {
 const PLANAR_LEGEND: &str = "xz-plane seen from −y. Blue: the disc and a material diameter; \
      coloured circles: fingertips on their rails and arms (40); red dots: contact points; red arrows: \
      contact forces f_i on the disc.";
-const SPHERE_PLANE_LEGEND: &str = "Orthographic view, in the plane's frame. The sphere rolls on the \
+const SPHERE_PLANE_LEGEND: &str =
+    "Orthographic view, in the plane's frame. The sphere rolls on the \
      plane z = 0; its great circles and dark mark turn with Ω = R_z(φ)R_y(θ)R_x(ψ). Red: contact \
      point; dashed: its path (x_C, y_C).";
 const THREE_PLANES_LEGEND: &str = "Orthographic view. The sphere between its three tangent planes \
@@ -142,7 +146,7 @@ const HAND_LEGEND: &str = "Orthographic view. The sphere, the three spherical fi
 
 /// Rows of the plan used as frames: evenly spread, first and last included.
 fn frame_rows(rows: usize) -> Vec<usize> {
-    let n = rows.min(MAX_FRAMES).max(2);
+    let n = rows.clamp(2, MAX_FRAMES);
     let mut frames: Vec<usize> = (0..n).map(|k| k * (rows - 1) / (n - 1)).collect();
     frames.dedup();
     frames
@@ -399,7 +403,13 @@ impl View {
     }
 
     /// A square patch of half-size `h` about `centre` in the plane spanned by `a`, `b`, with a grid.
-    fn patch(&self, centre: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>, h: f64) -> Vec<Item> {
+    fn patch(
+        &self,
+        centre: &Vector3<f64>,
+        a: &Vector3<f64>,
+        b: &Vector3<f64>,
+        h: f64,
+    ) -> Vec<Item> {
         let corner = |s: f64, t: f64| self.project(&(centre + a * (s * h) + b * (t * h)));
         let mut items = vec![item(
             Shape::Polygon(vec![
@@ -480,6 +490,16 @@ fn sphere_plane(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     Ok(scenes)
 }
 
+/// A plane of Example 2: the direction $e_i$ from the centre to the contact, two in-plane axes, the
+/// columns of the plane-frame contact coordinates and of the plane's position.
+type PlaneSpec = (
+    Vector3<f64>,
+    Vector3<f64>,
+    Vector3<f64>,
+    [&'static str; 2],
+    [&'static str; 3],
+);
+
 /// `sphere_three_planes`: the sphere between its three tangent planes (Example 2, (15)).
 fn sphere_three_planes(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     let radius = plan.require("object.radius")?;
@@ -487,7 +507,7 @@ fn sphere_three_planes(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Ite
     let omegas = orientations(plan, frames)?;
     // Plane i: its normal direction e_i (towards the plane from the centre), two in-plane axes, the
     // plane-frame contact coordinates and the plane's position columns.
-    let planes: [(Vector3<f64>, Vector3<f64>, Vector3<f64>, [&str; 2], [&str; 3]); 3] = [
+    let planes: [PlaneSpec; 3] = [
         (
             -Vector3::x(),
             Vector3::y(),
@@ -584,20 +604,12 @@ fn special_hand(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     for &i in &fingers {
         let contact = columns(
             plan,
-            [
-                &format!("c{i}_x"),
-                &format!("c{i}_y"),
-                &format!("c{i}_z"),
-            ],
+            [&format!("c{i}_x"), &format!("c{i}_y"), &format!("c{i}_z")],
             frames,
         )?;
         let force = columns(
             plan,
-            [
-                &format!("f{i}_x"),
-                &format!("f{i}_y"),
-                &format!("f{i}_z"),
-            ],
+            [&format!("f{i}_x"), &format!("f{i}_y"), &format!("f{i}_z")],
             frames,
         )
         .ok();
@@ -618,9 +630,7 @@ fn special_hand(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
         let mut scene = view.sphere(&centre, radius, &omegas[k]);
         for (n, (contact, force, tip_radius)) in data.iter().enumerate() {
             let c = Vector3::new(contact[0][k], contact[1][k], contact[2][k]);
-            let outward = (c - centre)
-                .try_normalize(1e-12)
-                .unwrap_or_else(Vector3::z);
+            let outward = (c - centre).try_normalize(1e-12).unwrap_or_else(Vector3::z);
             let tip = c + outward * *tip_radius;
             scene.push(Item {
                 shape: Shape::Circle {
@@ -667,7 +677,12 @@ fn bounds(scenes: &[Vec<Item>]) -> (f64, f64, f64, f64) {
     );
     let mut add = |x: f64, y: f64, r: f64| {
         if x.is_finite() && y.is_finite() {
-            b = (b.0.min(x - r), b.1.min(y - r), b.2.max(x + r), b.3.max(y + r));
+            b = (
+                b.0.min(x - r),
+                b.1.min(y - r),
+                b.2.max(x + r),
+                b.3.max(y + r),
+            );
         }
     };
     for scene in scenes {
@@ -740,8 +755,11 @@ fn number(v: f64) -> String {
     }
 }
 
+/// An element's tag and its attributes `(name, value)`.
+type Attributes = (&'static str, Vec<(&'static str, String)>);
+
 /// The attributes of an item, by name, in pixels.
-fn attributes(it: &Item, screen: &Screen) -> (&'static str, Vec<(&'static str, String)>) {
+fn attributes(it: &Item, screen: &Screen) -> Attributes {
     let mut attrs = match &it.shape {
         Shape::Circle { centre, radius } => (
             "circle",
@@ -808,7 +826,7 @@ fn write_svg(plan: &PlanFiles, times: &[f64], scenes: &[Vec<Item>], legend: &str
         structure = escape(&plan.structure),
         cx = WIDTH / 2,
     );
-    let frames: Vec<Vec<(&str, Vec<(&str, String)>)>> = scenes
+    let frames: Vec<Vec<Attributes>> = scenes
         .iter()
         .map(|scene| scene.iter().map(|it| attributes(it, &screen)).collect())
         .collect();
@@ -835,7 +853,11 @@ fn write_svg(plan: &PlanFiles, times: &[f64], scenes: &[Vec<Item>], legend: &str
         }
     }
     // The clock: a bar that fills over the plan, with its end times.
-    let (bar_x, bar_y, bar_w) = (SIDE + 60.0, BOTTOM + 22.0, WIDTH as f64 - 2.0 * SIDE - 120.0);
+    let (bar_x, bar_y, bar_w) = (
+        SIDE + 60.0,
+        BOTTOM + 22.0,
+        WIDTH as f64 - 2.0 * SIDE - 120.0,
+    );
     let _ = write!(
         svg,
         r##"<text x="{SIDE}" y="{ty}" font-size="14">t = {t0} s</text>

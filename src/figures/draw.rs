@@ -60,7 +60,11 @@ impl<T, E: std::fmt::Display> Drawn<T> for std::result::Result<T, E> {
 }
 
 /// Draws `figure` of `plan` on `backend`.
-pub(super) fn figure<DB: DrawingBackend>(plan: &PlanFiles, figure: &Figure, backend: DB) -> Result<()>
+pub(super) fn figure<DB: DrawingBackend>(
+    plan: &PlanFiles,
+    figure: &Figure,
+    backend: DB,
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -79,6 +83,23 @@ where
         FigureKind::Torques => torques(plan, &body)?,
     }
     root.present().drawn(plan)
+}
+
+/// Tick label of `v` on an axis spanning `span`: enough decimals for about six ticks, and `0`
+/// rather than `-0.0`.
+fn tick(v: f64, span: f64) -> String {
+    let step = (span / 6.0).abs().max(1e-300);
+    let decimals = (-step.log10().floor()).clamp(0.0, 9.0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        text.trim_start_matches('-').to_string()
+    } else {
+        text
+    }
 }
 
 /// A curve of a time plot.
@@ -140,8 +161,14 @@ where
     DB::ErrorType: 'static,
 {
     let (t0, t1) = (times[0], times[times.len() - 1]);
-    let (y0, y1) = y_range.unwrap_or_else(|| range(series.iter().flat_map(|s| s.values.iter())));
-    let legend_at = legend_corner(times, series, (t0, t1), (y0, y1));
+    let (y0, mut y1) =
+        y_range.unwrap_or_else(|| range(series.iter().flat_map(|s| s.values.iter())));
+    let (mut legend_at, covered) = legend_corner(times, series, (t0, t1), (y0, y1));
+    if covered > 0 {
+        // Every corner has data: make room above it for the legend.
+        y1 += LEGEND_ROOM * (y1 - y0);
+        legend_at = legend_corner(times, series, (t0, t1), (y0, y1)).0;
+    }
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, CAPTION_SIZE))
         .margin(MARGIN)
@@ -151,6 +178,7 @@ where
         .drawn(plan)?;
     chart
         .configure_mesh()
+        .y_label_formatter(&|v| tick(*v, y1 - y0))
         .x_desc("t [s]")
         .y_desc(y_desc)
         .axis_desc_style((FONT, AXIS_SIZE))
@@ -199,13 +227,35 @@ where
     Ok(())
 }
 
-/// The corner of a time plot where the legend hides the fewest samples (a box of 30 % × 30 %).
+/// Extra height above the data that leaves a legend corner free (the corner box is 30 % high).
+const LEGEND_ROOM: f64 = 0.45;
+
+/// `range` with [`LEGEND_ROOM`] above it: the shared range of a row of panels.
+fn with_legend_room((lo, hi): (f64, f64)) -> (f64, f64) {
+    (lo, hi + LEGEND_ROOM * (hi - lo))
+}
+
+/// The corner of a time plot where the legend hides the fewest samples (a box of 30 % × 30 %), and
+/// how many it hides there.
 fn legend_corner(
     times: &[f64],
     series: &[Series],
     (t0, t1): (f64, f64),
     (y0, y1): (f64, f64),
-) -> SeriesLabelPosition {
+) -> (SeriesLabelPosition, usize) {
+    let points: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| times.iter().copied().zip(s.values.iter().copied()))
+        .collect();
+    least_covered_corner(&points, (t0, t1), (y0, y1))
+}
+
+/// The corner (30 % × 30 % box) of the frame `x × y` holding the fewest of `points`, and how many.
+fn least_covered_corner(
+    points: &[(f64, f64)],
+    (t0, t1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> (SeriesLabelPosition, usize) {
     let corners = [
         (SeriesLabelPosition::UpperRight, true, true),
         (SeriesLabelPosition::LowerRight, true, false),
@@ -214,21 +264,28 @@ fn legend_corner(
     ];
     let (tw, yh) = (t1 - t0, y1 - y0);
     let covered = |right: bool, upper: bool| {
-        series
+        points
             .iter()
-            .flat_map(|s| times.iter().zip(&s.values))
             .filter(|(t, v)| {
-                let in_t = if right { **t > t1 - 0.3 * tw } else { **t < t0 + 0.3 * tw };
-                let in_y = if upper { **v > y1 - 0.3 * yh } else { **v < y0 + 0.3 * yh };
+                let in_t = if right {
+                    *t > t1 - 0.3 * tw
+                } else {
+                    *t < t0 + 0.3 * tw
+                };
+                let in_y = if upper {
+                    *v > y1 - 0.3 * yh
+                } else {
+                    *v < y0 + 0.3 * yh
+                };
                 in_t && in_y
             })
             .count()
     };
     corners
         .into_iter()
-        .min_by_key(|(_, right, upper)| covered(*right, *upper))
-        .map(|(position, _, _)| position)
-        .unwrap_or(SeriesLabelPosition::UpperRight)
+        .map(|(position, right, upper)| (position, covered(right, upper)))
+        .min_by_key(|(_, count)| *count)
+        .unwrap_or((SeriesLabelPosition::UpperRight, 0))
 }
 
 /// A path `(x(t), y(t))` at equal aspect, with the start (circle) and end (cross) marked.
@@ -256,6 +313,8 @@ where
         .drawn(plan)?;
     chart
         .configure_mesh()
+        .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
+        .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
         .x_desc(x_desc)
         .y_desc(y_desc)
         .axis_desc_style((FONT, AXIS_SIZE))
@@ -271,7 +330,10 @@ where
         .map(|(a, b)| (*a, *b))
         .collect();
     chart
-        .draw_series(LineSeries::new(points.iter().copied(), color.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            points.iter().copied(),
+            color.stroke_width(2),
+        ))
         .drawn(plan)?;
     if let (Some(first), Some(last)) = (points.first(), points.last()) {
         chart
@@ -286,7 +348,7 @@ where
             .legend(move |(a, b)| Cross::new((a + 10, b), 7, BLACK.stroke_width(2)));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(least_covered_corner(&points, xr, yr).0)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
             .label_font((FONT, LABEL_SIZE))
@@ -332,7 +394,10 @@ where
     }
     let mut tips = Vec::new();
     for &i in &fingers {
-        let (cx, cz) = (plan.column(&format!("c{i}_x"))?, plan.column(&format!("c{i}_z"))?);
+        let (cx, cz) = (
+            plan.column(&format!("c{i}_x"))?,
+            plan.column(&format!("c{i}_z"))?,
+        );
         let tip_radius = plan.require(&format!("fingers[{}].tip_radius", i - 1))?;
         let tip = match (
             plan.trajectory.column(&format!("d{i}_x")),
@@ -375,6 +440,8 @@ where
             .drawn(plan)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
+            .y_label_formatter(&|v| tick(*v, zr.1 - zr.0))
             .x_desc("x [m]")
             .y_desc("z [m]")
             .x_labels(4)
@@ -504,7 +571,11 @@ where
     }
     let components: Vec<(&str, RGBColor)> = [("x", X_COLOR), ("y", Y_COLOR), ("z", Z_COLOR)]
         .into_iter()
-        .filter(|(c, _)| plan.trajectory.index(&format!("f{}_{c}", fingers[0])).is_some())
+        .filter(|(c, _)| {
+            plan.trajectory
+                .index(&format!("f{}_{c}", fingers[0]))
+                .is_some()
+        })
         .collect();
     let mut panels_data = Vec::new();
     let mut net: Vec<Vec<f64>> = vec![vec![0.0; times.len()]; components.len()];
@@ -536,14 +607,22 @@ where
         .collect();
     panels_data.push(("net contact force Σ f_i".to_string(), net_series));
     // One y-range for every panel, so that the fingers compare at a glance.
-    let shared = range(
+    let shared = with_legend_room(range(
         panels_data
             .iter()
             .flat_map(|(_, s)| s.iter().flat_map(|s| s.values.iter())),
-    );
+    ));
     let panels = area.split_evenly((1, panels_data.len()));
     for (panel, (caption, series)) in panels.iter().zip(&panels_data) {
-        time_panel(plan, panel, caption, &times, series, "force [N]", Some(shared))?;
+        time_panel(
+            plan,
+            panel,
+            caption,
+            &times,
+            series,
+            "force [N]",
+            Some(shared),
+        )?;
     }
     Ok(())
 }
@@ -567,7 +646,15 @@ where
             dashed: false,
         });
     }
-    time_panel(plan, area, caption, &times, &series, "RPY angle [rad]", None)
+    time_panel(
+        plan,
+        area,
+        caption,
+        &times,
+        &series,
+        "RPY angle [rad]",
+        None,
+    )
 }
 
 /// Figure 9: the RPY angles and the contact point's path on the plane.
@@ -677,7 +764,10 @@ where
             }
             data.push((*i, series));
         }
-        let shared = range(data.iter().flat_map(|(_, s)| s.iter().flat_map(|s| s.values.iter())));
+        let shared = with_legend_room(range(
+            data.iter()
+                .flat_map(|(_, s)| s.iter().flat_map(|s| s.values.iter())),
+        ));
         let kind = if *unit == "N" {
             "prismatic joints"
         } else {

@@ -75,8 +75,9 @@ impl PlanFiles {
         if !dir.is_dir() {
             return Err(Error::Figure {
                 path: dir.to_path_buf(),
-                reason: "is not a plan directory (write one with `flathand plan HAND.toml --out DIR`)"
-                    .into(),
+                reason:
+                    "is not a plan directory (write one with `flathand plan HAND.toml --out DIR`)"
+                        .into(),
             });
         }
         for file in ["trajectory.csv", "plan.json"] {
@@ -353,7 +354,8 @@ pub fn figures(plan: &PlanFiles) -> Result<Vec<Figure>> {
             Figure {
                 kind: FigureKind::ContactForces,
                 name: "figure12_forces",
-                caption: "Figure 12: contact-force components (x, y, z) of each finger and their sum",
+                caption:
+                    "Figure 12: contact-force components (x, y, z) of each finger and their sum",
                 width: 420 * (fingers + 1),
                 height: PANEL_HEIGHT,
             },
@@ -499,7 +501,9 @@ mod tests {
 
     #[test]
     fn columns_are_found_by_pattern() {
-        let p = plan(&["t", "f2_x", "f1_x", "f10_x", "fa_x", "f1_xx", "tau2_1", "tau1_5", "tau1_1"]);
+        let p = plan(&[
+            "t", "f2_x", "f1_x", "f10_x", "fa_x", "f1_xx", "tau2_1", "tau1_5", "tau1_1",
+        ]);
         assert_eq!(p.indexed("f", "_x"), vec![1, 2, 10]);
         let torques = p.torque_columns();
         assert_eq!(torques.len(), 2);
@@ -515,7 +519,10 @@ mod tests {
         assert_eq!(p.parameter("fingers[1].tip_radius"), Some(0.02));
         assert_eq!(p.parameter("fingers[5].tip_radius"), None);
         let e = p.require("hand.finger_spacing").unwrap_err().to_string();
-        assert!(e.contains("plan.json") && e.contains("hand.finger_spacing"), "{e}");
+        assert!(
+            e.contains("plan.json") && e.contains("hand.finger_spacing"),
+            "{e}"
+        );
         let e = p.column("x_o").unwrap_err().to_string();
         assert!(e.contains("trajectory.csv") && e.contains("x_o"), "{e}");
     }
