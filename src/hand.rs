@@ -58,15 +58,13 @@ impl Hand {
         let parse = |e: toml::de::Error| parse_error(&e, text, origin);
         let mut hand = match name.get_ref().as_str() {
             "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
-            other => {
-                return Err(Error::field(
-                    "structure",
-                    format!(
+            other => return Err(Error::field(
+                "structure",
+                format!(
                     "is \"{other}\", which is not a structure flathand knows; expected one of {}",
                     STRUCTURES.join(", ")
                 ),
-                ))
-            }
+            )),
         };
         hand.validate()?;
         Ok(hand)
