@@ -340,7 +340,7 @@ impl View {
     /// great circles, the body, their front halves (back points pushed to the outline), the outline
     /// and a material mark at $\Omega (0.7R, 0, 0.7R)$ (faint when behind).
     fn sphere(&self, centre: &Vector3<f64>, r: f64, omega: &Matrix3<f64>) -> Vec<Item> {
-        const POINTS: usize = 32;
+        const POINTS: usize = 24;
         let c2 = self.project(centre);
         let mut back = Vec::new();
         let mut front = Vec::new();
