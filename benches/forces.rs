@@ -1,5 +1,5 @@
-//! Force distribution over 1001 samples of the planar disc's side grasp: minimum norm, and friction
-//! cones (Clarabel) with a fresh solver per sample, a reused solver, serial and parallel.
+//! Force distribution over 1001 samples — the planar disc's side grasp and Example 6 — by minimum norm
+//! and by friction cones (Clarabel) with a fresh solver per sample or a reused one, serial or parallel.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flathand::forces::{distribute_with, Execution, ForceSamples};
@@ -8,6 +8,7 @@ use flathand::{Hand, Structure};
 use std::hint::black_box;
 
 const HAND: &str = include_str!("../hands/planar_disc_friction.toml");
+const EXAMPLE_6: &str = include_str!("../hands/special_hand_friction.toml");
 
 fn planar_problems() -> (Hand, ForceSamples<3, 2>) {
     let hand = Hand::from_toml_str(HAND, "planar_disc_friction.toml").unwrap();
@@ -44,6 +45,45 @@ fn forces(c: &mut Criterion) {
     c.bench_function("planar_disc_friction/plan_1001", |b| {
         b.iter(|| black_box(structure.plan().unwrap()))
     });
+
+    // Example 6: 3 contacts, 9 force components, second-order cones
+    let hand = Hand::from_toml_str(EXAMPLE_6, "special_hand_friction.toml").unwrap();
+    let structure = flathand::structures::build(&hand).unwrap();
+    let Some(flathand::hand::ForceMethod::FrictionCone(_)) = hand.force_method() else {
+        panic!("special_hand_friction.toml uses friction cones")
+    };
+    let samples = match &hand {
+        Hand::SpecialHand(h) => flathand::structures::special_hand::SpecialHandStructure::new(h)
+            .unwrap()
+            .force_samples()
+            .unwrap(),
+        _ => unreachable!(),
+    };
+    let cone = hand.force_method().unwrap();
+    let mut group = c.benchmark_group("example6_forces_1001");
+    group.sample_size(10);
+    group.bench_function("min_norm", |b| {
+        b.iter(|| distribute_with(&min_norm, black_box(&samples), Execution::default()).unwrap())
+    });
+    for (name, reuse_solver, parallel) in [
+        ("cone_fresh_serial", false, false),
+        ("cone_reused_serial", true, false),
+        ("cone_fresh_parallel", false, true),
+        ("cone_reused_parallel", true, true),
+    ] {
+        let execution = Execution {
+            reuse_solver,
+            parallel,
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| distribute_with(cone, black_box(&samples), execution).unwrap())
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("example6_friction");
+    group.sample_size(10);
+    group.bench_function("plan_1001", |b| b.iter(|| black_box(structure.plan().unwrap())));
+    group.finish();
 }
 
 criterion_group!(benches, forces);
