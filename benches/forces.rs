@@ -82,7 +82,9 @@ fn forces(c: &mut Criterion) {
     group.finish();
     let mut group = c.benchmark_group("example6_friction");
     group.sample_size(10);
-    group.bench_function("plan_1001", |b| b.iter(|| black_box(structure.plan().unwrap())));
+    group.bench_function("plan_1001", |b| {
+        b.iter(|| black_box(structure.plan().unwrap()))
+    });
     group.finish();
 }
 
