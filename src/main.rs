@@ -176,6 +176,17 @@ fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
             if check.passed { "ok" } else { "FAILED" }
         );
     }
+    if let Some(counts) = &verified.report.force_solver {
+        if counts.method == "friction_cone" {
+            println!(
+                "forces: friction cones (Clarabel) — {} samples solved, {} to reduced accuracy, at \
+                 most {} iterations",
+                counts.solved, counts.almost_solved, counts.max_iterations
+            );
+        } else {
+            println!("forces: minimum norm (73)–(74)");
+        }
+    }
     if !verified.report.contact_forces.is_empty() {
         println!("contact forces (normal force f_i·n_i > 0 means the finger pushes, (25)):");
         for c in &verified.report.contact_forces {
