@@ -56,6 +56,20 @@ impl<const N: usize> Jet<N> {
         out
     }
 
+    /// The first M coefficients (M ≤ N): the same series truncated at order M − 1. Every jet
+    /// operation computes coefficient k from coefficients 0..=k only, so a chain evaluated on
+    /// truncated jets gives bit for bit the low-order coefficients of the full chain, at a fraction
+    /// of the cost (the products are O(M²)).
+    ///
+    /// # Panics
+    /// If M > N.
+    pub fn truncate<const M: usize>(&self) -> Jet<M> {
+        assert!(M <= N, "cannot truncate a jet of {N} coefficients to {M}");
+        Jet {
+            coefficients: std::array::from_fn(|k| self.coefficients[k]),
+        }
+    }
+
     /// The value $f(t)$.
     pub fn value(&self) -> f64 {
         self.coefficients[0]
@@ -195,6 +209,21 @@ mod tests {
         for k in 0..4 {
             assert!((fd[k] - d[k + 1]).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn truncated_chains_match_the_full_chain_bit_for_bit() {
+        let t = Jet::<6>::from_derivatives(&[0.4, 1.3, -0.7, 2.0, 0.1, -3.0]);
+        let full = {
+            let (s, c) = t.sin_cos();
+            (s * t.derivative() + c) / (t * t + Jet::constant(2.0))
+        };
+        let short = {
+            let t3 = t.truncate::<3>();
+            let (s, c) = t3.sin_cos();
+            (s * t.derivative().truncate::<3>() + c) / (t3 * t3 + Jet::constant(2.0))
+        };
+        assert_eq!(short.coefficients, full.truncate::<3>().coefficients);
     }
 
     #[test]
