@@ -258,10 +258,37 @@ const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
 /// $\sqrt{p^2 + q^2}/\sqrt{\dot\varphi^2 + \dot\theta^2}$, the normalised denominator of (61).
 pub const FLAT_SINGULARITY_TOLERANCE: f64 = 1e-6;
 
-/// Number of Gauss–Legendre nodes per sample interval for the integral variables: exact for
-/// polynomials of degree 7; with the plans' steps the truncation error is below rounding (the
-/// tests compare with an 8-point rule to 1e-14).
-pub const QUADRATURE_POINTS: usize = 4;
+/// Number of Gauss–Legendre nodes per sample interval for the integral variables on grids of at
+/// least [`FINE_GRID_SAMPLES`] samples (see [`quadrature_points`]): exact for polynomials of degree
+/// 5 on each interval.
+///
+/// The truncation error of an n-node rule on an interval of length h is
+/// $\frac{(n!)^4}{(2n+1)((2n)!)^3} h^{2n+1} f^{(2n)}(\xi)$, i.e. $h^7 f^{(6)}/2\,016\,000$ for
+/// n = 3, and the integrands ($u_1, u_2$ here, $R u$ for the three planes) are the planned
+/// polynomials composed with sin and cos. All three rest-to-rest planners are functions of the
+/// normalised time τ = (t − t_I)/T, so the relative error depends on the number of samples, not on T.
+/// Measured against a 10-node rule on the same grid (relative to max(R, |x_C|, |y_C|)): ≤ 5e-16
+/// on the paper's cases (1001 samples) and with 501 samples, ≤ 3.4e-15 with κ = 8 (the rounding
+/// of the degree-17 polynomials, as with 4 nodes), ≤ 7.5e-16 for travels of 12 rad; the plans
+/// differ from the previous 4-node ones by ≤ 1.2e-15 of each column's largest value. With 101
+/// samples 3 nodes would give 2.5e-12, hence the coarse-grid rule.
+pub const QUADRATURE_POINTS: usize = 3;
+
+/// Nodes per interval on grids of fewer than [`FINE_GRID_SAMPLES`] samples (exact for degree 7;
+/// ≤ 7e-16 with 101 samples; with 11 samples the `quadrature` check reports the error, 7e-8).
+pub const COARSE_QUADRATURE_POINTS: usize = 4;
+
+/// Fewest samples for which [`QUADRATURE_POINTS`] nodes are used.
+pub const FINE_GRID_SAMPLES: usize = 501;
+
+/// The Gauss–Legendre nodes per sample interval for a plan of `samples` samples.
+pub fn quadrature_points(samples: usize) -> usize {
+    if samples >= FINE_GRID_SAMPLES {
+        QUADRATURE_POINTS
+    } else {
+        COARSE_QUADRATURE_POINTS
+    }
+}
 
 /// The kinematics at one time: angles, RPY rates and inputs $(u_1, u_2, u_3)$ (for the two-input
 /// planner $u_3 = 0$).
@@ -374,10 +401,11 @@ impl SpherePlane {
                 }
             }
         };
+        let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
         Ok(SpherePlane {
             hand,
             planned,
-            rule: GaussLegendre::new(QUADRATURE_POINTS),
+            rule,
         })
     }
 
@@ -388,6 +416,13 @@ impl SpherePlane {
 
     /// The planned kinematics at any time t (s) of the plan, from the polynomials.
     pub fn kinematics(&self, t: f64) -> SphereKinematics {
+        self.kinematics_and_omega(t).0
+    }
+
+    /// [`SpherePlane::kinematics`] and ω of (10), sharing one evaluation of $\sin$, $\cos$ of φ and θ
+    /// (bit for bit [`angular_velocity`] of the same angles and rates).
+    #[inline]
+    fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
         let radius = self.hand.object.radius;
         let nan2 = Vector2::new(f64::NAN, f64::NAN);
         match &self.planned {
@@ -407,17 +442,17 @@ impl SpherePlane {
                 let psi_dot = slope * th_dot;
                 let rates = Vector3::new(st * psi_dot, th_dot, psi_dot);
                 let angles = Vector3::new(phi, th, psi_value);
-                // (62) with misprint 3 (as inputs_from_rates, sharing sin θ, cos θ)
-                let (sf, cf) = phi.sin_cos();
-                let u1 = radius * (th_dot * cf + psi_dot * sf * ct);
-                let u2 = radius * (th_dot * sf - psi_dot * cf * ct);
-                SphereKinematics {
+                // (62) with misprint 3; u3 = ω_z = 0 by (12)
+                let trig = Trig::new(phi.sin_cos(), (st, ct));
+                let inputs = trig.inputs(&rates, radius);
+                let kinematics = SphereKinematics {
                     angles,
                     rates,
-                    inputs: Vector3::new(u1, u2, 0.0),
+                    inputs: Vector3::new(inputs[0], inputs[1], 0.0),
                     contact: nan2,
                     zeta: [f64::NAN; 2],
-                }
+                };
+                (kinematics, trig.omega(&rates))
             }
             Planned::RestToRest { angles } => {
                 let [p, pd]: [f64; 2] = angles[0].derivatives(t);
@@ -425,36 +460,56 @@ impl SpherePlane {
                 let [s, sd]: [f64; 2] = angles[2].derivatives(t);
                 let angles = Vector3::new(p, th, s);
                 let rates = Vector3::new(pd, thd, sd);
-                SphereKinematics {
+                let trig = Trig::new(p.sin_cos(), th.sin_cos());
+                let kinematics = SphereKinematics {
                     angles,
                     rates,
-                    inputs: inputs_from_rates(&angles, &rates, radius),
+                    inputs: trig.inputs(&rates, radius),
                     contact: nan2,
                     zeta: [f64::NAN; 2],
-                }
+                };
+                (kinematics, trig.omega(&rates))
             }
-            Planned::FlatOutput { phi, theta, zeta } => {
-                let z4: [f64; 4] = zeta.derivatives(t);
-                let y = [
-                    phi.derivatives(t),
-                    theta.derivatives(t),
-                    [z4[0], z4[1], z4[2], z4[3], 0.0],
-                ];
-                state_from_flat_output(&y, radius).kinematics
+            Planned::FlatOutput { .. } => {
+                let sample = self.flat_sample(t);
+                (sample.kinematics, sample.omega)
             }
         }
     }
 
-    /// One row: `t` then the columns of the planner. `contact` is $(x_C, y_C)$ when it is an
-    /// integral variable (ignored for `flat_output`).
-    fn sample(&self, t: f64, contact: &SVector<f64, 2>, row: &mut [f64; ROW]) -> Result<usize> {
-        let k = self.kinematics(t);
-        check_chart(k.angles[1], t)?;
-        let (x_c, y_c) = match self.planned {
-            Planned::FlatOutput { .. } => (k.contact[0], k.contact[1]),
-            _ => (contact[0], contact[1]),
+    /// The rates $(u_1, u_2) = (\dot x_C, \dot y_C)$ of the integral variables at t: the integrand of
+    /// the quadrature (bit for bit the first two [`SphereKinematics::inputs`]).
+    #[inline]
+    fn contact_rates(&self, t: f64) -> SVector<f64, 2> {
+        let u = self.kinematics_and_omega(t).0.inputs;
+        SVector::<f64, 2>::new(u[0], u[1])
+    }
+
+    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
+    /// orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
+    fn flat_sample(&self, t: f64) -> FlatSample {
+        let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
+            unreachable!("flat_sample of a flat_output plan only")
         };
-        let omega = angular_velocity(&k.angles, &k.rates);
+        let z4: [f64; 4] = zeta.derivatives(t);
+        let y = [
+            phi.derivatives(t),
+            theta.derivatives(t),
+            [z4[0], z4[1], z4[2], z4[3], 0.0],
+        ];
+        state_from_flat_output(&y, self.hand.object.radius)
+    }
+
+    /// Writes one row: `t` then the columns of the planner, from the kinematics and ω at t and the
+    /// contact point $(x_C, y_C)$; returns the row's length.
+    fn write_row(
+        &self,
+        t: f64,
+        k: &SphereKinematics,
+        omega: &Vector3<f64>,
+        (x_c, y_c): (f64, f64),
+        row: &mut [f64; ROW],
+    ) -> usize {
         let (a, r, u) = (k.angles, k.rates, k.inputs);
         let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
         row[..11].copy_from_slice(&head);
@@ -467,7 +522,7 @@ impl SpherePlane {
             row[19] = k.zeta[0];
             row[20] = k.zeta[1];
         }
-        Ok(self.columns().len() + 1)
+        self.columns().len() + 1
     }
 
     /// The column names of this planner (after `t`).
@@ -523,6 +578,45 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
         radius * (dt * sf - dp * cf * ct),
         df - dp * st,
     )
+}
+
+/// $\sin$ and $\cos$ of φ and θ, evaluated once per time and shared by the inputs (62) and ω (10).
+#[derive(Debug, Clone, Copy)]
+struct Trig {
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+}
+
+impl Trig {
+    fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
+        Trig { sf, cf, st, ct }
+    }
+
+    /// [`inputs_from_rates`] (same operations, so the same bits).
+    #[inline]
+    fn inputs(&self, rates: &Vector3<f64>, radius: f64) -> Vector3<f64> {
+        let Trig { sf, cf, st, ct } = *self;
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        Vector3::new(
+            radius * (dt * cf + dp * sf * ct),
+            radius * (dt * sf - dp * cf * ct),
+            df - dp * st,
+        )
+    }
+
+    /// [`angular_velocity`] (same operations, so the same bits).
+    #[inline]
+    fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
+        let Trig { sf, cf, st, ct } = *self;
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        Vector3::new(
+            -dt * sf + dp * cf * ct,
+            dt * cf + dp * sf * ct,
+            df - dp * st,
+        )
+    }
 }
 
 /// The right-hand side of (63) (and, with $u_3 = 0$, (64)) for the state
@@ -610,7 +704,23 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
 fn row_58<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> (Jet<N>, Jet<N>) {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
-    let (df, dt) = (phi.derivative(), theta.derivative());
+    row_58_of(
+        &phi.derivative(),
+        &theta.derivative(),
+        (&sf, &cf),
+        (&st, &ct),
+    )
+}
+
+/// [`row_58`] from the jets of $\dot\varphi$, $\dot\theta$ and of the sines and cosines of φ, θ.
+#[inline]
+fn row_58_of<const N: usize>(
+    df: &Jet<N>,
+    dt: &Jet<N>,
+    (sf, cf): (&Jet<N>, &Jet<N>),
+    (st, ct): (&Jet<N>, &Jet<N>),
+) -> (Jet<N>, Jet<N>) {
+    let (df, dt, sf, cf, st, ct) = (*df, *dt, *sf, *cf, *st, *ct);
     (df * sf * ct + dt * cf * st, dt * sf * st - df * cf * ct)
 }
 
@@ -722,9 +832,14 @@ impl SingularDistance {
 fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> SingularDistance {
     let (p, q) = row_58(phi, theta);
     let (a, b) = (p.derivative(), q.derivative());
-    let (p, q, a, b) = (p.value(), q.value(), a.value(), b.value());
+    let rates = [phi.derivative().value(), theta.derivative().value()];
+    singular_distance_of([p.value(), q.value(), a.value(), b.value()], rates)
+}
+
+/// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
+fn singular_distance_of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> SingularDistance {
     let determinant = p * b - q * a;
-    let rates = phi.derivative().value().hypot(theta.derivative().value());
+    let rates = df.hypot(dt);
     let first = p.hypot(q);
     SingularDistance {
         rows: (determinant / (first * a.hypot(b))).abs(),
@@ -753,6 +868,8 @@ pub struct FlatSample {
     /// The sign-carrying determinant $pb - qa$ of (58)/(60).
     pub determinant: f64,
     distance: SingularDistance,
+    /// ω of (10) from the angles and rates.
+    omega: Vector3<f64>,
 }
 
 impl FlatSample {
@@ -771,29 +888,48 @@ impl FlatSample {
 /// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
+    // Each quantity is carried to the order its consumers need, and no further (truncated jets
+    // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
+    // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
+    // because (a, b) = (ṗ, q̇) enter y; hence φ, θ to order 4 (5 coefficients). The sines and
+    // cosines of φ and θ are expanded once.
     let phi = Jet::<5>::from_derivatives(&y[0]);
     let theta = Jet::<5>::from_derivatives(&y[1]);
     let zeta = Jet::<5>::from_derivatives(&y[2]);
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let phi_dot = phi.derivative();
-    let (p, q) = row_58(&phi, &theta);
-    let (a, b) = (p.derivative(), q.derivative());
-    let r1 = zeta * radius;
-    let r2 = (zeta.derivative() + theta * phi_dot * phi_dot * ct) * radius;
-    let det = p * b - q * a;
-    let y1 = (b * r1 - q * r2) / det;
-    let y2 = (p * r2 - a * r1) / det;
-    let n1 = y1.derivative() * (1.0 / radius) + theta * phi_dot * sf;
-    let n2 = y2.derivative() * (1.0 / radius) - theta * phi_dot * cf;
-    let psi = (p * n2 - q * n1) / (p * p + q * q);
-    let x_c = (theta * cf + psi * sf * ct) * radius - y1;
-    let y_c = (theta * sf - psi * cf * ct) * radius - y2;
-    let rates = Vector3::new(
-        phi_dot.value(),
-        theta.derivative().value(),
-        psi.derivative().value(),
+    let (phi_dot, theta_dot) = (phi.derivative(), theta.derivative());
+    let (sf, cf) = phi.truncate::<4>().sin_cos();
+    let (st, ct) = theta.truncate::<4>().sin_cos();
+    let (p, q) = row_58_of(
+        &phi_dot.truncate::<4>(),
+        &theta_dot.truncate::<4>(),
+        (&sf, &cf),
+        (&st, &ct),
     );
+    // order 2: (58) and (60) solved for y
+    let (a, b) = (
+        p.derivative().truncate::<3>(),
+        q.derivative().truncate::<3>(),
+    );
+    let (p3, q3) = (p.truncate::<3>(), q.truncate::<3>());
+    let (theta3, phi_dot3) = (theta.truncate::<3>(), phi_dot.truncate::<3>());
+    let r1 = zeta.truncate::<3>() * radius;
+    let r2 = (zeta.derivative().truncate::<3>()
+        + theta3 * phi_dot3 * phi_dot3 * ct.truncate::<3>())
+        * radius;
+    let det = p3 * b - q3 * a;
+    let y1 = (b * r1 - q3 * r2) / det;
+    let y2 = (p3 * r2 - a * r1) / det;
+    // order 1: ψ from (61), the contact point from y = AX (misprint 7)
+    let (p2, q2) = (p.truncate::<2>(), q.truncate::<2>());
+    let (theta2, phi_dot2) = (theta.truncate::<2>(), phi_dot.truncate::<2>());
+    let (sf2, cf2, ct2) = (sf.truncate::<2>(), cf.truncate::<2>(), ct.truncate::<2>());
+    let n1 = y1.derivative().truncate::<2>() * (1.0 / radius) + theta2 * phi_dot2 * sf2;
+    let n2 = y2.derivative().truncate::<2>() * (1.0 / radius) - theta2 * phi_dot2 * cf2;
+    let psi = (p2 * n2 - q2 * n1) / (p2 * p2 + q2 * q2);
+    let x_c = (theta2 * cf2 + psi * sf2 * ct2) * radius - y1.truncate::<2>();
+    let y_c = (theta2 * sf2 - psi * cf2 * ct2) * radius - y2.truncate::<2>();
+    let rates = Vector3::new(phi_dot.value(), theta_dot.value(), psi.derivative().value());
+    let trig = Trig::new((sf.value(), cf.value()), (st.value(), ct.value()));
     let u3 = rates[0] - rates[2] * st.value();
     FlatSample {
         kinematics: SphereKinematics {
@@ -804,7 +940,11 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
             zeta: [zeta.value(), zeta.derivative().value()],
         },
         determinant: det.value(),
-        distance: singular_set_distance(&phi, &theta),
+        distance: singular_distance_of(
+            [p.value(), q.value(), a.value(), b.value()],
+            [phi_dot.value(), theta_dot.value()],
+        ),
+        omega: trig.omega(&rates),
     }
 }
 
@@ -816,55 +956,6 @@ impl Structure for SpherePlane {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
-        let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
-        match &self.planned {
-            Planned::FlatOutput { phi, theta, zeta } => {
-                // the contact point is algebraic; refuse a plan near or across the singular set
-                let radius = self.hand.object.radius;
-                let mut previous: Option<f64> = None;
-                let mut chart = ChartCrossing::default();
-                for &t in &times {
-                    let z4: [f64; 4] = zeta.derivatives(t);
-                    let y = [
-                        phi.derivatives(t),
-                        theta.derivatives(t),
-                        [z4[0], z4[1], z4[2], z4[3], 0.0],
-                    ];
-                    let sample = state_from_flat_output(&y, radius);
-                    chart.check(sample.kinematics.angles[1], t)?;
-                    sample.check_regular(t)?;
-                    if let Some(d) = previous {
-                        if d.signum() != sample.determinant.signum() {
-                            return Err(Error::Singular {
-                                time: t,
-                                reason: "the plan crosses the singular set of the flat output \
-                                         (58): the determinant of (58)/(60) changes sign between \
-                                         this sample and the previous one; change the boundary \
-                                         rates or the duration"
-                                    .into(),
-                            });
-                        }
-                    }
-                    previous = Some(sample.determinant);
-                }
-            }
-            _ => {
-                let start = SVector::<f64, 2>::new(
-                    self.hand.start.x_c.unwrap_or(0.0),
-                    self.hand.start.y_c.unwrap_or(0.0),
-                );
-                quadrature::cumulative_vector(
-                    &self.rule,
-                    |t| {
-                        let u = self.kinematics(t).inputs;
-                        SVector::<f64, 2>::new(u[0], u[1])
-                    },
-                    &times,
-                    start,
-                    &mut contact,
-                );
-            }
-        }
         let columns = self.columns();
         let names = std::iter::once("t")
             .chain(columns.iter().copied())
@@ -873,10 +964,50 @@ impl Structure for SpherePlane {
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
         let mut chart = ChartCrossing::default();
-        for (k, &t) in times.iter().enumerate() {
-            let len = self.sample(t, &contact[k], &mut row)?;
-            chart.check(row[2], t)?;
-            table.push_row(&row[..len]);
+        if let Planned::FlatOutput { .. } = &self.planned {
+            // the contact point is algebraic: one pass; refuse a plan near or across the singular set
+            let mut previous: Option<f64> = None;
+            for &t in &times {
+                let sample = self.flat_sample(t);
+                let k = &sample.kinematics;
+                chart.check(k.angles[1], t)?;
+                sample.check_regular(t)?;
+                if let Some(d) = previous {
+                    if d.signum() != sample.determinant.signum() {
+                        return Err(Error::Singular {
+                            time: t,
+                            reason: "the plan crosses the singular set of the flat output \
+                                     (58): the determinant of (58)/(60) changes sign between \
+                                     this sample and the previous one; change the boundary \
+                                     rates or the duration"
+                                .into(),
+                        });
+                    }
+                }
+                previous = Some(sample.determinant);
+                let contact = (k.contact[0], k.contact[1]);
+                let len = self.write_row(t, k, &sample.omega, contact, &mut row);
+                table.push_row(&row[..len]);
+            }
+        } else {
+            let start = SVector::<f64, 2>::new(
+                self.hand.start.x_c.unwrap_or(0.0),
+                self.hand.start.y_c.unwrap_or(0.0),
+            );
+            let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
+            quadrature::cumulative_vector(
+                &self.rule,
+                |t| self.contact_rates(t),
+                &times,
+                start,
+                &mut contact,
+            );
+            for (&t, c) in times.iter().zip(&contact) {
+                let (k, omega) = self.kinematics_and_omega(t);
+                chart.check(k.angles[1], t)?;
+                let len = self.write_row(t, &k, &omega, (c[0], c[1]), &mut row);
+                table.push_row(&row[..len]);
+            }
         }
         Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
     }

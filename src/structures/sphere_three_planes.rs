@@ -30,7 +30,7 @@ use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, GaussLegendre};
 use crate::rotations::{self, angular_velocity};
-use crate::structures::sphere_plane::{ChartCrossing, Sphere, QUADRATURE_POINTS};
+use crate::structures::sphere_plane::{quadrature_points, ChartCrossing, Sphere};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -265,11 +265,8 @@ impl SphereThreePlanes {
             Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from[i], to[i], &a)
         };
         let pose = [poly(0)?, poly(1)?, poly(2)?, poly(3)?, poly(4)?, poly(5)?];
-        Ok(SphereThreePlanes {
-            hand,
-            pose,
-            rule: GaussLegendre::new(QUADRATURE_POINTS),
-        })
+        let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
+        Ok(SphereThreePlanes { hand, pose, rule })
     }
 
     /// The resolved hand description.
@@ -291,6 +288,17 @@ impl SphereThreePlanes {
             omega,
             inputs: Vector3::new(omega.z, -omega.y, -omega.x),
         }
+    }
+
+    /// The integrand of the quadrature, $R u$ (bit for bit `kinematics(t).inputs * R`): only the
+    /// three angle polynomials are evaluated, in one Horner pass each (value and rate).
+    #[inline]
+    fn rolling_rates(&self, t: f64) -> Vector3<f64> {
+        let d: [[f64; 2]; 3] = std::array::from_fn(|i| self.pose[3 + i].derivatives(t));
+        let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
+        let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
+        let omega = angular_velocity(&angles, &rates);
+        Vector3::new(omega.z, -omega.y, -omega.x) * self.hand.object.radius
     }
 
     fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<()> {
@@ -336,13 +344,12 @@ impl SphereThreePlanes {
 impl Structure for SphereThreePlanes {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
-        let radius = self.hand.object.radius;
         let times = sample_times(m.start_time, m.duration, m.samples);
         let c0 = self.hand.start.contacts();
         let mut integral = vec![SVector::<f64, 3>::zeros(); times.len()];
         quadrature::cumulative_vector(
             &self.rule,
-            |t| self.kinematics(t).inputs * radius,
+            |t| self.rolling_rates(t),
             &times,
             SVector::<f64, 3>::new(c0[0], c0[1], c0[3]),
             &mut integral,
