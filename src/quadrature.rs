@@ -160,6 +160,39 @@ impl GaussLegendre {
     }
 }
 
+impl GaussLegendre {
+    /// [`GaussLegendre::integrate_vector`] for an integrand that shares work done once per interval
+    /// at its midpoint m = (a + b)/2: `at_midpoint(m)` returns a context and f(m); `near(t, &context)`
+    /// returns f(t) at the other nodes (e.g. sines and cosines by the addition theorem from their
+    /// values at m). The middle node of an odd rule (x = 0) reuses f(m); the sum is formed exactly as
+    /// in [`GaussLegendre::integrate_vector`], so with `near` = f the two give the same bits.
+    pub fn integrate_vector_about_midpoint<const N: usize, C, M, F>(
+        &self,
+        mut at_midpoint: M,
+        mut near: F,
+        a: f64,
+        b: f64,
+    ) -> SVector<f64, N>
+    where
+        M: FnMut(f64) -> (C, SVector<f64, N>),
+        F: FnMut(f64, &C) -> SVector<f64, N>,
+    {
+        let mid = 0.5 * (a + b);
+        let half = 0.5 * (b - a);
+        let (context, value) = at_midpoint(mid);
+        let mut sum = SVector::<f64, N>::zeros();
+        for (x, w) in self.nodes.iter().zip(&self.weights) {
+            let f = if *x == 0.0 {
+                value
+            } else {
+                near(mid + half * x, &context)
+            };
+            sum += f * *w;
+        }
+        sum * half
+    }
+}
+
 impl Default for GaussLegendre {
     /// The rule with [`DEFAULT_POINTS`] nodes.
     fn default() -> Self {
@@ -248,6 +281,41 @@ pub fn cumulative_vector<const N: usize, F: FnMut(f64) -> SVector<f64, N>>(
         let piece = rule.integrate_vector(&mut integrand, grid[k - 1], grid[k]);
         for i in 0..N {
             neumaier(&mut sum[i], &mut comp[i], piece[i]);
+        }
+        out[k] = sum + comp;
+    }
+}
+
+/// Cumulative sum of per-interval integrals: `out[k] = initial + Σ_{j<k} piece(grid[j], grid[j+1])`,
+/// with the compensated summation of [`cumulative_vector`] (which it equals bit for bit when
+/// `piece` is `|a, b| rule.integrate_vector(f, a, b)`). For integrands that share work within an
+/// interval, e.g. with [`GaussLegendre::integrate_vector_about_midpoint`]. Nothing is allocated.
+///
+/// # Panics
+/// If `out.len() != grid.len()`.
+pub fn cumulative_pieces<const N: usize, F: FnMut(f64, f64) -> SVector<f64, N>>(
+    mut piece: F,
+    grid: &[f64],
+    initial: SVector<f64, N>,
+    out: &mut [SVector<f64, N>],
+) {
+    assert_eq!(
+        out.len(),
+        grid.len(),
+        "cumulative_pieces: output length {} differs from grid length {}",
+        out.len(),
+        grid.len()
+    );
+    if grid.is_empty() {
+        return;
+    }
+    let mut sum = initial;
+    let mut comp = SVector::<f64, N>::zeros();
+    out[0] = initial;
+    for k in 1..grid.len() {
+        let p = piece(grid[k - 1], grid[k]);
+        for i in 0..N {
+            neumaier(&mut sum[i], &mut comp[i], p[i]);
         }
         out[k] = sum + comp;
     }
@@ -471,6 +539,41 @@ mod tests {
             let exact = Vector2::new(1.0 + (3.0 * t).sin(), -2.0 + 1.0 - (t * t).cos());
             assert!((out[k] - exact).abs().max() < 1e-13, "t = {t}");
             assert_eq!(out[k][0], scalar[k]);
+        }
+    }
+
+    #[test]
+    fn pieces_about_the_midpoint_match_cumulative_vector_bit_for_bit() {
+        let f = |t: f64| Vector2::new((3.0 * t).cos() * 3.0, 2.0 * t * (t * t).sin());
+        let grid = linspace(0.0, 5.0, 301);
+        let init = Vector2::new(1.0, -2.0);
+        for n in [3, 4] {
+            let rule = GaussLegendre::new(n);
+            let mut reference = vec![Vector2::zeros(); grid.len()];
+            cumulative_vector(&rule, f, &grid, init, &mut reference);
+            let mut out = vec![Vector2::zeros(); grid.len()];
+            let mut midpoints = 0;
+            cumulative_pieces(
+                |a, b| {
+                    rule.integrate_vector_about_midpoint(
+                        |m| {
+                            midpoints += 1;
+                            (m, f(m))
+                        },
+                        |t, m| {
+                            assert!(t != *m);
+                            f(t)
+                        },
+                        a,
+                        b,
+                    )
+                },
+                &grid,
+                init,
+                &mut out,
+            );
+            assert_eq!(out, reference, "n = {n}");
+            assert_eq!(midpoints, grid.len() - 1);
         }
     }
 

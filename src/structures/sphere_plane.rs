@@ -41,9 +41,20 @@
 //!
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
 //! ([`crate::jet`]), never by finite differences.
+//!
+//! # Cost (1001 samples)
+//! * `flat_output`: one pass over the samples; at each, one fused Horner pass per polynomial
+//!   (`Polynomial::derivatives`, orders 0–4), the sines and cosines of φ and θ expanded once as
+//!   jets, and every quantity carried only to the order its consumers need ([`Jet::truncate`];
+//!   the same bits as the full-order chain).
+//! * `no_pivoting`, `rest_to_rest`: per sample interval, [`QUADRATURE_POINTS`] Gauss–Legendre nodes
+//!   for $x_C, y_C$; sin and cos are evaluated at the interval's midpoint (the middle node) and
+//!   carried to the other nodes by the addition theorem ([`sin_cos_near`]); the three angles of
+//!   `rest_to_rest` share one normalised profile of (70), so one Horner pass serves them all.
+//!   At the samples the inputs and ω share one sin/cos of φ and θ.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
-use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::interpolation::{sample_times, Polynomial};
 use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, GaussLegendre};
@@ -325,8 +336,50 @@ enum Planned {
         zeta: Polynomial,
     },
     RestToRest {
-        angles: [Polynomial; 3],
+        /// φ, θ, ψ.
+        angles: RestToRestProfile<3>,
     },
+}
+
+/// Components of a flat output planned by (70) with one κ between rest states:
+/// $\chi_i(t) = \chi_{I,i} + \Delta_i\, s(\tau)$, where $s$ is the normalised rest-to-rest polynomial
+/// (0 at $t_I$, 1 at $t_I + T$) shared by all of them, so one Horner pass of $s$ and $\dot s$ per
+/// time serves every component (the same polynomial as each component's own (70), to rounding).
+#[derive(Debug, Clone)]
+pub(crate) struct RestToRestProfile<const D: usize> {
+    profile: Polynomial,
+    start: [f64; D],
+    travel: [f64; D],
+}
+
+impl<const D: usize> RestToRestProfile<D> {
+    /// The profile of (70) from `start` at `start_time` to `goal` at `start_time + duration`.
+    ///
+    /// # Errors
+    /// κ above [`crate::interpolation::MAX_KAPPA`]; a non-positive duration.
+    pub(crate) fn new(
+        start_time: f64,
+        duration: f64,
+        start: [f64; D],
+        goal: [f64; D],
+        kappa: usize,
+    ) -> Result<Self> {
+        Ok(RestToRestProfile {
+            profile: Polynomial::rest_to_rest(start_time, duration, 0.0, 1.0, kappa)?,
+            start,
+            travel: std::array::from_fn(|i| goal[i] - start[i]),
+        })
+    }
+
+    /// The values and the rates of all components at t.
+    #[inline]
+    pub(crate) fn at(&self, t: f64) -> ([f64; D], [f64; D]) {
+        let [s, s_dot]: [f64; 2] = self.profile.derivatives(t);
+        (
+            std::array::from_fn(|i| self.start[i] + self.travel[i] * s),
+            std::array::from_fn(|i| self.travel[i] * s_dot),
+        )
+    }
 }
 
 /// The sphere on a plane, ready to plan.
@@ -365,13 +418,15 @@ impl SpherePlane {
                 }
             }
             SpherePlanePlanner::RestToRest => {
-                let a = rest_to_rest_coefficients(m.kappa)?;
                 let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                let poly = |i: usize| {
-                    Polynomial::from_rest_to_rest_coefficients(t0, duration, start[i], goal[i], &a)
-                };
                 Planned::RestToRest {
-                    angles: [poly(0)?, poly(1)?, poly(2)?],
+                    angles: RestToRestProfile::new(
+                        t0,
+                        duration,
+                        start.into(),
+                        goal.into(),
+                        m.kappa,
+                    )?,
                 }
             }
             SpherePlanePlanner::FlatOutput => {
@@ -423,9 +478,25 @@ impl SpherePlane {
     /// (bit for bit [`angular_velocity`] of the same angles and rates).
     #[inline]
     fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
+        if let Planned::FlatOutput { .. } = &self.planned {
+            let sample = self.flat_sample(t);
+            return (sample.kinematics, sample.omega);
+        }
+        let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
+        (k, trig.omega(&k.rates))
+    }
+
+    /// The kinematics of the planners with rest-to-rest polynomials at t, with the sines and cosines
+    /// of φ (`sin_cos(0, φ)`) and θ (`sin_cos(1, θ)`) from the caller, and those sines and cosines.
+    #[inline]
+    fn kinematics_with<S: FnMut(usize, f64) -> (f64, f64)>(
+        &self,
+        t: f64,
+        mut sin_cos: S,
+    ) -> (SphereKinematics, Trig) {
         let radius = self.hand.object.radius;
         let nan2 = Vector2::new(f64::NAN, f64::NAN);
-        match &self.planned {
+        let (angles, rates, trig) = match &self.planned {
             Planned::NoPivoting {
                 theta,
                 psi,
@@ -436,53 +507,57 @@ impl SpherePlane {
                 let [a0, a1, a2, a3] = *psi;
                 let psi_value = a0 + th * (a1 + th * (a2 + th * a3));
                 let slope = a1 + th * (2.0 * a2 + th * 3.0 * a3); // dψ/dθ
-                let (st, ct) = th.sin_cos();
+                let (st, ct) = sin_cos(1, th);
                 let phi = phi_start + (phi_antiderivative(psi, th, st, ct) - antiderivative_start);
                 // (76): φ̇ = sin θ ψ'(θ) θ̇, ψ̇ = ψ'(θ) θ̇
                 let psi_dot = slope * th_dot;
                 let rates = Vector3::new(st * psi_dot, th_dot, psi_dot);
                 let angles = Vector3::new(phi, th, psi_value);
-                // (62) with misprint 3; u3 = ω_z = 0 by (12)
-                let trig = Trig::new(phi.sin_cos(), (st, ct));
-                let inputs = trig.inputs(&rates, radius);
-                let kinematics = SphereKinematics {
-                    angles,
-                    rates,
-                    inputs: Vector3::new(inputs[0], inputs[1], 0.0),
-                    contact: nan2,
-                    zeta: [f64::NAN; 2],
-                };
-                (kinematics, trig.omega(&rates))
+                (angles, rates, Trig::new(sin_cos(0, phi), (st, ct)))
             }
             Planned::RestToRest { angles } => {
-                let [p, pd]: [f64; 2] = angles[0].derivatives(t);
-                let [th, thd]: [f64; 2] = angles[1].derivatives(t);
-                let [s, sd]: [f64; 2] = angles[2].derivatives(t);
-                let angles = Vector3::new(p, th, s);
-                let rates = Vector3::new(pd, thd, sd);
-                let trig = Trig::new(p.sin_cos(), th.sin_cos());
-                let kinematics = SphereKinematics {
-                    angles,
-                    rates,
-                    inputs: trig.inputs(&rates, radius),
-                    contact: nan2,
-                    zeta: [f64::NAN; 2],
-                };
-                (kinematics, trig.omega(&rates))
+                let (values, rates) = angles.at(t);
+                let trig = Trig::new(sin_cos(0, values[0]), sin_cos(1, values[1]));
+                (Vector3::from(values), Vector3::from(rates), trig)
             }
-            Planned::FlatOutput { .. } => {
-                let sample = self.flat_sample(t);
-                (sample.kinematics, sample.omega)
-            }
+            Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
+        };
+        // (62) with misprint 3; for no_pivoting u3 = ω_z = 0 by (12)
+        let mut inputs = trig.inputs(&rates, radius);
+        if let Planned::NoPivoting { .. } = &self.planned {
+            inputs[2] = 0.0;
         }
+        let kinematics = SphereKinematics {
+            angles,
+            rates,
+            inputs,
+            contact: nan2,
+            zeta: [f64::NAN; 2],
+        };
+        (kinematics, trig)
     }
 
-    /// The rates $(u_1, u_2) = (\dot x_C, \dot y_C)$ of the integral variables at t: the integrand of
-    /// the quadrature (bit for bit the first two [`SphereKinematics::inputs`]).
-    #[inline]
-    fn contact_rates(&self, t: f64) -> SVector<f64, 2> {
-        let u = self.kinematics_and_omega(t).0.inputs;
-        SVector::<f64, 2>::new(u[0], u[1])
+    /// $\int_a^b (u_1, u_2)\,dt$, the increment of the integral variables $(x_C, y_C)$ over one
+    /// sample interval by the Gauss–Legendre rule: sin and cos of φ and θ are evaluated once, at the
+    /// midpoint (the middle node of the 3-node rule), and from there at the other nodes by
+    /// [`sin_cos_near`].
+    fn contact_increment(&self, a: f64, b: f64) -> SVector<f64, 2> {
+        let xy = |k: &SphereKinematics| SVector::<f64, 2>::new(k.inputs[0], k.inputs[1]);
+        self.rule.integrate_vector_about_midpoint(
+            |m| {
+                let (k, trig) = self.kinematics_with(m, |_, x| x.sin_cos());
+                ((k.angles, trig), xy(&k))
+            },
+            |t, (angles, trig)| {
+                let near = |i: usize, x: f64| {
+                    let reference = [(trig.sf, trig.cf), (trig.st, trig.ct)][i];
+                    sin_cos_near(x, angles[i], reference)
+                };
+                xy(&self.kinematics_with(t, near).0)
+            },
+            a,
+            b,
+        )
     }
 
     /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
@@ -580,17 +655,41 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
     )
 }
 
+/// Largest |x − a| for which [`sin_cos_near`] uses the addition theorem, rad.
+pub const NEAR_ANGLE: f64 = 0.1;
+
+/// $(\sin x, \cos x)$ from $(\sin a, \cos a)$ of a nearby angle a by the addition theorem,
+/// $\sin x = \sin a\cos\delta + \cos a\sin\delta$, $\cos x = \cos a\cos\delta - \sin a\sin\delta$,
+/// δ = x − a, with the Taylor polynomials of $\sin\delta$ to $\delta^9$ and $\cos\delta$ to
+/// $\delta^{10}$: for |δ| ≤ [`NEAR_ANGLE`] their truncation is below $0.1^{11}/11! < 3\cdot10^{-19}$,
+/// so the result is within a few ulps of `x.sin_cos()` at a fraction of its cost. Farther away it
+/// is `x.sin_cos()`.
+#[inline]
+pub fn sin_cos_near(x: f64, a: f64, (sa, ca): (f64, f64)) -> (f64, f64) {
+    let d = x - a;
+    if d.abs() > NEAR_ANGLE {
+        return x.sin_cos();
+    }
+    let d2 = d * d;
+    const S: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
+    const C: [f64; 5] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
+    let s = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2] * (1.0 - d2 * S[3]))));
+    let c = 1.0
+        - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3] * (1.0 - d2 * C[4]))));
+    (sa * c + ca * s, ca * c - sa * s)
+}
+
 /// $\sin$ and $\cos$ of φ and θ, evaluated once per time and shared by the inputs (62) and ω (10).
 #[derive(Debug, Clone, Copy)]
-struct Trig {
-    sf: f64,
-    cf: f64,
-    st: f64,
-    ct: f64,
+pub(crate) struct Trig {
+    pub(crate) sf: f64,
+    pub(crate) cf: f64,
+    pub(crate) st: f64,
+    pub(crate) ct: f64,
 }
 
 impl Trig {
-    fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
+    pub(crate) fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
         Trig { sf, cf, st, ct }
     }
 
@@ -608,7 +707,7 @@ impl Trig {
 
     /// [`angular_velocity`] (same operations, so the same bits).
     #[inline]
-    fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
         let Trig { sf, cf, st, ct } = *self;
         let (df, dt, dp) = (rates[0], rates[1], rates[2]);
         Vector3::new(
@@ -995,9 +1094,8 @@ impl Structure for SpherePlane {
                 self.hand.start.y_c.unwrap_or(0.0),
             );
             let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
-            quadrature::cumulative_vector(
-                &self.rule,
-                |t| self.contact_rates(t),
+            quadrature::cumulative_pieces(
+                |a, b| self.contact_increment(a, b),
                 &times,
                 start,
                 &mut contact,

@@ -24,13 +24,23 @@
 //! inputs follow, $y_{C1}, z_{C1}, z_{C2}$ are Gauss–Legendre quadratures of $R u$ on the sample grid
 //! (analytic integrand), the other contact coordinates come from (18) and the plane positions from
 //! (15). The final contact points are not prescribable (Remark 7).
+//!
+//! The six components share one normalised profile of (70), $\chi_i = \chi_{I,i} + \Delta_i s(\tau)$,
+//! evaluated once per time. The quadrature uses
+//! [`QUADRATURE_POINTS`](crate::structures::sphere_plane::QUADRATURE_POINTS) nodes per interval
+//! (see there for the error bound and the measured accuracy, ≤ 2e-16 of max(R, |y_C1|, …) against
+//! a 10-node rule on the paper's case), with sin and cos of φ and θ evaluated at the interval's
+//! midpoint only and carried to the other nodes by
+//! [`sin_cos_near`](crate::structures::sphere_plane::sin_cos_near).
 
 use crate::hand::{finite, Angle, Hand, Motion};
-use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::interpolation::sample_times;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, GaussLegendre};
 use crate::rotations::{self, angular_velocity};
-use crate::structures::sphere_plane::{quadrature_points, ChartCrossing, Sphere};
+use crate::structures::sphere_plane::{
+    quadrature_points, sin_cos_near, ChartCrossing, RestToRestProfile, Sphere, Trig,
+};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -248,8 +258,8 @@ pub struct ThreePlanesKinematics {
 #[derive(Debug, Clone)]
 pub struct SphereThreePlanes {
     hand: SphereThreePlanesHand,
-    /// $x_o, y_o, z_o, \varphi, \theta, \psi$ (70).
-    pose: [Polynomial; 6],
+    /// $x_o, y_o, z_o, \varphi, \theta, \psi$ (70), sharing one profile.
+    pose: RestToRestProfile<6>,
     rule: GaussLegendre,
 }
 
@@ -259,12 +269,8 @@ impl SphereThreePlanes {
         let mut hand = hand.clone();
         hand.validate()?;
         let m = &hand.motion;
-        let a = rest_to_rest_coefficients(m.kappa)?;
         let (from, to) = (hand.start.pose(), hand.goal.pose());
-        let poly = |i: usize| {
-            Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, from[i], to[i], &a)
-        };
-        let pose = [poly(0)?, poly(1)?, poly(2)?, poly(3)?, poly(4)?, poly(5)?];
+        let pose = RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)?;
         let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
         Ok(SphereThreePlanes { hand, pose, rule })
     }
@@ -276,13 +282,13 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
-        let d: [[f64; 2]; 6] = std::array::from_fn(|i| self.pose[i].derivatives(t));
-        let angles = Vector3::new(d[3][0], d[4][0], d[5][0]);
-        let rates = Vector3::new(d[3][1], d[4][1], d[5][1]);
+        let (x, v) = self.pose.at(t);
+        let angles = Vector3::new(x[3], x[4], x[5]);
+        let rates = Vector3::new(v[3], v[4], v[5]);
         let omega = angular_velocity(&angles, &rates);
         ThreePlanesKinematics {
-            centre: Vector3::new(d[0][0], d[1][0], d[2][0]),
-            velocity: Vector3::new(d[0][1], d[1][1], d[2][1]),
+            centre: Vector3::new(x[0], x[1], x[2]),
+            velocity: Vector3::new(v[0], v[1], v[2]),
             angles,
             rates,
             omega,
@@ -290,15 +296,42 @@ impl SphereThreePlanes {
         }
     }
 
-    /// The integrand of the quadrature, $R u$ (bit for bit `kinematics(t).inputs * R`): only the
-    /// three angle polynomials are evaluated, in one Horner pass each (value and rate).
+    /// The integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, at t
+    /// from the shared profile (one Horner pass, value and rate), with the sines
+    /// and cosines of φ (`sin_cos(0, φ)`) and θ (`sin_cos(1, θ)`) from the caller; also φ, θ and
+    /// those sines and cosines.
     #[inline]
-    fn rolling_rates(&self, t: f64) -> Vector3<f64> {
-        let d: [[f64; 2]; 3] = std::array::from_fn(|i| self.pose[3 + i].derivatives(t));
-        let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
-        let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
-        let omega = angular_velocity(&angles, &rates);
-        Vector3::new(omega.z, -omega.y, -omega.x) * self.hand.object.radius
+    fn rolling_rates_with<S: FnMut(usize, f64) -> (f64, f64)>(
+        &self,
+        t: f64,
+        mut sin_cos: S,
+    ) -> (Vector3<f64>, [f64; 2], Trig) {
+        let (x, v) = self.pose.at(t);
+        let rates = Vector3::new(v[3], v[4], v[5]);
+        let trig = Trig::new(sin_cos(0, x[3]), sin_cos(1, x[4]));
+        let omega = trig.omega(&rates);
+        let ru = Vector3::new(omega.z, -omega.y, -omega.x) * self.hand.object.radius;
+        (ru, [x[3], x[4]], trig)
+    }
+
+    /// $\int_a^b R u\,dt$ over one sample interval by the Gauss–Legendre rule, sin and cos of φ
+    /// and θ evaluated once at the midpoint and carried to the other nodes by [`sin_cos_near`].
+    fn rolling_increment(&self, a: f64, b: f64) -> Vector3<f64> {
+        self.rule.integrate_vector_about_midpoint(
+            |m| {
+                let (ru, angles, trig) = self.rolling_rates_with(m, |_, x| x.sin_cos());
+                ((angles, trig), ru)
+            },
+            |t, (angles, trig)| {
+                let near = |i: usize, x: f64| {
+                    let reference = [(trig.sf, trig.cf), (trig.st, trig.ct)][i];
+                    sin_cos_near(x, angles[i], reference)
+                };
+                self.rolling_rates_with(t, near).0
+            },
+            a,
+            b,
+        )
     }
 
     fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<()> {
@@ -347,9 +380,8 @@ impl Structure for SphereThreePlanes {
         let times = sample_times(m.start_time, m.duration, m.samples);
         let c0 = self.hand.start.contacts();
         let mut integral = vec![SVector::<f64, 3>::zeros(); times.len()];
-        quadrature::cumulative_vector(
-            &self.rule,
-            |t| self.rolling_rates(t),
+        quadrature::cumulative_pieces(
+            |a, b| self.rolling_increment(a, b),
             &times,
             SVector::<f64, 3>::new(c0[0], c0[1], c0[3]),
             &mut integral,
