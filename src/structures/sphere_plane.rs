@@ -626,7 +626,24 @@ impl ChartCrossing {
     /// cos θ changed sign since the previous sample.
     pub fn check(&mut self, theta: f64, time: f64) -> Result<()> {
         check_chart(theta, time)?;
-        let c = theta.cos();
+        self.check_sign(theta, theta.cos(), time)
+    }
+
+    /// [`ChartCrossing::check`] with cos θ already evaluated (e.g. by `sin_cos`): the same outcome,
+    /// without a second cosine; within a factor 2 of the tolerance it defers to
+    /// [`ChartCrossing::check`].
+    ///
+    /// # Errors
+    /// As [`ChartCrossing::check`].
+    pub fn check_with_cos(&mut self, theta: f64, cos_theta: f64, time: f64) -> Result<()> {
+        if cos_theta.abs() >= 2.0 * rotations::CHART_TOLERANCE {
+            self.check_sign(theta, cos_theta, time)
+        } else {
+            self.check(theta, time)
+        }
+    }
+
+    fn check_sign(&mut self, theta: f64, c: f64, time: f64) -> Result<()> {
         if let Some(previous) = self.previous.replace(c) {
             if previous.signum() != c.signum() {
                 return Err(Error::Singular {
@@ -969,6 +986,8 @@ pub struct FlatSample {
     distance: SingularDistance,
     /// ω of (10) from the angles and rates.
     omega: Vector3<f64>,
+    /// cos θ.
+    cos_theta: f64,
 }
 
 impl FlatSample {
@@ -1044,6 +1063,7 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
             [phi_dot.value(), theta_dot.value()],
         ),
         omega: trig.omega(&rates),
+        cos_theta: ct.value(),
     }
 }
 
@@ -1069,7 +1089,7 @@ impl Structure for SpherePlane {
             for &t in &times {
                 let sample = self.flat_sample(t);
                 let k = &sample.kinematics;
-                chart.check(k.angles[1], t)?;
+                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
                 sample.check_regular(t)?;
                 if let Some(d) = previous {
                     if d.signum() != sample.determinant.signum() {
@@ -1101,8 +1121,9 @@ impl Structure for SpherePlane {
                 &mut contact,
             );
             for (&t, c) in times.iter().zip(&contact) {
-                let (k, omega) = self.kinematics_and_omega(t);
-                chart.check(k.angles[1], t)?;
+                let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
+                let omega = trig.omega(&k.rates);
+                chart.check_with_cos(k.angles[1], trig.ct, t)?;
                 let len = self.write_row(t, &k, &omega, (c[0], c[1]), &mut row);
                 table.push_row(&row[..len]);
             }

@@ -282,18 +282,26 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
+        self.kinematics_and_cos_theta(t).0
+    }
+
+    /// [`SphereThreePlanes::kinematics`] and cos θ (from the one sin/cos of θ that ω needs).
+    #[inline]
+    fn kinematics_and_cos_theta(&self, t: f64) -> (ThreePlanesKinematics, f64) {
         let (x, v) = self.pose.at(t);
         let angles = Vector3::new(x[3], x[4], x[5]);
         let rates = Vector3::new(v[3], v[4], v[5]);
-        let omega = angular_velocity(&angles, &rates);
-        ThreePlanesKinematics {
+        let trig = Trig::new(x[3].sin_cos(), x[4].sin_cos());
+        let omega = trig.omega(&rates); // (10), as angular_velocity
+        let kinematics = ThreePlanesKinematics {
             centre: Vector3::new(x[0], x[1], x[2]),
             velocity: Vector3::new(v[0], v[1], v[2]),
             angles,
             rates,
             omega,
             inputs: Vector3::new(omega.z, -omega.y, -omega.x),
-        }
+        };
+        (kinematics, trig.ct)
     }
 
     /// The integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, at t
@@ -334,8 +342,9 @@ impl SphereThreePlanes {
         )
     }
 
-    fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<()> {
-        let k = self.kinematics(t);
+    /// Writes the row at t; returns cos θ.
+    fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<f64> {
+        let (k, cos_theta) = self.kinematics_and_cos_theta(t);
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
         let (y_c1, z_c1, z_c2) = (integral[0], integral[1], integral[2]);
@@ -370,7 +379,7 @@ impl SphereThreePlanes {
         row[40] = k.omega.x;
         row[41] = k.omega.y;
         row[42] = k.omega.z;
-        Ok(())
+        Ok(cos_theta)
     }
 }
 
@@ -394,8 +403,8 @@ impl Structure for SphereThreePlanes {
         let mut row = [0.0; ROW];
         let mut chart = ChartCrossing::default();
         for (k, &t) in times.iter().enumerate() {
-            self.sample(t, &integral[k], &mut row)?;
-            chart.check(row[5], t)?;
+            let cos_theta = self.sample(t, &integral[k], &mut row)?;
+            chart.check_with_cos(row[5], cos_theta, t)?;
             table.push_row(&row);
         }
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
