@@ -31,7 +31,7 @@
 //! (see there for the error bound and the measured accuracy, ≤ 2e-16 of max(R, |y_C1|, …) against
 //! a 10-node rule on the paper's case), with sin and cos of φ and θ evaluated at the interval's
 //! midpoint only and carried to the other nodes by
-//! [`sin_cos_near`](crate::structures::sphere_plane::sin_cos_near).
+//! [`sin_cos_near`].
 
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::sample_times;
