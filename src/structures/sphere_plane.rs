@@ -41,9 +41,20 @@
 //!
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
 //! ([`crate::jet`]), never by finite differences.
+//!
+//! # Cost (1001 samples)
+//! * `flat_output`: one pass over the samples; at each, one fused Horner pass per polynomial
+//!   (`Polynomial::derivatives`, orders 0–4), the sines and cosines of φ and θ expanded once as
+//!   jets, and every quantity carried only to the order its consumers need ([`Jet::truncate`];
+//!   the same bits as the full-order chain).
+//! * `no_pivoting`, `rest_to_rest`: per sample interval, [`QUADRATURE_POINTS`] Gauss–Legendre nodes
+//!   for $x_C, y_C$; sin and cos are evaluated at the interval's midpoint (the middle node) and
+//!   carried to the other nodes by the addition theorem ([`sin_cos_near`]); the three angles of
+//!   `rest_to_rest` share one normalised profile of (70), so one Horner pass serves them all.
+//!   At the samples the inputs and ω share one sin/cos of φ and θ.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
-use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
+use crate::interpolation::{sample_times, Polynomial};
 use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, GaussLegendre};
@@ -258,10 +269,37 @@ const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
 /// $\sqrt{p^2 + q^2}/\sqrt{\dot\varphi^2 + \dot\theta^2}$, the normalised denominator of (61).
 pub const FLAT_SINGULARITY_TOLERANCE: f64 = 1e-6;
 
-/// Number of Gauss–Legendre nodes per sample interval for the integral variables: exact for
-/// polynomials of degree 7; with the plans' steps the truncation error is below rounding (the
-/// tests compare with an 8-point rule to 1e-14).
-pub const QUADRATURE_POINTS: usize = 4;
+/// Number of Gauss–Legendre nodes per sample interval for the integral variables on grids of at
+/// least [`FINE_GRID_SAMPLES`] samples (see [`quadrature_points`]): exact for polynomials of degree
+/// 5 on each interval.
+///
+/// The truncation error of an n-node rule on an interval of length h is
+/// $\frac{(n!)^4}{(2n+1)((2n)!)^3} h^{2n+1} f^{(2n)}(\xi)$, i.e. $h^7 f^{(6)}/2\,016\,000$ for
+/// n = 3, and the integrands ($u_1, u_2$ here, $R u$ for the three planes) are the planned
+/// polynomials composed with sin and cos. All three rest-to-rest planners are functions of the
+/// normalised time τ = (t − t_I)/T, so the relative error depends on the number of samples, not on T.
+/// Measured against a 10-node rule on the same grid (relative to max(R, |x_C|, |y_C|)): ≤ 5e-16
+/// on the paper's cases (1001 samples) and with 501 samples, ≤ 3.4e-15 with κ = 8 (the rounding
+/// of the degree-17 polynomials, as with 4 nodes), ≤ 7.5e-16 for travels of 12 rad; the plans
+/// differ from the previous 4-node ones by ≤ 1.2e-15 of each column's largest value. With 101
+/// samples 3 nodes would give 2.5e-12, hence the coarse-grid rule.
+pub const QUADRATURE_POINTS: usize = 3;
+
+/// Nodes per interval on grids of fewer than [`FINE_GRID_SAMPLES`] samples (exact for degree 7;
+/// ≤ 7e-16 with 101 samples; with 11 samples the `quadrature` check reports the error, 7e-8).
+pub const COARSE_QUADRATURE_POINTS: usize = 4;
+
+/// Fewest samples for which [`QUADRATURE_POINTS`] nodes are used.
+pub const FINE_GRID_SAMPLES: usize = 501;
+
+/// The Gauss–Legendre nodes per sample interval for a plan of `samples` samples.
+pub fn quadrature_points(samples: usize) -> usize {
+    if samples >= FINE_GRID_SAMPLES {
+        QUADRATURE_POINTS
+    } else {
+        COARSE_QUADRATURE_POINTS
+    }
+}
 
 /// The kinematics at one time: angles, RPY rates and inputs $(u_1, u_2, u_3)$ (for the two-input
 /// planner $u_3 = 0$).
@@ -298,8 +336,50 @@ enum Planned {
         zeta: Polynomial,
     },
     RestToRest {
-        angles: [Polynomial; 3],
+        /// φ, θ, ψ.
+        angles: RestToRestProfile<3>,
     },
+}
+
+/// Components of a flat output planned by (70) with one κ between rest states:
+/// $\chi_i(t) = \chi_{I,i} + \Delta_i\, s(\tau)$, where $s$ is the normalised rest-to-rest polynomial
+/// (0 at $t_I$, 1 at $t_I + T$) shared by all of them, so one Horner pass of $s$ and $\dot s$ per
+/// time serves every component (the same polynomial as each component's own (70), to rounding).
+#[derive(Debug, Clone)]
+pub(crate) struct RestToRestProfile<const D: usize> {
+    profile: Polynomial,
+    start: [f64; D],
+    travel: [f64; D],
+}
+
+impl<const D: usize> RestToRestProfile<D> {
+    /// The profile of (70) from `start` at `start_time` to `goal` at `start_time + duration`.
+    ///
+    /// # Errors
+    /// κ above [`crate::interpolation::MAX_KAPPA`]; a non-positive duration.
+    pub(crate) fn new(
+        start_time: f64,
+        duration: f64,
+        start: [f64; D],
+        goal: [f64; D],
+        kappa: usize,
+    ) -> Result<Self> {
+        Ok(RestToRestProfile {
+            profile: Polynomial::rest_to_rest(start_time, duration, 0.0, 1.0, kappa)?,
+            start,
+            travel: std::array::from_fn(|i| goal[i] - start[i]),
+        })
+    }
+
+    /// The values and the rates of all components at t.
+    #[inline]
+    pub(crate) fn at(&self, t: f64) -> ([f64; D], [f64; D]) {
+        let [s, s_dot]: [f64; 2] = self.profile.derivatives(t);
+        (
+            std::array::from_fn(|i| self.start[i] + self.travel[i] * s),
+            std::array::from_fn(|i| self.travel[i] * s_dot),
+        )
+    }
 }
 
 /// The sphere on a plane, ready to plan.
@@ -338,13 +418,15 @@ impl SpherePlane {
                 }
             }
             SpherePlanePlanner::RestToRest => {
-                let a = rest_to_rest_coefficients(m.kappa)?;
                 let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                let poly = |i: usize| {
-                    Polynomial::from_rest_to_rest_coefficients(t0, duration, start[i], goal[i], &a)
-                };
                 Planned::RestToRest {
-                    angles: [poly(0)?, poly(1)?, poly(2)?],
+                    angles: RestToRestProfile::new(
+                        t0,
+                        duration,
+                        start.into(),
+                        goal.into(),
+                        m.kappa,
+                    )?,
                 }
             }
             SpherePlanePlanner::FlatOutput => {
@@ -374,10 +456,11 @@ impl SpherePlane {
                 }
             }
         };
+        let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
         Ok(SpherePlane {
             hand,
             planned,
-            rule: GaussLegendre::new(QUADRATURE_POINTS),
+            rule,
         })
     }
 
@@ -388,9 +471,32 @@ impl SpherePlane {
 
     /// The planned kinematics at any time t (s) of the plan, from the polynomials.
     pub fn kinematics(&self, t: f64) -> SphereKinematics {
+        self.kinematics_and_omega(t).0
+    }
+
+    /// [`SpherePlane::kinematics`] and ω of (10), sharing one evaluation of $\sin$, $\cos$ of φ and θ
+    /// (bit for bit [`angular_velocity`] of the same angles and rates).
+    #[inline]
+    fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
+        if let Planned::FlatOutput { .. } = &self.planned {
+            let sample = self.flat_sample(t);
+            return (sample.kinematics, sample.omega);
+        }
+        let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
+        (k, trig.omega(&k.rates))
+    }
+
+    /// The kinematics of the planners with rest-to-rest polynomials at t, with the sines and cosines
+    /// of φ (`sin_cos(0, φ)`) and θ (`sin_cos(1, θ)`) from the caller, and those sines and cosines.
+    #[inline]
+    fn kinematics_with<S: FnMut(usize, f64) -> (f64, f64)>(
+        &self,
+        t: f64,
+        mut sin_cos: S,
+    ) -> (SphereKinematics, Trig) {
         let radius = self.hand.object.radius;
         let nan2 = Vector2::new(f64::NAN, f64::NAN);
-        match &self.planned {
+        let (angles, rates, trig) = match &self.planned {
             Planned::NoPivoting {
                 theta,
                 psi,
@@ -401,60 +507,84 @@ impl SpherePlane {
                 let [a0, a1, a2, a3] = *psi;
                 let psi_value = a0 + th * (a1 + th * (a2 + th * a3));
                 let slope = a1 + th * (2.0 * a2 + th * 3.0 * a3); // dψ/dθ
-                let (st, ct) = th.sin_cos();
+                let (st, ct) = sin_cos(1, th);
                 let phi = phi_start + (phi_antiderivative(psi, th, st, ct) - antiderivative_start);
                 // (76): φ̇ = sin θ ψ'(θ) θ̇, ψ̇ = ψ'(θ) θ̇
                 let psi_dot = slope * th_dot;
                 let rates = Vector3::new(st * psi_dot, th_dot, psi_dot);
                 let angles = Vector3::new(phi, th, psi_value);
-                // (62) with misprint 3 (as inputs_from_rates, sharing sin θ, cos θ)
-                let (sf, cf) = phi.sin_cos();
-                let u1 = radius * (th_dot * cf + psi_dot * sf * ct);
-                let u2 = radius * (th_dot * sf - psi_dot * cf * ct);
-                SphereKinematics {
-                    angles,
-                    rates,
-                    inputs: Vector3::new(u1, u2, 0.0),
-                    contact: nan2,
-                    zeta: [f64::NAN; 2],
-                }
+                (angles, rates, Trig::new(sin_cos(0, phi), (st, ct)))
             }
             Planned::RestToRest { angles } => {
-                let [p, pd]: [f64; 2] = angles[0].derivatives(t);
-                let [th, thd]: [f64; 2] = angles[1].derivatives(t);
-                let [s, sd]: [f64; 2] = angles[2].derivatives(t);
-                let angles = Vector3::new(p, th, s);
-                let rates = Vector3::new(pd, thd, sd);
-                SphereKinematics {
-                    angles,
-                    rates,
-                    inputs: inputs_from_rates(&angles, &rates, radius),
-                    contact: nan2,
-                    zeta: [f64::NAN; 2],
-                }
+                let (values, rates) = angles.at(t);
+                let trig = Trig::new(sin_cos(0, values[0]), sin_cos(1, values[1]));
+                (Vector3::from(values), Vector3::from(rates), trig)
             }
-            Planned::FlatOutput { phi, theta, zeta } => {
-                let z4: [f64; 4] = zeta.derivatives(t);
-                let y = [
-                    phi.derivatives(t),
-                    theta.derivatives(t),
-                    [z4[0], z4[1], z4[2], z4[3], 0.0],
-                ];
-                state_from_flat_output(&y, radius).kinematics
-            }
+            Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
+        };
+        // (62) with misprint 3; for no_pivoting u3 = ω_z = 0 by (12)
+        let mut inputs = trig.inputs(&rates, radius);
+        if let Planned::NoPivoting { .. } = &self.planned {
+            inputs[2] = 0.0;
         }
+        let kinematics = SphereKinematics {
+            angles,
+            rates,
+            inputs,
+            contact: nan2,
+            zeta: [f64::NAN; 2],
+        };
+        (kinematics, trig)
     }
 
-    /// One row: `t` then the columns of the planner. `contact` is $(x_C, y_C)$ when it is an
-    /// integral variable (ignored for `flat_output`).
-    fn sample(&self, t: f64, contact: &SVector<f64, 2>, row: &mut [f64; ROW]) -> Result<usize> {
-        let k = self.kinematics(t);
-        check_chart(k.angles[1], t)?;
-        let (x_c, y_c) = match self.planned {
-            Planned::FlatOutput { .. } => (k.contact[0], k.contact[1]),
-            _ => (contact[0], contact[1]),
+    /// $\int_a^b (u_1, u_2)\,dt$, the increment of the integral variables $(x_C, y_C)$ over one
+    /// sample interval by the Gauss–Legendre rule: sin and cos of φ and θ are evaluated once, at the
+    /// midpoint (the middle node of the 3-node rule), and from there at the other nodes by
+    /// [`sin_cos_near`].
+    fn contact_increment(&self, a: f64, b: f64) -> SVector<f64, 2> {
+        let xy = |k: &SphereKinematics| SVector::<f64, 2>::new(k.inputs[0], k.inputs[1]);
+        self.rule.integrate_vector_about_midpoint(
+            |m| {
+                let (k, trig) = self.kinematics_with(m, |_, x| x.sin_cos());
+                ((k.angles, trig), xy(&k))
+            },
+            |t, (angles, trig)| {
+                let near = |i: usize, x: f64| {
+                    let reference = [(trig.sf, trig.cf), (trig.st, trig.ct)][i];
+                    sin_cos_near(x, angles[i], reference)
+                };
+                xy(&self.kinematics_with(t, near).0)
+            },
+            a,
+            b,
+        )
+    }
+
+    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
+    /// orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
+    fn flat_sample(&self, t: f64) -> FlatSample {
+        let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
+            unreachable!("flat_sample of a flat_output plan only")
         };
-        let omega = angular_velocity(&k.angles, &k.rates);
+        let z4: [f64; 4] = zeta.derivatives(t);
+        let y = [
+            phi.derivatives(t),
+            theta.derivatives(t),
+            [z4[0], z4[1], z4[2], z4[3], 0.0],
+        ];
+        state_from_flat_output(&y, self.hand.object.radius)
+    }
+
+    /// Writes one row: `t` then the columns of the planner, from the kinematics and ω at t and the
+    /// contact point $(x_C, y_C)$; returns the row's length.
+    fn write_row(
+        &self,
+        t: f64,
+        k: &SphereKinematics,
+        omega: &Vector3<f64>,
+        (x_c, y_c): (f64, f64),
+        row: &mut [f64; ROW],
+    ) -> usize {
         let (a, r, u) = (k.angles, k.rates, k.inputs);
         let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
         row[..11].copy_from_slice(&head);
@@ -467,7 +597,7 @@ impl SpherePlane {
             row[19] = k.zeta[0];
             row[20] = k.zeta[1];
         }
-        Ok(self.columns().len() + 1)
+        self.columns().len() + 1
     }
 
     /// The column names of this planner (after `t`).
@@ -496,7 +626,24 @@ impl ChartCrossing {
     /// cos θ changed sign since the previous sample.
     pub fn check(&mut self, theta: f64, time: f64) -> Result<()> {
         check_chart(theta, time)?;
-        let c = theta.cos();
+        self.check_sign(theta, theta.cos(), time)
+    }
+
+    /// [`ChartCrossing::check`] with cos θ already evaluated (e.g. by `sin_cos`): the same outcome,
+    /// without a second cosine; within a factor 2 of the tolerance it defers to
+    /// [`ChartCrossing::check`].
+    ///
+    /// # Errors
+    /// As [`ChartCrossing::check`].
+    pub fn check_with_cos(&mut self, theta: f64, cos_theta: f64, time: f64) -> Result<()> {
+        if cos_theta.abs() >= 2.0 * rotations::CHART_TOLERANCE {
+            self.check_sign(theta, cos_theta, time)
+        } else {
+            self.check(theta, time)
+        }
+    }
+
+    fn check_sign(&mut self, theta: f64, c: f64, time: f64) -> Result<()> {
         if let Some(previous) = self.previous.replace(c) {
             if previous.signum() != c.signum() {
                 return Err(Error::Singular {
@@ -523,6 +670,69 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
         radius * (dt * sf - dp * cf * ct),
         df - dp * st,
     )
+}
+
+/// Largest |x − a| for which [`sin_cos_near`] uses the addition theorem, rad.
+pub const NEAR_ANGLE: f64 = 0.1;
+
+/// $(\sin x, \cos x)$ from $(\sin a, \cos a)$ of a nearby angle a by the addition theorem,
+/// $\sin x = \sin a\cos\delta + \cos a\sin\delta$, $\cos x = \cos a\cos\delta - \sin a\sin\delta$,
+/// δ = x − a, with the Taylor polynomials of $\sin\delta$ to $\delta^9$ and $\cos\delta$ to
+/// $\delta^{10}$: for |δ| ≤ [`NEAR_ANGLE`] their truncation is below $0.1^{11}/11! < 3\cdot10^{-19}$,
+/// so the result is within a few ulps of `x.sin_cos()` at a fraction of its cost. Farther away it
+/// is `x.sin_cos()`.
+#[inline]
+pub fn sin_cos_near(x: f64, a: f64, (sa, ca): (f64, f64)) -> (f64, f64) {
+    let d = x - a;
+    if d.abs() > NEAR_ANGLE {
+        return x.sin_cos();
+    }
+    let d2 = d * d;
+    const S: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
+    const C: [f64; 5] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
+    let s = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2] * (1.0 - d2 * S[3]))));
+    let c = 1.0
+        - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3] * (1.0 - d2 * C[4]))));
+    (sa * c + ca * s, ca * c - sa * s)
+}
+
+/// $\sin$ and $\cos$ of φ and θ, evaluated once per time and shared by the inputs (62) and ω (10).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trig {
+    pub(crate) sf: f64,
+    pub(crate) cf: f64,
+    pub(crate) st: f64,
+    pub(crate) ct: f64,
+}
+
+impl Trig {
+    pub(crate) fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
+        Trig { sf, cf, st, ct }
+    }
+
+    /// [`inputs_from_rates`] (same operations, so the same bits).
+    #[inline]
+    fn inputs(&self, rates: &Vector3<f64>, radius: f64) -> Vector3<f64> {
+        let Trig { sf, cf, st, ct } = *self;
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        Vector3::new(
+            radius * (dt * cf + dp * sf * ct),
+            radius * (dt * sf - dp * cf * ct),
+            df - dp * st,
+        )
+    }
+
+    /// [`angular_velocity`] (same operations, so the same bits).
+    #[inline]
+    pub(crate) fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
+        let Trig { sf, cf, st, ct } = *self;
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        Vector3::new(
+            -dt * sf + dp * cf * ct,
+            dt * cf + dp * sf * ct,
+            df - dp * st,
+        )
+    }
 }
 
 /// The right-hand side of (63) (and, with $u_3 = 0$, (64)) for the state
@@ -610,7 +820,23 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
 fn row_58<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> (Jet<N>, Jet<N>) {
     let (sf, cf) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
-    let (df, dt) = (phi.derivative(), theta.derivative());
+    row_58_of(
+        &phi.derivative(),
+        &theta.derivative(),
+        (&sf, &cf),
+        (&st, &ct),
+    )
+}
+
+/// [`row_58`] from the jets of $\dot\varphi$, $\dot\theta$ and of the sines and cosines of φ, θ.
+#[inline]
+fn row_58_of<const N: usize>(
+    df: &Jet<N>,
+    dt: &Jet<N>,
+    (sf, cf): (&Jet<N>, &Jet<N>),
+    (st, ct): (&Jet<N>, &Jet<N>),
+) -> (Jet<N>, Jet<N>) {
+    let (df, dt, sf, cf, st, ct) = (*df, *dt, *sf, *cf, *st, *ct);
     (df * sf * ct + dt * cf * st, dt * sf * st - df * cf * ct)
 }
 
@@ -722,9 +948,14 @@ impl SingularDistance {
 fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> SingularDistance {
     let (p, q) = row_58(phi, theta);
     let (a, b) = (p.derivative(), q.derivative());
-    let (p, q, a, b) = (p.value(), q.value(), a.value(), b.value());
+    let rates = [phi.derivative().value(), theta.derivative().value()];
+    singular_distance_of([p.value(), q.value(), a.value(), b.value()], rates)
+}
+
+/// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
+fn singular_distance_of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> SingularDistance {
     let determinant = p * b - q * a;
-    let rates = phi.derivative().value().hypot(theta.derivative().value());
+    let rates = df.hypot(dt);
     let first = p.hypot(q);
     SingularDistance {
         rows: (determinant / (first * a.hypot(b))).abs(),
@@ -753,6 +984,10 @@ pub struct FlatSample {
     /// The sign-carrying determinant $pb - qa$ of (58)/(60).
     pub determinant: f64,
     distance: SingularDistance,
+    /// ω of (10) from the angles and rates.
+    omega: Vector3<f64>,
+    /// cos θ.
+    cos_theta: f64,
 }
 
 impl FlatSample {
@@ -771,29 +1006,48 @@ impl FlatSample {
 /// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
+    // Each quantity is carried to the order its consumers need, and no further (truncated jets
+    // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
+    // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
+    // because (a, b) = (ṗ, q̇) enter y; hence φ, θ to order 4 (5 coefficients). The sines and
+    // cosines of φ and θ are expanded once.
     let phi = Jet::<5>::from_derivatives(&y[0]);
     let theta = Jet::<5>::from_derivatives(&y[1]);
     let zeta = Jet::<5>::from_derivatives(&y[2]);
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let phi_dot = phi.derivative();
-    let (p, q) = row_58(&phi, &theta);
-    let (a, b) = (p.derivative(), q.derivative());
-    let r1 = zeta * radius;
-    let r2 = (zeta.derivative() + theta * phi_dot * phi_dot * ct) * radius;
-    let det = p * b - q * a;
-    let y1 = (b * r1 - q * r2) / det;
-    let y2 = (p * r2 - a * r1) / det;
-    let n1 = y1.derivative() * (1.0 / radius) + theta * phi_dot * sf;
-    let n2 = y2.derivative() * (1.0 / radius) - theta * phi_dot * cf;
-    let psi = (p * n2 - q * n1) / (p * p + q * q);
-    let x_c = (theta * cf + psi * sf * ct) * radius - y1;
-    let y_c = (theta * sf - psi * cf * ct) * radius - y2;
-    let rates = Vector3::new(
-        phi_dot.value(),
-        theta.derivative().value(),
-        psi.derivative().value(),
+    let (phi_dot, theta_dot) = (phi.derivative(), theta.derivative());
+    let (sf, cf) = phi.truncate::<4>().sin_cos();
+    let (st, ct) = theta.truncate::<4>().sin_cos();
+    let (p, q) = row_58_of(
+        &phi_dot.truncate::<4>(),
+        &theta_dot.truncate::<4>(),
+        (&sf, &cf),
+        (&st, &ct),
     );
+    // order 2: (58) and (60) solved for y
+    let (a, b) = (
+        p.derivative().truncate::<3>(),
+        q.derivative().truncate::<3>(),
+    );
+    let (p3, q3) = (p.truncate::<3>(), q.truncate::<3>());
+    let (theta3, phi_dot3) = (theta.truncate::<3>(), phi_dot.truncate::<3>());
+    let r1 = zeta.truncate::<3>() * radius;
+    let r2 = (zeta.derivative().truncate::<3>()
+        + theta3 * phi_dot3 * phi_dot3 * ct.truncate::<3>())
+        * radius;
+    let det = p3 * b - q3 * a;
+    let y1 = (b * r1 - q3 * r2) / det;
+    let y2 = (p3 * r2 - a * r1) / det;
+    // order 1: ψ from (61), the contact point from y = AX (misprint 7)
+    let (p2, q2) = (p.truncate::<2>(), q.truncate::<2>());
+    let (theta2, phi_dot2) = (theta.truncate::<2>(), phi_dot.truncate::<2>());
+    let (sf2, cf2, ct2) = (sf.truncate::<2>(), cf.truncate::<2>(), ct.truncate::<2>());
+    let n1 = y1.derivative().truncate::<2>() * (1.0 / radius) + theta2 * phi_dot2 * sf2;
+    let n2 = y2.derivative().truncate::<2>() * (1.0 / radius) - theta2 * phi_dot2 * cf2;
+    let psi = (p2 * n2 - q2 * n1) / (p2 * p2 + q2 * q2);
+    let x_c = (theta2 * cf2 + psi * sf2 * ct2) * radius - y1.truncate::<2>();
+    let y_c = (theta2 * sf2 - psi * cf2 * ct2) * radius - y2.truncate::<2>();
+    let rates = Vector3::new(phi_dot.value(), theta_dot.value(), psi.derivative().value());
+    let trig = Trig::new((sf.value(), cf.value()), (st.value(), ct.value()));
     let u3 = rates[0] - rates[2] * st.value();
     FlatSample {
         kinematics: SphereKinematics {
@@ -804,7 +1058,12 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
             zeta: [zeta.value(), zeta.derivative().value()],
         },
         determinant: det.value(),
-        distance: singular_set_distance(&phi, &theta),
+        distance: singular_distance_of(
+            [p.value(), q.value(), a.value(), b.value()],
+            [phi_dot.value(), theta_dot.value()],
+        ),
+        omega: trig.omega(&rates),
+        cos_theta: ct.value(),
     }
 }
 
@@ -816,55 +1075,6 @@ impl Structure for SpherePlane {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
-        let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
-        match &self.planned {
-            Planned::FlatOutput { phi, theta, zeta } => {
-                // the contact point is algebraic; refuse a plan near or across the singular set
-                let radius = self.hand.object.radius;
-                let mut previous: Option<f64> = None;
-                let mut chart = ChartCrossing::default();
-                for &t in &times {
-                    let z4: [f64; 4] = zeta.derivatives(t);
-                    let y = [
-                        phi.derivatives(t),
-                        theta.derivatives(t),
-                        [z4[0], z4[1], z4[2], z4[3], 0.0],
-                    ];
-                    let sample = state_from_flat_output(&y, radius);
-                    chart.check(sample.kinematics.angles[1], t)?;
-                    sample.check_regular(t)?;
-                    if let Some(d) = previous {
-                        if d.signum() != sample.determinant.signum() {
-                            return Err(Error::Singular {
-                                time: t,
-                                reason: "the plan crosses the singular set of the flat output \
-                                         (58): the determinant of (58)/(60) changes sign between \
-                                         this sample and the previous one; change the boundary \
-                                         rates or the duration"
-                                    .into(),
-                            });
-                        }
-                    }
-                    previous = Some(sample.determinant);
-                }
-            }
-            _ => {
-                let start = SVector::<f64, 2>::new(
-                    self.hand.start.x_c.unwrap_or(0.0),
-                    self.hand.start.y_c.unwrap_or(0.0),
-                );
-                quadrature::cumulative_vector(
-                    &self.rule,
-                    |t| {
-                        let u = self.kinematics(t).inputs;
-                        SVector::<f64, 2>::new(u[0], u[1])
-                    },
-                    &times,
-                    start,
-                    &mut contact,
-                );
-            }
-        }
         let columns = self.columns();
         let names = std::iter::once("t")
             .chain(columns.iter().copied())
@@ -873,10 +1083,50 @@ impl Structure for SpherePlane {
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
         let mut chart = ChartCrossing::default();
-        for (k, &t) in times.iter().enumerate() {
-            let len = self.sample(t, &contact[k], &mut row)?;
-            chart.check(row[2], t)?;
-            table.push_row(&row[..len]);
+        if let Planned::FlatOutput { .. } = &self.planned {
+            // the contact point is algebraic: one pass; refuse a plan near or across the singular set
+            let mut previous: Option<f64> = None;
+            for &t in &times {
+                let sample = self.flat_sample(t);
+                let k = &sample.kinematics;
+                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
+                sample.check_regular(t)?;
+                if let Some(d) = previous {
+                    if d.signum() != sample.determinant.signum() {
+                        return Err(Error::Singular {
+                            time: t,
+                            reason: "the plan crosses the singular set of the flat output \
+                                     (58): the determinant of (58)/(60) changes sign between \
+                                     this sample and the previous one; change the boundary \
+                                     rates or the duration"
+                                .into(),
+                        });
+                    }
+                }
+                previous = Some(sample.determinant);
+                let contact = (k.contact[0], k.contact[1]);
+                let len = self.write_row(t, k, &sample.omega, contact, &mut row);
+                table.push_row(&row[..len]);
+            }
+        } else {
+            let start = SVector::<f64, 2>::new(
+                self.hand.start.x_c.unwrap_or(0.0),
+                self.hand.start.y_c.unwrap_or(0.0),
+            );
+            let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
+            quadrature::cumulative_pieces(
+                |a, b| self.contact_increment(a, b),
+                &times,
+                start,
+                &mut contact,
+            );
+            for (&t, c) in times.iter().zip(&contact) {
+                let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
+                let omega = trig.omega(&k.rates);
+                chart.check_with_cos(k.angles[1], trig.ct, t)?;
+                let len = self.write_row(t, &k, &omega, (c[0], c[1]), &mut row);
+                table.push_row(&row[..len]);
+            }
         }
         Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
     }
