@@ -218,7 +218,27 @@ pub struct ForceSamples<const R: usize, const K: usize> {
     pub wrenches: Vec<SVector<f64, R>>,
 }
 
+/// The force-distribution problem of one sample with a fixed number `M` of contacts.
+#[derive(Debug, Clone, Copy)]
+pub struct SampleProblem<const R: usize, const K: usize, const M: usize> {
+    /// $B_i$ of each contact.
+    pub blocks: [SMatrix<f64, R, K>; M],
+    /// Inward unit normal of each contact.
+    pub normals: [SVector<f64, K>; M],
+    /// The wrench $w$ the forces must produce.
+    pub wrench: SVector<f64, R>,
+}
+
 impl<const R: usize, const K: usize> ForceSamples<R, K> {
+    /// Appends one sample's problem (its number of contacts must be `contacts`).
+    pub fn push<const M: usize>(&mut self, time: f64, problem: SampleProblem<R, K, M>) {
+        debug_assert_eq!(M, self.contacts);
+        self.times.push(time);
+        self.blocks.extend_from_slice(&problem.blocks);
+        self.normals.extend_from_slice(&problem.normals);
+        self.wrenches.push(problem.wrench);
+    }
+
     /// Empty problems for `contacts` contacts, with room for `samples` samples.
     pub fn with_capacity(contacts: usize, samples: usize) -> Self {
         ForceSamples {

@@ -388,6 +388,10 @@ pub const COLUMNS: [&str; 44] = [
     "n2_z",
 ];
 
+/// The force-distribution problem of one sample: the blocks of (73), the inward normals and the
+/// wrench.
+type SampleForces = forces::SampleProblem<3, 2, 2>;
+
 /// Length of a trajectory row: `t` and the [`COLUMNS`].
 const ROW: usize = COLUMNS.len() + 1;
 /// Row index of `q1_1_ddot` (then q1_2, q2_1, q2_2).
@@ -450,19 +454,14 @@ impl PlanarDisc {
         let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
         let mut row = [0.0; ROW];
         for t in sample_times(m.start_time, m.duration, m.samples) {
-            self.kinematics(t, &mut row, &mut problems)?;
+            problems.push(t, self.kinematics(t, &mut row)?);
         }
         Ok(problems)
     }
 
     /// One row of the trajectory at time t (t first, then [`COLUMNS`]) with its kinematics; the
     /// force-distribution problem of the sample is appended to `problems`.
-    fn kinematics(
-        &self,
-        t: f64,
-        row: &mut [f64; ROW],
-        problems: &mut forces::ForceSamples<3, 2>,
-    ) -> Result<()> {
+    fn kinematics(&self, t: f64, row: &mut [f64; ROW]) -> Result<SampleForces> {
         let h = &self.hand;
         let radius = h.object.radius;
         let mass = h.object.mass;
@@ -508,10 +507,11 @@ impl PlanarDisc {
         // (73): B f = (m ẍ_o, m (z̈_o + g), Θ φ̈_o); the forces are distributed for all samples at
         // once (forces::distribute), then `dynamics` fills the force, torque and y1 columns.
         let wrench = SVector::<f64, 3>::new(mass * a.x, mass * (a.y + GRAVITY), inertia * phi_ddot);
-        problems.times.push(t);
-        problems.blocks.extend_from_slice(&blocks);
-        problems.normals.extend_from_slice(&normal);
-        problems.wrenches.push(wrench);
+        let problem = SampleForces {
+            blocks,
+            normals: normal,
+            wrench,
+        };
         let f = [SVector::<f64, 2>::zeros(); 2];
         let tau = [[0.0; 2]; 2];
         let y1 = 0.0;
@@ -562,7 +562,7 @@ impl PlanarDisc {
             normal[1].x,
             normal[1].y,
         ];
-        Ok(())
+        Ok(problem)
     }
 }
 
@@ -599,16 +599,42 @@ impl Structure for PlanarDisc {
             .map(String::from)
             .collect();
         let mut table = Table::with_capacity(names, m.samples);
-        let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
         let mut row = [0.0; ROW];
-        for t in sample_times(m.start_time, m.duration, m.samples) {
-            self.kinematics(t, &mut row, &mut problems)?;
-            table.push_row(&row);
-        }
-        let (contact_forces, counts) = forces::distribute(&self.hand.forces, &problems)?;
-        for (k, f) in contact_forces.chunks_exact(2).enumerate() {
-            self.dynamics(table.row_mut(k), f);
-        }
+        let counts = match &self.hand.forces {
+            // minimum norm: forces and torques inside the sample loop, nothing stored
+            ForceMethod::MinNorm {} => {
+                for t in sample_times(m.start_time, m.duration, m.samples) {
+                    let problem = self.kinematics(t, &mut row)?;
+                    let mut f = [SVector::<f64, 2>::zeros(); 2];
+                    forces::min_norm(&problem.blocks, &problem.wrench, &mut f).ok_or_else(
+                        || Error::Singular {
+                            time: t,
+                            reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),
+                        },
+                    )?;
+                    self.dynamics(&mut row, &f);
+                    table.push_row(&row);
+                }
+                forces::SolverCounts {
+                    method: "min_norm".into(),
+                    solved: m.samples,
+                    ..Default::default()
+                }
+            }
+            // friction cones: the kinematics first, then every sample's cone program at once
+            method => {
+                let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
+                for t in sample_times(m.start_time, m.duration, m.samples) {
+                    problems.push(t, self.kinematics(t, &mut row)?);
+                    table.push_row(&row);
+                }
+                let (contact_forces, counts) = forces::distribute(method, &problems)?;
+                for (k, f) in contact_forces.chunks_exact(2).enumerate() {
+                    self.dynamics(table.row_mut(k), f);
+                }
+                counts
+            }
+        };
         Ok(Plan::new(Hand::PlanarDisc(self.hand.clone()), table).with_force_solver(counts))
     }
 
