@@ -588,7 +588,7 @@ fn every_kappa_plans_and_verifies() {
 }
 
 /// The roller angles are integrated on a subdivided grid when few samples are written, so a coarse
-/// plan is as accurate as a fine one (the 4-point rule on 10 intervals alone misses by ≈ 2e-8).
+/// plan is as accurate as a fine one (the rule on the 10 sample intervals alone would miss by ≈ 1e-7).
 #[test]
 fn a_coarse_plan_keeps_accurate_roller_angles() {
     let text = example_6_text()

@@ -40,8 +40,9 @@
 //! [`ROLLER_RANK_TOLERANCE`]. Differentiating the *vector* identity
 //! $-[t_i\times] Q_i\dot\xi_i = v_i$ (which holds exactly, for all t) gives the accelerations without
 //! any derivative of the basis: $A_i \ddot\xi_i = W_i^T(\dot v_i + \dot t_i\times Q_i\dot\xi_i)$.
-//! The roller angles are $\xi_i(t) = \xi_i(t_I) + \int \dot\xi_i$, by Gauss–Legendre quadrature of
-//! the analytic rates ([`crate::quadrature::cumulative_vector`]).
+//! The roller angles are $\xi_i(t) = \xi_i(t_I) + \int \dot\xi_i$, by quadrature of the analytic
+//! rates: a Hermite–Lobatto rule that takes $\dot\xi_i$ and $\ddot\xi_i$ at the samples (computed
+//! there anyway) and the rates at one midpoint node per interval (`RollerQuadrature`).
 //!
 //! **Forces (Example 6).** $B f = w$ with $B_i = [I; [r_i\times]]$, $r_i = c_i - p_o$ in $K_b$
 //! (misprint 5), $w = (m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$,
@@ -69,13 +70,12 @@ mod verify;
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
-use crate::quadrature::{cumulative_vector, GaussLegendre};
-use crate::rotations::{angular_acceleration, angular_velocity, check_chart, rpy_matrix};
+use crate::rotations::{check_chart, rpy_matrix};
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SMatrix, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
-use surface::{Sphere, Surface};
+use surface::{Sphere, Surface, SurfaceJet};
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
 /// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).
@@ -86,15 +86,11 @@ use surface::{Sphere, Surface};
 /// [`crate::rotations::CHART_TOLERANCE`].
 pub const ROLLER_RANK_TOLERANCE: f64 = 1e-6;
 
-/// Number of Gauss–Legendre points per quadrature interval for the roller angles. The integrand
-/// is analytic; with at least [`ROLLER_QUADRATURE_INTERVALS`] intervals the 4-point rule (exact to
-/// degree 7) integrates Example 6 to ≈ 1e-14 rad (measured against DOP853; the 2-point rule gives
-/// 2e-9 at 100 intervals, which is why 4 are used).
-pub const ROLLER_QUADRATURE_POINTS: usize = 4;
-
 /// Smallest number of quadrature intervals for the roller angles: a coarser sample grid is
 /// subdivided (each sample interval into equal parts) so that the accuracy does not depend on
-/// the number of samples written.
+/// the number of samples written. The rule (one interior node per interval, exact to degree 5)
+/// and its measured error are documented on `RollerQuadrature` (private): ≤ 4e-14 relative at
+/// 200 intervals, 2e-16 on Example 6.
 pub const ROLLER_QUADRATURE_INTERVALS: usize = 200;
 
 /// Hand description of the special-morphology hand (`structure = "special_hand"`); see
@@ -501,6 +497,10 @@ pub struct SpecialHandStructure {
     midpoint: f64,
     /// The object's inertia in its own frame.
     inertia: Matrix3<f64>,
+    /// Per finger, the surface jets (point, inward normal) of a contact that stays put on the
+    /// object (start and goal coordinates equal, so σ is constant): evaluated once, not per sample
+    /// and node. `None` for a moving contact.
+    fixed_contacts: Vec<Option<(SurfaceJet, SurfaceJet)>>,
     names: Vec<String>,
 }
 
@@ -569,6 +569,244 @@ struct Scratch {
     torques: Vec<[f64; 5]>,
 }
 
+/// The running quadrature of the roller angles $\xi_i = (q_{i4}, q_{i5})$ of every finger along the
+/// sample grid, $\xi_i(t) = \xi_i(t_I) + \int_{t_I}^t \dot\xi_i$.
+///
+/// # The rule
+/// On each interval $[a, b]$, $h = b - a$, $m = (a + b)/2$, the Hermite–Lobatto rule with one
+/// interior node
+/// $$\int_a^b f \approx \frac{h}{30}\bigl(7 f(a) + 16 f(m) + 7 f(b)\bigr) +
+/// \frac{h^2}{60}\bigl(f'(a) - f'(b)\bigr),$$
+/// exact for polynomials of degree ≤ 5 (the order of the 3-point Gauss rule), error
+/// $\approx h^7 f^{(6)}/604800$. The ends need the rates $\dot\xi_i$ and the accelerations
+/// $\ddot\xi_i$, which every sample computes anyway from (69) ([`FingerState`]); so the quadrature
+/// costs **one** node per interval, the midpoint, where only the first-order rates are evaluated
+/// ([`SpecialHandStructure::roller_rates_first_order`], one object evaluation for all fingers).
+/// The interval sums are compensated (Neumaier), so rounding does not grow with the samples.
+///
+/// # Subdivision and accuracy
+/// A grid with fewer than [`ROLLER_QUADRATURE_INTERVALS`] intervals is subdivided (each sample
+/// interval into `split` equal parts, their ends evaluated in full), so that the accuracy does not
+/// depend on the number of samples written. Measured against an 8-point Gauss–Legendre reference on
+/// Example 6, relative to the largest roller angle: 2e-16 at 1001 samples (κ = 4), 4e-15 at 1001
+/// samples with κ = 8, and 4e-14 in the worst case, 200 intervals with κ = 8 (the 4-point Gauss rule
+/// it replaces: 2e-16, 2e-15, 4e-15). The `roller_quadrature` check (DOP853) of Example 6 stays at
+/// 6e-15, below its tolerance 1e-9 and the 1e-12 the plans are held to.
+struct RollerQuadrature {
+    /// Sub-intervals per sample interval.
+    split: usize,
+    /// The last grid time reached.
+    time: f64,
+    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time`.
+    ends: Vec<[Vector2<f64>; 2]>,
+    /// Per finger, the same at the next grid time.
+    next: Vec<[Vector2<f64>; 2]>,
+    /// Per finger, the rates at the midpoint node.
+    middle: Vec<Vector2<f64>>,
+    /// Per finger, the compensated sum: $\xi_i$ = `sum + compensation`.
+    sum: Vec<Vector2<f64>>,
+    compensation: Vec<Vector2<f64>>,
+    /// Per finger, the angles at `time`.
+    angles: Vec<Vector2<f64>>,
+}
+
+impl RollerQuadrature {
+    /// Starts from the initial roller angles (one pair per finger) with `split` sub-intervals per
+    /// sample interval (at least 1).
+    fn new(initial: &[[Angle; 2]], split: usize) -> Self {
+        let m = initial.len();
+        let angles: Vec<Vector2<f64>> = initial
+            .iter()
+            .map(|a| Vector2::new(a[0].radians(), a[1].radians()))
+            .collect();
+        RollerQuadrature {
+            split: split.max(1),
+            time: f64::NAN,
+            ends: vec![[Vector2::zeros(); 2]; m],
+            next: vec![[Vector2::zeros(); 2]; m],
+            middle: vec![Vector2::zeros(); m],
+            sum: angles.clone(),
+            compensation: vec![Vector2::zeros(); m],
+            angles,
+        }
+    }
+
+    /// The first sample, at time `t`, with the finger states there.
+    fn begin(&mut self, t: f64, states: &[FingerState]) {
+        self.time = t;
+        for (end, s) in self.ends.iter_mut().zip(states) {
+            *end = [s.roller_rates, s.roller_accelerations];
+        }
+    }
+
+    /// Integrates up to the next sample, at time `t`, with the finger states there.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] at the first node (sub-interval end or midpoint) where (69) loses rank or
+    /// the RPY chart is left.
+    fn advance(
+        &mut self,
+        structure: &SpecialHandStructure,
+        t: f64,
+        states: &[FingerState],
+    ) -> Result<()> {
+        let from = self.time;
+        for j in 1..=self.split {
+            let b = if j == self.split {
+                for (next, s) in self.next.iter_mut().zip(states) {
+                    *next = [s.roller_rates, s.roller_accelerations];
+                }
+                t
+            } else {
+                let b = from + (t - from) * (j as f64 / self.split as f64);
+                let object = structure.object_state(b)?;
+                for (i, next) in self.next.iter_mut().enumerate() {
+                    let s = structure.finger_state(i, b, &object)?;
+                    *next = [s.roller_rates, s.roller_accelerations];
+                }
+                b
+            };
+            let a = self.time;
+            structure.node_rates(0.5 * (a + b), &mut self.middle)?;
+            let h = b - a;
+            let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
+            for i in 0..self.ends.len() {
+                let ([fa, da], [fb, db]) = (self.ends[i], self.next[i]);
+                let piece =
+                    (7.0 * (fa + fb) + 16.0 * self.middle[i]) * weight + (da - db) * slope_weight;
+                for c in 0..2 {
+                    neumaier(&mut self.sum[i][c], &mut self.compensation[i][c], piece[c]);
+                }
+            }
+            std::mem::swap(&mut self.ends, &mut self.next);
+            self.time = b;
+        }
+        for ((angle, sum), compensation) in self
+            .angles
+            .iter_mut()
+            .zip(&self.sum)
+            .zip(&self.compensation)
+        {
+            *angle = sum + compensation;
+        }
+        Ok(())
+    }
+
+    /// The roller angles of every finger at the last sample reached.
+    fn angles(&self) -> &[Vector2<f64>] {
+        &self.angles
+    }
+}
+
+/// Neumaier's compensated addition of `x` to `sum`, the lost low-order part accumulating in `comp`
+/// (the total is `sum + comp`), as in [`crate::quadrature::cumulative_vector`].
+#[inline]
+fn neumaier(sum: &mut f64, comp: &mut f64, x: f64) {
+    let t = *sum + x;
+    if sum.abs() >= x.abs() {
+        *comp += (*sum - t) + x;
+    } else {
+        *comp += (x - t) + *sum;
+    }
+    *sum = t;
+}
+
+/// The object's orientation and angular velocity at a quadrature node ([`ObjectState`] without
+/// the position and the accelerations).
+#[derive(Debug, Clone, Copy)]
+struct ObjectFrame {
+    /// $\Omega(\varphi_o)$.
+    rotation: Matrix3<f64>,
+    /// $\omega_o$ (10), rad/s, $K_b$.
+    omega: Vector3<f64>,
+    /// The profile value and rate (its acceleration is left zero).
+    profile: ProfileValue,
+}
+
+/// The sines and cosines of the RPY angles, computed once for $\Omega$ (79), $\omega$ (10) and
+/// $\dot\omega$. The formulas are those of [`crate::rotations::rpy_matrix`],
+/// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] term for
+/// term, so the results are the same to the bit (test `rpy_kinematics_match_rotations`); those
+/// functions call `sin_cos` again for each, and this is the inner loop of the plan.
+struct RpyKinematics {
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+}
+
+impl RpyKinematics {
+    /// The sines and cosines of `angles` = (φ, θ, ψ) at time `t`.
+    ///
+    /// # Errors
+    /// As [`check_chart`], which decides whenever |cos θ| is near [`crate::rotations::CHART_TOLERANCE`].
+    fn new(angles: &Vector3<f64>, t: f64) -> Result<Self> {
+        let (sf, cf) = angles[0].sin_cos();
+        let (st, ct) = angles[1].sin_cos();
+        let (sp, cp) = angles[2].sin_cos();
+        // near the threshold (or NaN) check_chart decides and gives the error
+        if ct.abs() < 2.0 * crate::rotations::CHART_TOLERANCE || ct.is_nan() {
+            check_chart(angles[1], t)?;
+        }
+        Ok(RpyKinematics {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        })
+    }
+
+    /// $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$.
+    fn rotation(&self) -> Matrix3<f64> {
+        let RpyKinematics {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        } = *self;
+        Matrix3::new(
+            cf * ct,
+            cf * st * sp - sf * cp,
+            cf * st * cp + sf * sp,
+            sf * ct,
+            sf * st * sp + cf * cp,
+            sf * st * cp - cf * sp,
+            -st,
+            ct * sp,
+            ct * cp,
+        )
+    }
+
+    /// $\omega$ for the RPY `rates`.
+    fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
+        let (sf, cf, st, ct) = (self.sf, self.cf, self.st, self.ct);
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        Vector3::new(
+            -dt * sf + dp * cf * ct,
+            dt * cf + dp * sf * ct,
+            df - dp * st,
+        )
+    }
+
+    /// $\dot\omega$ for the RPY `rates` and `accelerations`.
+    fn omega_dot(&self, rates: &Vector3<f64>, accelerations: &Vector3<f64>) -> Vector3<f64> {
+        let (sf, cf, st, ct) = (self.sf, self.cf, self.st, self.ct);
+        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+        let (ddf, ddt, ddp) = (accelerations[0], accelerations[1], accelerations[2]);
+        Vector3::new(
+            -ddt * sf - dt * df * cf + ddp * cf * ct - dp * df * sf * ct - dp * dt * cf * st,
+            ddt * cf - dt * df * sf + ddp * sf * ct + dp * df * cf * ct - dp * dt * sf * st,
+            ddf - ddp * st - dp * dt * ct,
+        )
+    }
+}
+
 impl SpecialHandStructure {
     /// Builds the structure from a hand description (validated here).
     pub fn new(hand: &SpecialHand) -> Result<Self> {
@@ -588,7 +826,7 @@ impl SpecialHandStructure {
             [s.orientation[1].radians(), g.orientation[1].radians()],
             [s.orientation[2].radians(), g.orientation[2].radians()],
         ];
-        let contacts = s
+        let contacts: Vec<[[f64; 2]; 2]> = s
             .contacts
             .iter()
             .zip(&g.contacts)
@@ -604,10 +842,18 @@ impl SpecialHandStructure {
             hand.object.inertia.expect("validation fills the inertia"),
         ));
         let names = columns(hand.fingers.len());
+        let surface = Sphere {
+            radius: hand.object.radius,
+        };
+        let fixed_contacts = contacts
+            .iter()
+            .map(|[s1, s2]| {
+                (s1[0] == s1[1] && s2[0] == s2[1])
+                    .then(|| surface.point_and_normal(&Vector2::new(s1[0], s2[0])))
+            })
+            .collect();
         Ok(SpecialHandStructure {
-            surface: Sphere {
-                radius: hand.object.radius,
-            },
+            surface,
             hand,
             fingers,
             profile,
@@ -615,6 +861,7 @@ impl SpecialHandStructure {
             contacts,
             midpoint,
             inertia,
+            fixed_contacts,
             names,
         })
     }
@@ -656,17 +903,39 @@ impl SpecialHandStructure {
         };
         let position = [vector(0, 0), vector(1, 0), vector(2, 0)];
         let angles = [vector(0, 3), vector(1, 3), vector(2, 3)];
-        check_chart(angles[0][1], t)?;
+        let rpy = RpyKinematics::new(&angles[0], t)?;
         Ok(ObjectState {
             position,
             angles,
-            rotation: rpy_matrix(&angles[0]),
-            omega: angular_velocity(&angles[0], &angles[1]),
+            rotation: rpy.rotation(),
+            omega: rpy.omega(&angles[1]),
             omega_dot: if accelerations {
-                angular_acceleration(&angles[0], &angles[1], &angles[2])
+                rpy.omega_dot(&angles[1], &angles[2])
             } else {
                 Vector3::zeros()
             },
+            profile,
+        })
+    }
+
+    /// What the roller rates need of the object at time t: $\Omega$, $\omega_o$ and the profile
+    /// value (for the contact coordinates) — first order only, for the quadrature nodes.
+    ///
+    /// # Errors
+    /// As [`SpecialHandStructure::object_state`].
+    fn object_frame(&self, t: f64) -> Result<ObjectFrame> {
+        let [s, s_dot] = self.profile.derivatives::<2>(t);
+        let profile = ProfileValue {
+            s: [s, s_dot, 0.0],
+            tail: t > self.midpoint,
+        };
+        let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
+        let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
+        let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
+        let rpy = RpyKinematics::new(&angles, t)?;
+        Ok(ObjectFrame {
+            rotation: rpy.rotation(),
+            omega: rpy.omega(&rates),
             profile,
         })
     }
@@ -686,7 +955,10 @@ impl SpecialHandStructure {
             Vector2::new(s1[2], s2[2]),
         ];
         let to_base = |jet: [Vector3<f64>; 3]| object_to_base(object, &jet);
-        let (point, inward) = self.surface.point_and_normal(&sigma[0]);
+        let (point, inward) = match &self.fixed_contacts[i] {
+            Some(jets) => *jets,
+            None => self.surface.point_and_normal(&sigma[0]),
+        };
         let r = to_base(point.along(&sigma[1], &sigma[2]));
         let normal = to_base(inward.along(&sigma[1], &sigma[2]));
         let p = &object.position;
@@ -760,16 +1032,20 @@ impl SpecialHandStructure {
         &self,
         i: usize,
         t: f64,
-        object: &ObjectState,
+        object: &ObjectFrame,
     ) -> Result<Vector2<f64>> {
         let finger = &self.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
         let s2 = object.profile.component(&self.contacts[i][1]);
-        let (point, inward) = self.surface.point_and_normal(&Vector2::new(s1[0], s2[0]));
-        let point_rate = point.first[0] * s1[1] + point.first[1] * s2[1];
-        let normal_rate = inward.first[0] * s1[1] + inward.first[1] * s2[1];
+        let ([_, point_rate], [normal, normal_rate]) = match &self.fixed_contacts[i] {
+            // a contact that stays put on the object: σ̇ = 0
+            Some((_, inward)) => ([Vector3::zeros(); 2], [inward.value, Vector3::zeros()]),
+            None => self
+                .surface
+                .point_and_normal_rates(&Vector2::new(s1[0], s2[0]), &Vector2::new(s1[1], s2[1])),
+        };
         let rotation = &object.rotation;
-        let n = rotation * inward.value;
+        let n = rotation * normal;
         let n_dot = object.omega.cross(&n) + rotation * normal_rate;
         let slip = finger.tip_radius * n_dot - rotation * point_rate;
         let q = &finger.roller_axes;
@@ -784,85 +1060,28 @@ impl SpecialHandStructure {
         Ok(h + g * (g.dot(&h) / det))
     }
 
-    /// The roller angles of every finger on `grid` by quadrature of the rates from their initial
-    /// values: `out[i][k]` = $(q_{i4}, q_{i5})$ at `grid[k]`. A grid with fewer than
-    /// [`ROLLER_QUADRATURE_INTERVALS`] intervals is subdivided for the quadrature.
-    fn roller_angles(&self, samples: &[f64]) -> Result<Vec<Vec<Vector2<f64>>>> {
-        let rule = GaussLegendre::new(ROLLER_QUADRATURE_POINTS);
-        let intervals = samples.len().saturating_sub(1).max(1);
-        let split = ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals);
-        let refined: Vec<f64>;
-        let grid = if split > 1 {
-            refined = std::iter::once(samples[0])
-                .chain(samples.windows(2).flat_map(|w| {
-                    (1..=split).map(move |j| {
-                        if j == split {
-                            w[1]
-                        } else {
-                            w[0] + (w[1] - w[0]) * (j as f64 / split as f64)
-                        }
-                    })
-                }))
-                .collect();
-            &refined[..]
-        } else {
-            samples
-        };
-        let initial = self
-            .hand
-            .start
-            .roller_angles
-            .as_ref()
-            .expect("validation fills the roller angles");
-        let mut all = Vec::with_capacity(self.fingers.len());
-        // The object's state at each quadrature node, computed for the first finger and reused by
-        // the others (the nodes are visited in the same order; a node whose time differs is
-        // recomputed).
-        let mut nodes: Vec<(f64, ObjectState)> =
-            Vec::with_capacity(rule.len() * grid.len().saturating_sub(1));
-        for (i, start) in initial.iter().enumerate() {
-            // a singular start is reported at t_I, not at the first quadrature node
-            if let Some(&first) = grid.first() {
-                self.roller_rates(i, first)?;
-            }
-            let mut failure: Option<Error> = None;
-            let mut out = vec![SVector::<f64, 2>::zeros(); grid.len()];
-            let mut node = 0;
-            cumulative_vector(
-                &rule,
-                |t| {
-                    let object = match nodes.get(node) {
-                        Some((time, object)) if *time == t => Ok(*object),
-                        _ => self.object_motion(t, false),
-                    };
-                    node += 1;
-                    let rates = object.and_then(|object| {
-                        if i == 0 {
-                            nodes.push((t, object));
-                        }
-                        self.roller_rates_first_order(i, t, &object)
-                    });
-                    match rates {
-                        Ok(rates) => rates,
-                        Err(e) => {
-                            failure.get_or_insert(e);
-                            Vector2::zeros()
-                        }
-                    }
-                },
-                grid,
-                Vector2::new(start[0].radians(), start[1].radians()),
-                &mut out,
-            );
-            if let Some(e) = failure {
-                return Err(e);
-            }
-            if split > 1 {
-                out = out.into_iter().step_by(split).collect();
-            }
-            all.push(out);
+    /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
+    /// evaluation shared by the fingers), into `out`.
+    fn node_rates(&self, t: f64, out: &mut [Vector2<f64>]) -> Result<()> {
+        let object = self.object_frame(t)?;
+        for (i, rates) in out.iter_mut().enumerate() {
+            *rates = self.roller_rates_first_order(i, t, &object)?;
         }
-        Ok(all)
+        Ok(())
+    }
+
+    /// Every finger's kinematics at time `t` into `states` (finger order; the first finger whose
+    /// rolling system loses rank is reported).
+    fn finger_states(
+        &self,
+        t: f64,
+        object: &ObjectState,
+        states: &mut [FingerState],
+    ) -> Result<()> {
+        for (i, state) in states.iter_mut().enumerate() {
+            *state = self.finger_state(i, t, object)?;
+        }
+        Ok(())
     }
 
     /// The force-distribution problems of the plan, one per sample: the blocks $B_i$ of Example 6
@@ -901,23 +1120,23 @@ impl SpecialHandStructure {
         self.inertia
     }
 
-    /// One row of the trajectory at time `t`, sample `k`, into `row` (in [`columns`] order).
+    /// One row of the trajectory at time `t` into `row` (in [`columns`] order), from the object state
+    /// `object` and the finger states already in `scratch.states` at that time.
     ///
     /// The contact forces are `forces` when given (computed for all samples beforehand, as the
     /// friction-cone method does), otherwise they are distributed here sample by sample.
     fn sample(
         &self,
         t: f64,
+        object: &ObjectState,
         angles: &[Vector2<f64>],
         forces: Option<&[Vector3<f64>]>,
         scratch: &mut Scratch,
         row: &mut Vec<f64>,
     ) -> Result<()> {
-        let object = self.object_state(t)?;
         let m = self.fingers.len();
         for i in 0..m {
-            let state = self.finger_state(i, t, &object)?;
-            scratch.states[i] = state;
+            let state = &scratch.states[i];
             scratch.blocks[i] =
                 crate::forces::spatial_block(&(state.contact[0] - object.position[0]));
             scratch.normals[i] = state.normal[0];
@@ -928,7 +1147,7 @@ impl SpecialHandStructure {
                 &self.hand.forces,
                 &scratch.blocks,
                 &scratch.normals,
-                &self.required_wrench(&object),
+                &self.required_wrench(object),
                 &mut scratch.forces,
                 t,
             )?,
@@ -1014,7 +1233,6 @@ impl Structure for SpecialHandStructure {
     fn plan(&self) -> Result<Plan> {
         let motion = &self.hand.motion;
         let times = sample_times(motion.start_time, motion.duration, motion.samples);
-        let angles = self.roller_angles(&times)?;
         let m = self.fingers.len();
         let mut scratch = Scratch {
             states: vec![FingerState::default(); m],
@@ -1041,13 +1259,27 @@ impl Structure for SpecialHandStructure {
                 (Some(forces), counts)
             }
         };
-        let mut at_sample = vec![Vector2::zeros(); m];
+        // The roller angles are integrated along with the samples, from the rates and accelerations
+        // the samples compute anyway (RollerQuadrature).
+        let intervals = times.len().saturating_sub(1).max(1);
+        let mut rollers = RollerQuadrature::new(
+            self.hand
+                .start
+                .roller_angles
+                .as_ref()
+                .expect("validation fills the roller angles"),
+            ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
+        );
         for (k, &t) in times.iter().enumerate() {
-            for i in 0..m {
-                at_sample[i] = angles[i][k];
+            let object = self.object_state(t)?;
+            self.finger_states(t, &object, &mut scratch.states)?;
+            if k == 0 {
+                rollers.begin(t, &scratch.states);
+            } else {
+                rollers.advance(self, t, &scratch.states)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
-            self.sample(t, &at_sample, given, &mut scratch, &mut row)?;
+            self.sample(t, &object, rollers.angles(), given, &mut scratch, &mut row)?;
             table.push_row(&row);
         }
         Ok(Plan::new(Hand::SpecialHand(self.hand.clone()), table).with_force_solver(counts))
@@ -1095,4 +1327,71 @@ pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 fn inverse_2x2(a: &Matrix2<f64>) -> Matrix2<f64> {
     let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
     Matrix2::new(a[(1, 1)], -a[(0, 1)], -a[(1, 0)], a[(0, 0)]) / det
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotations::{angular_acceleration, angular_velocity};
+
+    /// The shared-sin_cos kinematics are those of `rotations`, bit for bit.
+    #[test]
+    fn rpy_kinematics_match_rotations() {
+        for k in 0..50 {
+            let x = k as f64;
+            let angles = Vector3::new((1.3 * x).sin() * 3.0, (0.7 * x).cos() * 1.5, x * 0.37 - 9.0);
+            let rates = Vector3::new((2.1 * x).cos(), -0.4 + 0.03 * x, (x * 0.9).sin() * 2.0);
+            let accelerations =
+                Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
+            let rpy = RpyKinematics::new(&angles, 0.0).unwrap();
+            assert_eq!(rpy.rotation(), rpy_matrix(&angles));
+            assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
+            assert_eq!(
+                rpy.omega_dot(&rates, &accelerations),
+                angular_acceleration(&angles, &rates, &accelerations)
+            );
+        }
+        // the chart is still refused, by check_chart
+        let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
+        assert!(matches!(
+            RpyKinematics::new(&pole, 0.25),
+            Err(Error::Singular { time, .. }) if time == 0.25
+        ));
+        assert!(RpyKinematics::new(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
+    }
+
+    /// The midpoint rates of the quadrature (basis-free form) agree with those of (69).
+    #[test]
+    fn node_rates_match_the_rolling_system() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/hands/special_hand.toml"
+        ))
+        .unwrap();
+        let Hand::SpecialHand(hand) = Hand::from_toml_str(&text, "special_hand.toml").unwrap()
+        else {
+            panic!("a special hand")
+        };
+        let structure = SpecialHandStructure::new(&hand).unwrap();
+        assert_eq!(
+            structure
+                .fixed_contacts
+                .iter()
+                .filter(|c| c.is_some())
+                .count(),
+            2
+        );
+        let mut rates = vec![Vector2::zeros(); 3];
+        for k in 0..=20 {
+            let t = k as f64 / 20.0;
+            structure.node_rates(t, &mut rates).unwrap();
+            for (i, r) in rates.iter().enumerate() {
+                let exact = structure.roller_rates(i, t).unwrap();
+                assert!(
+                    (r - exact).norm() <= 1e-13 * exact.norm().max(1.0),
+                    "t = {t}"
+                );
+            }
+        }
+    }
 }

@@ -66,6 +66,19 @@ pub trait Surface {
         (self.point(sigma), self.inward_normal(sigma))
     }
 
+    /// The point and the inward normal with their first time derivatives along a motion σ(t) with
+    /// rates `rate` = σ̇: `([p, ṗ], [n, ṅ])` (object frame). This is all the roller rates need (the
+    /// quadrature nodes of the planner), so an implementation may skip the Hessians.
+    fn point_and_normal_rates(
+        &self,
+        sigma: &Vector2<f64>,
+        rate: &Vector2<f64>,
+    ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
+        let (point, normal) = self.point_and_normal(sigma);
+        let along = |jet: &SurfaceJet| [jet.value, jet.first[0] * rate[0] + jet.first[1] * rate[1]];
+        (along(&point), along(&normal))
+    }
+
     /// The point of the surface closest to `point` (object frame, m), for a point outside the object
     /// (a fingertip centre). Used by the verification's re-integration, which follows the tip centre
     /// and must find its contact without the surface coordinates.
@@ -121,6 +134,27 @@ impl Surface for Sphere {
         (direction.scaled(self.radius), direction.scaled(-1.0))
     }
 
+    /// The first-order jets without the Hessians, with the same arithmetic as
+    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit).
+    fn point_and_normal_rates(
+        &self,
+        sigma: &Vector2<f64>,
+        rate: &Vector2<f64>,
+    ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
+        let (s1, c1) = sigma[0].sin_cos();
+        let (s2, c2) = sigma[1].sin_cos();
+        let value = Vector3::new(c1 * c2, c1 * s2, s1);
+        let d1 = Vector3::new(-s1 * c2, -s1 * s2, c1);
+        let d2 = Vector3::new(-c1 * s2, c1 * c2, 0.0);
+        let scaled = |factor: f64| {
+            [
+                value * factor,
+                d1 * factor * rate[0] + d2 * factor * rate[1],
+            ]
+        };
+        (scaled(self.radius), scaled(-1.0))
+    }
+
     fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
         point * (self.radius / point.norm())
     }
@@ -168,6 +202,34 @@ mod tests {
             assert_eq!(
                 (both_p, both_n),
                 (sphere.point(&sigma), sphere.inward_normal(&sigma))
+            );
+            // the first-order jets agree with the full ones bit for bit, and the default method too
+            let rate = Vector2::new(0.7, -1.3);
+            let along = |jet: &SurfaceJet| jet.along(&rate, &Vector2::zeros());
+            let expected = (along(&both_p), along(&both_n));
+            let expected = (
+                [expected.0[0], expected.0[1]],
+                [expected.1[0], expected.1[1]],
+            );
+            assert_eq!(sphere.point_and_normal_rates(&sigma, &rate), expected);
+            struct Generic(Sphere);
+            impl Surface for Generic {
+                fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+                    self.0.point(sigma)
+                }
+                fn inward_normal(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+                    self.0.inward_normal(sigma)
+                }
+                fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
+                    self.0.closest_point(point)
+                }
+                fn size(&self) -> f64 {
+                    self.0.size()
+                }
+            }
+            assert_eq!(
+                Generic(sphere).point_and_normal_rates(&sigma, &rate),
+                expected
             );
             assert!((p.norm() - 0.1).abs() < 1e-16);
             assert!((n + p / 0.1).norm() < 1e-15);

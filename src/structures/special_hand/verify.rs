@@ -382,7 +382,7 @@ fn reintegration(structure: &SpecialHandStructure, plan: &Plan) -> Result<[Check
     );
     let mut rollers = Residual::new(
         "roller_quadrature",
-        "exported roller angles q_i4, q_i5 (Gauss–Legendre quadrature of the rates of (69)) against \
+        "exported roller angles q_i4, q_i5 (Hermite–Lobatto quadrature of the rates of (69)) against \
          the same re-integration, relative to the largest roller angle (at least 1 rad)",
         verification::REINTEGRATION_TOLERANCE,
     );
