@@ -451,6 +451,7 @@ struct ProfileValue {
 
 impl ProfileValue {
     /// The component from `ends[0]` (at $t_I$) to `ends[1]` (at $t_F$): value, rate, acceleration.
+    #[inline]
     fn component(&self, ends: &[f64; 2]) -> [f64; 3] {
         let [from, to] = *ends;
         let delta = to - from;
@@ -892,6 +893,7 @@ impl SpecialHandStructure {
 
     /// [`SpecialHandStructure::object_state`], with $\dot\omega_o$ computed only when
     /// `accelerations` is set (it is left zero otherwise).
+    #[inline]
     fn object_motion(&self, t: f64, accelerations: bool) -> Result<ObjectState> {
         let profile = ProfileValue {
             s: self.profile.derivatives::<3>(t),
@@ -923,6 +925,7 @@ impl SpecialHandStructure {
     ///
     /// # Errors
     /// As [`SpecialHandStructure::object_state`].
+    #[inline]
     fn object_frame(&self, t: f64) -> Result<ObjectFrame> {
         let [s, s_dot] = self.profile.derivatives::<2>(t);
         let profile = ProfileValue {
@@ -945,6 +948,7 @@ impl SpecialHandStructure {
     ///
     /// # Errors
     /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
+    #[inline]
     pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
         let finger = &self.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
@@ -1028,6 +1032,7 @@ impl SpecialHandStructure {
     /// velocity of the tip centre cancels the object's rigid motion). The exported rates come from
     /// the (69) form of [`SpecialHandStructure::finger_state`]; the verification's
     /// re-integration, which uses those, checks that both agree.
+    #[inline]
     fn roller_rates_first_order(
         &self,
         i: usize,
@@ -1295,6 +1300,7 @@ impl Structure for SpecialHandStructure {
 /// $x = \Omega s$, $\dot x = \omega\times x + \Omega\dot s$,
 /// $\ddot x = \dot\omega\times x + \omega\times(\omega\times x) + 2\,\omega\times\Omega\dot s +
 /// \Omega\ddot s$.
+#[inline]
 fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64>; 3] {
     let (w, w_dot) = (&object.omega, &object.omega_dot);
     let x = object.rotation * jet[0];
@@ -1309,6 +1315,7 @@ fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64
 
 /// An orthonormal basis $(w_1, w_2)$ of the plane orthogonal to the unit vector `n`, with
 /// $w_1\times w_2 = n$ (built from the coordinate axis least aligned with n).
+#[inline]
 pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let abs = n.abs();
     let axis = if abs.x <= abs.y && abs.x <= abs.z {
@@ -1324,6 +1331,7 @@ pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// Inverse of a 2×2 matrix whose determinant the caller has checked.
+#[inline]
 fn inverse_2x2(a: &Matrix2<f64>) -> Matrix2<f64> {
     let det = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
     Matrix2::new(a[(1, 1)], -a[(0, 1)], -a[(1, 0)], a[(0, 0)]) / det

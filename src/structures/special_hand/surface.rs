@@ -30,6 +30,7 @@ impl SurfaceJet {
     /// accelerations `acceleration` = σ̈ (chain rule):
     /// $\dot v = \sum_k v_{,k}\dot\sigma_k$, $\ddot v = \sum_k v_{,k}\ddot\sigma_k +
     /// \sum_{k,l} v_{,kl}\dot\sigma_k\dot\sigma_l$.
+    #[inline]
     pub fn along(&self, rate: &Vector2<f64>, acceleration: &Vector2<f64>) -> [Vector3<f64>; 3] {
         let velocity = self.first[0] * rate[0] + self.first[1] * rate[1];
         let mut accel = self.first[0] * acceleration[0] + self.first[1] * acceleration[1];
@@ -42,6 +43,7 @@ impl SurfaceJet {
     }
 
     /// The jet of `factor · v`.
+    #[inline]
     pub fn scaled(&self, factor: f64) -> SurfaceJet {
         SurfaceJet {
             value: self.value * factor,
@@ -103,6 +105,7 @@ pub struct Sphere {
 
 impl Sphere {
     /// The unit direction $u(\sigma) = p^o_C(\sigma)/R$ with its σ-derivatives.
+    #[inline]
     fn direction(sigma: &Vector2<f64>) -> SurfaceJet {
         let (s1, c1) = sigma[0].sin_cos();
         let (s2, c2) = sigma[1].sin_cos();
@@ -129,6 +132,7 @@ impl Surface for Sphere {
         Self::direction(sigma).scaled(-1.0)
     }
 
+    #[inline]
     fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
         let direction = Self::direction(sigma);
         (direction.scaled(self.radius), direction.scaled(-1.0))
@@ -136,6 +140,7 @@ impl Surface for Sphere {
 
     /// The first-order jets without the Hessians, with the same arithmetic as
     /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit).
+    #[inline]
     fn point_and_normal_rates(
         &self,
         sigma: &Vector2<f64>,
