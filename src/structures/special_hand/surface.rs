@@ -30,6 +30,7 @@ impl SurfaceJet {
     /// accelerations `acceleration` = σ̈ (chain rule):
     /// $\dot v = \sum_k v_{,k}\dot\sigma_k$, $\ddot v = \sum_k v_{,k}\ddot\sigma_k +
     /// \sum_{k,l} v_{,kl}\dot\sigma_k\dot\sigma_l$.
+    #[inline]
     pub fn along(&self, rate: &Vector2<f64>, acceleration: &Vector2<f64>) -> [Vector3<f64>; 3] {
         let velocity = self.first[0] * rate[0] + self.first[1] * rate[1];
         let mut accel = self.first[0] * acceleration[0] + self.first[1] * acceleration[1];
@@ -42,6 +43,7 @@ impl SurfaceJet {
     }
 
     /// The jet of `factor · v`.
+    #[inline]
     pub fn scaled(&self, factor: f64) -> SurfaceJet {
         SurfaceJet {
             value: self.value * factor,
@@ -64,6 +66,19 @@ pub trait Surface {
     /// share their work (the sphere's normal is its scaled point).
     fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
         (self.point(sigma), self.inward_normal(sigma))
+    }
+
+    /// The point and the inward normal with their first time derivatives along a motion σ(t) with
+    /// rates `rate` = σ̇: `([p, ṗ], [n, ṅ])` (object frame). This is all the roller rates need (the
+    /// quadrature nodes of the planner), so an implementation may skip the Hessians.
+    fn point_and_normal_rates(
+        &self,
+        sigma: &Vector2<f64>,
+        rate: &Vector2<f64>,
+    ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
+        let (point, normal) = self.point_and_normal(sigma);
+        let along = |jet: &SurfaceJet| [jet.value, jet.first[0] * rate[0] + jet.first[1] * rate[1]];
+        (along(&point), along(&normal))
     }
 
     /// The point of the surface closest to `point` (object frame, m), for a point outside the object
@@ -90,6 +105,7 @@ pub struct Sphere {
 
 impl Sphere {
     /// The unit direction $u(\sigma) = p^o_C(\sigma)/R$ with its σ-derivatives.
+    #[inline]
     fn direction(sigma: &Vector2<f64>) -> SurfaceJet {
         let (s1, c1) = sigma[0].sin_cos();
         let (s2, c2) = sigma[1].sin_cos();
@@ -116,9 +132,32 @@ impl Surface for Sphere {
         Self::direction(sigma).scaled(-1.0)
     }
 
+    #[inline]
     fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
         let direction = Self::direction(sigma);
         (direction.scaled(self.radius), direction.scaled(-1.0))
+    }
+
+    /// The first-order jets without the Hessians, with the same arithmetic as
+    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit).
+    #[inline]
+    fn point_and_normal_rates(
+        &self,
+        sigma: &Vector2<f64>,
+        rate: &Vector2<f64>,
+    ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
+        let (s1, c1) = sigma[0].sin_cos();
+        let (s2, c2) = sigma[1].sin_cos();
+        let value = Vector3::new(c1 * c2, c1 * s2, s1);
+        let d1 = Vector3::new(-s1 * c2, -s1 * s2, c1);
+        let d2 = Vector3::new(-c1 * s2, c1 * c2, 0.0);
+        let scaled = |factor: f64| {
+            [
+                value * factor,
+                d1 * factor * rate[0] + d2 * factor * rate[1],
+            ]
+        };
+        (scaled(self.radius), scaled(-1.0))
     }
 
     fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
@@ -168,6 +207,34 @@ mod tests {
             assert_eq!(
                 (both_p, both_n),
                 (sphere.point(&sigma), sphere.inward_normal(&sigma))
+            );
+            // the first-order jets agree with the full ones bit for bit, and the default method too
+            let rate = Vector2::new(0.7, -1.3);
+            let along = |jet: &SurfaceJet| jet.along(&rate, &Vector2::zeros());
+            let expected = (along(&both_p), along(&both_n));
+            let expected = (
+                [expected.0[0], expected.0[1]],
+                [expected.1[0], expected.1[1]],
+            );
+            assert_eq!(sphere.point_and_normal_rates(&sigma, &rate), expected);
+            struct Generic(Sphere);
+            impl Surface for Generic {
+                fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+                    self.0.point(sigma)
+                }
+                fn inward_normal(&self, sigma: &Vector2<f64>) -> SurfaceJet {
+                    self.0.inward_normal(sigma)
+                }
+                fn closest_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
+                    self.0.closest_point(point)
+                }
+                fn size(&self) -> f64 {
+                    self.0.size()
+                }
+            }
+            assert_eq!(
+                Generic(sphere).point_and_normal_rates(&sigma, &rate),
+                expected
             );
             assert!((p.norm() - 0.1).abs() < 1e-16);
             assert!((n + p / 0.1).norm() < 1e-15);
