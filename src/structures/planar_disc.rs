@@ -336,6 +336,8 @@ pub struct PlanarDisc {
     flat_output: [Polynomial; 3],
     /// $\xi_i(t_I)$.
     initial_contact_angles: [f64; 2],
+    /// $(\cos\alpha_i, \sin\alpha_i)$ at $t_I$, $\alpha_i = \xi_i - \varphi_o$.
+    start_directions: [Vector2<f64>; 2],
 }
 
 /// Column names of the planar disc's trajectory (conventions.md), after `t`.
@@ -419,10 +421,16 @@ impl PlanarDisc {
             .contact_angles
             .expect("validation fills the contact angles")
             .map(Angle::radians);
+        let phi_start = hand.start.phi_o.radians();
+        let start_directions = initial_contact_angles.map(|xi| {
+            let (s, c) = (xi - phi_start).sin_cos();
+            Vector2::new(c, s)
+        });
         Ok(PlanarDisc {
             hand,
             flat_output,
             initial_contact_angles,
+            start_directions,
         })
     }
 
@@ -478,17 +486,29 @@ impl PlanarDisc {
         let mut q_ddot = [[0.0; 2]; 2];
         let mut tips = [Vector2::zeros(); 2];
         let mut blocks = [nalgebra::SMatrix::<f64, 3, 2>::zeros(); 2];
+        let mut turn = (f64::NAN, 0.0, 0.0);
         for i in 0..2 {
             let tip_radius = h.fingers[i].tip_radius;
             let ratio = tip_radius / (tip_radius + radius);
             // Example 5: ξ_i = r_i/(r_i + R) (φ_o − φ_o(t_I)) + ξ_i(t_I)
             xi[i] = self.initial_contact_angles[i] + ratio * (phi - phi_start);
-            // α_i = ξ_i − φ_o: direction of the contact from the centre, base frame
-            let alpha = xi[i] - phi;
+            // α_i = ξ_i − φ_o, the direction of the contact from the centre in the base frame, has
+            // turned by (r_i/(r_i + R) − 1)(φ_o − φ_o(t_I)) from its start; fingers with equal tip
+            // radii share that turn, and so its sine and cosine
             let alpha_dot = (ratio - 1.0) * phi_dot;
             let alpha_ddot = (ratio - 1.0) * phi_ddot;
-            let (s, c) = alpha.sin_cos();
-            let u = Vector2::new(c, s);
+            let angle = (ratio - 1.0) * (phi - phi_start);
+            if angle != turn.0 {
+                let (s, c) = angle.sin_cos();
+                turn = (angle, s, c);
+            }
+            let (_, s_turn, c_turn) = turn;
+            let start = self.start_directions[i];
+            let u = Vector2::new(
+                c_turn * start.x - s_turn * start.y,
+                s_turn * start.x + c_turn * start.y,
+            );
+            let (c, s) = (u.x, u.y);
             let u_prime = Vector2::new(-s, c);
             r[i] = radius * u;
             contact[i] = p + r[i];
