@@ -264,26 +264,12 @@ pub fn cumulative_vector<const N: usize, F: FnMut(f64) -> SVector<f64, N>>(
     initial: SVector<f64, N>,
     out: &mut [SVector<f64, N>],
 ) {
-    assert_eq!(
-        out.len(),
-        grid.len(),
-        "cumulative_vector: output length {} differs from grid length {}",
-        out.len(),
-        grid.len()
+    cumulative_pieces(
+        |a, b| rule.integrate_vector(&mut integrand, a, b),
+        grid,
+        initial,
+        out,
     );
-    if grid.is_empty() {
-        return;
-    }
-    let mut sum = initial;
-    let mut comp = SVector::<f64, N>::zeros();
-    out[0] = initial;
-    for k in 1..grid.len() {
-        let piece = rule.integrate_vector(&mut integrand, grid[k - 1], grid[k]);
-        for i in 0..N {
-            neumaier(&mut sum[i], &mut comp[i], piece[i]);
-        }
-        out[k] = sum + comp;
-    }
 }
 
 /// Cumulative sum of per-interval integrals: `out[k] = initial + Σ_{j<k} piece(grid[j], grid[j+1])`,
