@@ -16,6 +16,7 @@
 //! time derivative exactly (Horner's scheme on the differentiated coefficients, scaled by $T^{-k}$).
 //! Evaluation allocates nothing.
 
+use crate::jet::Jet;
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
@@ -270,11 +271,13 @@ impl Polynomial {
     }
 
     /// The value $\chi(t)$.
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
         self.derivative(t, 0)
     }
 
     /// The `order`-th time derivative $\chi^{(k)}(t)$ (units of χ per second^k); zero above the degree.
+    #[inline]
     pub fn derivative(&self, t: f64, order: usize) -> f64 {
         let (x, table) = self.expansion(t);
         let n = self.coefficients.len();
@@ -286,6 +289,7 @@ impl Polynomial {
 
     /// The variable and the derivative table of the expansion used at time t: τ about 0 on the
     /// first half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
+    #[inline]
     fn expansion(&self, t: f64) -> (f64, &[f64]) {
         let tau = (t - self.start_time) / self.duration;
         if tau <= 0.5 {
@@ -327,6 +331,161 @@ impl Polynomial {
         }
         acc
     }
+}
+
+/// Several components of a flat output planned by (70) with one κ between rest states,
+/// $\chi_i(t) = \chi_{I,i} + \Delta_i\, s(\tau)$ with $\Delta_i = \chi_{F,i} - \chi_{I,i}$: the
+/// coefficients $a_j$ of (70) "are the same for all trajectories", so the normalised profile s
+/// (0 at $t_I$, 1 at $t_I + T$) is evaluated once per time — one Horner pass for all the
+/// components and all the derivatives asked for — and each component costs one multiply-add per
+/// derivative.
+///
+/// In the second half of the motion a value is formed from the goal, $\chi_{F,i} - \Delta_i(1 - s)$
+/// (the same number to rounding), so that the goal is met exactly at $t_I + T$ as the start is at
+/// $t_I$.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestToRestProfile<const D: usize> {
+    profile: Polynomial,
+    start: [f64; D],
+    goal: [f64; D],
+    travel: [f64; D],
+    midpoint: f64,
+    kappa: usize,
+    /// $C = (2\kappa + 1)! / (\kappa!)^2$ of $s'(\tau) = C\,\tau^\kappa(1 - \tau)^\kappa$.
+    slope_scale: f64,
+}
+
+impl<const D: usize> RestToRestProfile<D> {
+    /// The profile of (70) from `start` at `start_time` to `goal` at `start_time + duration`, with
+    /// derivatives 1..κ vanishing at both ends.
+    ///
+    /// # Errors
+    /// κ above [`MAX_KAPPA`]; a non-finite start time or a non-positive duration.
+    pub fn new(
+        start_time: f64,
+        duration: f64,
+        start: [f64; D],
+        goal: [f64; D],
+        kappa: usize,
+    ) -> Result<Self> {
+        Ok(RestToRestProfile {
+            profile: Polynomial::rest_to_rest(start_time, duration, 0.0, 1.0, kappa)?,
+            start,
+            goal,
+            travel: std::array::from_fn(|i| goal[i] - start[i]),
+            midpoint: start_time + 0.5 * duration,
+            kappa,
+            slope_scale: ((kappa + 1)..=(2 * kappa + 1))
+                .map(|v| v as f64)
+                .product::<f64>()
+                / (1..=kappa).map(|v| v as f64).product::<f64>(),
+        })
+    }
+
+    /// $s$ and its first three time derivatives at t. The value is the polynomial (Horner on the
+    /// nearer expansion, [`Polynomial::value`]); the derivatives are the closed form behind (70),
+    /// $s' = C u^\kappa$ with $u = \tau(1 - \tau)$, $u' = 1 - 2\tau$, $u'' = -2$:
+    /// $$s'' = C\kappa u^{\kappa-1}u',\qquad s''' = C\kappa\bigl((\kappa-1)u^{\kappa-2}u'^2 - 2u^{\kappa-1}\bigr),$$
+    /// divided by $T^k$ for the k-th time derivative — a handful of products instead of a Horner
+    /// pass per order (the tests compare both).
+    #[inline]
+    pub fn profile_derivatives(&self, t: f64) -> [f64; 4] {
+        let p = &self.profile;
+        let tau = (t - p.start_time) / p.duration;
+        let u = tau * (1.0 - tau);
+        let du = 1.0 - 2.0 * tau;
+        let kappa = self.kappa;
+        // u^κ, u^(κ−1), u^(κ−2), with 0 for negative powers (their factors vanish)
+        let (u0, u1, u2) = match kappa {
+            0 => (1.0, 0.0, 0.0),
+            1 => (u, 1.0, 0.0),
+            _ => {
+                let mut power = 1.0;
+                for _ in 2..kappa {
+                    power *= u;
+                }
+                (power * u * u, power * u, power)
+            }
+        };
+        let k = kappa as f64;
+        let c = self.slope_scale;
+        let inverse = 1.0 / p.duration;
+        [
+            p.value(t),
+            c * u0 * inverse,
+            c * k * u1 * du * inverse * inverse,
+            c * k * ((k - 1.0) * u2 * du * du - 2.0 * u1) * inverse * inverse * inverse,
+        ]
+    }
+
+    /// The normalised profile s itself (from 0 to 1).
+    pub fn profile(&self) -> &Polynomial {
+        &self.profile
+    }
+
+    /// Every component's value and first N − 1 time derivatives at t: `out[i][k]` $=
+    /// \chi_i^{(k)}(t)$, in the components' units per $s^k$.
+    #[inline]
+    pub fn derivatives<const N: usize>(&self, t: f64) -> [[f64; N]; D] {
+        if N <= 4 {
+            let s = self.profile_derivatives(t);
+            self.derivatives_from_profile(t, &s)
+        } else {
+            let s: [f64; N] = self.profile.derivatives(t);
+            self.derivatives_from_profile(t, &s)
+        }
+    }
+
+    /// The travels $\Delta_i = \chi_{F,i} - \chi_{I,i}$.
+    pub fn travel(&self) -> [f64; D] {
+        self.travel
+    }
+
+    /// [`RestToRestProfile::derivatives`] from the profile's derivatives at t, already evaluated
+    /// (`s[k]` $= s^{(k)}(t)$, at least N of them).
+    #[inline]
+    pub fn derivatives_from_profile<const N: usize>(&self, t: f64, s: &[f64]) -> [[f64; N]; D] {
+        let tail = t > self.midpoint;
+        std::array::from_fn(|i| {
+            std::array::from_fn(|k| {
+                if k > 0 {
+                    self.travel[i] * s[k]
+                } else if tail {
+                    self.goal[i] - self.travel[i] * (1.0 - s[0])
+                } else {
+                    self.start[i] + self.travel[i] * s[0]
+                }
+            })
+        })
+    }
+
+    /// The values and the rates of all components at t (the first two orders of
+    /// [`RestToRestProfile::derivatives`]).
+    #[inline]
+    pub fn at(&self, t: f64) -> ([f64; D], [f64; D]) {
+        let d: [[f64; 2]; D] = self.derivatives(t);
+        (d.map(|c| c[0]), d.map(|c| c[1]))
+    }
+}
+
+/// The time derivatives of orders 0–2 of a rate along a rest-to-rest profile,
+/// $h(t) = \dot s(t)\, g(s(t))$, where g is given as its jet in s ([`Jet`], coefficients
+/// $g, g', g''/2$) and `s` holds $(s, \dot s, \ddot s, \dddot s)$
+/// ([`RestToRestProfile::profile_derivatives`]): by the chain rule
+/// $$h = \dot s g,\qquad \dot h = \ddot s g + \dot s^2 g',\qquad
+///   \ddot h = \dddot s g + 3\dot s\ddot s g' + \dot s^3 g''.$$
+/// For a motion $x(t) = X(s(t))$ every velocity-linear quantity, $E(x)\dot x = \dot s\,E(X)X'$ —
+/// the angular velocity (10), the rolling rates — is such an h, so its derivatives cost a jet in
+/// the one variable s, not in time.
+#[inline]
+pub fn rate_along_profile(g: &Jet<3>, s: &[f64; 4]) -> [f64; 3] {
+    let [g0, g1, g2_half] = g.coefficients;
+    let [_, s1, s2, s3] = *s;
+    [
+        s1 * g0,
+        s2 * g0 + s1 * s1 * g1,
+        s3 * g0 + 3.0 * s1 * s2 * g1 + 2.0 * s1 * s1 * s1 * g2_half,
+    ]
 }
 
 /// $\sum_i c_i x^i$ by Horner's scheme.
@@ -470,6 +629,51 @@ mod tests {
         let h = 1e-5;
         let fd = (p.value(t + h) - p.value(t - h)) / (2.0 * h);
         assert_relative_eq!(d[1], fd, max_relative = 1e-8);
+    }
+
+    #[test]
+    fn profile_closed_form_derivatives_match_horner() {
+        for kappa in 0..=MAX_KAPPA {
+            let profile = RestToRestProfile::new(0.5, 2.5, [0.3], [-1.2], kappa).unwrap();
+            let p = profile.profile();
+            for i in 0..=40 {
+                let t = 0.5 + 2.5 * i as f64 / 40.0;
+                let closed = profile.profile_derivatives(t);
+                let horner: [f64; 4] = p.derivatives(t);
+                for k in 0..4 {
+                    let scale = (0..4).map(|j| horner[j].abs()).fold(1.0, f64::max);
+                    assert!(
+                        (closed[k] - horner[k]).abs() <= 1e-12 * scale,
+                        "κ = {kappa}, t = {t}, order {k}: {} vs {}",
+                        closed[k],
+                        horner[k]
+                    );
+                }
+                let d: [[f64; 3]; 1] = profile.derivatives(t);
+                assert!((d[0][0] - (0.3 - 1.5 * horner[0])).abs() < 1e-15);
+                assert_eq!(d[0][1], -1.5 * closed[1]);
+            }
+            // the ends are met exactly
+            let [[start]] = profile.derivatives::<1>(0.5);
+            let [[goal]] = profile.derivatives::<1>(3.0);
+            assert_eq!((start, goal), (0.3, -1.2));
+        }
+    }
+
+    #[test]
+    fn rates_along_a_profile_follow_the_chain_rule() {
+        // h(t) = ṡ g(s) with g(s) = sin(2 s): compare with the jet of h in time
+        let profile = RestToRestProfile::new(0.0, 1.7, [0.0], [1.0], 3).unwrap();
+        let t = 0.61;
+        let s = profile.profile_derivatives(t);
+        let (sin, _) = Jet::<3>::from_derivatives(&[2.0 * s[0], 2.0, 0.0]).sin_cos();
+        let h = rate_along_profile(&sin, &s);
+        let time = Jet::<4>::from_derivatives(&s);
+        let (sin_t, _) = (time * 2.0).sin_cos();
+        let reference = (sin_t * time.derivative()).derivatives();
+        for k in 0..3 {
+            assert!((h[k] - reference[k]).abs() < 1e-12 * reference[k].abs().max(1.0));
+        }
     }
 
     #[test]

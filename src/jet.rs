@@ -88,15 +88,30 @@ impl<const N: usize> Jet<N> {
         Jet { coefficients }
     }
 
+    /// The jet of $F(t) = F_0 + \int f\,dt$ truncated at order N − 1, from this jet of f:
+    /// $C_0 = F_0$, $C_{k+1} = c_k / (k + 1)$ (the last coefficient of f is dropped).
+    pub fn antiderivative(&self, value: f64) -> Self {
+        let mut coefficients = [0.0; N];
+        if N > 0 {
+            coefficients[0] = value;
+        }
+        for (k, c) in coefficients.iter_mut().enumerate().skip(1) {
+            *c = self.coefficients[k - 1] / k as f64;
+        }
+        Jet { coefficients }
+    }
+
     /// $(\sin f, \cos f)$ by the recurrences
-    /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$.
+    /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$, from
+    /// the value's sine and cosine by [`crate::trig::sin_cos`].
+    #[inline]
     pub fn sin_cos(&self) -> (Self, Self) {
         let mut s = [0.0; N];
         let mut c = [0.0; N];
         if N == 0 {
             return (Jet { coefficients: s }, Jet { coefficients: c });
         }
-        (s[0], c[0]) = self.coefficients[0].sin_cos();
+        (s[0], c[0]) = crate::trig::sin_cos(self.coefficients[0]);
         for k in 1..N {
             let mut sk = 0.0;
             let mut ck = 0.0;
@@ -105,8 +120,9 @@ impl<const N: usize> Jet<N> {
                 sk += w * c[k - j];
                 ck -= w * s[k - j];
             }
-            s[k] = sk / k as f64;
-            c[k] = ck / k as f64;
+            let inverse = 1.0 / k as f64; // a constant once the loop is unrolled
+            s[k] = sk * inverse;
+            c[k] = ck * inverse;
         }
         (Jet { coefficients: s }, Jet { coefficients: c })
     }
@@ -168,16 +184,22 @@ impl<const N: usize> Mul<f64> for Jet<N> {
 
 impl<const N: usize> Div for Jet<N> {
     type Output = Self;
-    /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$; a zero $b_0$ gives
-    /// non-finite coefficients (the callers check their denominators first).
+    /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$ (one division,
+    /// then products with $1/b_0$); a zero $b_0$ gives non-finite coefficients (the callers check
+    /// their denominators first).
     fn div(self, other: Self) -> Self {
         let mut q = [0.0; N];
+        let inverse = 1.0 / other.coefficients[0];
         for k in 0..N {
             let mut v = self.coefficients[k];
             for j in 1..=k {
                 v -= other.coefficients[j] * q[k - j];
             }
-            q[k] = v / other.coefficients[0];
+            q[k] = if k == 0 {
+                v / other.coefficients[0]
+            } else {
+                v * inverse
+            };
         }
         Jet { coefficients: q }
     }
@@ -224,6 +246,17 @@ mod tests {
             (s * t.derivative().truncate::<3>() + c) / (t3 * t3 + Jet::constant(2.0))
         };
         assert_eq!(short.coefficients, full.truncate::<3>().coefficients);
+    }
+
+    #[test]
+    fn antiderivative_inverts_the_derivative() {
+        let f = Jet::<4>::from_derivatives(&[0.4, 1.3, -0.7, 2.0]);
+        let integral = f.antiderivative(-2.5);
+        assert_eq!(integral.value(), -2.5);
+        let back = integral.derivative();
+        for k in 0..3 {
+            assert!((back.coefficients[k] - f.coefficients[k]).abs() < 1e-15);
+        }
     }
 
     #[test]

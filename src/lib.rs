@@ -82,6 +82,7 @@ pub mod plan;
 pub mod quadrature;
 pub mod rotations;
 pub mod structures;
+pub mod trig;
 pub mod verification;
 
 pub use error::{Error, Result};

@@ -6,7 +6,14 @@
 //! cos, …). They are computed here as plain quadratures, interval by interval over the sample grid,
 //! with a Gauss–Legendre rule of fixed order: no ODE solver, no finite differences.
 //!
-//! The rule is computed, not tabulated ([`GaussLegendre::new`]): the nodes are the roots of the
+//! Two families of rules:
+//! * **Gauss–Legendre** ([`GaussLegendre`], [`cumulative`], [`cumulative_vector`],
+//!   [`cumulative_pieces`]): the integrand is evaluated at the rule's nodes inside each interval.
+//! * **Hermite** ([`hermite_increment`], [`HermiteIntegral`]): the integrand and its first two
+//!   time derivatives at the sample times themselves, for planners that get those derivatives
+//!   exactly from jets while writing the rows (one pass, no evaluation between samples).
+//!
+//! The Gauss–Legendre rule is computed, not tabulated ([`GaussLegendre::new`]): the nodes are the roots of the
 //! Legendre polynomial P_n found by Newton's method from Tricomi's initial guesses, the weights are
 //! w_i = 2 / ((1 − x_i²) P_n'(x_i)²).
 //!
@@ -307,6 +314,134 @@ pub fn cumulative_pieces<const N: usize, F: FnMut(f64, f64) -> SVector<f64, N>>(
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// The Hermite rule: quadrature from the samples themselves
+// ---------------------------------------------------------------------------------------------
+
+/// An integrand sampled with its first two time derivatives, $(f, \dot f, \ddot f)$: what a planner
+/// gets for free when it evaluates the flat output with two more derivatives than the integrand
+/// needs (jets, [`crate::jet`]).
+pub type HermiteSample<const N: usize> = [SVector<f64, N>; 3];
+
+/// Fewest intervals over a plan for [`hermite_increment`]: a planner whose grid has fewer
+/// sample intervals evaluates its integrand at [`hermite_substeps`] equally spaced points inside
+/// each interval, so that the quadrature is as accurate on a coarse grid as on the 1001-sample one.
+pub const MIN_HERMITE_INTERVALS: usize = 500;
+
+/// Sub-intervals per sample interval for a grid of `samples` samples: $\lceil$
+/// [`MIN_HERMITE_INTERVALS`] / (samples − 1) $\rceil$, at least 1 (1 for 501 samples or more).
+pub fn hermite_substeps(samples: usize) -> usize {
+    let intervals = samples.saturating_sub(1).max(1);
+    MIN_HERMITE_INTERVALS.div_ceil(intervals).max(1)
+}
+
+/// $\int_a^{a+h} f\,dt$ by the two-point Hermite rule of order six from $(f, \dot f, \ddot f)$ at
+/// both ends (the quadrature of the quintic Hermite interpolant):
+/// $$\int_a^{a+h} f\,dt = \frac h2 (f_a + f_b) + \frac{h^2}{10}(\dot f_a - \dot f_b) +
+///   \frac{h^3}{120}(\ddot f_a + \ddot f_b) - \frac{h^7}{100800} f^{(6)}(\xi).$$
+/// It is exact for polynomials of degree ≤ 5. Over a plan of duration T split into n intervals the
+/// truncation error is at most $T h^6 \max|f^{(6)}| / 100800$ with h = T/n: for the rest-to-rest
+/// profiles of (70) (whose derivatives in t scale as $T^{-k}$) a relative error of order
+/// $\max|s^{(6)}| / (100800\, n^6)$, far below rounding for n ≥ [`MIN_HERMITE_INTERVALS`]: the
+/// tests measure ≤ 1.3e-15 absolute on $\int\cos\varphi\,\dot\varphi\,dt$ over a travel of
+/// 2.5 rad with κ = 4 (1.5e-14 with κ = 8, the rounding of φ's degree-17 polynomial itself) on 11,
+/// 101 and 1001 samples. Unlike a Gauss rule it needs no evaluation between the samples: the
+/// planner evaluates the integrand where it writes a row.
+#[inline]
+pub fn hermite_increment<const N: usize>(
+    h: f64,
+    a: &HermiteSample<N>,
+    b: &HermiteSample<N>,
+) -> SVector<f64, N> {
+    let (w0, w1, w2) = (0.5 * h, h * h / 10.0, h * h * h / 120.0);
+    SVector::<f64, N>::from_fn(|i, _| {
+        w0 * (a[0][i] + b[0][i]) + w1 * (a[1][i] - b[1][i]) + w2 * (a[2][i] + b[2][i])
+    })
+}
+
+/// A running compensated (Neumaier) sum of vectors, for a cumulative integral built interval by
+/// interval inside a planner's single pass over its samples (the same summation as
+/// [`cumulative_pieces`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunningSum<const N: usize> {
+    sum: SVector<f64, N>,
+    compensation: SVector<f64, N>,
+}
+
+impl<const N: usize> RunningSum<N> {
+    /// A sum starting at `initial` (the integral variables' initial values).
+    pub fn new(initial: SVector<f64, N>) -> Self {
+        RunningSum {
+            sum: initial,
+            compensation: SVector::<f64, N>::zeros(),
+        }
+    }
+
+    /// Adds one piece (one interval's integral).
+    #[inline]
+    pub fn add(&mut self, piece: &SVector<f64, N>) {
+        for i in 0..N {
+            neumaier(&mut self.sum[i], &mut self.compensation[i], piece[i]);
+        }
+    }
+
+    /// The compensated total.
+    #[inline]
+    pub fn value(&self) -> SVector<f64, N> {
+        self.sum + self.compensation
+    }
+}
+
+/// The integral variables of a planner's single pass: a [`RunningSum`] fed by
+/// [`hermite_increment`] between consecutive evaluations of the integrand, with
+/// [`hermite_substeps`] sub-intervals per sample interval.
+///
+/// A planner calls [`HermiteIntegral::advance`] once per sample, in time order, with the
+/// integrand at the sample and a closure that evaluates it at any time (used only on coarse
+/// grids, for the points between samples); the returned value is the integral from the first
+/// sample to this one plus the initial values. Nothing is allocated.
+#[derive(Debug, Clone, Copy)]
+pub struct HermiteIntegral<const N: usize> {
+    sum: RunningSum<N>,
+    previous: Option<(f64, HermiteSample<N>)>,
+    substeps: usize,
+}
+
+impl<const N: usize> HermiteIntegral<N> {
+    /// Starts at `initial` for a grid of `samples` samples.
+    pub fn new(initial: SVector<f64, N>, samples: usize) -> Self {
+        HermiteIntegral {
+            sum: RunningSum::new(initial),
+            previous: None,
+            substeps: hermite_substeps(samples),
+        }
+    }
+
+    /// Moves to the next sample time `t` where the integrand is `at_t`; `integrand` evaluates it
+    /// between samples (called `substeps − 1` times per interval). Returns the integral variables
+    /// at t.
+    #[inline]
+    pub fn advance<F: FnMut(f64) -> HermiteSample<N>>(
+        &mut self,
+        t: f64,
+        at_t: HermiteSample<N>,
+        mut integrand: F,
+    ) -> SVector<f64, N> {
+        if let Some((mut a, mut fa)) = self.previous {
+            let step = (t - a) / self.substeps as f64;
+            for _ in 1..self.substeps {
+                let b = a + step;
+                let fb = integrand(b);
+                self.sum.add(&hermite_increment(b - a, &fa, &fb));
+                (a, fa) = (b, fb);
+            }
+            self.sum.add(&hermite_increment(t - a, &fa, &at_t));
+        }
+        self.previous = Some((t, at_t));
+        self.sum.value()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -473,6 +608,76 @@ mod tests {
             );
             assert!(worst <= 1e-12, "n = {n}: worst relative error {worst:e}");
         }
+    }
+
+    #[test]
+    fn hermite_rule_is_exact_for_quintics_and_converges_at_order_six() {
+        // f(t) = Σ c_k t^k, degree 5, on [0.3, 1.1]
+        let c = [0.7, -1.3, 2.1, 0.4, -0.9, 1.7];
+        let f = |t: f64| c.iter().rev().fold(0.0, |a, ck| a * t + ck);
+        let df = |t: f64| (1..6).rev().fold(0.0, |a, k| a * t + k as f64 * c[k]);
+        let d2f = |t: f64| {
+            (2..6)
+                .rev()
+                .fold(0.0, |a, k| a * t + (k * (k - 1)) as f64 * c[k])
+        };
+        let primitive = |t: f64| (0..6).rev().fold(0.0, |a, k| a * t + c[k] / (k + 1) as f64) * t;
+        let sample = |t: f64| [f(t), df(t), d2f(t)].map(SVector::<f64, 1>::new);
+        let (a, b) = (0.3, 1.1);
+        let got = hermite_increment(b - a, &sample(a), &sample(b))[0];
+        let exact = primitive(b) - primitive(a);
+        assert!(rel(got, exact) < 1e-15, "{got} vs {exact}");
+        // a degree-6 term is not integrated exactly, and the error is −h⁷/100800 f⁽⁶⁾ = −h⁷ 720/100800
+        let g = |t: f64| [t.powi(6), 6.0 * t.powi(5), 30.0 * t.powi(4)];
+        let sample6 = |t: f64| g(t).map(SVector::<f64, 1>::new);
+        for h in [0.5, 0.25] {
+            let err = hermite_increment(h, &sample6(0.0), &sample6(h))[0] - h.powi(7) / 7.0;
+            let predicted = h.powi(7) * 720.0 / 100_800.0;
+            assert!(
+                rel(err, predicted) < 1e-12,
+                "h = {h}: {err:e} vs {predicted:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn hermite_integral_of_trig_of_rest_to_rest_profiles() {
+        use crate::interpolation::Polynomial;
+        // ∫ cos φ φ̇ dt = sin φ(t) − sin φ(0), with f, ḟ, f̈ from φ's derivatives
+        let big_t = 10.0;
+        for kappa in [1, 4, 8] {
+            let phi = Polynomial::rest_to_rest(0.0, big_t, 0.3, 2.8, kappa).unwrap();
+            let sample = |t: f64| {
+                let [p, p1, p2, p3]: [f64; 4] = phi.derivatives(t);
+                let (s, c) = p.sin_cos();
+                [
+                    c * p1,
+                    -s * p1 * p1 + c * p2,
+                    -c * p1 * p1 * p1 - 3.0 * s * p1 * p2 + c * p3,
+                ]
+                .map(SVector::<f64, 1>::new)
+            };
+            for &n in &[11usize, 101, 1001] {
+                let grid = linspace(0.0, big_t, n);
+                let mut integral = HermiteIntegral::new(SVector::<f64, 1>::zeros(), n);
+                let mut worst: f64 = 0.0;
+                for &t in &grid {
+                    let v = integral.advance(t, sample(t), sample)[0];
+                    let exact = phi.value(t).sin() - 0.3f64.sin();
+                    worst = worst.max((v - exact).abs());
+                }
+                println!("Hermite, κ = {kappa}, {n} samples: worst error {worst:.2e}");
+                assert!(
+                    worst <= 1e-13,
+                    "κ = {kappa}, n = {n}: worst error {worst:e}"
+                );
+            }
+        }
+        assert_eq!(hermite_substeps(1001), 1);
+        assert_eq!(hermite_substeps(501), 1);
+        assert_eq!(hermite_substeps(101), 5);
+        assert_eq!(hermite_substeps(11), 50);
+        assert_eq!(hermite_substeps(1), MIN_HERMITE_INTERVALS);
     }
 
     #[test]

@@ -16,6 +16,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector3};
 
+use crate::jet::Jet;
 use crate::{Error, Result};
 
 /// Smallest |cos θ| at which the RPY chart is still used (dimensionless).
@@ -133,6 +134,21 @@ pub fn angular_velocity(angles: &Vector3<f64>, rates: &Vector3<f64>) -> Vector3<
         dt * cf + dp * sf * ct,
         df - dp * st,
     )
+}
+
+/// [`angular_velocity`] (10) carried as jets ([`crate::jet`]): from the jets of $(\sin\varphi,
+/// \cos\varphi)$, $(\sin\theta, \cos\theta)$ and of the rates $(\dot\varphi, \dot\theta, \dot\psi)$
+/// about one time, the jets of $(\omega_x, \omega_y, \omega_z)$ — ω and its first N − 1 time
+/// derivatives at once, exactly (a planner's integrands and their derivatives for
+/// [`crate::quadrature::hermite_increment`]).
+#[inline]
+pub fn angular_velocity_jet<const N: usize>(
+    (sf, cf): (Jet<N>, Jet<N>),
+    (st, ct): (Jet<N>, Jet<N>),
+    [df, dt, dp]: [Jet<N>; 3],
+) -> [Jet<N>; 3] {
+    let dp_ct = dp * ct;
+    [dp_ct * cf - dt * sf, dt * cf + dp_ct * sf, df - dp * st]
 }
 
 /// Spatial angular acceleration ω̇ = E ẍ + Ė ẋ (rad/s², in K_b), the exact time derivative of

@@ -47,17 +47,22 @@
 //!   (`Polynomial::derivatives`, orders 0–4), the sines and cosines of φ and θ expanded once as
 //!   jets, and every quantity carried only to the order its consumers need ([`Jet::truncate`];
 //!   the same bits as the full-order chain).
-//! * `no_pivoting`, `rest_to_rest`: per sample interval, [`QUADRATURE_POINTS`] Gauss–Legendre nodes
-//!   for $x_C, y_C$; sin and cos are evaluated at the interval's midpoint (the middle node) and
-//!   carried to the other nodes by the addition theorem ([`sin_cos_near`]); the three angles of
-//!   `rest_to_rest` share one normalised profile of (70), so one Horner pass serves them all.
-//!   At the samples the inputs and ω share one sin/cos of φ and θ.
+//! * `no_pivoting`, `rest_to_rest`: one pass too. Both move along one rest-to-rest profile s(t)
+//!   of (70) (`rest_to_rest`: all three angles linear in s; `no_pivoting`: θ linear in s, ψ and φ
+//!   functions of θ), so ω = ṡ g(s) with g carried as a jet in s of order 2 and ω, ω̇, ω̈ by the
+//!   chain rule ([`rate_along_profile`]); the profile's derivatives come in closed form
+//!   ([`RestToRestProfile::profile_derivatives`]). The contact point is the running quadrature of
+//!   $(\dot x_C, \dot y_C)$ by the two-point Hermite rule of order six on the sample grid
+//!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
+//!   samples only: no evaluation between samples on grids of 501 samples or more.
+//! * Sines and cosines in the planners come from [`crate::trig::sin_cos`] (inlined fdlibm kernels);
+//!   the verification uses the C library's.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
-use crate::interpolation::{sample_times, Polynomial};
+use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
 use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
-use crate::quadrature::{self, GaussLegendre};
+use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
 use crate::{Error, Result};
@@ -269,38 +274,6 @@ const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
 /// $\sqrt{p^2 + q^2}/\sqrt{\dot\varphi^2 + \dot\theta^2}$, the normalised denominator of (61).
 pub const FLAT_SINGULARITY_TOLERANCE: f64 = 1e-6;
 
-/// Number of Gauss–Legendre nodes per sample interval for the integral variables on grids of at
-/// least [`FINE_GRID_SAMPLES`] samples (see [`quadrature_points`]): exact for polynomials of degree
-/// 5 on each interval.
-///
-/// The truncation error of an n-node rule on an interval of length h is
-/// $\frac{(n!)^4}{(2n+1)((2n)!)^3} h^{2n+1} f^{(2n)}(\xi)$, i.e. $h^7 f^{(6)}/2\,016\,000$ for
-/// n = 3, and the integrands ($u_1, u_2$ here, $R u$ for the three planes) are the planned
-/// polynomials composed with sin and cos. All three rest-to-rest planners are functions of the
-/// normalised time τ = (t − t_I)/T, so the relative error depends on the number of samples, not on T.
-/// Measured against a 10-node rule on the same grid (relative to max(R, |x_C|, |y_C|)): ≤ 5e-16
-/// on the paper's cases (1001 samples) and with 501 samples, ≤ 3.4e-15 with κ = 8 (the rounding
-/// of the degree-17 polynomials, as with 4 nodes), ≤ 7.5e-16 for travels of 12 rad; the plans
-/// differ from the previous 4-node ones by ≤ 1.2e-15 of each column's largest value. With 101
-/// samples 3 nodes would give 2.5e-12, hence the coarse-grid rule.
-pub const QUADRATURE_POINTS: usize = 3;
-
-/// Nodes per interval on grids of fewer than [`FINE_GRID_SAMPLES`] samples (exact for degree 7;
-/// ≤ 7e-16 with 101 samples; with 11 samples the `quadrature` check reports the error, 7e-8).
-pub const COARSE_QUADRATURE_POINTS: usize = 4;
-
-/// Fewest samples for which [`QUADRATURE_POINTS`] nodes are used.
-pub const FINE_GRID_SAMPLES: usize = 501;
-
-/// The Gauss–Legendre nodes per sample interval for a plan of `samples` samples.
-pub fn quadrature_points(samples: usize) -> usize {
-    if samples >= FINE_GRID_SAMPLES {
-        QUADRATURE_POINTS
-    } else {
-        COARSE_QUADRATURE_POINTS
-    }
-}
-
 /// The kinematics at one time: angles, RPY rates and inputs $(u_1, u_2, u_3)$ (for the two-input
 /// planner $u_3 = 0$).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -322,7 +295,8 @@ pub struct SphereKinematics {
 #[derive(Debug, Clone)]
 enum Planned {
     NoPivoting {
-        theta: Polynomial,
+        /// θ(t) of (70).
+        theta: RestToRestProfile<1>,
         /// $a_0..a_3$ of (75).
         psi: [f64; 4],
         /// $\varphi_I$.
@@ -341,53 +315,11 @@ enum Planned {
     },
 }
 
-/// Components of a flat output planned by (70) with one κ between rest states:
-/// $\chi_i(t) = \chi_{I,i} + \Delta_i\, s(\tau)$, where $s$ is the normalised rest-to-rest polynomial
-/// (0 at $t_I$, 1 at $t_I + T$) shared by all of them, so one Horner pass of $s$ and $\dot s$ per
-/// time serves every component (the same polynomial as each component's own (70), to rounding).
-#[derive(Debug, Clone)]
-pub(crate) struct RestToRestProfile<const D: usize> {
-    profile: Polynomial,
-    start: [f64; D],
-    travel: [f64; D],
-}
-
-impl<const D: usize> RestToRestProfile<D> {
-    /// The profile of (70) from `start` at `start_time` to `goal` at `start_time + duration`.
-    ///
-    /// # Errors
-    /// κ above [`crate::interpolation::MAX_KAPPA`]; a non-positive duration.
-    pub(crate) fn new(
-        start_time: f64,
-        duration: f64,
-        start: [f64; D],
-        goal: [f64; D],
-        kappa: usize,
-    ) -> Result<Self> {
-        Ok(RestToRestProfile {
-            profile: Polynomial::rest_to_rest(start_time, duration, 0.0, 1.0, kappa)?,
-            start,
-            travel: std::array::from_fn(|i| goal[i] - start[i]),
-        })
-    }
-
-    /// The values and the rates of all components at t.
-    #[inline]
-    pub(crate) fn at(&self, t: f64) -> ([f64; D], [f64; D]) {
-        let [s, s_dot]: [f64; 2] = self.profile.derivatives(t);
-        (
-            std::array::from_fn(|i| self.start[i] + self.travel[i] * s),
-            std::array::from_fn(|i| self.travel[i] * s_dot),
-        )
-    }
-}
-
 /// The sphere on a plane, ready to plan.
 #[derive(Debug, Clone)]
 pub struct SpherePlane {
     hand: SpherePlaneHand,
     planned: Planned,
-    rule: GaussLegendre,
 }
 
 impl SpherePlane {
@@ -406,7 +338,7 @@ impl SpherePlane {
             SpherePlanePlanner::NoPivoting => {
                 let (start, goal) = (hand.start.angles(), hand.goal.angles());
                 let psi = no_pivoting_coefficients(&start, &goal)?;
-                let theta = Polynomial::rest_to_rest(t0, duration, start[1], goal[1], m.kappa)?;
+                let theta = RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?;
                 Planned::NoPivoting {
                     theta,
                     psi,
@@ -456,12 +388,7 @@ impl SpherePlane {
                 }
             }
         };
-        let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
-        Ok(SpherePlane {
-            hand,
-            planned,
-            rule,
-        })
+        Ok(SpherePlane { hand, planned })
     }
 
     /// The resolved hand description.
@@ -474,90 +401,102 @@ impl SpherePlane {
         self.kinematics_and_omega(t).0
     }
 
-    /// [`SpherePlane::kinematics`] and ω of (10), sharing one evaluation of $\sin$, $\cos$ of φ and θ
-    /// (bit for bit [`angular_velocity`] of the same angles and rates).
+    /// [`SpherePlane::kinematics`] and ω of (10).
     #[inline]
     fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
         if let Planned::FlatOutput { .. } = &self.planned {
             let sample = self.flat_sample(t);
             return (sample.kinematics, sample.omega);
         }
-        let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
-        (k, trig.omega(&k.rates))
+        let sample = self.integral_sample(t);
+        (sample.kinematics, sample.omega)
     }
 
-    /// The kinematics of the planners with rest-to-rest polynomials at t, with the sines and cosines
-    /// of φ (`sin_cos(0, φ)`) and θ (`sin_cos(1, θ)`) from the caller, and those sines and cosines.
+    /// One sample of the planners whose contact point is an integral variable (`no_pivoting`,
+    /// `rest_to_rest`): the kinematics, ω and cos θ at t, and the integrand of the quadrature,
+    /// $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time derivatives for
+    /// [`quadrature::hermite_increment`].
+    ///
+    /// Both planners move along one rest-to-rest profile s(t) of (70): the angles are functions
+    /// $X(s)$ — linear in s for `rest_to_rest`; for `no_pivoting` θ linear, ψ = P(θ) the cubic
+    /// (75) and φ the closed form of Section 4.2 with $d\varphi/ds = \sin\theta\, d\psi/ds$ (76) —
+    /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
+    /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
     #[inline]
-    fn kinematics_with<S: FnMut(usize, f64) -> (f64, f64)>(
-        &self,
-        t: f64,
-        mut sin_cos: S,
-    ) -> (SphereKinematics, Trig) {
+    fn integral_sample(&self, t: f64) -> IntegralSample {
         let radius = self.hand.object.radius;
-        let nan2 = Vector2::new(f64::NAN, f64::NAN);
-        let (angles, rates, trig) = match &self.planned {
+        // the angles and their s-derivatives X′(s), as jets in s
+        let (s, angles, slopes) = match &self.planned {
             Planned::NoPivoting {
                 theta,
                 psi,
                 phi_start,
                 antiderivative_start,
             } => {
-                let [th, th_dot]: [f64; 2] = theta.derivatives(t);
+                let s = theta.profile_derivatives(t);
+                let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
+                let travel = theta.travel()[0];
                 let [a0, a1, a2, a3] = *psi;
-                let psi_value = a0 + th * (a1 + th * (a2 + th * a3));
-                let slope = a1 + th * (2.0 * a2 + th * 3.0 * a3); // dψ/dθ
-                let (st, ct) = sin_cos(1, th);
-                let phi = phi_start + (phi_antiderivative(psi, th, st, ct) - antiderivative_start);
-                // (76): φ̇ = sin θ ψ'(θ) θ̇, ψ̇ = ψ'(θ) θ̇
-                let psi_dot = slope * th_dot;
-                let rates = Vector3::new(st * psi_dot, th_dot, psi_dot);
-                let angles = Vector3::new(phi, th, psi_value);
-                (angles, rates, Trig::new(sin_cos(0, phi), (st, ct)))
+                // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
+                let p = a0 + th * (a1 + th * (a2 + th * a3));
+                let p1 = a1 + th * (2.0 * a2 + th * 3.0 * a3);
+                let p2 = 2.0 * a2 + th * 6.0 * a3;
+                let p3 = 6.0 * a3;
+                let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
+                let (st, ct) = theta_jet.sin_cos();
+                let psi_slope = Jet::from_derivatives(&[
+                    p1 * travel,
+                    p2 * travel * travel,
+                    p3 * travel * travel * travel,
+                ]);
+                let phi_slope = st * psi_slope; // (76)
+                let phi_value = phi_start
+                    + (phi_antiderivative(psi, th, st.value(), ct.value()) - antiderivative_start);
+                let phi = phi_slope.antiderivative(phi_value);
+                let theta_slope = Jet::constant(travel);
+                (
+                    s,
+                    [phi, theta_jet, Jet::constant(p)],
+                    [phi_slope, theta_slope, psi_slope],
+                )
             }
             Planned::RestToRest { angles } => {
-                let (values, rates) = angles.at(t);
-                let trig = Trig::new(sin_cos(0, values[0]), sin_cos(1, values[1]));
-                (Vector3::from(values), Vector3::from(rates), trig)
+                let s = angles.profile_derivatives(t);
+                let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
+                let travel = angles.travel();
+                let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
+                (s, [jet(0), jet(1), jet(2)], travel.map(Jet::constant))
             }
             Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
         };
-        // (62) with misprint 3; for no_pivoting u3 = ω_z = 0 by (12)
-        let mut inputs = trig.inputs(&rates, radius);
-        if let Planned::NoPivoting { .. } = &self.planned {
-            inputs[2] = 0.0;
-        }
-        let kinematics = SphereKinematics {
-            angles,
-            rates,
-            inputs,
-            contact: nan2,
-            zeta: [f64::NAN; 2],
+        let sc_theta = angles[1].sin_cos();
+        let g = rotations::angular_velocity_jet(angles[0].sin_cos(), sc_theta, slopes);
+        let omega = g.map(|gi| rate_along_profile(&gi, &s));
+        // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
+        let integrand = [0, 1, 2]
+            .map(|k| SVector::<f64, 2>::new(radius * omega[1][k], -(radius * omega[0][k])));
+        let rates = Vector3::new(
+            s[1] * slopes[0].value(),
+            s[1] * slopes[1].value(),
+            s[1] * slopes[2].value(),
+        );
+        let omega = Vector3::new(omega[0][0], omega[1][0], omega[2][0]);
+        let u3 = match &self.planned {
+            Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
+            _ => omega[2],
         };
-        (kinematics, trig)
-    }
-
-    /// $\int_a^b (u_1, u_2)\,dt$, the increment of the integral variables $(x_C, y_C)$ over one
-    /// sample interval by the Gauss–Legendre rule: sin and cos of φ and θ are evaluated once, at the
-    /// midpoint (the middle node of the 3-node rule), and from there at the other nodes by
-    /// [`sin_cos_near`].
-    fn contact_increment(&self, a: f64, b: f64) -> SVector<f64, 2> {
-        let xy = |k: &SphereKinematics| SVector::<f64, 2>::new(k.inputs[0], k.inputs[1]);
-        self.rule.integrate_vector_about_midpoint(
-            |m| {
-                let (k, trig) = self.kinematics_with(m, |_, x| x.sin_cos());
-                ((k.angles, trig), xy(&k))
+        IntegralSample {
+            kinematics: SphereKinematics {
+                angles: Vector3::new(angles[0].value(), angles[1].value(), angles[2].value()),
+                rates,
+                inputs: Vector3::new(integrand[0][0], integrand[0][1], u3),
+                contact: Vector2::new(f64::NAN, f64::NAN),
+                zeta: [f64::NAN; 2],
             },
-            |t, (angles, trig)| {
-                let near = |i: usize, x: f64| {
-                    let reference = [(trig.sf, trig.cf), (trig.st, trig.ct)][i];
-                    sin_cos_near(x, angles[i], reference)
-                };
-                xy(&self.kinematics_with(t, near).0)
-            },
-            a,
-            b,
-        )
+            omega,
+            cos_theta: sc_theta.1.value(),
+            integrand,
+        }
     }
 
     /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
@@ -672,30 +611,6 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
     )
 }
 
-/// Largest |x − a| for which [`sin_cos_near`] uses the addition theorem, rad.
-pub const NEAR_ANGLE: f64 = 0.1;
-
-/// $(\sin x, \cos x)$ from $(\sin a, \cos a)$ of a nearby angle a by the addition theorem,
-/// $\sin x = \sin a\cos\delta + \cos a\sin\delta$, $\cos x = \cos a\cos\delta - \sin a\sin\delta$,
-/// δ = x − a, with the Taylor polynomials of $\sin\delta$ to $\delta^9$ and $\cos\delta$ to
-/// $\delta^{10}$: for |δ| ≤ [`NEAR_ANGLE`] their truncation is below $0.1^{11}/11! < 3\cdot10^{-19}$,
-/// so the result is within a few ulps of `x.sin_cos()` at a fraction of its cost. Farther away it
-/// is `x.sin_cos()`.
-#[inline]
-pub fn sin_cos_near(x: f64, a: f64, (sa, ca): (f64, f64)) -> (f64, f64) {
-    let d = x - a;
-    if d.abs() > NEAR_ANGLE {
-        return x.sin_cos();
-    }
-    let d2 = d * d;
-    const S: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
-    const C: [f64; 5] = [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
-    let s = d * (1.0 - d2 * S[0] * (1.0 - d2 * S[1] * (1.0 - d2 * S[2] * (1.0 - d2 * S[3]))));
-    let c = 1.0
-        - d2 * C[0] * (1.0 - d2 * C[1] * (1.0 - d2 * C[2] * (1.0 - d2 * C[3] * (1.0 - d2 * C[4]))));
-    (sa * c + ca * s, ca * c - sa * s)
-}
-
 /// $\sin$ and $\cos$ of φ and θ, evaluated once per time and shared by the inputs (62) and ω (10).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Trig {
@@ -708,18 +623,6 @@ pub(crate) struct Trig {
 impl Trig {
     pub(crate) fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
         Trig { sf, cf, st, ct }
-    }
-
-    /// [`inputs_from_rates`] (same operations, so the same bits).
-    #[inline]
-    fn inputs(&self, rates: &Vector3<f64>, radius: f64) -> Vector3<f64> {
-        let Trig { sf, cf, st, ct } = *self;
-        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-        Vector3::new(
-            radius * (dt * cf + dp * sf * ct),
-            radius * (dt * sf - dp * cf * ct),
-            df - dp * st,
-        )
     }
 
     /// [`angular_velocity`] (same operations, so the same bits).
@@ -976,6 +879,20 @@ impl SingularDistance {
     }
 }
 
+/// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
+/// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
+#[derive(Debug, Clone, Copy)]
+struct IntegralSample {
+    /// Angles, rates and inputs (the contact point is NaN: it is the integral).
+    kinematics: SphereKinematics,
+    /// ω of (10), rad/s.
+    omega: Vector3<f64>,
+    /// cos θ, for the chart check.
+    cos_theta: f64,
+    /// $(\dot x_C, \dot y_C)$ and their first two derivatives.
+    integrand: quadrature::HermiteSample<2>,
+}
+
 /// What the forward map of Proposition 3 gives at one time.
 #[derive(Debug, Clone, Copy)]
 pub struct FlatSample {
@@ -1109,22 +1026,18 @@ impl Structure for SpherePlane {
                 table.push_row(&row[..len]);
             }
         } else {
+            // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
             let start = SVector::<f64, 2>::new(
                 self.hand.start.x_c.unwrap_or(0.0),
                 self.hand.start.y_c.unwrap_or(0.0),
             );
-            let mut contact = vec![SVector::<f64, 2>::zeros(); times.len()];
-            quadrature::cumulative_pieces(
-                |a, b| self.contact_increment(a, b),
-                &times,
-                start,
-                &mut contact,
-            );
-            for (&t, c) in times.iter().zip(&contact) {
-                let (k, trig) = self.kinematics_with(t, |_, x| x.sin_cos());
-                let omega = trig.omega(&k.rates);
-                chart.check_with_cos(k.angles[1], trig.ct, t)?;
-                let len = self.write_row(t, &k, &omega, (c[0], c[1]), &mut row);
+            let mut contact = quadrature::HermiteIntegral::new(start, times.len());
+            for &t in &times {
+                let sample = self.integral_sample(t);
+                let k = &sample.kinematics;
+                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
+                let c = contact.advance(t, sample.integrand, |t| self.integral_sample(t).integrand);
+                let len = self.write_row(t, k, &sample.omega, (c[0], c[1]), &mut row);
                 table.push_row(&row[..len]);
             }
         }
@@ -1177,7 +1090,7 @@ impl SpherePlane {
         );
         let mut quadrature = Residual::new(
             "quadrature",
-            "integral variables x_C, y_C (Gauss–Legendre quadrature of u1, u2) against the \
+            "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the \
              re-integrated ones, relative to max(R, |x_C|, |y_C|)",
             1e-12,
         );

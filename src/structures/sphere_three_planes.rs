@@ -21,26 +21,24 @@
 //!
 //! # The plan (Proposition 5, Section 4.3)
 //! $Y = (\varphi, \theta, \psi)$ and $p_o$ are rest-to-rest polynomials (70); $\omega$ is (10), the
-//! inputs follow, $y_{C1}, z_{C1}, z_{C2}$ are Gauss–Legendre quadratures of $R u$ on the sample grid
+//! inputs follow, $y_{C1}, z_{C1}, z_{C2}$ are quadratures of $R u$ on the sample grid
 //! (analytic integrand), the other contact coordinates come from (18) and the plane positions from
 //! (15). The final contact points are not prescribable (Remark 7).
 //!
 //! The six components share one normalised profile of (70), $\chi_i = \chi_{I,i} + \Delta_i s(\tau)$,
-//! evaluated once per time. The quadrature uses
-//! [`QUADRATURE_POINTS`](crate::structures::sphere_plane::QUADRATURE_POINTS) nodes per interval
-//! (see there for the error bound and the measured accuracy, ≤ 2e-16 of max(R, |y_C1|, …) against
-//! a 10-node rule on the paper's case), with sin and cos of φ and θ evaluated at the interval's
-//! midpoint only and carried to the other nodes by
-//! [`sin_cos_near`].
+//! evaluated once per time with its derivatives in closed form. The angles are linear in s, so
+//! ω = ṡ E(x)Δ: $E(x)\Delta$ is a jet in s and ω, ω̇, ω̈ follow by the chain rule
+//! ([`rate_along_profile`]). The quadrature is the two-point Hermite rule of order six on the
+//! sample grid ([`quadrature::HermiteIntegral`]): one pass over the samples, no evaluation between
+//! them on grids of 501 samples or more.
 
 use crate::hand::{finite, Angle, Hand, Motion};
-use crate::interpolation::sample_times;
+use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
+use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
-use crate::quadrature::{self, GaussLegendre};
+use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
-use crate::structures::sphere_plane::{
-    quadrature_points, sin_cos_near, ChartCrossing, RestToRestProfile, Sphere, Trig,
-};
+use crate::structures::sphere_plane::{ChartCrossing, Sphere};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -260,7 +258,6 @@ pub struct SphereThreePlanes {
     hand: SphereThreePlanesHand,
     /// $x_o, y_o, z_o, \varphi, \theta, \psi$ (70), sharing one profile.
     pose: RestToRestProfile<6>,
-    rule: GaussLegendre,
 }
 
 impl SphereThreePlanes {
@@ -271,8 +268,7 @@ impl SphereThreePlanes {
         let m = &hand.motion;
         let (from, to) = (hand.start.pose(), hand.goal.pose());
         let pose = RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)?;
-        let rule = GaussLegendre::new(quadrature_points(hand.motion.samples));
-        Ok(SphereThreePlanes { hand, pose, rule })
+        Ok(SphereThreePlanes { hand, pose })
     }
 
     /// The resolved hand description.
@@ -282,69 +278,53 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
-        self.kinematics_and_cos_theta(t).0
+        self.sample(t).0
     }
 
-    /// [`SphereThreePlanes::kinematics`] and cos θ (from the one sin/cos of θ that ω needs).
+    /// The kinematics at t, cos θ, and the integrand of the quadrature, $R u$ with
+    /// $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time derivatives (for
+    /// [`quadrature::hermite_increment`]). The six components of the pose share one profile s of
+    /// (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ the angles'
+    /// travels: $E(x)\Delta$ is carried as a jet in s ([`rotations::angular_velocity_jet`]) and
+    /// [`rate_along_profile`] gives ω, ω̇, ω̈.
     #[inline]
-    fn kinematics_and_cos_theta(&self, t: f64) -> (ThreePlanesKinematics, f64) {
-        let (x, v) = self.pose.at(t);
-        let angles = Vector3::new(x[3], x[4], x[5]);
-        let rates = Vector3::new(v[3], v[4], v[5]);
-        let trig = Trig::new(x[3].sin_cos(), x[4].sin_cos());
-        let omega = trig.omega(&rates); // (10), as angular_velocity
+    fn sample(&self, t: f64) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
+        let s = self.pose.profile_derivatives(t);
+        let d: [[f64; 2]; 6] = self.pose.derivatives_from_profile(t, &s);
+        let travel = self.pose.travel();
+        let angle = |i: usize| Jet::<3>::from_derivatives(&[d[i][0], travel[i], 0.0]);
+        let sc_theta = angle(4).sin_cos();
+        let slopes = [3, 4, 5].map(|i| Jet::constant(travel[i]));
+        let g = rotations::angular_velocity_jet(angle(3).sin_cos(), sc_theta, slopes);
+        let omega = g.map(|gi| rate_along_profile(&gi, &s));
+        let radius = self.hand.object.radius;
+        let integrand = [0, 1, 2].map(|k| {
+            SVector::<f64, 3>::new(
+                radius * omega[2][k],
+                -(radius * omega[1][k]),
+                -(radius * omega[0][k]),
+            )
+        });
+        let omega = Vector3::new(omega[0][0], omega[1][0], omega[2][0]);
         let kinematics = ThreePlanesKinematics {
-            centre: Vector3::new(x[0], x[1], x[2]),
-            velocity: Vector3::new(v[0], v[1], v[2]),
-            angles,
-            rates,
+            centre: Vector3::new(d[0][0], d[1][0], d[2][0]),
+            velocity: Vector3::new(d[0][1], d[1][1], d[2][1]),
+            angles: Vector3::new(d[3][0], d[4][0], d[5][0]),
+            rates: Vector3::new(d[3][1], d[4][1], d[5][1]),
             omega,
             inputs: Vector3::new(omega.z, -omega.y, -omega.x),
         };
-        (kinematics, trig.ct)
+        (kinematics, sc_theta.1.value(), integrand)
     }
 
-    /// The integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, at t
-    /// from the shared profile (one Horner pass, value and rate), with the sines
-    /// and cosines of φ (`sin_cos(0, φ)`) and θ (`sin_cos(1, θ)`) from the caller; also φ, θ and
-    /// those sines and cosines.
-    #[inline]
-    fn rolling_rates_with<S: FnMut(usize, f64) -> (f64, f64)>(
+    /// Writes the row at t from the kinematics and the integral variables $(y_{C1}, z_{C1}, z_{C2})$.
+    fn write_row(
         &self,
         t: f64,
-        mut sin_cos: S,
-    ) -> (Vector3<f64>, [f64; 2], Trig) {
-        let (x, v) = self.pose.at(t);
-        let rates = Vector3::new(v[3], v[4], v[5]);
-        let trig = Trig::new(sin_cos(0, x[3]), sin_cos(1, x[4]));
-        let omega = trig.omega(&rates);
-        let ru = Vector3::new(omega.z, -omega.y, -omega.x) * self.hand.object.radius;
-        (ru, [x[3], x[4]], trig)
-    }
-
-    /// $\int_a^b R u\,dt$ over one sample interval by the Gauss–Legendre rule, sin and cos of φ
-    /// and θ evaluated once at the midpoint and carried to the other nodes by [`sin_cos_near`].
-    fn rolling_increment(&self, a: f64, b: f64) -> Vector3<f64> {
-        self.rule.integrate_vector_about_midpoint(
-            |m| {
-                let (ru, angles, trig) = self.rolling_rates_with(m, |_, x| x.sin_cos());
-                ((angles, trig), ru)
-            },
-            |t, (angles, trig)| {
-                let near = |i: usize, x: f64| {
-                    let reference = [(trig.sf, trig.cf), (trig.st, trig.ct)][i];
-                    sin_cos_near(x, angles[i], reference)
-                };
-                self.rolling_rates_with(t, near).0
-            },
-            a,
-            b,
-        )
-    }
-
-    /// Writes the row at t; returns cos θ.
-    fn sample(&self, t: f64, integral: &SVector<f64, 3>, row: &mut [f64; ROW]) -> Result<f64> {
-        let (k, cos_theta) = self.kinematics_and_cos_theta(t);
+        k: &ThreePlanesKinematics,
+        integral: &SVector<f64, 3>,
+        row: &mut [f64; ROW],
+    ) {
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
         let (y_c1, z_c1, z_c2) = (integral[0], integral[1], integral[2]);
@@ -379,7 +359,6 @@ impl SphereThreePlanes {
         row[40] = k.omega.x;
         row[41] = k.omega.y;
         row[42] = k.omega.z;
-        Ok(cos_theta)
     }
 }
 
@@ -388,13 +367,6 @@ impl Structure for SphereThreePlanes {
         let m = &self.hand.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
         let c0 = self.hand.start.contacts();
-        let mut integral = vec![SVector::<f64, 3>::zeros(); times.len()];
-        quadrature::cumulative_pieces(
-            |a, b| self.rolling_increment(a, b),
-            &times,
-            SVector::<f64, 3>::new(c0[0], c0[1], c0[3]),
-            &mut integral,
-        );
         let names = std::iter::once("t")
             .chain(COLUMNS)
             .map(String::from)
@@ -402,9 +374,14 @@ impl Structure for SphereThreePlanes {
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
         let mut chart = ChartCrossing::default();
-        for (k, &t) in times.iter().enumerate() {
-            let cos_theta = self.sample(t, &integral[k], &mut row)?;
-            chart.check_with_cos(row[5], cos_theta, t)?;
+        // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
+        let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
+        let mut integral = quadrature::HermiteIntegral::new(start, times.len());
+        for &t in &times {
+            let (k, cos_theta, integrand) = self.sample(t);
+            chart.check_with_cos(k.angles[1], cos_theta, t)?;
+            let contacts = integral.advance(t, integrand, |t| self.sample(t).2);
+            self.write_row(t, &k, &contacts, &mut row);
             table.push_row(&row);
         }
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
@@ -473,7 +450,7 @@ impl SphereThreePlanes {
         );
         let mut quadrature = Residual::new(
             "quadrature",
-            "integral variables y_C1, z_C1, z_C2 (Gauss–Legendre quadrature of R u) against the \
+            "integral variables y_C1, z_C1, z_C2 (Hermite quadrature of R u) against the \
              re-integrated ones, relative to max(R, their largest value)",
             1e-12,
         );

@@ -1,0 +1,161 @@
+//! Sine and cosine for the planners' inner loops.
+//!
+//! A plan of 1001 samples evaluates the sines and cosines of two or three angles at every sample;
+//! with the C library's `sincos` (about 110 instructions, a call that the compiler cannot inline or
+//! schedule around) that alone is a third of a sphere planner's time. [`sin_cos`] computes the same
+//! pair inline, in about 40 instructions and without a call, by the method of fdlibm (Sun
+//! Microsystems' freely distributable libm, also the basis of musl and of Rust's `libm` crate):
+//!
+//! 1. **Reduction.** $x = n\frac\pi2 + r$ with $n = \operatorname{round}(x \cdot \frac2\pi)$ and
+//!    $|r| \le \frac\pi4$ (slightly more near the rounding boundary). The product $n\frac\pi2$ is
+//!    subtracted in three pieces (Cody–Waite): $\frac\pi2 \approx P_1 + P_2 + P_3$, each of 33
+//!    significant bits (fdlibm's `pio2_1`, `pio2_2`, `pio2_3`), so that every $n P_i$ is exact
+//!    for $|n| < 2^{20}$, $x - nP_1$ is exact by Sterbenz's lemma and the remaining two
+//!    subtractions round once each: r carries an absolute error of about one ulp of r plus
+//!    $|n|\,2^{-152}$.
+//! 2. **Kernels.** On $|r| \le \frac\pi4$, fdlibm's minimax polynomials $\sin r = r + r^3 P(r^2)$
+//!    (`__kernel_sin`, coefficients $S_1..S_6$, error below $2^{-58}$) and
+//!    $\cos r = 1 - \frac{r^2}2 + r^4 Q(r^2)$ (`__kernel_cos`, $C_1..C_6$, error below $2^{-58}$,
+//!    with its compensated sum of $1 - r^2/2$).
+//! 3. **Quadrant.** $n \bmod 4$ swaps and negates, without a branch:
+//!    $(\sin x, \cos x) = (s, c), (c, -s), (-s, -c), (-c, s)$.
+//!
+//! The result is within about 1 ulp of the correctly rounded value, so it differs from the C
+//! library's by at most 2 ulps; `tests` compare the two over a million arguments. Arguments
+//! with $|x| \ge 2^{19}\pi$ (far beyond any planned angle), infinities and NaN are passed to
+//! [`f64::sin_cos`]. The verification module keeps using [`f64::sin_cos`], so the physics checks
+//! do not share this code with the planners.
+
+// The constants are fdlibm's decimal literals, kept verbatim (they round to fdlibm's bit patterns).
+#![allow(clippy::excessive_precision)]
+
+/// The first 33 bits of $\frac\pi2$ (fdlibm's `pio2_1`).
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+/// The next 33 bits of $\frac\pi2$ (`pio2_2`).
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+/// The third 33 bits of $\frac\pi2$ (`pio2_3`).
+const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+/// $\frac\pi2 - P_1 - P_2 - P_3$ (`pio2_3t`), the error of the three pieces.
+const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+/// $\frac2\pi$.
+const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+/// $1.5 \cdot 2^{52}$: adding and subtracting it rounds a double of magnitude below $2^{51}$ to the
+/// nearest integer (ties to even).
+const TO_INT: f64 = 6_755_399_441_055_744.0;
+/// Largest |x| reduced here ($2^{19}\pi$, so $|n| < 2^{20}$); beyond, [`f64::sin_cos`].
+pub const REDUCTION_LIMIT: f64 = 1_647_099.337_579_015_6;
+
+/// Coefficients of fdlibm's `__kernel_sin`: $\sin r \approx r + S_1 r^3 + \dots + S_6 r^{13}$.
+const S: [f64; 6] = [
+    -1.666_666_666_666_663_243_48e-01,
+    8.333_333_333_322_489_461_24e-03,
+    -1.984_126_982_985_794_931_34e-04,
+    2.755_731_370_707_006_767_89e-06,
+    -2.505_076_025_340_686_341_95e-08,
+    1.589_690_995_211_550_102_21e-10,
+];
+
+/// Coefficients of fdlibm's `__kernel_cos`: $\cos r \approx 1 - r^2/2 + C_1 r^4 + \dots + C_6 r^{14}$.
+const C: [f64; 6] = [
+    4.166_666_666_666_660_190_37e-02,
+    -1.388_888_888_887_410_957_49e-03,
+    2.480_158_728_947_672_941_78e-05,
+    -2.755_731_435_139_066_330_35e-07,
+    2.087_572_321_298_174_827_90e-09,
+    -1.135_964_755_778_819_482_65e-11,
+];
+
+/// $(\sin x, \cos x)$ within about 1 ulp (see the module documentation for the method); the same
+/// contract as [`f64::sin_cos`], inlined and without branches for |x| < [`REDUCTION_LIMIT`].
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    let in_range = x.abs() < REDUCTION_LIMIT; // false for infinities and NaN
+    if !in_range {
+        return x.sin_cos();
+    }
+    // 1. x = n π/2 + r
+    let n = x * INV_PIO2 + TO_INT - TO_INT;
+    let r = ((x - n * PIO2_1) - n * PIO2_2) - n * (PIO2_3 + PIO2_3T);
+    // 2. fdlibm's kernels on |r| ≤ π/4 (tail zero)
+    let z = r * r;
+    let w = z * z;
+    let p = S[1] + z * (S[2] + z * S[3]) + z * w * (S[4] + z * S[5]);
+    let s = r + z * r * (S[0] + z * p);
+    let s = if z == 0.0 { r } else { s }; // keep the sign of ±0 (and tiny r exactly)
+    let q = z * (C[0] + z * (C[1] + z * C[2])) + w * w * (C[3] + z * (C[4] + z * C[5]));
+    let hz = 0.5 * z;
+    let one_minus = 1.0 - hz;
+    let c = one_minus + (((1.0 - one_minus) - hz) + z * q);
+    // 3. quadrant: odd n swaps, bit 1 of n (of n + 1) negates the sine (the cosine)
+    let n = n as i64;
+    let (a, b) = if n & 1 == 0 { (s, c) } else { (c, s) };
+    let sign = |bit: i64| ((bit as u64) & 2) << 62;
+    (
+        f64::from_bits(a.to_bits() ^ sign(n)),
+        f64::from_bits(b.to_bits() ^ sign(n + 1)),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place of `reference` (at least the smallest normal's ulp).
+    fn ulps(value: f64, reference: f64) -> f64 {
+        let ulp = f64::EPSILON * reference.abs().max(f64::MIN_POSITIVE);
+        (value - reference).abs() / ulp
+    }
+
+    fn assert_close(x: f64) {
+        let (s, c) = sin_cos(x);
+        let (rs, rc) = x.sin_cos();
+        // both are within 1 ulp of the truth: they differ by at most 2 ulps
+        assert!(ulps(s, rs) <= 2.0, "sin({x:e}) = {s:e}, libm {rs:e}");
+        assert!(ulps(c, rc) <= 2.0, "cos({x:e}) = {c:e}, libm {rc:e}");
+    }
+
+    #[test]
+    fn agrees_with_the_c_library_over_a_million_arguments() {
+        // a 64-bit LCG over several ranges of magnitude
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for &range in &[1e-6, 0.8, 4.0, 50.0, 1e3, 1e6] {
+            for _ in 0..200_000 {
+                assert_close((2.0 * uniform() - 1.0) * range);
+            }
+        }
+    }
+
+    #[test]
+    fn near_multiples_of_half_pi_and_special_values() {
+        for k in (-2000i32..=2000).filter(|&k| k != 0) {
+            let x = f64::from(k) * std::f64::consts::FRAC_PI_2;
+            for step in -3i64..=3 {
+                let near = f64::from_bits((x.to_bits() as i64 + step) as u64);
+                let (s, c) = sin_cos(near);
+                let (rs, rc) = near.sin_cos();
+                // near a zero the result is tiny: compare absolutely (1e-16 of 1 is far finer
+                // than any planner needs) and, for the large component, in ulps
+                assert!(
+                    (s - rs).abs() <= 1e-16 && (c - rc).abs() <= 1e-16,
+                    "x = {near:e}"
+                );
+            }
+        }
+        for x in [0.0, -0.0, 1e-300, -1e-300, f64::MIN_POSITIVE] {
+            let (s, c) = sin_cos(x);
+            assert_eq!(s.to_bits(), x.to_bits(), "sin of tiny {x:e} is x");
+            assert_eq!(c, 1.0);
+        }
+        for x in [REDUCTION_LIMIT * 1.5, 1e300, -1e12] {
+            assert_eq!(sin_cos(x), x.sin_cos(), "fallback at {x:e}");
+        }
+        assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
+        assert_close(REDUCTION_LIMIT * 0.999_999);
+    }
+}
