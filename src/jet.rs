@@ -22,6 +22,7 @@ pub struct Jet<const N: usize> {
 
 impl<const N: usize> Jet<N> {
     /// The jet of a constant.
+    #[inline(always)]
     pub fn constant(value: f64) -> Self {
         let mut coefficients = [0.0; N];
         if N > 0 {
@@ -31,6 +32,7 @@ impl<const N: usize> Jet<N> {
     }
 
     /// The jet of a function from its value and derivatives $(f, \dot f, \ddot f, \dots)$.
+    #[inline(always)]
     pub fn from_derivatives(derivatives: &[f64; N]) -> Self {
         let mut coefficients = [0.0; N];
         let mut factorial = 1.0;
@@ -44,6 +46,7 @@ impl<const N: usize> Jet<N> {
     }
 
     /// The value and derivatives $(f, \dot f, \ddot f, \dots)$ of the jet.
+    #[inline(always)]
     pub fn derivatives(&self) -> [f64; N] {
         let mut out = [0.0; N];
         let mut factorial = 1.0;
@@ -63,6 +66,7 @@ impl<const N: usize> Jet<N> {
     ///
     /// # Panics
     /// If M > N.
+    #[inline(always)]
     pub fn truncate<const M: usize>(&self) -> Jet<M> {
         assert!(M <= N, "cannot truncate a jet of {N} coefficients to {M}");
         Jet {
@@ -71,11 +75,13 @@ impl<const N: usize> Jet<N> {
     }
 
     /// The value $f(t)$.
+    #[inline(always)]
     pub fn value(&self) -> f64 {
         self.coefficients[0]
     }
 
     /// The time derivative: $c'_k = (k + 1) c_{k+1}$; the last coefficient becomes 0 (it is unknown).
+    #[inline(always)]
     pub fn derivative(&self) -> Self {
         let mut coefficients = [0.0; N];
         for (k, c) in coefficients
@@ -90,6 +96,7 @@ impl<const N: usize> Jet<N> {
 
     /// The jet of $F(t) = F_0 + \int f\,dt$ truncated at order N − 1, from this jet of f:
     /// $C_0 = F_0$, $C_{k+1} = c_k / (k + 1)$ (the last coefficient of f is dropped).
+    #[inline(always)]
     pub fn antiderivative(&self, value: f64) -> Self {
         let mut coefficients = [0.0; N];
         if N > 0 {
@@ -104,7 +111,7 @@ impl<const N: usize> Jet<N> {
     /// $(\sin f, \cos f)$ by the recurrences
     /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$, from
     /// the value's sine and cosine by [`crate::trig::sin_cos`].
-    #[inline]
+    #[inline(always)]
     pub fn sin_cos(&self) -> (Self, Self) {
         let mut s = [0.0; N];
         let mut c = [0.0; N];
@@ -128,8 +135,16 @@ impl<const N: usize> Jet<N> {
     }
 }
 
+impl<const N: usize> From<f64> for Jet<N> {
+    /// The jet of a constant ([`Jet::constant`]).
+    fn from(value: f64) -> Self {
+        Jet::constant(value)
+    }
+}
+
 impl<const N: usize> Add for Jet<N> {
     type Output = Self;
+    #[inline(always)]
     fn add(mut self, other: Self) -> Self {
         for (a, b) in self.coefficients.iter_mut().zip(other.coefficients) {
             *a += b;
@@ -140,6 +155,7 @@ impl<const N: usize> Add for Jet<N> {
 
 impl<const N: usize> Sub for Jet<N> {
     type Output = Self;
+    #[inline(always)]
     fn sub(mut self, other: Self) -> Self {
         for (a, b) in self.coefficients.iter_mut().zip(other.coefficients) {
             *a -= b;
@@ -150,6 +166,7 @@ impl<const N: usize> Sub for Jet<N> {
 
 impl<const N: usize> Neg for Jet<N> {
     type Output = Self;
+    #[inline(always)]
     fn neg(mut self) -> Self {
         for a in self.coefficients.iter_mut() {
             *a = -*a;
@@ -161,6 +178,7 @@ impl<const N: usize> Neg for Jet<N> {
 impl<const N: usize> Mul for Jet<N> {
     type Output = Self;
     /// The Cauchy product, truncated at order N − 1.
+    #[inline(always)]
     fn mul(self, other: Self) -> Self {
         let mut coefficients = [0.0; N];
         for (k, c) in coefficients.iter_mut().enumerate() {
@@ -174,6 +192,7 @@ impl<const N: usize> Mul for Jet<N> {
 
 impl<const N: usize> Mul<f64> for Jet<N> {
     type Output = Self;
+    #[inline(always)]
     fn mul(mut self, factor: f64) -> Self {
         for a in self.coefficients.iter_mut() {
             *a *= factor;
@@ -187,6 +206,7 @@ impl<const N: usize> Div for Jet<N> {
     /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$ (one division,
     /// then products with $1/b_0$); a zero $b_0$ gives non-finite coefficients (the callers check
     /// their denominators first).
+    #[inline(always)]
     fn div(self, other: Self) -> Self {
         let mut q = [0.0; N];
         let inverse = 1.0 / other.coefficients[0];

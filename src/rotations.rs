@@ -137,18 +137,27 @@ pub fn angular_velocity(angles: &Vector3<f64>, rates: &Vector3<f64>) -> Vector3<
 }
 
 /// [`angular_velocity`] (10) carried as jets ([`crate::jet`]): from the jets of $(\sin\varphi,
-/// \cos\varphi)$, $(\sin\theta, \cos\theta)$ and of the rates $(\dot\varphi, \dot\theta, \dot\psi)$
-/// about one time, the jets of $(\omega_x, \omega_y, \omega_z)$ — ω and its first N − 1 time
-/// derivatives at once, exactly (a planner's integrands and their derivatives for
-/// [`crate::quadrature::hermite_increment`]).
-#[inline]
-pub fn angular_velocity_jet<const N: usize>(
+/// \cos\varphi)$, $(\sin\theta, \cos\theta)$ and the rates $(\dot\varphi, \dot\theta, \dot\psi)$
+/// about one time, the jets of $(\omega_x, \omega_y, \omega_z)$ — ω and its first N − 1
+/// derivatives at once, exactly. The rates are jets, or plain numbers where they are constant
+/// (e.g. the travels of angles linear in the variable of the jets), which saves the products
+/// with their zero coefficients.
+#[inline(always)]
+pub fn angular_velocity_jet<const N: usize, R>(
     (sf, cf): (Jet<N>, Jet<N>),
     (st, ct): (Jet<N>, Jet<N>),
-    [df, dt, dp]: [Jet<N>; 3],
-) -> [Jet<N>; 3] {
-    let dp_ct = dp * ct;
-    [dp_ct * cf - dt * sf, dt * cf + dp_ct * sf, df - dp * st]
+    [df, dt, dp]: [R; 3],
+) -> [Jet<N>; 3]
+where
+    R: Copy + Into<Jet<N>>,
+    Jet<N>: std::ops::Mul<R, Output = Jet<N>> + std::ops::Mul<Jet<N>, Output = Jet<N>>,
+{
+    let dp_ct = ct * dp;
+    [
+        dp_ct * cf - sf * dt,
+        cf * dt + dp_ct * sf,
+        df.into() - st * dp,
+    ]
 }
 
 /// Spatial angular acceleration ω̇ = E ẍ + Ė ẋ (rad/s², in K_b), the exact time derivative of

@@ -426,7 +426,7 @@ impl SpherePlane {
     fn integral_sample(&self, t: f64) -> IntegralSample {
         let radius = self.hand.object.radius;
         // the angles and their s-derivatives X′(s), as jets in s
-        let (s, angles, slopes) = match &self.planned {
+        let (s, angles, rates, cos_theta, g) = match &self.planned {
             Planned::NoPivoting {
                 theta,
                 psi,
@@ -453,33 +453,30 @@ impl SpherePlane {
                 let phi_value = phi_start
                     + (phi_antiderivative(psi, th, st.value(), ct.value()) - antiderivative_start);
                 let phi = phi_slope.antiderivative(phi_value);
-                let theta_slope = Jet::constant(travel);
-                (
-                    s,
-                    [phi, theta_jet, Jet::constant(p)],
-                    [phi_slope, theta_slope, psi_slope],
-                )
+                let slopes = [phi_slope, Jet::constant(travel), psi_slope];
+                let sc_theta = (st, ct);
+                let g = rotations::angular_velocity_jet(phi.sin_cos(), sc_theta, slopes);
+                let rates = slopes.map(|j| s[1] * j.value());
+                (s, [phi.value(), th, p], rates, ct.value(), g)
             }
             Planned::RestToRest { angles } => {
                 let s = angles.profile_derivatives(t);
                 let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
                 let travel = angles.travel();
                 let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
-                (s, [jet(0), jet(1), jet(2)], travel.map(Jet::constant))
+                let (phi, theta) = (jet(0), jet(1));
+                let sc_theta = theta.sin_cos();
+                let g = rotations::angular_velocity_jet(phi.sin_cos(), sc_theta, travel);
+                let rates = travel.map(|d| s[1] * d);
+                let angles = [values[0][0], values[1][0], values[2][0]];
+                (s, angles, rates, sc_theta.1.value(), g)
             }
             Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
         };
-        let sc_theta = angles[1].sin_cos();
-        let g = rotations::angular_velocity_jet(angles[0].sin_cos(), sc_theta, slopes);
         let omega = g.map(|gi| rate_along_profile(&gi, &s));
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
         let integrand = [0, 1, 2]
             .map(|k| SVector::<f64, 2>::new(radius * omega[1][k], -(radius * omega[0][k])));
-        let rates = Vector3::new(
-            s[1] * slopes[0].value(),
-            s[1] * slopes[1].value(),
-            s[1] * slopes[2].value(),
-        );
         let omega = Vector3::new(omega[0][0], omega[1][0], omega[2][0]);
         let u3 = match &self.planned {
             Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
@@ -487,14 +484,14 @@ impl SpherePlane {
         };
         IntegralSample {
             kinematics: SphereKinematics {
-                angles: Vector3::new(angles[0].value(), angles[1].value(), angles[2].value()),
-                rates,
+                angles: Vector3::from(angles),
+                rates: Vector3::from(rates),
                 inputs: Vector3::new(integrand[0][0], integrand[0][1], u3),
                 contact: Vector2::new(f64::NAN, f64::NAN),
                 zeta: [f64::NAN; 2],
             },
             omega,
-            cos_theta: sc_theta.1.value(),
+            cos_theta,
             integrand,
         }
     }
@@ -857,12 +854,12 @@ fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> Singul
 
 /// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
 fn singular_distance_of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> SingularDistance {
+    // squared norms (the entries are angles, rates and their products, far from overflow)
     let determinant = p * b - q * a;
-    let rates = df.hypot(dt);
-    let first = p.hypot(q);
+    let first = p * p + q * q;
     SingularDistance {
-        rows: (determinant / (first * a.hypot(b))).abs(),
-        denominator: first / rates,
+        rows: (determinant / (first * (a * a + b * b)).sqrt()).abs(),
+        denominator: (first / (df * df + dt * dt)).sqrt(),
     }
     .nan_is_singular()
 }

@@ -294,7 +294,7 @@ impl SphereThreePlanes {
         let travel = self.pose.travel();
         let angle = |i: usize| Jet::<3>::from_derivatives(&[d[i][0], travel[i], 0.0]);
         let sc_theta = angle(4).sin_cos();
-        let slopes = [3, 4, 5].map(|i| Jet::constant(travel[i]));
+        let slopes = [travel[3], travel[4], travel[5]];
         let g = rotations::angular_velocity_jet(angle(3).sin_cos(), sc_theta, slopes);
         let omega = g.map(|gi| rate_along_profile(&gi, &s));
         let radius = self.hand.object.radius;
