@@ -140,8 +140,9 @@ pub struct ContactForces {
     pub min_normal_force: f64,
     /// Time of the smallest normal force, seconds.
     pub at_time: f64,
-    /// Largest ratio $\lVert f_{i,t}\rVert / (f_i\cdot n_i)$ over the samples where the finger pushes
-    /// (the friction coefficient the plan needs); infinite if it pulls somewhere.
+    /// Largest ratio $\lVert f_{i,t}\rVert / (f_i\cdot n_i)$ over the samples (the friction
+    /// coefficient the plan needs); infinite if the finger pulls somewhere, since then no friction
+    /// coefficient holds it — written as `null` in `report.json` (JSON has no infinity).
     pub max_tangential_ratio: f64,
     /// Whether (25) holds at every sample.
     pub pushes_everywhere: bool,
@@ -371,8 +372,9 @@ pub fn boundary(table: &Table, row: usize, expected: &[(&str, f64)], residual: &
 /// compares the derivative column with the fourth-order central difference of the other one on the
 /// sample grid (interior samples with a full stencil of step h and 2h; a grid with fewer than 9 samples
 /// is not checked). The allowed error at each sample is the tolerance times the largest value of the
-/// derivative column, plus twice the difference between the step-h and step-2h estimates (a bound on
-/// the truncation error of the finite difference).
+/// derivative column, plus four times the largest difference between the step-h and step-2h
+/// estimates at this sample and its neighbours (a bound on the truncation error of the finite
+/// difference, which that difference overestimates 15-fold asymptotically).
 pub fn derivative_consistency(table: &Table) -> Check {
     let mut residual = Residual::new(
         "derivatives",
@@ -400,12 +402,26 @@ pub fn derivative_consistency(table: &Table) -> Check {
                 .iter()
                 .fold(0.0_f64, |m, v| m.max(v.abs()))
                 .max(1e-300);
-            for k in 4..n - 4 {
+            // d1: step h, d2: step 2h; their difference is 15 times d1's truncation error
+            // asymptotically, and the allowance is 4 times it (a margin of 60, for grids that
+            // resolve the motion only coarsely). It is taken as the largest over the neighbouring
+            // samples too, so that a sign change of the estimate at one sample does not hide the
+            // error there. A wrong derivative (a flipped sign, a missing factor) errs by the order
+            // of the column itself and still fails.
+            let estimate = |k: usize| {
                 let d1 = (8.0 * (values[k + 1] - values[k - 1]) - (values[k + 2] - values[k - 2]))
                     / (12.0 * h);
                 let d2 = (8.0 * (values[k + 2] - values[k - 2]) - (values[k + 4] - values[k - 4]))
                     / (24.0 * h);
-                let allowed = DERIVATIVE_TOLERANCE * scale + 2.0 * (d1 - d2).abs();
+                (d1, (d1 - d2).abs())
+            };
+            for k in 4..n - 4 {
+                let (d1, spread) = estimate(k);
+                let neighbours = [k.saturating_sub(1).max(4), (k + 1).min(n - 5)]
+                    .map(|j| estimate(j).1)
+                    .into_iter()
+                    .fold(spread, f64::max);
+                let allowed = DERIVATIVE_TOLERANCE * scale + 4.0 * neighbours;
                 let error = (derivative[k] - d1).abs();
                 let ratio = error / allowed * DERIVATIVE_TOLERANCE;
                 if ratio > worst_ratio || ratio.is_nan() {

@@ -94,6 +94,18 @@ fn without_arguments_the_default_hand_goes_to_out() {
     for file in ["trajectory.csv", "torques.csv", "plan.json", "report.json"] {
         assert!(dir.path().join("out").join(file).is_file(), "{file}");
     }
+    // Example 6 with minimum-norm forces: finger 3 pulls, so no friction coefficient holds it and
+    // its ratio is null (JSON has no infinity); the other two push with a finite ratio
+    let text = std::fs::read_to_string(dir.path().join("out").join("report.json")).unwrap();
+    let report: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let contacts = report["contact_forces"].as_array().unwrap();
+    assert_eq!(contacts.len(), 3);
+    for (i, contact) in contacts.iter().enumerate() {
+        let pushes = contact["pushes_everywhere"].as_bool().unwrap();
+        assert_eq!(pushes, i != 2, "contact {}", i + 1);
+        assert_eq!(contact["max_tangential_ratio"].is_null(), !pushes);
+        assert!(contact["min_normal_force"].as_f64().unwrap() > 0.0 || !pushes);
+    }
 }
 
 #[test]
