@@ -48,6 +48,58 @@ pub const FORCE_CONSTRAINT_TOLERANCE: f64 = 1e-7;
 /// the finite-difference truncation error (estimated from two step sizes) is added to it.
 pub const DERIVATIVE_TOLERANCE: f64 = 1e-7;
 
+/// The checks shared by the structures, each with its name in `report.json` (README's table) and
+/// its tolerance: a structure declares them with [`Residual::standard`] and its own description,
+/// so that the names and tolerances the tests and outside tools rely on are written once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    /// Newton's law of the object with the exported forces, [`DYNAMICS_TOLERANCE`].
+    NewtonEulerForce,
+    /// Euler's law of the object with the exported forces, [`DYNAMICS_TOLERANCE`].
+    NewtonEulerMoment,
+    /// Tangential relative velocity of the material points at each contact, [`ROLLING_TOLERANCE`].
+    RollingTangential,
+    /// Normal relative velocity at each contact, [`ROLLING_TOLERANCE`].
+    ContactNormalVelocity,
+    /// Distances and tangency of the bodies at the contacts, [`GEOMETRY_TOLERANCE`].
+    ContactGeometry,
+    /// Exported joint torques against the finger dynamics, [`DYNAMICS_TOLERANCE`].
+    JointTorques,
+    /// First and last samples against the hand file, [`BOUNDARY_TOLERANCE`].
+    Boundary,
+    /// Kinematics re-integrated from the planned inputs, [`REINTEGRATION_TOLERANCE`].
+    Reintegration,
+}
+
+impl Standard {
+    /// The check's name in the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Standard::NewtonEulerForce => "newton_euler_force",
+            Standard::NewtonEulerMoment => "newton_euler_moment",
+            Standard::RollingTangential => "rolling_tangential",
+            Standard::ContactNormalVelocity => "contact_normal_velocity",
+            Standard::ContactGeometry => "contact_geometry",
+            Standard::JointTorques => "joint_torques",
+            Standard::Boundary => "boundary",
+            Standard::Reintegration => "reintegration",
+        }
+    }
+
+    /// The check's tolerance (relative).
+    pub fn tolerance(self) -> f64 {
+        match self {
+            Standard::NewtonEulerForce | Standard::NewtonEulerMoment | Standard::JointTorques => {
+                DYNAMICS_TOLERANCE
+            }
+            Standard::RollingTangential | Standard::ContactNormalVelocity => ROLLING_TOLERANCE,
+            Standard::ContactGeometry => GEOMETRY_TOLERANCE,
+            Standard::Boundary => BOUNDARY_TOLERANCE,
+            Standard::Reintegration => REINTEGRATION_TOLERANCE,
+        }
+    }
+}
+
 /// One verification figure.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {
@@ -91,6 +143,11 @@ impl Residual {
             at_time: f64::NAN,
             scale: 0.0,
         }
+    }
+
+    /// An empty residual of a [`Standard`] check, with the structure's description of it.
+    pub fn standard(check: Standard, description: &'static str) -> Self {
+        Residual::new(check.name(), description, check.tolerance())
     }
 
     /// Records the size of the residual at time `t` (a NaN counts as infinitely large).

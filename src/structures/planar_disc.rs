@@ -36,7 +36,8 @@ use crate::hand::{finite, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::verification::{
-    self, planar_material_velocity, planar_newton_euler, ContactForces, Report, Residual, GRAVITY,
+    self, planar_material_velocity, planar_newton_euler, ContactForces, Report, Residual, Standard,
+    GRAVITY,
 };
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector2};
@@ -706,11 +707,10 @@ impl PlanarDisc {
             &crate::integrate::OdeSettings::default(),
             &mut states,
         )?;
-        let mut residual = Residual::new(
-            "reintegration",
+        let mut residual = Residual::standard(
+            Standard::Reintegration,
             "fingertip centres re-integrated from the rolling constraint (adaptive Runge–Kutta, \
              DOP853) against those of the exported joints, relative to R",
-            verification::REINTEGRATION_TOLERANCE,
         );
         let q = [1, 2].map(|i| {
             [
@@ -760,38 +760,32 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
     let inertia = hand.inertia();
     let spacing = hand.hand.finger_spacing;
 
-    let mut force_balance = Residual::new(
-        "newton_euler_force",
+    let mut force_balance = Residual::standard(
+        Standard::NewtonEulerForce,
         "|m p̈_o + m g e_z − Σ f_i| with the exported forces, relative to the largest force",
-        verification::DYNAMICS_TOLERANCE,
     );
-    let mut moment_balance = Residual::new(
-        "newton_euler_moment",
+    let mut moment_balance = Residual::standard(
+        Standard::NewtonEulerMoment,
         "|Θ φ̈_o − Σ (r_iz f_ix − r_ix f_iz)|, relative to R times the largest force",
-        verification::DYNAMICS_TOLERANCE,
     );
-    let mut rolling = Residual::new(
-        "rolling_tangential",
+    let mut rolling = Residual::standard(
+        Standard::RollingTangential,
         "tangential velocity of the fingertip's material point (from q̇ through (40)) relative to \
          the disc's (ṗ_o + φ̇_o (r_z, −r_x)), relative to the largest material speed of the disc",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut separation = Residual::new(
-        "contact_normal_velocity",
+    let mut separation = Residual::standard(
+        Standard::ContactNormalVelocity,
         "normal component of the same relative velocity (the contact neither opens nor penetrates)",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut geometry = Residual::new(
-        "contact_geometry",
+    let mut geometry = Residual::standard(
+        Standard::ContactGeometry,
         "| |c_i − p_o| − R |, | |c_i − d_i| − r_i |, the tangency of the two circles at c_i and \
          the agreement of ξ_i with c_i, relative to R",
-        verification::GEOMETRY_TOLERANCE,
     );
-    let mut torques = Residual::new(
-        "joint_torques",
+    let mut torques = Residual::standard(
+        Standard::JointTorques,
         "exported torques against the finger dynamics of conventions.md (misprint 4), relative to \
          the largest torque",
-        verification::DYNAMICS_TOLERANCE,
     );
     let mut power = Residual::new(
         "finger_power",
@@ -877,11 +871,10 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
         moment_balance.record(t, moment_residual);
     }
 
-    let mut boundary = Residual::new(
-        "boundary",
+    let mut boundary = Residual::standard(
+        Standard::Boundary,
         "first and last samples against the start and goal of the hand file, and the vanishing \
          velocities and accelerations of a rest-to-rest plan",
-        verification::BOUNDARY_TOLERANCE,
     );
     let start = &hand.start;
     let xi = start.contact_angles.map(|a| a.map(Angle::radians));

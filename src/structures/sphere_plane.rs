@@ -64,7 +64,7 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
-use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -1079,11 +1079,10 @@ impl SpherePlane {
         };
         let mut states = Vec::with_capacity(times.len());
         crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
-        let mut residual = Residual::new(
-            "reintegration",
+        let mut residual = Residual::standard(
+            Standard::Reintegration,
             "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated from the planned inputs by (64) or (63) \
              (adaptive Runge–Kutta, DOP853) against the exported columns",
-            verification::REINTEGRATION_TOLERANCE,
         );
         let mut quadrature = Residual::new(
             "quadrature",
@@ -1123,17 +1122,15 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
     let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
     let u3 = three_inputs.then(|| col("u3"));
 
-    let mut rolling = Residual::new(
-        "rolling_tangential",
+    let mut rolling = Residual::standard(
+        Standard::RollingTangential,
         "tangential velocity of the sphere's material point at the contact (ṗ_o + ω × r, ω from (10) \
          of the exported angles and rates, r = (0, 0, −R)) relative to the plane's (exported \
          x_d_dot, y_d_dot, and −(u1, u2) by Section 3.2), relative to the largest R|ω|",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut normal = Residual::new(
-        "contact_normal_velocity",
+    let mut normal = Residual::standard(
+        Standard::ContactNormalVelocity,
         "normal (z) component of the same relative velocity",
-        verification::ROLLING_TOLERANCE,
     );
     let mut omega_check = Residual::new(
         "angular_velocity",
@@ -1176,12 +1173,11 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
         pivoting.scale_by(omega.norm());
     }
 
-    let mut boundary = Residual::new(
-        "boundary",
+    let mut boundary = Residual::standard(
+        Standard::Boundary,
         "first and last samples against the start and goal of the hand file (orientation, contact \
          point where prescribed, and the rates: zero for rest-to-rest plans, the given ones and \
          their inputs (62) for flat_output)",
-        verification::BOUNDARY_TOLERANCE,
     );
     let last = table.rows() - 1;
     for (row, state) in [(0, &hand.start), (last, &hand.goal)] {

@@ -39,7 +39,7 @@ use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
 use crate::structures::sphere_plane::{ChartCrossing, Sphere};
-use crate::verification::{self, spatial_material_velocity, Check, Report, Residual};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -441,12 +441,11 @@ impl SphereThreePlanes {
         };
         let mut states = Vec::with_capacity(times.len());
         crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
-        let mut residual = Residual::new(
-            "reintegration",
+        let mut residual = Residual::standard(
+            Standard::Reintegration,
             "orientation and the six contact coordinates (relative to R) re-integrated from the \
              planned inputs by (65) with misprint 2 and rolling at each plane (DOP853) against the \
              exported columns",
-            verification::REINTEGRATION_TOLERANCE,
         );
         let mut quadrature = Residual::new(
             "quadrature",
@@ -496,24 +495,21 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
     let plane_velocities: [[Vec<f64>; 3]; 3] =
         [1, 2, 3].map(|i| ["x", "y", "z"].map(|a| col(&format!("{a}_d{i}_dot"))));
 
-    let mut rolling = Residual::new(
-        "rolling_tangential",
+    let mut rolling = Residual::standard(
+        Standard::RollingTangential,
         "tangential velocity, at each of the three contacts, of the sphere's material point \
          (ṗ_o + ω × r_i, ω from (10) of the exported angles and rates, r_i from the exported plane \
          positions and contact points) relative to the plane's (exported x_di_dot …), relative to \
          the largest material speed of the sphere",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut normal = Residual::new(
-        "contact_normal_velocity",
+    let mut normal = Residual::standard(
+        Standard::ContactNormalVelocity,
         "normal component of the same relative velocities",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut geometry = Residual::new(
-        "contact_geometry",
+    let mut geometry = Residual::standard(
+        Standard::ContactGeometry,
         "contact point in K_b (plane position + contact point in the plane's frame) minus the \
          centre, against R e_i, relative to R",
-        verification::GEOMETRY_TOLERANCE,
     );
     let mut input_check = Residual::new(
         "inputs",
@@ -561,11 +557,10 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
         input_check.scale_by(omega.norm());
     }
 
-    let mut boundary = Residual::new(
-        "boundary",
+    let mut boundary = Residual::standard(
+        Standard::Boundary,
         "first and last samples against the start and goal of the hand file (pose, initial contact \
          points) and the vanishing rates, inputs and plane velocities of a rest-to-rest plan",
-        verification::BOUNDARY_TOLERANCE,
     );
     let start = hand.start.pose();
     let contacts = hand.start.contacts();
