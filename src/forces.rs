@@ -13,6 +13,8 @@
 //!
 //! The computation works block by block on fixed-size nalgebra matrices: $B B^T = \sum_i B_i B_i^T$ is
 //! $R \times R$ whatever the number of contacts, is factored by Cholesky, and $f_i = B_i^T \lambda$.
+//! For spatial point contacts [`spatial_min_norm`] gives the same forces from the contact vectors
+//! alone, by the block structure of $BB^T$ (a 3×3 Schur complement about the contacts' centroid).
 //! Nothing is allocated.
 
 use nalgebra::{SMatrix, SVector};
@@ -55,6 +57,90 @@ pub fn min_norm_multiplier<const R: usize, const K: usize>(
         return None;
     }
     Some(cholesky.solve(wrench))
+}
+
+/// Minimum-norm contact forces (74) of spatial point contacts (Example 6), $f = B^T(BB^T)^{-1}w$ with
+/// $B_i = [I;\ [r_i\times]]$, from the contact vectors `levers` ($r_i = c_i - p_o$, m, $K_b$) and the
+/// wrench $w = (w_f, w_m)$ (N, N m), into `forces` (N, $K_b$, one per contact).
+///
+/// The same forces as [`min_norm`] with the blocks [`spatial_block`]`(r_i)`, by the structure of
+/// $B$ instead of a 6×6 factorisation. With $\bar r = \frac1m\sum_i r_i$ and $\rho_i = r_i - \bar r$,
+/// $$BB^T = \begin{bmatrix} mI & -[m\bar r\times] \\ [m\bar r\times] & \sum_i [r_i\times][r_i\times]^T
+/// \end{bmatrix},$$
+/// whose Schur complement is $C = \sum_i [\rho_i\times][\rho_i\times]^T = \sum_i(\lVert\rho_i\rVert^2 I -
+/// \rho_i\rho_i^T)$ (3×3). Eliminating the force block, $C\mu = w_m - \bar r\times w_f$ (the moment about
+/// the centroid of the contacts) and
+/// $$f_i = \frac{w_f}{m} + \mu\times\rho_i:$$
+/// an equal share of the net force plus the forces that turn the object about the centroid.
+///
+/// Returns `None` under the criterion of [`min_norm`]: a pivot of the Cholesky factorisation of
+/// $BB^T$ (in row order, the first three are $m$, the last three those of $C$) at or below 1e-10 of
+/// the largest diagonal entry of $BB^T$. This is the case of two fingers, where $C$ has rank 2
+/// (no moment about the line through the contacts), and of coincident contacts.
+pub fn spatial_min_norm(
+    levers: &[nalgebra::Vector3<f64>],
+    wrench: &SVector<f64, 6>,
+    forces: &mut [nalgebra::Vector3<f64>],
+) -> Option<()> {
+    use nalgebra::Vector3;
+    debug_assert_eq!(levers.len(), forces.len());
+    let m = levers.len() as f64;
+    let mut sum = Vector3::zeros();
+    let mut squares = Vector3::zeros();
+    for r in levers {
+        sum += r;
+        squares += r.component_mul(r);
+    }
+    let centroid = sum / m;
+    // the diagonal of BBᵀ: m three times, then Σ(|r_i|² − r_ik²)
+    let total = squares.x + squares.y + squares.z;
+    let largest = m.max(total - squares.min());
+    let tolerance = 1e-10 * largest;
+    // C, upper triangle
+    let (mut c00, mut c11, mut c22, mut c01, mut c02, mut c12) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for r in levers {
+        let rho = r - centroid;
+        let (x, y, z) = (rho.x, rho.y, rho.z);
+        c00 += y * y + z * z;
+        c11 += x * x + z * z;
+        c22 += x * x + y * y;
+        c01 -= x * y;
+        c02 -= x * z;
+        c12 -= y * z;
+    }
+    // Cholesky C = L Lᵀ, refusing small pivots (written so that NaN refuses too)
+    let positive = |pivot: f64| pivot > tolerance;
+    if !positive(m) || !positive(c00) {
+        return None;
+    }
+    let l00 = c00.sqrt();
+    let (l10, l20) = (c01 / l00, c02 / l00);
+    let d1 = c11 - l10 * l10;
+    if !positive(d1) {
+        return None;
+    }
+    let l11 = d1.sqrt();
+    let l21 = (c12 - l20 * l10) / l11;
+    let d2 = c22 - l20 * l20 - l21 * l21;
+    if !positive(d2) {
+        return None;
+    }
+    let l22 = d2.sqrt();
+    let force = Vector3::new(wrench[0], wrench[1], wrench[2]);
+    let moment = Vector3::new(wrench[3], wrench[4], wrench[5]);
+    let b = moment - centroid.cross(&force);
+    let y0 = b.x / l00;
+    let y1 = (b.y - l10 * y0) / l11;
+    let y2 = (b.z - l20 * y0 - l21 * y1) / l22;
+    let mu2 = y2 / l22;
+    let mu1 = (y1 - l21 * mu2) / l11;
+    let mu0 = (y0 - l10 * mu1 - l20 * mu2) / l00;
+    let mu = Vector3::new(mu0, mu1, mu2);
+    let share = force / m;
+    for (f, r) in forces.iter_mut().zip(levers) {
+        *f = share + mu.cross(&(r - centroid));
+    }
+    Some(())
 }
 
 /// The block $B_i$ of a planar contact (73): force rows $(f_x, f_z)$ and the moment about +y,
@@ -104,6 +190,57 @@ mod tests {
         // the y-moment of a force in the xz-plane: (r × f)_y = r_z f_x − r_x f_z
         let rf = Vector3::new(r.x, 0.0, r.z).cross(&Vector3::new(f.x, 0.0, f.z));
         assert!((planar[2] - rf.y).abs() < 1e-15);
+    }
+
+    /// The block solution of the spatial case is the 6×6 one, and refuses where it refuses.
+    #[test]
+    fn spatial_min_norm_is_min_norm_of_the_spatial_blocks() {
+        let sets: [&[Vector3<f64>]; 3] = [
+            &[
+                Vector3::new(-0.07, -0.05, -0.05),
+                Vector3::new(0.07, -0.05, -0.05),
+                Vector3::new(0.0, 0.0, 0.1),
+            ],
+            &[
+                Vector3::new(0.1, 0.02, -0.01),
+                Vector3::new(-0.03, 0.09, 0.02),
+                Vector3::new(-0.05, -0.08, 0.03),
+                Vector3::new(0.01, 0.0, -0.1),
+            ],
+            &[
+                Vector3::new(0.3, 0.1, -0.2),
+                Vector3::new(-0.1, 0.2, 0.1),
+                Vector3::new(0.05, -0.3, 0.0),
+            ],
+        ];
+        let w = SVector::<f64, 6>::new(0.3, -0.2, 1.96, 0.01, -0.02, 0.005);
+        for levers in sets {
+            let blocks: Vec<_> = levers.iter().map(spatial_block).collect();
+            let mut expected = vec![Vector3::zeros(); levers.len()];
+            min_norm(&blocks, &w, &mut expected).unwrap();
+            let mut f = vec![Vector3::zeros(); levers.len()];
+            spatial_min_norm(levers, &w, &mut f).unwrap();
+            let scale = expected.iter().map(|f| f.norm()).fold(0.0, f64::max);
+            for (a, b) in f.iter().zip(&expected) {
+                assert!((a - b).norm() <= 1e-14 * scale, "{a} {b}");
+            }
+            let mut balance = SVector::<f64, 6>::zeros();
+            for (b, f) in blocks.iter().zip(&f) {
+                balance += b * f;
+            }
+            assert!((balance - w).norm() <= 1e-15 * w.norm());
+        }
+        // two fingers (rank 5), coincident contacts, no contact vector at all
+        let r = Vector3::new(0.1, 0.02, -0.03);
+        let mut f = [Vector3::zeros(); 2];
+        for levers in [[r, -r], [r, r]] {
+            let blocks = levers.map(|r| spatial_block(&r));
+            let mut g = [Vector3::zeros(); 2];
+            assert!(min_norm(&blocks, &w, &mut g).is_none());
+            assert!(spatial_min_norm(&levers, &w, &mut f).is_none());
+        }
+        let nan = [Vector3::new(f64::NAN, 0.0, 0.0), r, -r * 0.5];
+        assert!(spatial_min_norm(&nan, &w, &mut [Vector3::zeros(); 3]).is_none());
     }
 
     #[test]
