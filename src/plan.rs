@@ -10,17 +10,24 @@ use crate::forces::SolverCounts;
 use crate::hand::Hand;
 use crate::verification::Report;
 use crate::Result;
+use std::sync::Arc;
 
 /// Named columns of samples, stored row-major (one row per time sample).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
-    names: Vec<String>,
+    /// The column names, shared (a planner that makes many plans keeps one copy).
+    names: Arc<[String]>,
     data: Vec<f64>,
 }
 
 impl Table {
     /// An empty table with these column names, with room for `rows` rows (one allocation).
     pub fn with_capacity(names: Vec<String>, rows: usize) -> Self {
+        Self::with_shared_names(names.into(), rows)
+    }
+
+    /// [`Table::with_capacity`] with column names shared with other tables (no copy).
+    pub fn with_shared_names(names: Arc<[String]>, rows: usize) -> Self {
         let data = Vec::with_capacity(names.len() * rows);
         Table { names, data }
     }
@@ -36,6 +43,13 @@ impl Table {
             "row length must match the columns"
         );
         self.data.extend_from_slice(row);
+    }
+
+    /// Appends a row of zeros and returns it, for a planner that writes its row in place.
+    pub fn push_zeroed_row(&mut self) -> &mut [f64] {
+        let (n, len) = (self.names.len(), self.data.len());
+        self.data.resize(len + n, 0.0);
+        &mut self.data[len..]
     }
 
     /// The column names, in order.
@@ -174,6 +188,9 @@ mod tests {
         assert_eq!(t.column("x").unwrap(), vec![1.0, 2.0]);
         assert_eq!(t.times(), vec![0.0, 0.5]);
         assert_eq!(t.row(1), &[0.5, 2.0]);
+        t.push_zeroed_row()[1] = 3.0;
+        assert_eq!(t.rows(), 3);
+        assert_eq!(t.row(2), &[0.0, 3.0]);
         assert!(t.column("y").is_none());
     }
 }
