@@ -68,6 +68,21 @@ pub trait Surface {
         (self.point(sigma), self.inward_normal(sigma))
     }
 
+    /// The point and the inward normal with their first two time derivatives along a motion σ(t),
+    /// `sigma` = $(\sigma, \dot\sigma, \ddot\sigma)$: `([p, ṗ, p̈], [n, ṅ, n̈])` (object frame), as
+    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`]; this is what the planner's
+    /// samples need, and an implementation may share the work of the two.
+    fn point_and_normal_along(
+        &self,
+        sigma: &[Vector2<f64>; 3],
+    ) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+        let (point, normal) = self.point_and_normal(&sigma[0]);
+        (
+            point.along(&sigma[1], &sigma[2]),
+            normal.along(&sigma[1], &sigma[2]),
+        )
+    }
+
     /// The point and the inward normal with their first time derivatives along a motion σ(t) with
     /// rates `rate` = σ̇: `([p, ṗ], [n, ṅ])` (object frame). This is all the roller rates need (the
     /// quadrature nodes of the planner), so an implementation may skip the Hessians.
@@ -136,6 +151,18 @@ impl Surface for Sphere {
     fn point_and_normal(&self, sigma: &Vector2<f64>) -> (SurfaceJet, SurfaceJet) {
         let direction = Self::direction(sigma);
         (direction.scaled(self.radius), direction.scaled(-1.0))
+    }
+
+    /// The unit direction $u = p^o_C/R$ is differentiated along σ(t) once; the point is $Ru$ and
+    /// the normal $-u$ with their derivatives (equal to the default to rounding).
+    #[inline]
+    fn point_and_normal_along(
+        &self,
+        sigma: &[Vector2<f64>; 3],
+    ) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
+        let [_, rate, acceleration] = sigma;
+        let u = Self::direction(&sigma[0]).along(rate, acceleration);
+        (u.map(|v| v * self.radius), u.map(|v| -v))
     }
 
     /// The first-order jets without the Hessians, with the same arithmetic as
@@ -236,6 +263,14 @@ mod tests {
                 Generic(sphere).point_and_normal_rates(&sigma, &rate),
                 expected
             );
+            // the jets along a motion: the sphere's shared form and the default agree to rounding
+            let sigmas = [sigma, rate, Vector2::new(-0.4, 2.1)];
+            let (p_along, n_along) = sphere.point_and_normal_along(&sigmas);
+            let (p_default, n_default) = Generic(sphere).point_and_normal_along(&sigmas);
+            for k in 0..3 {
+                assert!((p_along[k] - p_default[k]).norm() < 1e-16);
+                assert!((n_along[k] - n_default[k]).norm() < 1e-15);
+            }
             assert!((p.norm() - 0.1).abs() < 1e-16);
             assert!((n + p / 0.1).norm() < 1e-15);
             assert!((sphere.closest_point(&(p * 1.2)) - p).norm() < 1e-16);
