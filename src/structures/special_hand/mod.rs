@@ -73,9 +73,10 @@ use crate::plan::{Plan, Structure, Table};
 use crate::rotations::{check_chart, rpy_matrix};
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
-use nalgebra::{Matrix2, Matrix3, Matrix3x2, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
-use surface::{Sphere, Surface, SurfaceJet};
+use std::sync::{Arc, Mutex, PoisonError};
+use surface::{Sphere, Surface};
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
 /// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).
@@ -498,11 +499,20 @@ pub struct SpecialHandStructure {
     midpoint: f64,
     /// The object's inertia in its own frame.
     inertia: Matrix3<f64>,
-    /// Per finger, the surface jets (point, inward normal) of a contact that stays put on the
+    /// Per finger, the point and inward normal (object frame) of a contact that stays put on the
     /// object (start and goal coordinates equal, so σ is constant): evaluated once, not per sample
     /// and node. `None` for a moving contact.
-    fixed_contacts: Vec<Option<(SurfaceJet, SurfaceJet)>>,
-    names: Vec<String>,
+    fixed_contacts: Vec<Option<FixedContact>>,
+    /// The column names ([`columns`]), shared with every plan's table.
+    names: Arc<[String]>,
+}
+
+/// A contact that does not move on the object: its point $p^o_{C_i}$ and inward normal $n^o_i$ in
+/// the object frame (m, unit).
+#[derive(Debug, Clone, Copy)]
+struct FixedContact {
+    point: Vector3<f64>,
+    normal: Vector3<f64>,
 }
 
 /// Column names of the special hand for `fingers` fingers (conventions.md, then additional columns),
@@ -561,13 +571,47 @@ pub fn columns(fingers: usize) -> Vec<String> {
     names
 }
 
+/// [`columns`] for `fingers` fingers, built once per process and shared by every structure and
+/// plan with that many fingers (the names are the same for all of them).
+fn shared_columns(fingers: usize) -> Arc<[String]> {
+    static CACHE: Mutex<Vec<(usize, Arc<[String]>)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some((_, names)) = cache.iter().find(|(m, _)| *m == fingers) {
+        return Arc::clone(names);
+    }
+    let names: Arc<[String]> = columns(fingers).into();
+    cache.push((fingers, Arc::clone(&names)));
+    names
+}
+
 /// Reusable per-sample buffers (allocated once per plan).
 struct Scratch {
     states: Vec<FingerState>,
-    blocks: Vec<SMatrix<f64, 6, 3>>,
+    /// $r_i = c_i - p_o$.
+    levers: Vec<Vector3<f64>>,
     normals: Vec<Vector3<f64>>,
     forces: Vec<Vector3<f64>>,
-    torques: Vec<[f64; 5]>,
+}
+
+/// Writes one row of the table in column order, group by group.
+struct RowWriter<'a> {
+    row: &'a mut [f64],
+    at: usize,
+}
+
+impl RowWriter<'_> {
+    /// The next `N` columns.
+    #[inline]
+    fn put<const N: usize>(&mut self, values: [f64; N]) {
+        self.row[self.at..self.at + N].copy_from_slice(&values);
+        self.at += N;
+    }
+
+    /// The next three columns: the components of `v`.
+    #[inline]
+    fn vector(&mut self, v: &Vector3<f64>) {
+        self.put([v.x, v.y, v.z]);
+    }
 }
 
 /// The running quadrature of the roller angles $\xi_i = (q_{i4}, q_{i5})$ of every finger along the
@@ -661,8 +705,9 @@ impl RollerQuadrature {
             } else {
                 let b = from + (t - from) * (j as f64 / self.split as f64);
                 let object = structure.object_state(b)?;
+                let mut s = FingerState::default();
                 for (i, next) in self.next.iter_mut().enumerate() {
-                    let s = structure.finger_state(i, b, &object)?;
+                    structure.finger_state_into(i, b, &object, &mut s)?;
                     *next = [s.roller_rates, s.roller_accelerations];
                 }
                 b
@@ -842,15 +887,20 @@ impl SpecialHandStructure {
         let inertia = Matrix3::from_diagonal(&Vector3::from(
             hand.object.inertia.expect("validation fills the inertia"),
         ));
-        let names = columns(hand.fingers.len());
+        let names = shared_columns(hand.fingers.len());
         let surface = Sphere {
             radius: hand.object.radius,
         };
         let fixed_contacts = contacts
             .iter()
             .map(|[s1, s2]| {
-                (s1[0] == s1[1] && s2[0] == s2[1])
-                    .then(|| surface.point_and_normal(&Vector2::new(s1[0], s2[0])))
+                (s1[0] == s1[1] && s2[0] == s2[1]).then(|| {
+                    let (point, normal) = surface.point_and_normal(&Vector2::new(s1[0], s2[0]));
+                    FixedContact {
+                        point: point.value,
+                        normal: normal.value,
+                    }
+                })
             })
             .collect();
         Ok(SpecialHandStructure {
@@ -948,32 +998,58 @@ impl SpecialHandStructure {
     ///
     /// # Errors
     /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
-    #[inline]
     pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
+        let mut state = FingerState::default();
+        self.finger_state_into(i, t, object, &mut state)?;
+        Ok(state)
+    }
+
+    /// [`SpecialHandStructure::finger_state`], written into `state` (the plan reuses one buffer
+    /// per finger from sample to sample).
+    #[inline]
+    fn finger_state_into(
+        &self,
+        i: usize,
+        t: f64,
+        object: &ObjectState,
+        state: &mut FingerState,
+    ) -> Result<()> {
         let finger = &self.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
         let s2 = object.profile.component(&self.contacts[i][1]);
-        let sigma = [
+        state.sigma = [
             Vector2::new(s1[0], s2[0]),
             Vector2::new(s1[1], s2[1]),
             Vector2::new(s1[2], s2[2]),
         ];
-        let to_base = |jet: [Vector3<f64>; 3]| object_to_base(object, &jet);
-        let (point, inward) = match &self.fixed_contacts[i] {
-            Some(jets) => *jets,
-            None => self.surface.point_and_normal(&sigma[0]),
+        // the contact vector r_i = c_i − p_o and the inward normal n_i with their derivatives, K_b
+        let (r, normal) = match &self.fixed_contacts[i] {
+            Some(fixed) => (
+                rigid_to_base(object, &fixed.point),
+                rigid_to_base(object, &fixed.normal),
+            ),
+            None => {
+                let (point, inward) = self.surface.point_and_normal_along(&state.sigma);
+                (
+                    object_to_base(object, &point),
+                    object_to_base(object, &inward),
+                )
+            }
         };
-        let r = to_base(point.along(&sigma[1], &sigma[2]));
-        let normal = to_base(inward.along(&sigma[1], &sigma[2]));
         let p = &object.position;
-        let contact = [p[0] + r[0], p[1] + r[1], p[2] + r[2]];
         let radius = finger.tip_radius;
-        let tip: [Vector3<f64>; 3] = std::array::from_fn(|k| contact[k] - radius * normal[k]);
-        // (69): the tip's material point at the contact moves like the object's.
+        for k in 0..3 {
+            state.contact[k] = p[k] + r[k];
+            state.tip[k] = state.contact[k] - radius * normal[k];
+        }
+        state.normal = normal;
+        // (69): the tip's material point at the contact moves like the object's. With
+        // ḋ_i = ṗ_o + ṙ_i − r ṅ_i (44), v_i = ṗ_o + ω_o × r_i − ḋ_i = ω_o × r_i − ṙ_i + r ṅ_i.
+        let (w, w_dot) = (&object.omega, &object.omega_dot);
         let lever = radius * normal[0];
         let lever_dot = radius * normal[1];
-        let slip = p[1] + object.omega.cross(&r[0]) - tip[1];
-        let slip_dot = p[2] + object.omega_dot.cross(&r[0]) + object.omega.cross(&r[1]) - tip[2];
+        let slip = w.cross(&r[0]) - r[1] + lever_dot;
+        let slip_dot = w_dot.cross(&r[0]) + w.cross(&r[1]) - r[2] + radius * normal[2];
         let (w1, w2) = tangent_basis(&normal[0]);
         let q = &finger.roller_axes;
         // columns of −[t×]Q: a × t, b × t
@@ -982,35 +1058,15 @@ impl SpecialHandStructure {
         let system = Matrix2::new(w1.dot(&m1), w1.dot(&m2), w2.dot(&m1), w2.dot(&m2));
         let rank = normal[0].dot(&q.column(0).cross(&q.column(1)));
         if rank.is_nan() || rank.abs() < ROLLER_RANK_TOLERANCE {
-            return Err(Error::Singular {
-                time: t,
-                reason: format!(
-                    "finger {}: the rolling system (69) loses rank: the inward normal \
-                     ({:.6}, {:.6}, {:.6}) lies in the plane of the roller axes \
-                     (|n·(a×b)| = {:.3e} < {ROLLER_RANK_TOLERANCE:.0e}), so the rollers cannot \
-                     roll the tip in every tangent direction; choose roller axes whose normal a×b \
-                     stays away from the contact's tangent plane",
-                    i + 1,
-                    normal[0].x,
-                    normal[0].y,
-                    normal[0].z,
-                    rank.abs()
-                ),
-            });
+            return Err(roller_rank_error(i, t, &normal[0], rank));
         }
         let inverse = inverse_2x2(&system);
         let rates = inverse * Vector2::new(w1.dot(&slip), w2.dot(&slip));
         let tip_omega = q * rates;
         let rhs = slip_dot + lever_dot.cross(&tip_omega);
-        let accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
-        Ok(FingerState {
-            sigma,
-            contact,
-            normal,
-            tip,
-            roller_rates: rates,
-            roller_accelerations: accelerations,
-        })
+        state.roller_rates = rates;
+        state.roller_accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
+        Ok(())
     }
 
     /// The roller rates $(\dot q_{i4}, \dot q_{i5})$ of finger `i` at time `t`: the integrand of the
@@ -1044,7 +1100,7 @@ impl SpecialHandStructure {
         let s2 = object.profile.component(&self.contacts[i][1]);
         let ([_, point_rate], [normal, normal_rate]) = match &self.fixed_contacts[i] {
             // a contact that stays put on the object: σ̇ = 0
-            Some((_, inward)) => ([Vector3::zeros(); 2], [inward.value, Vector3::zeros()]),
+            Some(fixed) => ([Vector3::zeros(); 2], [fixed.normal, Vector3::zeros()]),
             None => self
                 .surface
                 .point_and_normal_rates(&Vector2::new(s1[0], s2[0]), &Vector2::new(s1[1], s2[1])),
@@ -1084,7 +1140,7 @@ impl SpecialHandStructure {
         states: &mut [FingerState],
     ) -> Result<()> {
         for (i, state) in states.iter_mut().enumerate() {
-            *state = self.finger_state(i, t, object)?;
+            self.finger_state_into(i, t, object, state)?;
         }
         Ok(())
     }
@@ -1095,10 +1151,11 @@ impl SpecialHandStructure {
         let motion = &self.hand.motion;
         let m = self.fingers.len();
         let mut samples = crate::forces::ForceSamples::with_capacity(m, motion.samples);
+        let mut state = FingerState::default();
         for t in sample_times(motion.start_time, motion.duration, motion.samples) {
             let object = self.object_state(t)?;
             for i in 0..m {
-                let state = self.finger_state(i, t, &object)?;
+                self.finger_state_into(i, t, &object, &mut state)?;
                 samples.blocks.push(crate::forces::spatial_block(
                     &(state.contact[0] - object.position[0]),
                 ));
@@ -1111,22 +1168,29 @@ impl SpecialHandStructure {
     }
 
     /// The wrench (Example 6) the contact forces must produce at object state `object`:
-    /// $(m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$.
+    /// $(m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$ (N, N m,
+    /// $K_b$), $\Theta_b = \Omega\Theta\Omega^T$. The moment is formed in the object frame, where
+    /// $\Theta$ is diagonal: $\Omega\,(\Theta\dot\omega' + \omega'\times\Theta\omega')$ with
+    /// $\omega' = \Omega^T\omega_o$, $\dot\omega' = \Omega^T\dot\omega_o$.
     pub fn required_wrench(&self, object: &ObjectState) -> SVector<f64, 6> {
         let mass = self.hand.object.mass;
-        let inertia = object.rotation * self.inertia * object.rotation.transpose();
         let force = mass * (object.position[2] + Vector3::new(0.0, 0.0, GRAVITY));
-        let moment = inertia * object.omega_dot + object.omega.cross(&(inertia * object.omega));
+        let principal = self.inertia.diagonal();
+        let omega = object.rotation.tr_mul(&object.omega);
+        let omega_dot = object.rotation.tr_mul(&object.omega_dot);
+        let moment = object.rotation
+            * (principal.component_mul(&omega_dot) + omega.cross(&principal.component_mul(&omega)));
         SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
     }
 
-    /// The object's inertia in its own frame (diagonal), kg m².
+    /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
     pub fn inertia(&self) -> Matrix3<f64> {
         self.inertia
     }
 
     /// One row of the trajectory at time `t` into `row` (in [`columns`] order), from the object state
-    /// `object` and the finger states already in `scratch.states` at that time.
+    /// `object`, the finger states already in `scratch.states` at that time and the roller angles
+    /// `angles`.
     ///
     /// The contact forces are `forces` when given (computed for all samples beforehand, as the
     /// friction-cone method does), otherwise they are distributed here sample by sample.
@@ -1137,64 +1201,49 @@ impl SpecialHandStructure {
         angles: &[Vector2<f64>],
         forces: Option<&[Vector3<f64>]>,
         scratch: &mut Scratch,
-        row: &mut Vec<f64>,
+        row: &mut [f64],
     ) -> Result<()> {
-        let m = self.fingers.len();
-        for i in 0..m {
-            let state = &scratch.states[i];
-            scratch.blocks[i] =
-                crate::forces::spatial_block(&(state.contact[0] - object.position[0]));
-            scratch.normals[i] = state.normal[0];
+        for ((lever, normal), state) in scratch
+            .levers
+            .iter_mut()
+            .zip(scratch.normals.iter_mut())
+            .zip(&scratch.states)
+        {
+            *lever = state.contact[0] - object.position[0];
+            *normal = state.normal[0];
         }
         match forces {
             Some(given) => scratch.forces.copy_from_slice(given),
             None => distribution::contact_forces(
                 &self.hand.forces,
-                &scratch.blocks,
+                &scratch.levers,
                 &scratch.normals,
                 &self.required_wrench(object),
                 &mut scratch.forces,
                 t,
             )?,
         }
-        for i in 0..m {
-            let s = &scratch.states[i];
-            let q_ddot = [
-                s.tip[2].z,
-                s.tip[2].y,
-                s.tip[2].x,
-                s.roller_accelerations[0],
-                s.roller_accelerations[1],
-            ];
-            let lever = s.contact[0] - s.tip[0];
-            scratch.torques[i] = self.fingers[i].torques(&q_ddot, &scratch.forces[i], &lever);
-        }
-
-        row.clear();
-        row.push(t);
+        let states = &scratch.states;
+        let mut out = RowWriter { row, at: 0 };
+        out.put([t]);
         for order in 0..3 {
-            row.extend(object.position[order].iter());
-            row.extend(object.angles[order].iter());
+            out.vector(&object.position[order]);
+            out.vector(&object.angles[order]);
         }
         for order in 0..2 {
-            for s in &scratch.states {
-                row.extend(s.sigma[order].iter());
+            for s in states {
+                out.put([s.sigma[order].x, s.sigma[order].y]);
             }
         }
         for order in 0..3 {
-            for (i, s) in scratch.states.iter().enumerate() {
+            for ((s, finger), angle) in states.iter().zip(&self.fingers).zip(angles) {
                 let d = &s.tip[order];
-                let base = if order == 0 {
-                    self.fingers[i].base
-                } else {
-                    Vector3::zeros()
+                let (base, rollers) = match order {
+                    0 => (finger.base, angle),
+                    1 => (Vector3::zeros(), &s.roller_rates),
+                    _ => (Vector3::zeros(), &s.roller_accelerations),
                 };
-                let rollers = match order {
-                    0 => angles[i],
-                    1 => s.roller_rates,
-                    _ => s.roller_accelerations,
-                };
-                row.extend([
+                out.put([
                     d.z - base.z,
                     d.y - base.y,
                     d.x - base.x,
@@ -1203,33 +1252,41 @@ impl SpecialHandStructure {
                 ]);
             }
         }
-        for s in &scratch.states {
-            row.extend(s.contact[0].iter());
+        for s in states {
+            out.vector(&s.contact[0]);
         }
         for f in &scratch.forces {
-            row.extend(f.iter());
+            out.vector(f);
         }
-        for tau in &scratch.torques {
-            row.extend(tau.iter());
+        for ((s, finger), f) in states.iter().zip(&self.fingers).zip(&scratch.forces) {
+            let q_ddot = [
+                s.tip[2].z,
+                s.tip[2].y,
+                s.tip[2].x,
+                s.roller_accelerations[0],
+                s.roller_accelerations[1],
+            ];
+            let lever = s.contact[0] - s.tip[0];
+            out.put(finger.torques(&q_ddot, f, &lever));
         }
         for (f, n) in scratch.forces.iter().zip(&scratch.normals) {
             let norm = f.norm();
-            row.push(if norm > 0.0 { f.dot(n) / norm } else { 0.0 });
+            out.put([if norm > 0.0 { f.dot(n) / norm } else { 0.0 }]);
         }
-        for s in &scratch.states {
-            row.extend(s.sigma[2].iter());
+        for s in states {
+            out.put([s.sigma[2].x, s.sigma[2].y]);
         }
-        for s in &scratch.states {
-            row.extend(s.tip[0].iter());
+        for s in states {
+            out.vector(&s.tip[0]);
         }
         for n in &scratch.normals {
-            row.extend(n.iter());
+            out.vector(n);
         }
-        row.extend(object.omega.iter());
+        out.vector(&object.omega);
         for f in &scratch.forces {
-            row.push(f.norm_squared());
+            out.put([f.norm_squared()]);
         }
-        debug_assert_eq!(row.len(), self.names.len());
+        debug_assert_eq!(out.at, self.names.len());
         Ok(())
     }
 }
@@ -1241,13 +1298,11 @@ impl Structure for SpecialHandStructure {
         let m = self.fingers.len();
         let mut scratch = Scratch {
             states: vec![FingerState::default(); m],
-            blocks: vec![SMatrix::<f64, 6, 3>::zeros(); m],
+            levers: vec![Vector3::zeros(); m],
             normals: vec![Vector3::zeros(); m],
             forces: vec![Vector3::zeros(); m],
-            torques: vec![[0.0; 5]; m],
         };
-        let mut table = Table::with_capacity(self.names.clone(), times.len());
-        let mut row = Vec::with_capacity(self.names.len());
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         // Minimum-norm forces are distributed inside the sample loop; friction-cone forces are one
         // cone program per sample, solved for all samples at once (in parallel chunks).
         let (all_forces, counts) = match &self.hand.forces {
@@ -1284,8 +1339,8 @@ impl Structure for SpecialHandStructure {
                 rollers.advance(self, t, &scratch.states)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
-            self.sample(t, &object, rollers.angles(), given, &mut scratch, &mut row)?;
-            table.push_row(&row);
+            let row = table.push_zeroed_row();
+            self.sample(t, &object, rollers.angles(), given, &mut scratch, row)?;
         }
         Ok(Plan::new(Hand::SpecialHand(self.hand.clone()), table).with_force_solver(counts))
     }
@@ -1299,18 +1354,47 @@ impl Structure for SpecialHandStructure {
 /// (`jet` = $s, \dot s, \ddot s$), expressed in $K_b$ with its absolute derivatives:
 /// $x = \Omega s$, $\dot x = \omega\times x + \Omega\dot s$,
 /// $\ddot x = \dot\omega\times x + \omega\times(\omega\times x) + 2\,\omega\times\Omega\dot s +
-/// \Omega\ddot s$.
+/// \Omega\ddot s = \dot\omega\times x + \omega\times(\dot x + \Omega\dot s) + \Omega\ddot s$.
 #[inline]
 fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64>; 3] {
     let (w, w_dot) = (&object.omega, &object.omega_dot);
     let x = object.rotation * jet[0];
     let relative_rate = object.rotation * jet[1];
     let x_dot = w.cross(&x) + relative_rate;
-    let x_ddot = w_dot.cross(&x)
-        + w.cross(&w.cross(&x))
-        + 2.0 * w.cross(&relative_rate)
-        + object.rotation * jet[2];
+    let x_ddot = w_dot.cross(&x) + w.cross(&(x_dot + relative_rate)) + object.rotation * jet[2];
     [x, x_dot, x_ddot]
+}
+
+/// [`object_to_base`] for a vector `s` fixed in the object frame ($\dot s = \ddot s = 0$):
+/// $x = \Omega s$, $\dot x = \omega\times x$, $\ddot x = \dot\omega\times x + \omega\times\dot x$.
+#[inline]
+fn rigid_to_base(object: &ObjectState, s: &Vector3<f64>) -> [Vector3<f64>; 3] {
+    let x = object.rotation * s;
+    let x_dot = object.omega.cross(&x);
+    let x_ddot = object.omega_dot.cross(&x) + object.omega.cross(&x_dot);
+    [x, x_dot, x_ddot]
+}
+
+/// The refusal of (69) for finger `i` (0-based) at time `t`, inward normal `normal`,
+/// $n_i\cdot(a_i\times b_i)$ = `rank`.
+#[cold]
+#[inline(never)]
+fn roller_rank_error(i: usize, t: f64, normal: &Vector3<f64>, rank: f64) -> Error {
+    Error::Singular {
+        time: t,
+        reason: format!(
+            "finger {}: the rolling system (69) loses rank: the inward normal \
+             ({:.6}, {:.6}, {:.6}) lies in the plane of the roller axes \
+             (|n·(a×b)| = {:.3e} < {ROLLER_RANK_TOLERANCE:.0e}), so the rollers cannot \
+             roll the tip in every tangent direction; choose roller axes whose normal a×b \
+             stays away from the contact's tangent plane",
+            i + 1,
+            normal.x,
+            normal.y,
+            normal.z,
+            rank.abs()
+        ),
+    }
 }
 
 /// An orthonormal basis $(w_1, w_2)$ of the plane orthogonal to the unit vector `n`, with
