@@ -184,7 +184,7 @@ impl SpecialHand {
         match o.inertia {
             Some(inertia) => {
                 for (k, v) in inertia.iter().enumerate() {
-                    positive(&format!("object.inertia[{k}]"), *v)?;
+                    named(positive, *v, || format!("object.inertia[{k}]"))?;
                 }
             }
             None => o.inertia = Some([0.4 * o.mass * o.radius * o.radius; 3]),
@@ -201,15 +201,21 @@ impl SpecialHand {
         }
         for (i, finger) in self.fingers.iter_mut().enumerate() {
             for (k, v) in finger.base.iter().enumerate() {
-                finite(&format!("fingers[{i}].base[{k}]"), *v)?;
+                named(finite, *v, || format!("fingers[{i}].base[{k}]"))?;
             }
-            positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
+            named(positive, finger.tip_radius, || {
+                format!("fingers[{i}].tip_radius")
+            })?;
             for (j, v) in finger.segment_masses.iter().enumerate() {
-                non_negative(&format!("fingers[{i}].segment_masses[{j}]"), *v)?;
+                named(non_negative, *v, || {
+                    format!("fingers[{i}].segment_masses[{j}]")
+                })?;
             }
-            non_negative(&format!("fingers[{i}].tip_mass"), finger.tip_mass)?;
+            named(non_negative, finger.tip_mass, || {
+                format!("fingers[{i}].tip_mass")
+            })?;
             match finger.tip_inertia {
-                Some(v) => non_negative(&format!("fingers[{i}].tip_inertia"), v)?,
+                Some(v) => named(non_negative, v, || format!("fingers[{i}].tip_inertia"))?,
                 None => {
                     finger.tip_inertia =
                         Some(0.4 * finger.tip_mass * finger.tip_radius * finger.tip_radius)
@@ -220,13 +226,16 @@ impl SpecialHand {
                 .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             let mut unit = [Vector3::zeros(); 2];
             for (k, axis) in axes.iter().enumerate() {
-                let field = format!("fingers[{i}].roller_axes[{k}]");
+                let field = || format!("fingers[{i}].roller_axes[{k}]");
                 for v in axis {
-                    finite(&field, *v)?;
+                    named(finite, *v, field)?;
                 }
                 let v = Vector3::from(*axis);
                 if v.norm() == 0.0 {
-                    return Err(Error::field(field, "is the zero vector; give a direction"));
+                    return Err(Error::field(
+                        field(),
+                        "is the zero vector; give a direction",
+                    ));
                 }
                 unit[k] = v.normalize();
             }
@@ -242,9 +251,9 @@ impl SpecialHand {
             }
             finger.roller_axes = Some(unit.map(|v| [v.x, v.y, v.z]));
         }
-        let angles_of = |field: &str, v: &[Angle; 3]| -> Result<()> {
+        let angles_of = |table: &str, v: &[Angle; 3]| -> Result<()> {
             for (k, a) in v.iter().enumerate() {
-                finite(&format!("{field}[{k}]"), a.radians())?;
+                named(finite, a.radians(), || format!("{table}.orientation[{k}]"))?;
             }
             Ok(())
         };
@@ -263,9 +272,9 @@ impl SpecialHand {
             ),
         ] {
             for (k, v) in position.iter().enumerate() {
-                finite(&format!("{table}.position[{k}]"), *v)?;
+                named(finite, *v, || format!("{table}.position[{k}]"))?;
             }
-            angles_of(&format!("{table}.orientation"), orientation)?;
+            angles_of(table, orientation)?;
             if contacts.len() != m {
                 return Err(Error::field(
                     format!("{table}.contacts"),
@@ -277,7 +286,9 @@ impl SpecialHand {
             }
             for (i, pair) in contacts.iter().enumerate() {
                 for (k, a) in pair.iter().enumerate() {
-                    finite(&format!("{table}.contacts[{i}][{k}]"), a.radians())?;
+                    named(finite, a.radians(), || {
+                        format!("{table}.contacts[{i}][{k}]")
+                    })?;
                 }
             }
         }
@@ -295,7 +306,9 @@ impl SpecialHand {
                 }
                 for (i, pair) in angles.iter().enumerate() {
                     for (k, a) in pair.iter().enumerate() {
-                        finite(&format!("start.roller_angles[{i}][{k}]"), a.radians())?;
+                        named(finite, a.radians(), || {
+                            format!("start.roller_angles[{i}][{k}]")
+                        })?;
                     }
                 }
             }
@@ -357,6 +370,20 @@ impl SpecialHand {
             }
         }
         Ok(())
+    }
+}
+
+/// The field check `check` ([`finite`], [`positive`], [`non_negative`]) of `value`, the field's name
+/// `field` formatted only when the check fails (validation runs on every structure built).
+#[inline]
+fn named(
+    check: fn(&str, f64) -> Result<()>,
+    value: f64,
+    field: impl FnOnce() -> String,
+) -> Result<()> {
+    match check("", value) {
+        Ok(()) => Ok(()),
+        Err(_) => check(&field(), value),
     }
 }
 
@@ -435,6 +462,8 @@ pub struct ObjectState {
     pub omega_dot: Vector3<f64>,
     /// The rest-to-rest profile at this time, from which the contact coordinates follow.
     profile: ProfileValue,
+    /// The RPY angles with their sines and cosines (where the next quadrature node starts from).
+    rpy: RpyKinematics,
 }
 
 /// The normalised rest-to-rest profile $s(\tau)$ of (70) (from 0 to 1) and its first two time
@@ -642,17 +671,27 @@ struct RollerQuadrature {
     split: usize,
     /// The last grid time reached.
     time: f64,
-    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time`.
-    ends: Vec<[Vector2<f64>; 2]>,
-    /// Per finger, the same at the next grid time.
+    /// The RPY angles and their sines and cosines at `time` (the next midpoint node turns them).
+    rpy: Option<RpyKinematics>,
+    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time` and the compensated sum
+    /// $\xi_i$ = `sum + compensation`.
+    tracks: Vec<RollerTrack>,
+    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at a sub-interval end (coarse grids).
     next: Vec<[Vector2<f64>; 2]>,
     /// Per finger, the rates at the midpoint node.
     middle: Vec<Vector2<f64>>,
-    /// Per finger, the compensated sum: $\xi_i$ = `sum + compensation`.
-    sum: Vec<Vector2<f64>>,
-    compensation: Vec<Vector2<f64>>,
     /// Per finger, the angles at `time`.
     angles: Vec<Vector2<f64>>,
+}
+
+/// One finger's running quadrature in [`RollerQuadrature`].
+#[derive(Debug, Clone, Copy)]
+struct RollerTrack {
+    /// $(\dot\xi_i, \ddot\xi_i)$ at the last grid time reached.
+    end: [Vector2<f64>; 2],
+    /// The compensated sum: $\xi_i$ = `sum + compensation`.
+    sum: Vector2<f64>,
+    compensation: Vector2<f64>,
 }
 
 impl RollerQuadrature {
@@ -667,24 +706,31 @@ impl RollerQuadrature {
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
-            ends: vec![[Vector2::zeros(); 2]; m],
+            rpy: None,
+            tracks: angles
+                .iter()
+                .map(|&sum| RollerTrack {
+                    end: [Vector2::zeros(); 2],
+                    sum,
+                    compensation: Vector2::zeros(),
+                })
+                .collect(),
             next: vec![[Vector2::zeros(); 2]; m],
             middle: vec![Vector2::zeros(); m],
-            sum: angles.clone(),
-            compensation: vec![Vector2::zeros(); m],
             angles,
         }
     }
 
-    /// The first sample, at time `t`, with the finger states there.
-    fn begin(&mut self, t: f64, states: &[FingerState]) {
+    /// The first sample, at time `t`, with the object and finger states there.
+    fn begin(&mut self, t: f64, object: &ObjectState, states: &[FingerState]) {
         self.time = t;
-        for (end, s) in self.ends.iter_mut().zip(states) {
-            *end = [s.roller_rates, s.roller_accelerations];
+        self.rpy = Some(object.rpy);
+        for (track, s) in self.tracks.iter_mut().zip(states) {
+            track.end = [s.roller_rates, s.roller_accelerations];
         }
     }
 
-    /// Integrates up to the next sample, at time `t`, with the finger states there.
+    /// Integrates up to the next sample, at time `t`, with the object and finger states there.
     ///
     /// # Errors
     /// [`Error::Singular`] at the first node (sub-interval end or midpoint) where (69) loses rank or
@@ -693,49 +739,63 @@ impl RollerQuadrature {
         &mut self,
         structure: &SpecialHandStructure,
         t: f64,
+        object: &ObjectState,
         states: &[FingerState],
     ) -> Result<()> {
         let from = self.time;
-        for j in 1..=self.split {
-            let b = if j == self.split {
-                for (next, s) in self.next.iter_mut().zip(states) {
-                    *next = [s.roller_rates, s.roller_accelerations];
-                }
-                t
-            } else {
-                let b = from + (t - from) * (j as f64 / self.split as f64);
-                let object = structure.object_state(b)?;
-                let mut s = FingerState::default();
-                for (i, next) in self.next.iter_mut().enumerate() {
-                    structure.finger_state_into(i, b, &object, &mut s)?;
-                    *next = [s.roller_rates, s.roller_accelerations];
-                }
-                b
-            };
-            let a = self.time;
-            structure.node_rates(0.5 * (a + b), &mut self.middle)?;
-            let h = b - a;
-            let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
-            for i in 0..self.ends.len() {
-                let ([fa, da], [fb, db]) = (self.ends[i], self.next[i]);
-                let piece =
-                    (7.0 * (fa + fb) + 16.0 * self.middle[i]) * weight + (da - db) * slope_weight;
-                for c in 0..2 {
-                    neumaier(&mut self.sum[i][c], &mut self.compensation[i][c], piece[c]);
-                }
+        for j in 1..self.split {
+            let b = from + (t - from) * (j as f64 / self.split as f64);
+            let end = structure.object_state(b)?;
+            let mut s = FingerState::default();
+            for (i, next) in self.next.iter_mut().enumerate() {
+                structure.finger_state_into(i, b, &end, &mut s)?;
+                *next = [s.roller_rates, s.roller_accelerations];
             }
-            std::mem::swap(&mut self.ends, &mut self.next);
-            self.time = b;
+            self.node(structure, b)?;
+            let next = std::mem::take(&mut self.next);
+            self.accumulate(b, &end, next.iter().copied());
+            self.next = next;
         }
-        for ((angle, sum), compensation) in self
-            .angles
-            .iter_mut()
-            .zip(&self.sum)
-            .zip(&self.compensation)
-        {
-            *angle = sum + compensation;
+        self.node(structure, t)?;
+        self.accumulate(
+            t,
+            object,
+            states
+                .iter()
+                .map(|s| [s.roller_rates, s.roller_accelerations]),
+        );
+        for (angle, track) in self.angles.iter_mut().zip(&self.tracks) {
+            *angle = track.sum + track.compensation;
         }
         Ok(())
+    }
+
+    /// The rates at the midpoint node of the interval from `time` to `b`, into `middle`.
+    fn node(&mut self, structure: &SpecialHandStructure, b: f64) -> Result<()> {
+        let rpy = self.rpy.as_ref().expect("begin precedes advance");
+        structure.node_rates(0.5 * (self.time + b), rpy, &mut self.middle)
+    }
+
+    /// Adds the rule's piece of the interval from `time` to `b` (the midpoint rates in `middle`,
+    /// the rates and accelerations at `b` in `ends`, one per finger) and moves to `b`, where the
+    /// object state is `object`.
+    fn accumulate(
+        &mut self,
+        b: f64,
+        object: &ObjectState,
+        ends: impl Iterator<Item = [Vector2<f64>; 2]>,
+    ) {
+        let h = b - self.time;
+        let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
+        for ((track, middle), [fb, db]) in self.tracks.iter_mut().zip(&self.middle).zip(ends) {
+            let [fa, da] = track.end;
+            let piece = (7.0 * (fa + fb) + 16.0 * middle) * weight + (da - db) * slope_weight;
+            neumaier(&mut track.sum.x, &mut track.compensation.x, piece.x);
+            neumaier(&mut track.sum.y, &mut track.compensation.y, piece.y);
+            track.end = [fb, db];
+        }
+        self.time = b;
+        self.rpy = Some(object.rpy);
     }
 
     /// The roller angles of every finger at the last sample reached.
@@ -774,7 +834,13 @@ struct ObjectFrame {
 /// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] term for
 /// term, so the results are the same to the bit (test `rpy_kinematics_match_rotations`); those
 /// functions call `sin_cos` again for each, and this is the inner loop of the plan.
+///
+/// At a quadrature node the sines and cosines are instead turned from those of the interval's
+/// start ([`RpyKinematics::near`]), equal to `sin_cos` to rounding.
+#[derive(Debug, Clone, Copy)]
 struct RpyKinematics {
+    /// The angles (φ, θ, ψ) whose sines and cosines these are.
+    angles: Vector3<f64>,
     sf: f64,
     cf: f64,
     st: f64,
@@ -792,11 +858,39 @@ impl RpyKinematics {
         let (sf, cf) = angles[0].sin_cos();
         let (st, ct) = angles[1].sin_cos();
         let (sp, cp) = angles[2].sin_cos();
+        Self::checked(*angles, [(sf, cf), (st, ct), (sp, cp)], t)
+    }
+
+    /// The sines and cosines of `angles` at time `t` (a quadrature node) from those of nearby
+    /// angles, `self` (the start of the node's interval), by [`sin_cos_near`]: a few products
+    /// instead of three `sin_cos`.
+    ///
+    /// # Errors
+    /// As [`RpyKinematics::new`].
+    fn near(&self, angles: &Vector3<f64>, t: f64) -> Result<Self> {
+        let from = &self.angles;
+        Self::checked(
+            *angles,
+            [
+                sin_cos_near(angles[0], from[0], self.sf, self.cf),
+                sin_cos_near(angles[1], from[1], self.st, self.ct),
+                sin_cos_near(angles[2], from[2], self.sp, self.cp),
+            ],
+            t,
+        )
+    }
+
+    /// The kinematics of `angles` with their sines and cosines `trig`, refusing the chart's
+    /// singularity at time `t`.
+    #[inline]
+    fn checked(angles: Vector3<f64>, trig: [(f64, f64); 3], t: f64) -> Result<Self> {
+        let [(sf, cf), (st, ct), (sp, cp)] = trig;
         // near the threshold (or NaN) check_chart decides and gives the error
         if ct.abs() < 2.0 * crate::rotations::CHART_TOLERANCE || ct.is_nan() {
             check_chart(angles[1], t)?;
         }
         Ok(RpyKinematics {
+            angles,
             sf,
             cf,
             st,
@@ -809,6 +903,7 @@ impl RpyKinematics {
     /// $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$.
     fn rotation(&self) -> Matrix3<f64> {
         let RpyKinematics {
+            angles: _,
             sf,
             cf,
             st,
@@ -851,6 +946,28 @@ impl RpyKinematics {
             ddf - ddp * st - dp * dt * ct,
         )
     }
+}
+
+/// Largest angle step $|\delta|$ that [`sin_cos_near`] takes by angle addition (rad).
+const NEAR_ANGLE: f64 = 1.0 / 64.0;
+
+/// $(\sin x, \cos x)$ from the sine `s0` and cosine `c0` of a nearby angle `x0`:
+/// $\sin x = s_0\cos\delta + c_0\sin\delta$, $\cos x = c_0\cos\delta - s_0\sin\delta$,
+/// $\delta = x - x_0$, with $\sin\delta$ and $\cos\delta$ from their Taylor series to the terms in
+/// $\delta^7$ and $\delta^6$; for $|\delta| \le$ [`NEAR_ANGLE`] the first omitted terms are below
+/// 1e-19, so the result is `x.sin_cos()` to rounding (a few units in the last place). Farther
+/// angles (or NaN) go to `sin_cos`.
+#[inline]
+fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
+    let d = x - x0;
+    if !(d.abs() <= NEAR_ANGLE) {
+        return x.sin_cos();
+    }
+    let d2 = d * d;
+    let sin_d =
+        d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let cos_d = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+    (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
 }
 
 impl SpecialHandStructure {
@@ -967,16 +1084,19 @@ impl SpecialHandStructure {
                 Vector3::zeros()
             },
             profile,
+            rpy,
         })
     }
 
     /// What the roller rates need of the object at time t: $\Omega$, $\omega_o$ and the profile
-    /// value (for the contact coordinates) — first order only, for the quadrature nodes.
+    /// value (for the contact coordinates) — first order only, for the quadrature nodes. The sines
+    /// and cosines of the RPY angles are turned from those of `near` (the start of the node's
+    /// interval, [`RpyKinematics::near`]).
     ///
     /// # Errors
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
-    fn object_frame(&self, t: f64) -> Result<ObjectFrame> {
+    fn object_frame(&self, t: f64, near: &RpyKinematics) -> Result<ObjectFrame> {
         let [s, s_dot] = self.profile.derivatives::<2>(t);
         let profile = ProfileValue {
             s: [s, s_dot, 0.0],
@@ -985,7 +1105,7 @@ impl SpecialHandStructure {
         let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
         let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
         let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
-        let rpy = RpyKinematics::new(&angles, t)?;
+        let rpy = near.near(&angles, t)?;
         Ok(ObjectFrame {
             rotation: rpy.rotation(),
             omega: rpy.omega(&rates),
@@ -1122,9 +1242,10 @@ impl SpecialHandStructure {
     }
 
     /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
-    /// evaluation shared by the fingers), into `out`.
-    fn node_rates(&self, t: f64, out: &mut [Vector2<f64>]) -> Result<()> {
-        let object = self.object_frame(t)?;
+    /// evaluation shared by the fingers), into `out`; `near` holds the RPY sines and cosines at the
+    /// start of the node's interval ([`SpecialHandStructure::object_frame`]).
+    fn node_rates(&self, t: f64, near: &RpyKinematics, out: &mut [Vector2<f64>]) -> Result<()> {
+        let object = self.object_frame(t, near)?;
         for (i, rates) in out.iter_mut().enumerate() {
             *rates = self.roller_rates_first_order(i, t, &object)?;
         }
@@ -1334,9 +1455,9 @@ impl Structure for SpecialHandStructure {
             let object = self.object_state(t)?;
             self.finger_states(t, &object, &mut scratch.states)?;
             if k == 0 {
-                rollers.begin(t, &scratch.states);
+                rollers.begin(t, &object, &scratch.states);
             } else {
-                rollers.advance(self, t, &scratch.states)?;
+                rollers.advance(self, t, &object, &scratch.states)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
             let row = table.push_zeroed_row();
@@ -1452,6 +1573,27 @@ mod tests {
         assert!(RpyKinematics::new(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
     }
 
+    /// Angle addition gives `sin_cos` to rounding up to `NEAR_ANGLE`, and `sin_cos` itself beyond.
+    #[test]
+    fn sin_cos_near_is_sin_cos() {
+        for k in 0..400 {
+            let x0 = -7.0 + 0.037 * k as f64;
+            let (s0, c0) = x0.sin_cos();
+            for j in -8..=8 {
+                let x = x0 + NEAR_ANGLE * j as f64 / 8.0;
+                let (s, c) = sin_cos_near(x, x0, s0, c0);
+                let (es, ec) = x.sin_cos();
+                assert!(
+                    (s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16,
+                    "{x0} {x}"
+                );
+            }
+            let far = x0 + 1.5 * NEAR_ANGLE;
+            assert_eq!(sin_cos_near(far, x0, s0, c0), far.sin_cos());
+        }
+        assert!(sin_cos_near(f64::NAN, 0.0, 0.0, 1.0).0.is_nan());
+    }
+
     /// The midpoint rates of the quadrature (basis-free form) agree with those of (69).
     #[test]
     fn node_rates_match_the_rolling_system() {
@@ -1476,13 +1618,18 @@ mod tests {
         let mut rates = vec![Vector2::zeros(); 3];
         for k in 0..=20 {
             let t = k as f64 / 20.0;
-            structure.node_rates(t, &mut rates).unwrap();
-            for (i, r) in rates.iter().enumerate() {
-                let exact = structure.roller_rates(i, t).unwrap();
-                assert!(
-                    (r - exact).norm() <= 1e-13 * exact.norm().max(1.0),
-                    "t = {t}"
-                );
+            // the RPY trigonometry turned from a nearby start (as in the plan) and from a far one
+            // (sin_cos)
+            for start in [(t - 5e-4).max(0.0), 1.0 - t] {
+                let near = structure.object_state(start).unwrap().rpy;
+                structure.node_rates(t, &near, &mut rates).unwrap();
+                for (i, r) in rates.iter().enumerate() {
+                    let exact = structure.roller_rates(i, t).unwrap();
+                    assert!(
+                        (r - exact).norm() <= 1e-13 * exact.norm().max(1.0),
+                        "t = {t}"
+                    );
+                }
             }
         }
     }
