@@ -400,6 +400,8 @@ pub struct FingerModel {
     pub tip_inertia: f64,
     /// Roller axes $Q_i = [a_i\ b_i]$ (unit, orthogonal, $K_b$).
     pub roller_axes: Matrix3x2<f64>,
+    /// $a_i\times b_i$, the normal of the roller axes' plane (the rank of (69)).
+    roller_normal: Vector3<f64>,
 }
 
 impl FingerModel {
@@ -418,6 +420,7 @@ impl FingerModel {
                 .tip_inertia
                 .expect("validation fills the tip inertia"),
             roller_axes: Matrix3x2::from_columns(&[a, b]),
+            roller_normal: a.cross(&b),
         }
     }
 
@@ -1142,48 +1145,47 @@ impl SpecialHandStructure {
             Vector2::new(s1[1], s2[1]),
             Vector2::new(s1[2], s2[2]),
         ];
-        // the contact vector r_i = c_i − p_o and the inward normal n_i with their derivatives, K_b
-        let (r, normal) = match &self.fixed_contacts[i] {
-            Some(fixed) => (
-                rigid_to_base(object, &fixed.point),
-                rigid_to_base(object, &fixed.normal),
-            ),
+        // The contact vector r_i = c_i − p_o and the inward normal n_i with their derivatives (K_b),
+        // and the slip of (69), v_i = ṗ_o + ω_o × r_i − ḋ_i, with its derivative. By (44)
+        // ḋ_i = ṗ_o + ṙ_i − r ṅ_i, and ṙ_i = ω_o × r_i + g_i with g_i = Ω ṗ^o_{C_i} the contact's
+        // glide over the object, so v_i = r ṅ_i − g_i and v̇_i = r n̈_i − ω_o × g_i − Ω p̈^o_{C_i}
+        // (a contact fixed on the object has no glide).
+        let radius = finger.tip_radius;
+        let (r, normal, slip, slip_dot) = match &self.fixed_contacts[i] {
+            Some(fixed) => {
+                let normal = rigid_to_base(object, &fixed.normal);
+                let (slip, slip_dot) = (radius * normal[1], radius * normal[2]);
+                (rigid_to_base(object, &fixed.point), normal, slip, slip_dot)
+            }
             None => {
                 let (point, inward) = self.surface.point_and_normal_along(&state.sigma);
-                (
-                    object_to_base(object, &point),
-                    object_to_base(object, &inward),
-                )
+                let (r, [glide, glide_dot]) = object_to_base(object, &point);
+                let (normal, _) = object_to_base(object, &inward);
+                let slip = radius * normal[1] - glide;
+                let slip_dot = radius * normal[2] - object.omega.cross(&glide) - glide_dot;
+                (r, normal, slip, slip_dot)
             }
         };
         let p = &object.position;
-        let radius = finger.tip_radius;
         for k in 0..3 {
             state.contact[k] = p[k] + r[k];
             state.tip[k] = state.contact[k] - radius * normal[k];
         }
         state.normal = normal;
-        // (69): the tip's material point at the contact moves like the object's. With
-        // ḋ_i = ṗ_o + ṙ_i − r ṅ_i (44), v_i = ṗ_o + ω_o × r_i − ḋ_i = ω_o × r_i − ṙ_i + r ṅ_i.
-        let (w, w_dot) = (&object.omega, &object.omega_dot);
-        let lever = radius * normal[0];
-        let lever_dot = radius * normal[1];
-        let slip = w.cross(&r[0]) - r[1] + lever_dot;
-        let slip_dot = w_dot.cross(&r[0]) + w.cross(&r[1]) - r[2] + radius * normal[2];
+        // (69) in the tangent basis (w1, w2) of n_i: with t_i = r n_i, n × w1 = w2 and
+        // n × w2 = −w1, A_i = −W^T [t_i×] Q_i = r [[a·w2, b·w2], [−a·w1, −b·w1]].
         let (w1, w2) = tangent_basis(&normal[0]);
         let q = &finger.roller_axes;
-        // columns of −[t×]Q: a × t, b × t
-        let m1 = q.column(0).cross(&lever);
-        let m2 = q.column(1).cross(&lever);
-        let system = Matrix2::new(w1.dot(&m1), w1.dot(&m2), w2.dot(&m1), w2.dot(&m2));
-        let rank = normal[0].dot(&q.column(0).cross(&q.column(1)));
+        let (a, b) = (q.column(0), q.column(1));
+        let system = radius * Matrix2::new(a.dot(&w2), b.dot(&w2), -a.dot(&w1), -b.dot(&w1));
+        let rank = normal[0].dot(&finger.roller_normal);
         if rank.is_nan() || rank.abs() < ROLLER_RANK_TOLERANCE {
             return Err(roller_rank_error(i, t, &normal[0], rank));
         }
         let inverse = inverse_2x2(&system);
         let rates = inverse * Vector2::new(w1.dot(&slip), w2.dot(&slip));
         let tip_omega = q * rates;
-        let rhs = slip_dot + lever_dot.cross(&tip_omega);
+        let rhs = slip_dot + (radius * normal[1]).cross(&tip_omega);
         state.roller_rates = rates;
         state.roller_accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
         Ok(())
@@ -1216,19 +1218,25 @@ impl SpecialHandStructure {
         object: &ObjectFrame,
     ) -> Result<Vector2<f64>> {
         let finger = &self.fingers[i];
-        let s1 = object.profile.component(&self.contacts[i][0]);
-        let s2 = object.profile.component(&self.contacts[i][1]);
-        let ([_, point_rate], [normal, normal_rate]) = match &self.fixed_contacts[i] {
-            // a contact that stays put on the object: σ̇ = 0
-            Some(fixed) => ([Vector3::zeros(); 2], [fixed.normal, Vector3::zeros()]),
-            None => self
-                .surface
-                .point_and_normal_rates(&Vector2::new(s1[0], s2[0]), &Vector2::new(s1[1], s2[1])),
-        };
         let rotation = &object.rotation;
-        let n = rotation * normal;
-        let n_dot = object.omega.cross(&n) + rotation * normal_rate;
-        let slip = finger.tip_radius * n_dot - rotation * point_rate;
+        let (n, slip) = match &self.fixed_contacts[i] {
+            // a contact that stays put on the object: σ̇ = 0, no glide
+            Some(fixed) => {
+                let n = rotation * fixed.normal;
+                (n, finger.tip_radius * object.omega.cross(&n))
+            }
+            None => {
+                let s1 = object.profile.component(&self.contacts[i][0]);
+                let s2 = object.profile.component(&self.contacts[i][1]);
+                let ([_, point_rate], [normal, normal_rate]) = self.surface.point_and_normal_rates(
+                    &Vector2::new(s1[0], s2[0]),
+                    &Vector2::new(s1[1], s2[1]),
+                );
+                let n = rotation * normal;
+                let n_dot = object.omega.cross(&n) + rotation * normal_rate;
+                (n, finger.tip_radius * n_dot - rotation * point_rate)
+            }
+        };
         let q = &finger.roller_axes;
         let g = q.transpose() * n;
         let det = 1.0 - g.norm_squared();
@@ -1476,14 +1484,19 @@ impl Structure for SpecialHandStructure {
 /// $x = \Omega s$, $\dot x = \omega\times x + \Omega\dot s$,
 /// $\ddot x = \dot\omega\times x + \omega\times(\omega\times x) + 2\,\omega\times\Omega\dot s +
 /// \Omega\ddot s = \dot\omega\times x + \omega\times(\dot x + \Omega\dot s) + \Omega\ddot s$.
+/// Also returns the relative derivatives in $K_b$, $(\Omega\dot s, \Omega\ddot s)$.
 #[inline]
-fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64>; 3] {
+fn object_to_base(
+    object: &ObjectState,
+    jet: &[Vector3<f64>; 3],
+) -> ([Vector3<f64>; 3], [Vector3<f64>; 2]) {
     let (w, w_dot) = (&object.omega, &object.omega_dot);
     let x = object.rotation * jet[0];
     let relative_rate = object.rotation * jet[1];
+    let relative_acceleration = object.rotation * jet[2];
     let x_dot = w.cross(&x) + relative_rate;
-    let x_ddot = w_dot.cross(&x) + w.cross(&(x_dot + relative_rate)) + object.rotation * jet[2];
-    [x, x_dot, x_ddot]
+    let x_ddot = w_dot.cross(&x) + w.cross(&(x_dot + relative_rate)) + relative_acceleration;
+    ([x, x_dot, x_ddot], [relative_rate, relative_acceleration])
 }
 
 /// [`object_to_base`] for a vector `s` fixed in the object frame ($\dot s = \ddot s = 0$):
@@ -1523,14 +1536,15 @@ fn roller_rank_error(i: usize, t: f64, normal: &Vector3<f64>, rank: f64) -> Erro
 #[inline]
 pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let abs = n.abs();
-    let axis = if abs.x <= abs.y && abs.x <= abs.z {
-        Vector3::x()
+    // e × n for that axis e
+    let w1 = if abs.x <= abs.y && abs.x <= abs.z {
+        Vector3::new(0.0, -n.z, n.y)
     } else if abs.y <= abs.z {
-        Vector3::y()
+        Vector3::new(n.z, 0.0, -n.x)
     } else {
-        Vector3::z()
-    };
-    let w1 = axis.cross(n).normalize();
+        Vector3::new(-n.y, n.x, 0.0)
+    }
+    .normalize();
     let w2 = n.cross(&w1);
     (w1, w2)
 }
