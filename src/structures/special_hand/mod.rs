@@ -627,16 +627,19 @@ struct Scratch {
 
 /// Writes one row of the table in column order, group by group.
 struct RowWriter<'a> {
-    row: &'a mut [f64],
-    at: usize,
+    /// The columns not yet written.
+    rest: &'a mut [f64],
 }
 
 impl RowWriter<'_> {
     /// The next `N` columns.
     #[inline]
     fn put<const N: usize>(&mut self, values: [f64; N]) {
-        self.row[self.at..self.at + N].copy_from_slice(&values);
-        self.at += N;
+        let (head, rest) = std::mem::take(&mut self.rest)
+            .split_first_chunk_mut::<N>()
+            .expect("the row has a column for every value");
+        *head = values;
+        self.rest = rest;
     }
 
     /// The next three columns: the components of `v`.
@@ -1353,7 +1356,7 @@ impl SpecialHandStructure {
             )?,
         }
         let states = &scratch.states;
-        let mut out = RowWriter { row, at: 0 };
+        let mut out = RowWriter { rest: row };
         out.put([t]);
         for order in 0..3 {
             out.vector(&object.position[order]);
@@ -1415,7 +1418,7 @@ impl SpecialHandStructure {
         for f in &scratch.forces {
             out.put([f.norm_squared()]);
         }
-        debug_assert_eq!(out.at, self.names.len());
+        debug_assert!(out.rest.is_empty());
         Ok(())
     }
 }
