@@ -465,8 +465,6 @@ pub struct ObjectState {
     pub omega_dot: Vector3<f64>,
     /// The rest-to-rest profile at this time, from which the contact coordinates follow.
     profile: ProfileValue,
-    /// The RPY angles with their sines and cosines (where the next quadrature node starts from).
-    rpy: RpyKinematics,
 }
 
 /// The normalised rest-to-rest profile $s(\tau)$ of (70) (from 0 to 1) and its first two time
@@ -677,8 +675,6 @@ struct RollerQuadrature {
     split: usize,
     /// The last grid time reached.
     time: f64,
-    /// The RPY angles and their sines and cosines at `time` (the next midpoint node turns them).
-    rpy: Option<RpyKinematics>,
     /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time` and the compensated sum
     /// $\xi_i$ = `sum + compensation`.
     tracks: Vec<RollerTrack>,
@@ -712,7 +708,6 @@ impl RollerQuadrature {
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
-            rpy: None,
             tracks: angles
                 .iter()
                 .map(|&sum| RollerTrack {
@@ -727,16 +722,16 @@ impl RollerQuadrature {
         }
     }
 
-    /// The first sample, at time `t`, with the object and finger states there.
-    fn begin(&mut self, t: f64, object: &ObjectState, states: &[FingerState]) {
+    /// The first sample, at time `t`, with the finger states there.
+    fn begin(&mut self, t: f64, states: &[FingerState]) {
         self.time = t;
-        self.rpy = Some(object.rpy);
         for (track, s) in self.tracks.iter_mut().zip(states) {
             track.end = [s.roller_rates, s.roller_accelerations];
         }
     }
 
-    /// Integrates up to the next sample, at time `t`, with the object and finger states there.
+    /// Integrates up to the next sample, at time `t`, with the finger states there; `rpy` carries
+    /// the plan's RPY trigonometry ([`RpyAnchors`]).
     ///
     /// # Errors
     /// [`Error::Singular`] at the first node (sub-interval end or midpoint) where (69) loses rank or
@@ -745,27 +740,26 @@ impl RollerQuadrature {
         &mut self,
         structure: &SpecialHandStructure,
         t: f64,
-        object: &ObjectState,
         states: &[FingerState],
+        rpy: &mut RpyAnchors,
     ) -> Result<()> {
         let from = self.time;
         for j in 1..self.split {
             let b = from + (t - from) * (j as f64 / self.split as f64);
-            let end = structure.object_state(b)?;
+            let end = structure.object_motion(b, rpy)?;
             let mut s = FingerState::default();
             for (i, next) in self.next.iter_mut().enumerate() {
                 structure.finger_state_into(i, b, &end, &mut s)?;
                 *next = [s.roller_rates, s.roller_accelerations];
             }
-            self.node(structure, b)?;
+            structure.node_rates(0.5 * (self.time + b), rpy, &mut self.middle)?;
             let next = std::mem::take(&mut self.next);
-            self.accumulate(b, &end, next.iter().copied());
+            self.accumulate(b, next.iter().copied());
             self.next = next;
         }
-        self.node(structure, t)?;
+        structure.node_rates(0.5 * (self.time + t), rpy, &mut self.middle)?;
         self.accumulate(
             t,
-            object,
             states
                 .iter()
                 .map(|s| [s.roller_rates, s.roller_accelerations]),
@@ -776,21 +770,9 @@ impl RollerQuadrature {
         Ok(())
     }
 
-    /// The rates at the midpoint node of the interval from `time` to `b`, into `middle`.
-    fn node(&mut self, structure: &SpecialHandStructure, b: f64) -> Result<()> {
-        let rpy = self.rpy.as_ref().expect("begin precedes advance");
-        structure.node_rates(0.5 * (self.time + b), rpy, &mut self.middle)
-    }
-
     /// Adds the rule's piece of the interval from `time` to `b` (the midpoint rates in `middle`,
-    /// the rates and accelerations at `b` in `ends`, one per finger) and moves to `b`, where the
-    /// object state is `object`.
-    fn accumulate(
-        &mut self,
-        b: f64,
-        object: &ObjectState,
-        ends: impl Iterator<Item = [Vector2<f64>; 2]>,
-    ) {
+    /// the rates and accelerations at `b` in `ends`, one per finger) and moves to `b`.
+    fn accumulate(&mut self, b: f64, ends: impl Iterator<Item = [Vector2<f64>; 2]>) {
         let h = b - self.time;
         let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
         for ((track, middle), [fb, db]) in self.tracks.iter_mut().zip(&self.middle).zip(ends) {
@@ -801,7 +783,6 @@ impl RollerQuadrature {
             track.end = [fb, db];
         }
         self.time = b;
-        self.rpy = Some(object.rpy);
     }
 
     /// The roller angles of every finger at the last sample reached.
@@ -838,15 +819,12 @@ struct ObjectFrame {
 /// The sines and cosines of the RPY angles, computed once for $\Omega$ (79), $\omega$ (10) and
 /// $\dot\omega$. The formulas are those of [`crate::rotations::rpy_matrix`],
 /// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] term for
-/// term, so the results are the same to the bit (test `rpy_kinematics_match_rotations`); those
-/// functions call `sin_cos` again for each, and this is the inner loop of the plan.
-///
-/// At a quadrature node the sines and cosines are instead turned from those of the interval's
-/// start ([`RpyKinematics::near`]), equal to `sin_cos` to rounding.
+/// term, so with the sines and cosines of `sin_cos` the results are the same to the bit (test
+/// `rpy_kinematics_match_rotations`); those functions call `sin_cos` again for each, and this is
+/// the inner loop of the plan. Along a plan the sines and cosines come from [`RpyAnchors`], equal
+/// to `sin_cos` to rounding.
 #[derive(Debug, Clone, Copy)]
 struct RpyKinematics {
-    /// The angles (φ, θ, ψ) whose sines and cosines these are.
-    angles: Vector3<f64>,
     sf: f64,
     cf: f64,
     st: f64,
@@ -856,47 +834,19 @@ struct RpyKinematics {
 }
 
 impl RpyKinematics {
-    /// The sines and cosines of `angles` = (φ, θ, ψ) at time `t`.
+    /// The kinematics of `angles` = (φ, θ, ψ) with their sines and cosines `trig`, at time `t`.
     ///
     /// # Errors
-    /// As [`check_chart`], which decides whenever |cos θ| is near [`crate::rotations::CHART_TOLERANCE`].
-    fn new(angles: &Vector3<f64>, t: f64) -> Result<Self> {
-        let (sf, cf) = angles[0].sin_cos();
-        let (st, ct) = angles[1].sin_cos();
-        let (sp, cp) = angles[2].sin_cos();
-        Self::checked(*angles, [(sf, cf), (st, ct), (sp, cp)], t)
-    }
-
-    /// The sines and cosines of `angles` at time `t` (a quadrature node) from those of nearby
-    /// angles, `self` (the start of the node's interval), by [`sin_cos_near`]: a few products
-    /// instead of three `sin_cos`.
-    ///
-    /// # Errors
-    /// As [`RpyKinematics::new`].
-    fn near(&self, angles: &Vector3<f64>, t: f64) -> Result<Self> {
-        let from = &self.angles;
-        Self::checked(
-            *angles,
-            [
-                sin_cos_near(angles[0], from[0], self.sf, self.cf),
-                sin_cos_near(angles[1], from[1], self.st, self.ct),
-                sin_cos_near(angles[2], from[2], self.sp, self.cp),
-            ],
-            t,
-        )
-    }
-
-    /// The kinematics of `angles` with their sines and cosines `trig`, refusing the chart's
-    /// singularity at time `t`.
+    /// As [`check_chart`], which decides whenever |cos θ| is near
+    /// [`crate::rotations::CHART_TOLERANCE`].
     #[inline]
-    fn checked(angles: Vector3<f64>, trig: [(f64, f64); 3], t: f64) -> Result<Self> {
+    fn checked(angles: &Vector3<f64>, trig: [(f64, f64); 3], t: f64) -> Result<Self> {
         let [(sf, cf), (st, ct), (sp, cp)] = trig;
         // near the threshold (or NaN) check_chart decides and gives the error
         if ct.abs() < 2.0 * crate::rotations::CHART_TOLERANCE || ct.is_nan() {
             check_chart(angles[1], t)?;
         }
         Ok(RpyKinematics {
-            angles,
             sf,
             cf,
             st,
@@ -909,7 +859,6 @@ impl RpyKinematics {
     /// $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$.
     fn rotation(&self) -> Matrix3<f64> {
         let RpyKinematics {
-            angles: _,
             sf,
             cf,
             st,
@@ -954,26 +903,64 @@ impl RpyKinematics {
     }
 }
 
-/// Largest angle step $|\delta|$ that [`sin_cos_near`] takes by angle addition (rad).
+/// Largest angle step $|\delta|$ that [`turned`] takes (rad).
 const NEAR_ANGLE: f64 = 1.0 / 64.0;
 
-/// $(\sin x, \cos x)$ from the sine `s0` and cosine `c0` of a nearby angle `x0`:
-/// $\sin x = s_0\cos\delta + c_0\sin\delta$, $\cos x = c_0\cos\delta - s_0\sin\delta$,
-/// $\delta = x - x_0$, with $\sin\delta$ and $\cos\delta$ from their Taylor series to the terms in
-/// $\delta^7$ and $\delta^6$; for $|\delta| \le$ [`NEAR_ANGLE`] the first omitted terms are below
-/// 1e-19, so the result is `x.sin_cos()` to rounding (a few units in the last place). Farther
-/// angles (or NaN) go to `sin_cos`.
+/// $(\sin x, \cos x)$ for $x = x_0 + \delta$ from the sine `s0` and cosine `c0` of $x_0$ and the
+/// step `delta` by angle addition, $\sin x = s_0\cos\delta + c_0\sin\delta$,
+/// $\cos x = c_0\cos\delta - s_0\sin\delta$, with $\sin\delta$ and $\cos\delta$ from their Taylor
+/// series to the terms in $\delta^7$ and $\delta^6$. For $|\delta| \le$ [`NEAR_ANGLE`] the first
+/// omitted terms are below 1e-19, so the result is `x.sin_cos()` to rounding (a few units in the
+/// last place, test `turned_is_sin_cos`).
 #[inline]
-fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
-    let d = x - x0;
-    if !(d.abs() <= NEAR_ANGLE) {
-        return x.sin_cos();
-    }
-    let d2 = d * d;
+fn turned(delta: f64, s0: f64, c0: f64) -> (f64, f64) {
+    let d2 = delta * delta;
     let sin_d =
-        d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+        delta * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
     let cos_d = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
     (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
+}
+
+/// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
+/// order). Each angle has an anchor, an angle with its exact `sin_cos`; an angle within
+/// [`NEAR_ANGLE`] of its anchor is [`turned`] from it, a farther one (or NaN) gets `sin_cos` and
+/// becomes the new anchor. Every value is one turn from an exact one, so the rounding (a few units
+/// in the last place) does not accumulate along the plan; a plan needs about 64 anchors per radian
+/// an angle travels, instead of three `sin_cos` per evaluation.
+#[derive(Debug, Clone, Copy)]
+struct RpyAnchors {
+    /// Per angle (φ, θ, ψ): $(x_0, \sin x_0, \cos x_0)$; NaN before the first evaluation.
+    anchors: [(f64, f64, f64); 3],
+}
+
+impl RpyAnchors {
+    /// No anchor yet: the first evaluation calls `sin_cos`.
+    fn new() -> Self {
+        RpyAnchors {
+            anchors: [(f64::NAN, f64::NAN, f64::NAN); 3],
+        }
+    }
+
+    /// The kinematics of `angles` at time `t` (fresh anchors: with `sin_cos` itself).
+    ///
+    /// # Errors
+    /// As [`RpyKinematics::checked`].
+    #[inline]
+    fn kinematics(&mut self, angles: &Vector3<f64>, t: f64) -> Result<RpyKinematics> {
+        let trig = std::array::from_fn(|k| {
+            let x = angles[k];
+            let (x0, s0, c0) = self.anchors[k];
+            let delta = x - x0;
+            if delta.abs() <= NEAR_ANGLE {
+                turned(delta, s0, c0)
+            } else {
+                let (s, c) = x.sin_cos();
+                self.anchors[k] = (x, s, c);
+                (s, c)
+            }
+        });
+        RpyKinematics::checked(angles, trig, t)
+    }
 }
 
 impl SpecialHandStructure {
@@ -1060,14 +1047,15 @@ impl SpecialHandStructure {
     /// # Errors
     /// [`Error::Singular`] when the pitch comes within [`crate::rotations::CHART_TOLERANCE`] of
     /// ±π/2 (the RPY chart).
+    #[inline]
     pub fn object_state(&self, t: f64) -> Result<ObjectState> {
-        self.object_motion(t, true)
+        self.object_motion(t, &mut RpyAnchors::new())
     }
 
-    /// [`SpecialHandStructure::object_state`], with $\dot\omega_o$ computed only when
-    /// `accelerations` is set (it is left zero otherwise).
+    /// [`SpecialHandStructure::object_state`] with the RPY trigonometry of `rpy` (a plan's,
+    /// [`RpyAnchors`]).
     #[inline]
-    fn object_motion(&self, t: f64, accelerations: bool) -> Result<ObjectState> {
+    fn object_motion(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectState> {
         let profile = ProfileValue {
             s: self.profile.derivatives::<3>(t),
             tail: t > self.midpoint,
@@ -1078,31 +1066,25 @@ impl SpecialHandStructure {
         };
         let position = [vector(0, 0), vector(1, 0), vector(2, 0)];
         let angles = [vector(0, 3), vector(1, 3), vector(2, 3)];
-        let rpy = RpyKinematics::new(&angles[0], t)?;
+        let rpy = rpy.kinematics(&angles[0], t)?;
         Ok(ObjectState {
             position,
             angles,
             rotation: rpy.rotation(),
             omega: rpy.omega(&angles[1]),
-            omega_dot: if accelerations {
-                rpy.omega_dot(&angles[1], &angles[2])
-            } else {
-                Vector3::zeros()
-            },
+            omega_dot: rpy.omega_dot(&angles[1], &angles[2]),
             profile,
-            rpy,
         })
     }
 
     /// What the roller rates need of the object at time t: $\Omega$, $\omega_o$ and the profile
-    /// value (for the contact coordinates) — first order only, for the quadrature nodes. The sines
-    /// and cosines of the RPY angles are turned from those of `near` (the start of the node's
-    /// interval, [`RpyKinematics::near`]).
+    /// value (for the contact coordinates) — first order only, for the quadrature nodes, with the
+    /// RPY trigonometry of `rpy` (the plan's, [`RpyAnchors`]).
     ///
     /// # Errors
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
-    fn object_frame(&self, t: f64, near: &RpyKinematics) -> Result<ObjectFrame> {
+    fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
         let [s, s_dot] = self.profile.derivatives::<2>(t);
         let profile = ProfileValue {
             s: [s, s_dot, 0.0],
@@ -1111,7 +1093,7 @@ impl SpecialHandStructure {
         let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
         let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
         let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
-        let rpy = near.near(&angles, t)?;
+        let rpy = rpy.kinematics(&angles, t)?;
         Ok(ObjectFrame {
             rotation: rpy.rotation(),
             omega: rpy.omega(&rates),
@@ -1253,10 +1235,9 @@ impl SpecialHandStructure {
     }
 
     /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
-    /// evaluation shared by the fingers), into `out`; `near` holds the RPY sines and cosines at the
-    /// start of the node's interval ([`SpecialHandStructure::object_frame`]).
-    fn node_rates(&self, t: f64, near: &RpyKinematics, out: &mut [Vector2<f64>]) -> Result<()> {
-        let object = self.object_frame(t, near)?;
+    /// evaluation shared by the fingers), into `out`, with the plan's RPY trigonometry `rpy`.
+    fn node_rates(&self, t: f64, rpy: &mut RpyAnchors, out: &mut [Vector2<f64>]) -> Result<()> {
+        let object = self.object_frame(t, rpy)?;
         for (i, rates) in out.iter_mut().enumerate() {
             *rates = self.roller_rates_first_order(i, t, &object)?;
         }
@@ -1462,13 +1443,14 @@ impl Structure for SpecialHandStructure {
                 .expect("validation fills the roller angles"),
             ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
         );
+        let mut rpy = RpyAnchors::new();
         for (k, &t) in times.iter().enumerate() {
-            let object = self.object_state(t)?;
+            let object = self.object_motion(t, &mut rpy)?;
             self.finger_states(t, &object, &mut scratch.states)?;
             if k == 0 {
-                rollers.begin(t, &object, &scratch.states);
+                rollers.begin(t, &scratch.states);
             } else {
-                rollers.advance(self, t, &object, &scratch.states)?;
+                rollers.advance(self, t, &scratch.states, &mut rpy)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
             let row = table.push_zeroed_row();
@@ -1564,7 +1546,7 @@ mod tests {
     use super::*;
     use crate::rotations::{angular_acceleration, angular_velocity};
 
-    /// The shared-sin_cos kinematics are those of `rotations`, bit for bit.
+    /// The shared-sin_cos kinematics (fresh anchors) are those of `rotations`, bit for bit.
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1573,7 +1555,7 @@ mod tests {
             let rates = Vector3::new((2.1 * x).cos(), -0.4 + 0.03 * x, (x * 0.9).sin() * 2.0);
             let accelerations =
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
-            let rpy = RpyKinematics::new(&angles, 0.0).unwrap();
+            let rpy = RpyAnchors::new().kinematics(&angles, 0.0).unwrap();
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
             assert_eq!(
@@ -1584,31 +1566,60 @@ mod tests {
         // the chart is still refused, by check_chart
         let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
         assert!(matches!(
-            RpyKinematics::new(&pole, 0.25),
+            RpyAnchors::new().kinematics(&pole, 0.25),
             Err(Error::Singular { time, .. }) if time == 0.25
         ));
-        assert!(RpyKinematics::new(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
+        assert!(RpyAnchors::new()
+            .kinematics(&Vector3::new(0.0, f64::NAN, 0.0), 0.0)
+            .is_err());
     }
 
-    /// Angle addition gives `sin_cos` to rounding up to `NEAR_ANGLE`, and `sin_cos` itself beyond.
+    /// Angle addition gives `sin_cos` to rounding up to `NEAR_ANGLE`; the anchors follow an angle
+    /// without accumulating rounding and renew when it moves away.
     #[test]
-    fn sin_cos_near_is_sin_cos() {
+    fn turned_is_sin_cos() {
         for k in 0..400 {
             let x0 = -7.0 + 0.037 * k as f64;
             let (s0, c0) = x0.sin_cos();
             for j in -8..=8 {
-                let x = x0 + NEAR_ANGLE * j as f64 / 8.0;
-                let (s, c) = sin_cos_near(x, x0, s0, c0);
+                let delta = NEAR_ANGLE * j as f64 / 8.0;
+                let x = x0 + delta;
+                let (s, c) = turned(x - x0, s0, c0);
                 let (es, ec) = x.sin_cos();
                 assert!(
                     (s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16,
                     "{x0} {x}"
                 );
             }
-            let far = x0 + 1.5 * NEAR_ANGLE;
-            assert_eq!(sin_cos_near(far, x0, s0, c0), far.sin_cos());
         }
-        assert!(sin_cos_near(f64::NAN, 0.0, 0.0, 1.0).0.is_nan());
+        let mut anchors = RpyAnchors::new();
+        let mut renewed = 0;
+        for k in 0..=10_000 {
+            let x = 0.3 + 2.0 * (k as f64 * 1e-4).powi(2);
+            let angles = Vector3::new(x, -0.5 * x, 3.0 - x);
+            let before = anchors.anchors;
+            let rpy = anchors.kinematics(&angles, 0.0).unwrap();
+            renewed += usize::from(before[0].0 != anchors.anchors[0].0);
+            let exact = RpyAnchors::new().kinematics(&angles, 0.0).unwrap();
+            for (a, b) in [
+                (rpy.sf, exact.sf),
+                (rpy.cf, exact.cf),
+                (rpy.st, exact.st),
+                (rpy.ct, exact.ct),
+                (rpy.sp, exact.sp),
+                (rpy.cp, exact.cp),
+            ] {
+                assert!((a - b).abs() <= 4e-16, "{k}");
+            }
+        }
+        // φ travels 2 rad: an anchor per NEAR_ANGLE travelled (64 per radian), the first included
+        assert!((125..=129).contains(&renewed), "{renewed}");
+        // the chart is still refused
+        let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
+        assert!(anchors.kinematics(&pole, 0.5).is_err());
+        assert!(anchors
+            .kinematics(&Vector3::new(0.0, f64::NAN, 0.0), 0.0)
+            .is_err());
     }
 
     /// The midpoint rates of the quadrature (basis-free form) agree with those of (69).
@@ -1635,11 +1646,13 @@ mod tests {
         let mut rates = vec![Vector2::zeros(); 3];
         for k in 0..=20 {
             let t = k as f64 / 20.0;
-            // the RPY trigonometry turned from a nearby start (as in the plan) and from a far one
-            // (sin_cos)
-            for start in [(t - 5e-4).max(0.0), 1.0 - t] {
-                let near = structure.object_state(start).unwrap().rpy;
-                structure.node_rates(t, &near, &mut rates).unwrap();
+            // the RPY trigonometry turned from anchors set nearby (as in the plan), and fresh
+            for start in [Some((t - 5e-3).max(0.0)), None] {
+                let mut rpy = RpyAnchors::new();
+                if let Some(start) = start {
+                    structure.object_motion(start, &mut rpy).unwrap();
+                }
+                structure.node_rates(t, &mut rpy, &mut rates).unwrap();
                 for (i, r) in rates.iter().enumerate() {
                     let exact = structure.roller_rates(i, t).unwrap();
                     assert!(
