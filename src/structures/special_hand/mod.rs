@@ -65,6 +65,7 @@
 
 pub mod distribution;
 pub mod surface;
+pub mod trig;
 mod verify;
 
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
@@ -77,6 +78,7 @@ use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, PoisonError};
 use surface::{Sphere, Surface};
+use trig::SinCosAnchor;
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
 /// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).
@@ -730,8 +732,8 @@ impl RollerQuadrature {
         }
     }
 
-    /// Integrates up to the next sample, at time `t`, with the finger states there; `rpy` carries
-    /// the plan's RPY trigonometry ([`RpyAnchors`]).
+    /// Integrates up to the next sample, at time `t`, with the finger states there; `tracks` are
+    /// the plan's.
     ///
     /// # Errors
     /// [`Error::Singular`] at the first node (sub-interval end or midpoint) where (69) loses rank or
@@ -741,23 +743,23 @@ impl RollerQuadrature {
         structure: &SpecialHandStructure,
         t: f64,
         states: &[FingerState],
-        rpy: &mut RpyAnchors,
+        tracks: &mut Tracks,
     ) -> Result<()> {
         let from = self.time;
         for j in 1..self.split {
             let b = from + (t - from) * (j as f64 / self.split as f64);
-            let end = structure.object_motion(b, rpy)?;
+            let end = structure.object_motion(b, &mut tracks.rpy)?;
             let mut s = FingerState::default();
             for (i, next) in self.next.iter_mut().enumerate() {
-                structure.finger_state_into(i, b, &end, &mut s)?;
+                structure.finger_state_into(i, b, &end, &mut s, &mut tracks.contacts[i])?;
                 *next = [s.roller_rates, s.roller_accelerations];
             }
-            structure.node_rates(0.5 * (self.time + b), rpy, &mut self.middle)?;
+            structure.node_rates(0.5 * (self.time + b), tracks, &mut self.middle)?;
             let next = std::mem::take(&mut self.next);
             self.accumulate(b, next.iter().copied());
             self.next = next;
         }
-        structure.node_rates(0.5 * (self.time + t), rpy, &mut self.middle)?;
+        structure.node_rates(0.5 * (self.time + t), tracks, &mut self.middle)?;
         self.accumulate(
             t,
             states
@@ -903,63 +905,45 @@ impl RpyKinematics {
     }
 }
 
-/// Largest angle step $|\delta|$ that [`turned`] takes (rad).
-const NEAR_ANGLE: f64 = 1.0 / 64.0;
-
-/// $(\sin x, \cos x)$ for $x = x_0 + \delta$ from the sine `s0` and cosine `c0` of $x_0$ and the
-/// step `delta` by angle addition, $\sin x = s_0\cos\delta + c_0\sin\delta$,
-/// $\cos x = c_0\cos\delta - s_0\sin\delta$, with $\sin\delta$ and $\cos\delta$ from their Taylor
-/// series to the terms in $\delta^7$ and $\delta^6$. For $|\delta| \le$ [`NEAR_ANGLE`] the first
-/// omitted terms are below 1e-19, so the result is `x.sin_cos()` to rounding (a few units in the
-/// last place, test `turned_is_sin_cos`).
-#[inline]
-fn turned(delta: f64, s0: f64, c0: f64) -> (f64, f64) {
-    let d2 = delta * delta;
-    let sin_d =
-        delta * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-    let cos_d = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-    (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
-}
-
 /// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
-/// order). Each angle has an anchor, an angle with its exact `sin_cos`; an angle within
-/// [`NEAR_ANGLE`] of its anchor is [`turned`] from it, a farther one (or NaN) gets `sin_cos` and
-/// becomes the new anchor. Every value is one turn from an exact one, so the rounding (a few units
-/// in the last place) does not accumulate along the plan; a plan needs about 64 anchors per radian
-/// an angle travels, instead of three `sin_cos` per evaluation.
-#[derive(Debug, Clone, Copy)]
+/// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` to rounding, without a `sin_cos`
+/// per evaluation (module [`trig`]). Fresh anchors give `sin_cos` itself.
+#[derive(Debug, Clone, Copy, Default)]
 struct RpyAnchors {
-    /// Per angle (φ, θ, ψ): $(x_0, \sin x_0, \cos x_0)$; NaN before the first evaluation.
-    anchors: [(f64, f64, f64); 3],
+    /// φ, θ, ψ.
+    anchors: [SinCosAnchor; 3],
 }
 
 impl RpyAnchors {
-    /// No anchor yet: the first evaluation calls `sin_cos`.
-    fn new() -> Self {
-        RpyAnchors {
-            anchors: [(f64::NAN, f64::NAN, f64::NAN); 3],
-        }
-    }
-
-    /// The kinematics of `angles` at time `t` (fresh anchors: with `sin_cos` itself).
+    /// The kinematics of `angles` at time `t`.
     ///
     /// # Errors
     /// As [`RpyKinematics::checked`].
     #[inline]
     fn kinematics(&mut self, angles: &Vector3<f64>, t: f64) -> Result<RpyKinematics> {
-        let trig = std::array::from_fn(|k| {
-            let x = angles[k];
-            let (x0, s0, c0) = self.anchors[k];
-            let delta = x - x0;
-            if delta.abs() <= NEAR_ANGLE {
-                turned(delta, s0, c0)
-            } else {
-                let (s, c) = x.sin_cos();
-                self.anchors[k] = (x, s, c);
-                (s, c)
-            }
-        });
+        let trig = std::array::from_fn(|k| self.anchors[k].sin_cos(angles[k]));
         RpyKinematics::checked(angles, trig, t)
+    }
+}
+
+/// What the surface keeps of one contact between evaluations ([`Surface::Track`]).
+type SurfaceTrack = <Sphere as Surface>::Track;
+
+/// The trigonometry a plan carries from one evaluation to the next, in time order (samples and
+/// quadrature nodes, module [`trig`]): the RPY anchors and each contact's surface track.
+#[derive(Debug, Clone)]
+struct Tracks {
+    rpy: RpyAnchors,
+    contacts: Vec<SurfaceTrack>,
+}
+
+impl Tracks {
+    /// Fresh tracks for `m` contacts.
+    fn new(m: usize) -> Self {
+        Tracks {
+            rpy: RpyAnchors::default(),
+            contacts: vec![SurfaceTrack::default(); m],
+        }
     }
 }
 
@@ -1049,7 +1033,7 @@ impl SpecialHandStructure {
     /// ±π/2 (the RPY chart).
     #[inline]
     pub fn object_state(&self, t: f64) -> Result<ObjectState> {
-        self.object_motion(t, &mut RpyAnchors::new())
+        self.object_motion(t, &mut RpyAnchors::default())
     }
 
     /// [`SpecialHandStructure::object_state`] with the RPY trigonometry of `rpy` (a plan's,
@@ -1108,12 +1092,12 @@ impl SpecialHandStructure {
     /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
     pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
         let mut state = FingerState::default();
-        self.finger_state_into(i, t, object, &mut state)?;
+        self.finger_state_into(i, t, object, &mut state, &mut SurfaceTrack::default())?;
         Ok(state)
     }
 
     /// [`SpecialHandStructure::finger_state`], written into `state` (the plan reuses one buffer
-    /// per finger from sample to sample).
+    /// per finger from sample to sample), with the contact's surface track `track` (the plan's).
     #[inline]
     fn finger_state_into(
         &self,
@@ -1121,6 +1105,7 @@ impl SpecialHandStructure {
         t: f64,
         object: &ObjectState,
         state: &mut FingerState,
+        track: &mut SurfaceTrack,
     ) -> Result<()> {
         let finger = &self.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
@@ -1143,7 +1128,7 @@ impl SpecialHandStructure {
                 (rigid_to_base(object, &fixed.point), normal, slip, slip_dot)
             }
             None => {
-                let (point, inward) = self.surface.point_and_normal_along(&state.sigma);
+                let (point, inward) = self.surface.point_and_normal_along(&state.sigma, track);
                 let (r, [glide, glide_dot]) = object_to_base(object, &point);
                 let (normal, _) = object_to_base(object, &inward);
                 let slip = radius * normal[1] - glide;
@@ -1201,6 +1186,7 @@ impl SpecialHandStructure {
         i: usize,
         t: f64,
         object: &ObjectFrame,
+        track: &mut SurfaceTrack,
     ) -> Result<Vector2<f64>> {
         let finger = &self.fingers[i];
         let rotation = &object.rotation;
@@ -1216,6 +1202,7 @@ impl SpecialHandStructure {
                 let ([_, point_rate], [normal, normal_rate]) = self.surface.point_and_normal_rates(
                     &Vector2::new(s1[0], s2[0]),
                     &Vector2::new(s1[1], s2[1]),
+                    track,
                 );
                 let n = rotation * normal;
                 let n_dot = object.omega.cross(&n) + rotation * normal_rate;
@@ -1235,25 +1222,26 @@ impl SpecialHandStructure {
     }
 
     /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
-    /// evaluation shared by the fingers), into `out`, with the plan's RPY trigonometry `rpy`.
-    fn node_rates(&self, t: f64, rpy: &mut RpyAnchors, out: &mut [Vector2<f64>]) -> Result<()> {
-        let object = self.object_frame(t, rpy)?;
-        for (i, rates) in out.iter_mut().enumerate() {
-            *rates = self.roller_rates_first_order(i, t, &object)?;
+    /// evaluation shared by the fingers), into `out`, with the plan's `tracks`.
+    fn node_rates(&self, t: f64, tracks: &mut Tracks, out: &mut [Vector2<f64>]) -> Result<()> {
+        let object = self.object_frame(t, &mut tracks.rpy)?;
+        for (i, (rates, track)) in out.iter_mut().zip(&mut tracks.contacts).enumerate() {
+            *rates = self.roller_rates_first_order(i, t, &object, track)?;
         }
         Ok(())
     }
 
     /// Every finger's kinematics at time `t` into `states` (finger order; the first finger whose
-    /// rolling system loses rank is reported).
+    /// rolling system loses rank is reported), with the plan's surface tracks `tracks`.
     fn finger_states(
         &self,
         t: f64,
         object: &ObjectState,
         states: &mut [FingerState],
+        tracks: &mut [SurfaceTrack],
     ) -> Result<()> {
-        for (i, state) in states.iter_mut().enumerate() {
-            self.finger_state_into(i, t, object, state)?;
+        for (i, (state, track)) in states.iter_mut().zip(tracks).enumerate() {
+            self.finger_state_into(i, t, object, state, track)?;
         }
         Ok(())
     }
@@ -1268,7 +1256,7 @@ impl SpecialHandStructure {
         for t in sample_times(motion.start_time, motion.duration, motion.samples) {
             let object = self.object_state(t)?;
             for i in 0..m {
-                self.finger_state_into(i, t, &object, &mut state)?;
+                self.finger_state_into(i, t, &object, &mut state, &mut SurfaceTrack::default())?;
                 samples.blocks.push(crate::forces::spatial_block(
                     &(state.contact[0] - object.position[0]),
                 ));
@@ -1443,14 +1431,14 @@ impl Structure for SpecialHandStructure {
                 .expect("validation fills the roller angles"),
             ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
         );
-        let mut rpy = RpyAnchors::new();
+        let mut tracks = Tracks::new(m);
         for (k, &t) in times.iter().enumerate() {
-            let object = self.object_motion(t, &mut rpy)?;
-            self.finger_states(t, &object, &mut scratch.states)?;
+            let object = self.object_motion(t, &mut tracks.rpy)?;
+            self.finger_states(t, &object, &mut scratch.states, &mut tracks.contacts)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
             } else {
-                rollers.advance(self, t, &scratch.states, &mut rpy)?;
+                rollers.advance(self, t, &scratch.states, &mut tracks)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
             let row = table.push_zeroed_row();
@@ -1555,7 +1543,7 @@ mod tests {
             let rates = Vector3::new((2.1 * x).cos(), -0.4 + 0.03 * x, (x * 0.9).sin() * 2.0);
             let accelerations =
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
-            let rpy = RpyAnchors::new().kinematics(&angles, 0.0).unwrap();
+            let rpy = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
             assert_eq!(
@@ -1566,41 +1554,24 @@ mod tests {
         // the chart is still refused, by check_chart
         let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
         assert!(matches!(
-            RpyAnchors::new().kinematics(&pole, 0.25),
+            RpyAnchors::default().kinematics(&pole, 0.25),
             Err(Error::Singular { time, .. }) if time == 0.25
         ));
-        assert!(RpyAnchors::new()
+        assert!(RpyAnchors::default()
             .kinematics(&Vector3::new(0.0, f64::NAN, 0.0), 0.0)
             .is_err());
     }
 
-    /// Angle addition gives `sin_cos` to rounding up to `NEAR_ANGLE`; the anchors follow an angle
-    /// without accumulating rounding and renew when it moves away.
+    /// Along a plan the anchored RPY kinematics are the exact ones to rounding, and refuse the
+    /// chart's singularity as they do.
     #[test]
-    fn turned_is_sin_cos() {
-        for k in 0..400 {
-            let x0 = -7.0 + 0.037 * k as f64;
-            let (s0, c0) = x0.sin_cos();
-            for j in -8..=8 {
-                let delta = NEAR_ANGLE * j as f64 / 8.0;
-                let x = x0 + delta;
-                let (s, c) = turned(x - x0, s0, c0);
-                let (es, ec) = x.sin_cos();
-                assert!(
-                    (s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16,
-                    "{x0} {x}"
-                );
-            }
-        }
-        let mut anchors = RpyAnchors::new();
-        let mut renewed = 0;
+    fn anchored_rpy_kinematics_are_exact_to_rounding() {
+        let mut anchors = RpyAnchors::default();
         for k in 0..=10_000 {
             let x = 0.3 + 2.0 * (k as f64 * 1e-4).powi(2);
             let angles = Vector3::new(x, -0.5 * x, 3.0 - x);
-            let before = anchors.anchors;
             let rpy = anchors.kinematics(&angles, 0.0).unwrap();
-            renewed += usize::from(before[0].0 != anchors.anchors[0].0);
-            let exact = RpyAnchors::new().kinematics(&angles, 0.0).unwrap();
+            let exact = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
             for (a, b) in [
                 (rpy.sf, exact.sf),
                 (rpy.cf, exact.cf),
@@ -1612,9 +1583,6 @@ mod tests {
                 assert!((a - b).abs() <= 4e-16, "{k}");
             }
         }
-        // φ travels 2 rad: an anchor per NEAR_ANGLE travelled (64 per radian), the first included
-        assert!((125..=129).contains(&renewed), "{renewed}");
-        // the chart is still refused
         let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
         assert!(anchors.kinematics(&pole, 0.5).is_err());
         assert!(anchors
@@ -1646,13 +1614,15 @@ mod tests {
         let mut rates = vec![Vector2::zeros(); 3];
         for k in 0..=20 {
             let t = k as f64 / 20.0;
-            // the RPY trigonometry turned from anchors set nearby (as in the plan), and fresh
+            // the trigonometry turned from anchors set nearby (as in the plan), and fresh
             for start in [Some((t - 5e-3).max(0.0)), None] {
-                let mut rpy = RpyAnchors::new();
+                let mut tracks = Tracks::new(3);
                 if let Some(start) = start {
-                    structure.object_motion(start, &mut rpy).unwrap();
+                    structure
+                        .node_rates(start, &mut tracks, &mut rates)
+                        .unwrap();
                 }
-                structure.node_rates(t, &mut rpy, &mut rates).unwrap();
+                structure.node_rates(t, &mut tracks, &mut rates).unwrap();
                 for (i, r) in rates.iter().enumerate() {
                     let exact = structure.roller_rates(i, t).unwrap();
                     assert!(

@@ -5,11 +5,12 @@
 //! surface. Everything else — tip centres, joints, roller rates, forces — is built from these in the
 //! object-independent code of the parent module. A smooth convex object other than the sphere is a
 //! new implementation of [`Surface`]: a parametrisation, its normal, and the closest-point map the
-//! verification uses.
+//! verification uses (its [`Surface::Track`] may be `()`).
 //!
 //! All quantities here are in the **object frame** (the frame of $p^o_{C_i}$ in (44)); the planner
 //! rotates them into $K_b$ with $\Omega(\varphi_o)$.
 
+use super::trig::SinCosAnchor;
 use nalgebra::{Vector2, Vector3};
 
 /// A vector field on the surface with its first and second derivatives with respect to the surface
@@ -56,6 +57,13 @@ impl SurfaceJet {
 /// A smooth, strictly convex object surface in its own frame, parametrised by two surface
 /// coordinates σ (seed 003, (3)–(4) and (77)).
 pub trait Surface {
+    /// What the planner keeps of one contact from one evaluation of
+    /// [`Surface::point_and_normal_along`] or [`Surface::point_and_normal_rates`] to the next
+    /// (they come in time order along the motion), for the implementation to reuse work (the
+    /// sphere: anchors of the sines and cosines of its angles); `()` for nothing. A fresh
+    /// (default) track gives the values of a first evaluation.
+    type Track: Default + Clone + Copy + std::fmt::Debug;
+
     /// The surface point $p^o_C(\sigma)$ (m, object frame) with its σ-derivatives.
     fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet;
 
@@ -71,10 +79,12 @@ pub trait Surface {
     /// The point and the inward normal with their first two time derivatives along a motion σ(t),
     /// `sigma` = $(\sigma, \dot\sigma, \ddot\sigma)$: `([p, ṗ, p̈], [n, ṅ, n̈])` (object frame), as
     /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`]; this is what the planner's
-    /// samples need, and an implementation may share the work of the two.
+    /// samples need, and an implementation may share the work of the two (and use the contact's
+    /// `track`; the default ignores it).
     fn point_and_normal_along(
         &self,
         sigma: &[Vector2<f64>; 3],
+        _track: &mut Self::Track,
     ) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
         let (point, normal) = self.point_and_normal(&sigma[0]);
         (
@@ -85,11 +95,13 @@ pub trait Surface {
 
     /// The point and the inward normal with their first time derivatives along a motion σ(t) with
     /// rates `rate` = σ̇: `([p, ṗ], [n, ṅ])` (object frame). This is all the roller rates need (the
-    /// quadrature nodes of the planner), so an implementation may skip the Hessians.
+    /// quadrature nodes of the planner), so an implementation may skip the Hessians (and use the
+    /// contact's `track`; the default ignores it).
     fn point_and_normal_rates(
         &self,
         sigma: &Vector2<f64>,
         rate: &Vector2<f64>,
+        _track: &mut Self::Track,
     ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
         let (point, normal) = self.point_and_normal(sigma);
         let along = |jet: &SurfaceJet| [jet.value, jet.first[0] * rate[0] + jet.first[1] * rate[1]];
@@ -122,8 +134,12 @@ impl Sphere {
     /// The unit direction $u(\sigma) = p^o_C(\sigma)/R$ with its σ-derivatives.
     #[inline]
     fn direction(sigma: &Vector2<f64>) -> SurfaceJet {
-        let (s1, c1) = sigma[0].sin_cos();
-        let (s2, c2) = sigma[1].sin_cos();
+        Self::direction_of(sigma[0].sin_cos(), sigma[1].sin_cos())
+    }
+
+    /// [`Sphere::direction`] from the sines and cosines of σ₁ and σ₂.
+    #[inline]
+    fn direction_of((s1, c1): (f64, f64), (s2, c2): (f64, f64)) -> SurfaceJet {
         let value = Vector3::new(c1 * c2, c1 * s2, s1);
         let d1 = Vector3::new(-s1 * c2, -s1 * s2, c1);
         let d2 = Vector3::new(-c1 * s2, c1 * c2, 0.0);
@@ -139,6 +155,10 @@ impl Sphere {
 }
 
 impl Surface for Sphere {
+    /// Anchors of the sines and cosines of σ₁ and σ₂ ([`SinCosAnchor`]): along a motion they are
+    /// `sin_cos` to rounding, without a `sin_cos` per evaluation.
+    type Track = [SinCosAnchor; 2];
+
     fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet {
         Self::direction(sigma).scaled(self.radius)
     }
@@ -159,22 +179,27 @@ impl Surface for Sphere {
     fn point_and_normal_along(
         &self,
         sigma: &[Vector2<f64>; 3],
+        track: &mut Self::Track,
     ) -> ([Vector3<f64>; 3], [Vector3<f64>; 3]) {
-        let [_, rate, acceleration] = sigma;
-        let u = Self::direction(&sigma[0]).along(rate, acceleration);
+        let [angles, rate, acceleration] = sigma;
+        let direction =
+            Self::direction_of(track[0].sin_cos(angles[0]), track[1].sin_cos(angles[1]));
+        let u = direction.along(rate, acceleration);
         (u.map(|v| v * self.radius), u.map(|v| -v))
     }
 
     /// The first-order jets without the Hessians, with the same arithmetic as
-    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit).
+    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit with a fresh
+    /// track).
     #[inline]
     fn point_and_normal_rates(
         &self,
         sigma: &Vector2<f64>,
         rate: &Vector2<f64>,
+        track: &mut Self::Track,
     ) -> ([Vector3<f64>; 2], [Vector3<f64>; 2]) {
-        let (s1, c1) = sigma[0].sin_cos();
-        let (s2, c2) = sigma[1].sin_cos();
+        let (s1, c1) = track[0].sin_cos(sigma[0]);
+        let (s2, c2) = track[1].sin_cos(sigma[1]);
         let value = Vector3::new(c1 * c2, c1 * s2, s1);
         let d1 = Vector3::new(-s1 * c2, -s1 * s2, c1);
         let d2 = Vector3::new(-c1 * s2, c1 * c2, 0.0);
@@ -243,9 +268,13 @@ mod tests {
                 [expected.0[0], expected.0[1]],
                 [expected.1[0], expected.1[1]],
             );
-            assert_eq!(sphere.point_and_normal_rates(&sigma, &rate), expected);
+            assert_eq!(
+                sphere.point_and_normal_rates(&sigma, &rate, &mut Default::default()),
+                expected
+            );
             struct Generic(Sphere);
             impl Surface for Generic {
+                type Track = ();
                 fn point(&self, sigma: &Vector2<f64>) -> SurfaceJet {
                     self.0.point(sigma)
                 }
@@ -260,16 +289,32 @@ mod tests {
                 }
             }
             assert_eq!(
-                Generic(sphere).point_and_normal_rates(&sigma, &rate),
+                Generic(sphere).point_and_normal_rates(&sigma, &rate, &mut ()),
                 expected
             );
             // the jets along a motion: the sphere's shared form and the default agree to rounding
             let sigmas = [sigma, rate, Vector2::new(-0.4, 2.1)];
-            let (p_along, n_along) = sphere.point_and_normal_along(&sigmas);
-            let (p_default, n_default) = Generic(sphere).point_and_normal_along(&sigmas);
+            let (p_along, n_along) =
+                sphere.point_and_normal_along(&sigmas, &mut Default::default());
+            let (p_default, n_default) = Generic(sphere).point_and_normal_along(&sigmas, &mut ());
             for k in 0..3 {
                 assert!((p_along[k] - p_default[k]).norm() < 1e-16);
                 assert!((n_along[k] - n_default[k]).norm() < 1e-15);
+            }
+            // with a track anchored nearby, to rounding
+            let mut track = <Sphere as Surface>::Track::default();
+            sphere.point_and_normal_rates(&(sigma - Vector2::new(0.01, -0.012)), &rate, &mut track);
+            let (p_tracked, n_tracked) = sphere.point_and_normal_along(&sigmas, &mut track);
+            assert_eq!(
+                track.map(|a| a.anchor()),
+                [
+                    (sigma - Vector2::new(0.01, -0.012)).x,
+                    (sigma - Vector2::new(0.01, -0.012)).y
+                ]
+            );
+            for k in 0..3 {
+                assert!((p_tracked[k] - p_along[k]).norm() < 1e-16);
+                assert!((n_tracked[k] - n_along[k]).norm() < 2e-15);
             }
             assert!((p.norm() - 0.1).abs() < 1e-16);
             assert!((n + p / 0.1).norm() < 1e-15);
