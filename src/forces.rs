@@ -65,11 +65,11 @@ pub fn min_norm_multiplier<const R: usize, const K: usize>(
 ///
 /// The same forces as [`min_norm`] with the blocks [`spatial_block`]`(r_i)`, by the structure of
 /// $B$ instead of a 6×6 factorisation. With $\bar r = \frac1m\sum_i r_i$ and $\rho_i = r_i - \bar r$,
-/// $$BB^T = \begin{bmatrix} mI & -[m\bar r\times] \\ [m\bar r\times] & \sum_i [r_i\times][r_i\times]^T
-/// \end{bmatrix},$$
-/// whose Schur complement is $C = \sum_i [\rho_i\times][\rho_i\times]^T = \sum_i(\lVert\rho_i\rVert^2 I -
-/// \rho_i\rho_i^T)$ (3×3). Eliminating the force block, $C\mu = w_m - \bar r\times w_f$ (the moment about
-/// the centroid of the contacts) and
+/// $$BB^T = \begin{bmatrix} mI & -[m\bar r\times] \\
+/// [m\bar r\times] & \sum_i [r_i\times]\,[r_i\times]^T \end{bmatrix},$$
+/// whose Schur complement is $C = \sum_i [\rho_i\times]\,[\rho_i\times]^T
+/// = \sum_i(\lVert\rho_i\rVert^2 I - \rho_i\rho_i^T)$ (3×3). Eliminating the force block,
+/// $C\mu = w_m - \bar r\times w_f$ (the moment about the centroid of the contacts) and
 /// $$f_i = \frac{w_f}{m} + \mu\times\rho_i:$$
 /// an equal share of the net force plus the forces that turn the object about the centroid.
 ///

@@ -679,7 +679,7 @@ struct RollerQuadrature {
     time: f64,
     /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time` and the compensated sum
     /// $\xi_i$ = `sum + compensation`.
-    tracks: Vec<RollerTrack>,
+    sums: Vec<RollerSum>,
     /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at a sub-interval end (coarse grids).
     next: Vec<[Vector2<f64>; 2]>,
     /// Per finger, the rates at the midpoint node.
@@ -690,7 +690,7 @@ struct RollerQuadrature {
 
 /// One finger's running quadrature in [`RollerQuadrature`].
 #[derive(Debug, Clone, Copy)]
-struct RollerTrack {
+struct RollerSum {
     /// $(\dot\xi_i, \ddot\xi_i)$ at the last grid time reached.
     end: [Vector2<f64>; 2],
     /// The compensated sum: $\xi_i$ = `sum + compensation`.
@@ -710,9 +710,9 @@ impl RollerQuadrature {
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
-            tracks: angles
+            sums: angles
                 .iter()
-                .map(|&sum| RollerTrack {
+                .map(|&sum| RollerSum {
                     end: [Vector2::zeros(); 2],
                     sum,
                     compensation: Vector2::zeros(),
@@ -727,8 +727,8 @@ impl RollerQuadrature {
     /// The first sample, at time `t`, with the finger states there.
     fn begin(&mut self, t: f64, states: &[FingerState]) {
         self.time = t;
-        for (track, s) in self.tracks.iter_mut().zip(states) {
-            track.end = [s.roller_rates, s.roller_accelerations];
+        for (sum, s) in self.sums.iter_mut().zip(states) {
+            sum.end = [s.roller_rates, s.roller_accelerations];
         }
     }
 
@@ -766,8 +766,8 @@ impl RollerQuadrature {
                 .iter()
                 .map(|s| [s.roller_rates, s.roller_accelerations]),
         );
-        for (angle, track) in self.angles.iter_mut().zip(&self.tracks) {
-            *angle = track.sum + track.compensation;
+        for (angle, sum) in self.angles.iter_mut().zip(&self.sums) {
+            *angle = sum.sum + sum.compensation;
         }
         Ok(())
     }
@@ -777,12 +777,12 @@ impl RollerQuadrature {
     fn accumulate(&mut self, b: f64, ends: impl Iterator<Item = [Vector2<f64>; 2]>) {
         let h = b - self.time;
         let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
-        for ((track, middle), [fb, db]) in self.tracks.iter_mut().zip(&self.middle).zip(ends) {
-            let [fa, da] = track.end;
+        for ((sum, middle), [fb, db]) in self.sums.iter_mut().zip(&self.middle).zip(ends) {
+            let [fa, da] = sum.end;
             let piece = (7.0 * (fa + fb) + 16.0 * middle) * weight + (da - db) * slope_weight;
-            neumaier(&mut track.sum.x, &mut track.compensation.x, piece.x);
-            neumaier(&mut track.sum.y, &mut track.compensation.y, piece.y);
-            track.end = [fb, db];
+            neumaier(&mut sum.sum.x, &mut sum.compensation.x, piece.x);
+            neumaier(&mut sum.sum.y, &mut sum.compensation.y, piece.y);
+            sum.end = [fb, db];
         }
         self.time = b;
     }
