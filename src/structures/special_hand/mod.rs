@@ -748,7 +748,7 @@ impl RollerQuadrature {
         let from = self.time;
         for j in 1..self.split {
             let b = from + (t - from) * (j as f64 / self.split as f64);
-            let end = structure.object_motion(b, &mut tracks.rpy)?;
+            let end = structure.object_motion(b, |angles| tracks.rpy.kinematics(angles, b))?;
             let mut s = FingerState::default();
             for (i, next) in self.next.iter_mut().enumerate() {
                 structure.finger_state_into(i, b, &end, &mut s, &mut tracks.contacts[i])?;
@@ -836,6 +836,20 @@ struct RpyKinematics {
 }
 
 impl RpyKinematics {
+    /// The kinematics of `angles` = (φ, θ, ψ) at time `t`, with `sin_cos`.
+    ///
+    /// # Errors
+    /// As [`RpyKinematics::checked`].
+    #[inline]
+    fn exact(angles: &Vector3<f64>, t: f64) -> Result<Self> {
+        let trig = [
+            angles[0].sin_cos(),
+            angles[1].sin_cos(),
+            angles[2].sin_cos(),
+        ];
+        Self::checked(angles, trig, t)
+    }
+
     /// The kinematics of `angles` = (φ, θ, ψ) with their sines and cosines `trig`, at time `t`.
     ///
     /// # Errors
@@ -906,8 +920,9 @@ impl RpyKinematics {
 }
 
 /// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
-/// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` to rounding, without a `sin_cos`
-/// per evaluation (module [`trig`]). Fresh anchors give `sin_cos` itself.
+/// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` ([`RpyKinematics::exact`]) to
+/// rounding, without a `sin_cos` per evaluation (module [`trig`]). Fresh anchors give `sin_cos`
+/// itself.
 #[derive(Debug, Clone, Copy, Default)]
 struct RpyAnchors {
     /// φ, θ, ψ.
@@ -1033,13 +1048,17 @@ impl SpecialHandStructure {
     /// ±π/2 (the RPY chart).
     #[inline]
     pub fn object_state(&self, t: f64) -> Result<ObjectState> {
-        self.object_motion(t, &mut RpyAnchors::default())
+        self.object_motion(t, |angles| RpyKinematics::exact(angles, t))
     }
 
-    /// [`SpecialHandStructure::object_state`] with the RPY trigonometry of `rpy` (a plan's,
-    /// [`RpyAnchors`]).
+    /// [`SpecialHandStructure::object_state`] with the RPY kinematics of the angles by
+    /// `kinematics` (along a plan, [`RpyAnchors::kinematics`]).
     #[inline]
-    fn object_motion(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectState> {
+    fn object_motion(
+        &self,
+        t: f64,
+        kinematics: impl FnOnce(&Vector3<f64>) -> Result<RpyKinematics>,
+    ) -> Result<ObjectState> {
         let profile = ProfileValue {
             s: self.profile.derivatives::<3>(t),
             tail: t > self.midpoint,
@@ -1050,7 +1069,7 @@ impl SpecialHandStructure {
         };
         let position = [vector(0, 0), vector(1, 0), vector(2, 0)];
         let angles = [vector(0, 3), vector(1, 3), vector(2, 3)];
-        let rpy = rpy.kinematics(&angles[0], t)?;
+        let rpy = kinematics(&angles[0])?;
         Ok(ObjectState {
             position,
             angles,
@@ -1433,7 +1452,7 @@ impl Structure for SpecialHandStructure {
         );
         let mut tracks = Tracks::new(m);
         for (k, &t) in times.iter().enumerate() {
-            let object = self.object_motion(t, &mut tracks.rpy)?;
+            let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
             self.finger_states(t, &object, &mut scratch.states, &mut tracks.contacts)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
@@ -1534,7 +1553,8 @@ mod tests {
     use super::*;
     use crate::rotations::{angular_acceleration, angular_velocity};
 
-    /// The shared-sin_cos kinematics (fresh anchors) are those of `rotations`, bit for bit.
+    /// The shared-sin_cos kinematics are those of `rotations`, bit for bit, and fresh anchors are
+    /// `sin_cos` itself.
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1543,7 +1563,12 @@ mod tests {
             let rates = Vector3::new((2.1 * x).cos(), -0.4 + 0.03 * x, (x * 0.9).sin() * 2.0);
             let accelerations =
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
-            let rpy = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
+            let rpy = RpyKinematics::exact(&angles, 0.0).unwrap();
+            let fresh = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
+            assert_eq!(
+                [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp],
+                [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp]
+            );
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
             assert_eq!(
@@ -1554,12 +1579,10 @@ mod tests {
         // the chart is still refused, by check_chart
         let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
         assert!(matches!(
-            RpyAnchors::default().kinematics(&pole, 0.25),
+            RpyKinematics::exact(&pole, 0.25),
             Err(Error::Singular { time, .. }) if time == 0.25
         ));
-        assert!(RpyAnchors::default()
-            .kinematics(&Vector3::new(0.0, f64::NAN, 0.0), 0.0)
-            .is_err());
+        assert!(RpyKinematics::exact(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
     }
 
     /// Along a plan the anchored RPY kinematics are the exact ones to rounding, and refuse the
@@ -1571,7 +1594,7 @@ mod tests {
             let x = 0.3 + 2.0 * (k as f64 * 1e-4).powi(2);
             let angles = Vector3::new(x, -0.5 * x, 3.0 - x);
             let rpy = anchors.kinematics(&angles, 0.0).unwrap();
-            let exact = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
+            let exact = RpyKinematics::exact(&angles, 0.0).unwrap();
             for (a, b) in [
                 (rpy.sf, exact.sf),
                 (rpy.cf, exact.cf),
