@@ -65,6 +65,7 @@
 
 pub mod distribution;
 pub mod surface;
+pub mod trig;
 mod verify;
 
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
@@ -73,9 +74,11 @@ use crate::plan::{Plan, Structure, Table};
 use crate::rotations::{check_chart, rpy_matrix};
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
-use nalgebra::{Matrix2, Matrix3, Matrix3x2, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
-use surface::{Sphere, Surface, SurfaceJet};
+use std::sync::{Arc, Mutex, PoisonError};
+use surface::{Sphere, Surface};
+use trig::SinCosAnchor;
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
 /// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).
@@ -183,7 +186,7 @@ impl SpecialHand {
         match o.inertia {
             Some(inertia) => {
                 for (k, v) in inertia.iter().enumerate() {
-                    positive(&format!("object.inertia[{k}]"), *v)?;
+                    named(positive, *v, || format!("object.inertia[{k}]"))?;
                 }
             }
             None => o.inertia = Some([0.4 * o.mass * o.radius * o.radius; 3]),
@@ -200,15 +203,21 @@ impl SpecialHand {
         }
         for (i, finger) in self.fingers.iter_mut().enumerate() {
             for (k, v) in finger.base.iter().enumerate() {
-                finite(&format!("fingers[{i}].base[{k}]"), *v)?;
+                named(finite, *v, || format!("fingers[{i}].base[{k}]"))?;
             }
-            positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
+            named(positive, finger.tip_radius, || {
+                format!("fingers[{i}].tip_radius")
+            })?;
             for (j, v) in finger.segment_masses.iter().enumerate() {
-                non_negative(&format!("fingers[{i}].segment_masses[{j}]"), *v)?;
+                named(non_negative, *v, || {
+                    format!("fingers[{i}].segment_masses[{j}]")
+                })?;
             }
-            non_negative(&format!("fingers[{i}].tip_mass"), finger.tip_mass)?;
+            named(non_negative, finger.tip_mass, || {
+                format!("fingers[{i}].tip_mass")
+            })?;
             match finger.tip_inertia {
-                Some(v) => non_negative(&format!("fingers[{i}].tip_inertia"), v)?,
+                Some(v) => named(non_negative, v, || format!("fingers[{i}].tip_inertia"))?,
                 None => {
                     finger.tip_inertia =
                         Some(0.4 * finger.tip_mass * finger.tip_radius * finger.tip_radius)
@@ -219,13 +228,16 @@ impl SpecialHand {
                 .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             let mut unit = [Vector3::zeros(); 2];
             for (k, axis) in axes.iter().enumerate() {
-                let field = format!("fingers[{i}].roller_axes[{k}]");
+                let field = || format!("fingers[{i}].roller_axes[{k}]");
                 for v in axis {
-                    finite(&field, *v)?;
+                    named(finite, *v, field)?;
                 }
                 let v = Vector3::from(*axis);
                 if v.norm() == 0.0 {
-                    return Err(Error::field(field, "is the zero vector; give a direction"));
+                    return Err(Error::field(
+                        field(),
+                        "is the zero vector; give a direction",
+                    ));
                 }
                 unit[k] = v.normalize();
             }
@@ -241,9 +253,9 @@ impl SpecialHand {
             }
             finger.roller_axes = Some(unit.map(|v| [v.x, v.y, v.z]));
         }
-        let angles_of = |field: &str, v: &[Angle; 3]| -> Result<()> {
+        let angles_of = |table: &str, v: &[Angle; 3]| -> Result<()> {
             for (k, a) in v.iter().enumerate() {
-                finite(&format!("{field}[{k}]"), a.radians())?;
+                named(finite, a.radians(), || format!("{table}.orientation[{k}]"))?;
             }
             Ok(())
         };
@@ -262,9 +274,9 @@ impl SpecialHand {
             ),
         ] {
             for (k, v) in position.iter().enumerate() {
-                finite(&format!("{table}.position[{k}]"), *v)?;
+                named(finite, *v, || format!("{table}.position[{k}]"))?;
             }
-            angles_of(&format!("{table}.orientation"), orientation)?;
+            angles_of(table, orientation)?;
             if contacts.len() != m {
                 return Err(Error::field(
                     format!("{table}.contacts"),
@@ -276,7 +288,9 @@ impl SpecialHand {
             }
             for (i, pair) in contacts.iter().enumerate() {
                 for (k, a) in pair.iter().enumerate() {
-                    finite(&format!("{table}.contacts[{i}][{k}]"), a.radians())?;
+                    named(finite, a.radians(), || {
+                        format!("{table}.contacts[{i}][{k}]")
+                    })?;
                 }
             }
         }
@@ -294,7 +308,9 @@ impl SpecialHand {
                 }
                 for (i, pair) in angles.iter().enumerate() {
                     for (k, a) in pair.iter().enumerate() {
-                        finite(&format!("start.roller_angles[{i}][{k}]"), a.radians())?;
+                        named(finite, a.radians(), || {
+                            format!("start.roller_angles[{i}][{k}]")
+                        })?;
                     }
                 }
             }
@@ -359,6 +375,20 @@ impl SpecialHand {
     }
 }
 
+/// The field check `check` ([`finite`], [`positive`], [`non_negative`]) of `value`, the field's name
+/// `field` formatted only when the check fails (validation runs on every structure built).
+#[inline]
+fn named(
+    check: fn(&str, f64) -> Result<()>,
+    value: f64,
+    field: impl FnOnce() -> String,
+) -> Result<()> {
+    match check("", value) {
+        Ok(()) => Ok(()),
+        Err(_) => check(&field(), value),
+    }
+}
+
 /// The model of one finger, resolved from its description.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FingerModel {
@@ -372,6 +402,8 @@ pub struct FingerModel {
     pub tip_inertia: f64,
     /// Roller axes $Q_i = [a_i\ b_i]$ (unit, orthogonal, $K_b$).
     pub roller_axes: Matrix3x2<f64>,
+    /// $a_i\times b_i$, the normal of the roller axes' plane (the rank of (69)).
+    roller_normal: Vector3<f64>,
 }
 
 impl FingerModel {
@@ -390,6 +422,7 @@ impl FingerModel {
                 .tip_inertia
                 .expect("validation fills the tip inertia"),
             roller_axes: Matrix3x2::from_columns(&[a, b]),
+            roller_normal: a.cross(&b),
         }
     }
 
@@ -498,11 +531,20 @@ pub struct SpecialHandStructure {
     midpoint: f64,
     /// The object's inertia in its own frame.
     inertia: Matrix3<f64>,
-    /// Per finger, the surface jets (point, inward normal) of a contact that stays put on the
+    /// Per finger, the point and inward normal (object frame) of a contact that stays put on the
     /// object (start and goal coordinates equal, so σ is constant): evaluated once, not per sample
     /// and node. `None` for a moving contact.
-    fixed_contacts: Vec<Option<(SurfaceJet, SurfaceJet)>>,
-    names: Vec<String>,
+    fixed_contacts: Vec<Option<FixedContact>>,
+    /// The column names ([`columns`]), shared with every plan's table.
+    names: Arc<[String]>,
+}
+
+/// A contact that does not move on the object: its point $p^o_{C_i}$ and inward normal $n^o_i$ in
+/// the object frame (m, unit).
+#[derive(Debug, Clone, Copy)]
+struct FixedContact {
+    point: Vector3<f64>,
+    normal: Vector3<f64>,
 }
 
 /// Column names of the special hand for `fingers` fingers (conventions.md, then additional columns),
@@ -561,13 +603,50 @@ pub fn columns(fingers: usize) -> Vec<String> {
     names
 }
 
+/// [`columns`] for `fingers` fingers, built once per process and shared by every structure and
+/// plan with that many fingers (the names are the same for all of them).
+fn shared_columns(fingers: usize) -> Arc<[String]> {
+    static CACHE: Mutex<Vec<(usize, Arc<[String]>)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some((_, names)) = cache.iter().find(|(m, _)| *m == fingers) {
+        return Arc::clone(names);
+    }
+    let names: Arc<[String]> = columns(fingers).into();
+    cache.push((fingers, Arc::clone(&names)));
+    names
+}
+
 /// Reusable per-sample buffers (allocated once per plan).
 struct Scratch {
     states: Vec<FingerState>,
-    blocks: Vec<SMatrix<f64, 6, 3>>,
+    /// $r_i = c_i - p_o$.
+    levers: Vec<Vector3<f64>>,
     normals: Vec<Vector3<f64>>,
     forces: Vec<Vector3<f64>>,
-    torques: Vec<[f64; 5]>,
+}
+
+/// Writes one row of the table in column order, group by group.
+struct RowWriter<'a> {
+    /// The columns not yet written.
+    rest: &'a mut [f64],
+}
+
+impl RowWriter<'_> {
+    /// The next `N` columns.
+    #[inline]
+    fn put<const N: usize>(&mut self, values: [f64; N]) {
+        let (head, rest) = std::mem::take(&mut self.rest)
+            .split_first_chunk_mut::<N>()
+            .expect("the row has a column for every value");
+        *head = values;
+        self.rest = rest;
+    }
+
+    /// The next three columns: the components of `v`.
+    #[inline]
+    fn vector(&mut self, v: &Vector3<f64>) {
+        self.put([v.x, v.y, v.z]);
+    }
 }
 
 /// The running quadrature of the roller angles $\xi_i = (q_{i4}, q_{i5})$ of every finger along the
@@ -598,17 +677,25 @@ struct RollerQuadrature {
     split: usize,
     /// The last grid time reached.
     time: f64,
-    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time`.
-    ends: Vec<[Vector2<f64>; 2]>,
-    /// Per finger, the same at the next grid time.
+    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at `time` and the compensated sum
+    /// $\xi_i$ = `sum + compensation`.
+    sums: Vec<RollerSum>,
+    /// Per finger, $(\dot\xi_i, \ddot\xi_i)$ at a sub-interval end (coarse grids).
     next: Vec<[Vector2<f64>; 2]>,
     /// Per finger, the rates at the midpoint node.
     middle: Vec<Vector2<f64>>,
-    /// Per finger, the compensated sum: $\xi_i$ = `sum + compensation`.
-    sum: Vec<Vector2<f64>>,
-    compensation: Vec<Vector2<f64>>,
     /// Per finger, the angles at `time`.
     angles: Vec<Vector2<f64>>,
+}
+
+/// One finger's running quadrature in [`RollerQuadrature`].
+#[derive(Debug, Clone, Copy)]
+struct RollerSum {
+    /// $(\dot\xi_i, \ddot\xi_i)$ at the last grid time reached.
+    end: [Vector2<f64>; 2],
+    /// The compensated sum: $\xi_i$ = `sum + compensation`.
+    sum: Vector2<f64>,
+    compensation: Vector2<f64>,
 }
 
 impl RollerQuadrature {
@@ -623,11 +710,16 @@ impl RollerQuadrature {
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
-            ends: vec![[Vector2::zeros(); 2]; m],
+            sums: angles
+                .iter()
+                .map(|&sum| RollerSum {
+                    end: [Vector2::zeros(); 2],
+                    sum,
+                    compensation: Vector2::zeros(),
+                })
+                .collect(),
             next: vec![[Vector2::zeros(); 2]; m],
             middle: vec![Vector2::zeros(); m],
-            sum: angles.clone(),
-            compensation: vec![Vector2::zeros(); m],
             angles,
         }
     }
@@ -635,12 +727,13 @@ impl RollerQuadrature {
     /// The first sample, at time `t`, with the finger states there.
     fn begin(&mut self, t: f64, states: &[FingerState]) {
         self.time = t;
-        for (end, s) in self.ends.iter_mut().zip(states) {
-            *end = [s.roller_rates, s.roller_accelerations];
+        for (sum, s) in self.sums.iter_mut().zip(states) {
+            sum.end = [s.roller_rates, s.roller_accelerations];
         }
     }
 
-    /// Integrates up to the next sample, at time `t`, with the finger states there.
+    /// Integrates up to the next sample, at time `t`, with the finger states there; `tracks` are
+    /// the plan's.
     ///
     /// # Errors
     /// [`Error::Singular`] at the first node (sub-interval end or midpoint) where (69) loses rank or
@@ -650,47 +743,48 @@ impl RollerQuadrature {
         structure: &SpecialHandStructure,
         t: f64,
         states: &[FingerState],
+        tracks: &mut Tracks,
     ) -> Result<()> {
         let from = self.time;
-        for j in 1..=self.split {
-            let b = if j == self.split {
-                for (next, s) in self.next.iter_mut().zip(states) {
-                    *next = [s.roller_rates, s.roller_accelerations];
-                }
-                t
-            } else {
-                let b = from + (t - from) * (j as f64 / self.split as f64);
-                let object = structure.object_state(b)?;
-                for (i, next) in self.next.iter_mut().enumerate() {
-                    let s = structure.finger_state(i, b, &object)?;
-                    *next = [s.roller_rates, s.roller_accelerations];
-                }
-                b
-            };
-            let a = self.time;
-            structure.node_rates(0.5 * (a + b), &mut self.middle)?;
-            let h = b - a;
-            let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
-            for i in 0..self.ends.len() {
-                let ([fa, da], [fb, db]) = (self.ends[i], self.next[i]);
-                let piece =
-                    (7.0 * (fa + fb) + 16.0 * self.middle[i]) * weight + (da - db) * slope_weight;
-                for c in 0..2 {
-                    neumaier(&mut self.sum[i][c], &mut self.compensation[i][c], piece[c]);
-                }
+        for j in 1..self.split {
+            let b = from + (t - from) * (j as f64 / self.split as f64);
+            let end = structure.object_motion(b, |angles| tracks.rpy.kinematics(angles, b))?;
+            let mut s = FingerState::default();
+            for (i, next) in self.next.iter_mut().enumerate() {
+                structure.finger_state_into(i, b, &end, &mut s, &mut tracks.contacts[i])?;
+                *next = [s.roller_rates, s.roller_accelerations];
             }
-            std::mem::swap(&mut self.ends, &mut self.next);
-            self.time = b;
+            structure.node_rates(0.5 * (self.time + b), tracks, &mut self.middle)?;
+            let next = std::mem::take(&mut self.next);
+            self.accumulate(b, next.iter().copied());
+            self.next = next;
         }
-        for ((angle, sum), compensation) in self
-            .angles
-            .iter_mut()
-            .zip(&self.sum)
-            .zip(&self.compensation)
-        {
-            *angle = sum + compensation;
+        structure.node_rates(0.5 * (self.time + t), tracks, &mut self.middle)?;
+        self.accumulate(
+            t,
+            states
+                .iter()
+                .map(|s| [s.roller_rates, s.roller_accelerations]),
+        );
+        for (angle, sum) in self.angles.iter_mut().zip(&self.sums) {
+            *angle = sum.sum + sum.compensation;
         }
         Ok(())
+    }
+
+    /// Adds the rule's piece of the interval from `time` to `b` (the midpoint rates in `middle`,
+    /// the rates and accelerations at `b` in `ends`, one per finger) and moves to `b`.
+    fn accumulate(&mut self, b: f64, ends: impl Iterator<Item = [Vector2<f64>; 2]>) {
+        let h = b - self.time;
+        let (weight, slope_weight) = (h / 30.0, h * h / 60.0);
+        for ((sum, middle), [fb, db]) in self.sums.iter_mut().zip(&self.middle).zip(ends) {
+            let [fa, da] = sum.end;
+            let piece = (7.0 * (fa + fb) + 16.0 * middle) * weight + (da - db) * slope_weight;
+            neumaier(&mut sum.sum.x, &mut sum.compensation.x, piece.x);
+            neumaier(&mut sum.sum.y, &mut sum.compensation.y, piece.y);
+            sum.end = [fb, db];
+        }
+        self.time = b;
     }
 
     /// The roller angles of every finger at the last sample reached.
@@ -727,8 +821,11 @@ struct ObjectFrame {
 /// The sines and cosines of the RPY angles, computed once for $\Omega$ (79), $\omega$ (10) and
 /// $\dot\omega$. The formulas are those of [`crate::rotations::rpy_matrix`],
 /// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] term for
-/// term, so the results are the same to the bit (test `rpy_kinematics_match_rotations`); those
-/// functions call `sin_cos` again for each, and this is the inner loop of the plan.
+/// term, so with the sines and cosines of `sin_cos` the results are the same to the bit (test
+/// `rpy_kinematics_match_rotations`); those functions call `sin_cos` again for each, and this is
+/// the inner loop of the plan. Along a plan the sines and cosines come from [`RpyAnchors`], equal
+/// to `sin_cos` to rounding.
+#[derive(Debug, Clone, Copy)]
 struct RpyKinematics {
     sf: f64,
     cf: f64,
@@ -739,14 +836,28 @@ struct RpyKinematics {
 }
 
 impl RpyKinematics {
-    /// The sines and cosines of `angles` = (φ, θ, ψ) at time `t`.
+    /// The kinematics of `angles` = (φ, θ, ψ) at time `t`, with `sin_cos`.
     ///
     /// # Errors
-    /// As [`check_chart`], which decides whenever |cos θ| is near [`crate::rotations::CHART_TOLERANCE`].
-    fn new(angles: &Vector3<f64>, t: f64) -> Result<Self> {
-        let (sf, cf) = angles[0].sin_cos();
-        let (st, ct) = angles[1].sin_cos();
-        let (sp, cp) = angles[2].sin_cos();
+    /// As [`RpyKinematics::checked`].
+    #[inline]
+    fn exact(angles: &Vector3<f64>, t: f64) -> Result<Self> {
+        let trig = [
+            angles[0].sin_cos(),
+            angles[1].sin_cos(),
+            angles[2].sin_cos(),
+        ];
+        Self::checked(angles, trig, t)
+    }
+
+    /// The kinematics of `angles` = (φ, θ, ψ) with their sines and cosines `trig`, at time `t`.
+    ///
+    /// # Errors
+    /// As [`check_chart`], which decides whenever |cos θ| is near
+    /// [`crate::rotations::CHART_TOLERANCE`].
+    #[inline]
+    fn checked(angles: &Vector3<f64>, trig: [(f64, f64); 3], t: f64) -> Result<Self> {
+        let [(sf, cf), (st, ct), (sp, cp)] = trig;
         // near the threshold (or NaN) check_chart decides and gives the error
         if ct.abs() < 2.0 * crate::rotations::CHART_TOLERANCE || ct.is_nan() {
             check_chart(angles[1], t)?;
@@ -808,6 +919,49 @@ impl RpyKinematics {
     }
 }
 
+/// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
+/// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` ([`RpyKinematics::exact`]) to
+/// rounding, without a `sin_cos` per evaluation (module [`trig`]). Fresh anchors give `sin_cos`
+/// itself.
+#[derive(Debug, Clone, Copy, Default)]
+struct RpyAnchors {
+    /// φ, θ, ψ.
+    anchors: [SinCosAnchor; 3],
+}
+
+impl RpyAnchors {
+    /// The kinematics of `angles` at time `t`.
+    ///
+    /// # Errors
+    /// As [`RpyKinematics::checked`].
+    #[inline]
+    fn kinematics(&mut self, angles: &Vector3<f64>, t: f64) -> Result<RpyKinematics> {
+        let trig = std::array::from_fn(|k| self.anchors[k].sin_cos(angles[k]));
+        RpyKinematics::checked(angles, trig, t)
+    }
+}
+
+/// What the surface keeps of one contact between evaluations ([`Surface::Track`]).
+type SurfaceTrack = <Sphere as Surface>::Track;
+
+/// The trigonometry a plan carries from one evaluation to the next, in time order (samples and
+/// quadrature nodes, module [`trig`]): the RPY anchors and each contact's surface track.
+#[derive(Debug, Clone)]
+struct Tracks {
+    rpy: RpyAnchors,
+    contacts: Vec<SurfaceTrack>,
+}
+
+impl Tracks {
+    /// Fresh tracks for `m` contacts.
+    fn new(m: usize) -> Self {
+        Tracks {
+            rpy: RpyAnchors::default(),
+            contacts: vec![SurfaceTrack::default(); m],
+        }
+    }
+}
+
 impl SpecialHandStructure {
     /// Builds the structure from a hand description (validated here).
     pub fn new(hand: &SpecialHand) -> Result<Self> {
@@ -842,15 +996,20 @@ impl SpecialHandStructure {
         let inertia = Matrix3::from_diagonal(&Vector3::from(
             hand.object.inertia.expect("validation fills the inertia"),
         ));
-        let names = columns(hand.fingers.len());
+        let names = shared_columns(hand.fingers.len());
         let surface = Sphere {
             radius: hand.object.radius,
         };
         let fixed_contacts = contacts
             .iter()
             .map(|[s1, s2]| {
-                (s1[0] == s1[1] && s2[0] == s2[1])
-                    .then(|| surface.point_and_normal(&Vector2::new(s1[0], s2[0])))
+                (s1[0] == s1[1] && s2[0] == s2[1]).then(|| {
+                    let (point, normal) = surface.point_and_normal(&Vector2::new(s1[0], s2[0]));
+                    FixedContact {
+                        point: point.value,
+                        normal: normal.value,
+                    }
+                })
             })
             .collect();
         Ok(SpecialHandStructure {
@@ -887,14 +1046,19 @@ impl SpecialHandStructure {
     /// # Errors
     /// [`Error::Singular`] when the pitch comes within [`crate::rotations::CHART_TOLERANCE`] of
     /// ±π/2 (the RPY chart).
+    #[inline]
     pub fn object_state(&self, t: f64) -> Result<ObjectState> {
-        self.object_motion(t, true)
+        self.object_motion(t, |angles| RpyKinematics::exact(angles, t))
     }
 
-    /// [`SpecialHandStructure::object_state`], with $\dot\omega_o$ computed only when
-    /// `accelerations` is set (it is left zero otherwise).
+    /// [`SpecialHandStructure::object_state`] with the RPY kinematics of the angles by
+    /// `kinematics` (along a plan, [`RpyAnchors::kinematics`]).
     #[inline]
-    fn object_motion(&self, t: f64, accelerations: bool) -> Result<ObjectState> {
+    fn object_motion(
+        &self,
+        t: f64,
+        kinematics: impl FnOnce(&Vector3<f64>) -> Result<RpyKinematics>,
+    ) -> Result<ObjectState> {
         let profile = ProfileValue {
             s: self.profile.derivatives::<3>(t),
             tail: t > self.midpoint,
@@ -905,28 +1069,25 @@ impl SpecialHandStructure {
         };
         let position = [vector(0, 0), vector(1, 0), vector(2, 0)];
         let angles = [vector(0, 3), vector(1, 3), vector(2, 3)];
-        let rpy = RpyKinematics::new(&angles[0], t)?;
+        let rpy = kinematics(&angles[0])?;
         Ok(ObjectState {
             position,
             angles,
             rotation: rpy.rotation(),
             omega: rpy.omega(&angles[1]),
-            omega_dot: if accelerations {
-                rpy.omega_dot(&angles[1], &angles[2])
-            } else {
-                Vector3::zeros()
-            },
+            omega_dot: rpy.omega_dot(&angles[1], &angles[2]),
             profile,
         })
     }
 
     /// What the roller rates need of the object at time t: $\Omega$, $\omega_o$ and the profile
-    /// value (for the contact coordinates) — first order only, for the quadrature nodes.
+    /// value (for the contact coordinates) — first order only, for the quadrature nodes, with the
+    /// RPY trigonometry of `rpy` (the plan's, [`RpyAnchors`]).
     ///
     /// # Errors
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
-    fn object_frame(&self, t: f64) -> Result<ObjectFrame> {
+    fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
         let [s, s_dot] = self.profile.derivatives::<2>(t);
         let profile = ProfileValue {
             s: [s, s_dot, 0.0],
@@ -935,7 +1096,7 @@ impl SpecialHandStructure {
         let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
         let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
         let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
-        let rpy = RpyKinematics::new(&angles, t)?;
+        let rpy = rpy.kinematics(&angles, t)?;
         Ok(ObjectFrame {
             rotation: rpy.rotation(),
             omega: rpy.omega(&rates),
@@ -948,69 +1109,75 @@ impl SpecialHandStructure {
     ///
     /// # Errors
     /// [`Error::Singular`] naming the finger and the time when (69) loses rank.
-    #[inline]
     pub fn finger_state(&self, i: usize, t: f64, object: &ObjectState) -> Result<FingerState> {
+        let mut state = FingerState::default();
+        self.finger_state_into(i, t, object, &mut state, &mut SurfaceTrack::default())?;
+        Ok(state)
+    }
+
+    /// [`SpecialHandStructure::finger_state`], written into `state` (the plan reuses one buffer
+    /// per finger from sample to sample), with the contact's surface track `track` (the plan's).
+    #[inline]
+    fn finger_state_into(
+        &self,
+        i: usize,
+        t: f64,
+        object: &ObjectState,
+        state: &mut FingerState,
+        track: &mut SurfaceTrack,
+    ) -> Result<()> {
         let finger = &self.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
         let s2 = object.profile.component(&self.contacts[i][1]);
-        let sigma = [
+        state.sigma = [
             Vector2::new(s1[0], s2[0]),
             Vector2::new(s1[1], s2[1]),
             Vector2::new(s1[2], s2[2]),
         ];
-        let to_base = |jet: [Vector3<f64>; 3]| object_to_base(object, &jet);
-        let (point, inward) = match &self.fixed_contacts[i] {
-            Some(jets) => *jets,
-            None => self.surface.point_and_normal(&sigma[0]),
-        };
-        let r = to_base(point.along(&sigma[1], &sigma[2]));
-        let normal = to_base(inward.along(&sigma[1], &sigma[2]));
-        let p = &object.position;
-        let contact = [p[0] + r[0], p[1] + r[1], p[2] + r[2]];
+        // The contact vector r_i = c_i − p_o and the inward normal n_i with their derivatives (K_b),
+        // and the slip of (69), v_i = ṗ_o + ω_o × r_i − ḋ_i, with its derivative. By (44)
+        // ḋ_i = ṗ_o + ṙ_i − r ṅ_i, and ṙ_i = ω_o × r_i + g_i with g_i = Ω ṗ^o_{C_i} the contact's
+        // glide over the object, so v_i = r ṅ_i − g_i and v̇_i = r n̈_i − ω_o × g_i − Ω p̈^o_{C_i}
+        // (a contact fixed on the object has no glide).
         let radius = finger.tip_radius;
-        let tip: [Vector3<f64>; 3] = std::array::from_fn(|k| contact[k] - radius * normal[k]);
-        // (69): the tip's material point at the contact moves like the object's.
-        let lever = radius * normal[0];
-        let lever_dot = radius * normal[1];
-        let slip = p[1] + object.omega.cross(&r[0]) - tip[1];
-        let slip_dot = p[2] + object.omega_dot.cross(&r[0]) + object.omega.cross(&r[1]) - tip[2];
+        let (r, normal, slip, slip_dot) = match &self.fixed_contacts[i] {
+            Some(fixed) => {
+                let normal = rigid_to_base(object, &fixed.normal);
+                let (slip, slip_dot) = (radius * normal[1], radius * normal[2]);
+                (rigid_to_base(object, &fixed.point), normal, slip, slip_dot)
+            }
+            None => {
+                let (point, inward) = self.surface.point_and_normal_along(&state.sigma, track);
+                let (r, [glide, glide_dot]) = object_to_base(object, &point);
+                let (normal, _) = object_to_base(object, &inward);
+                let slip = radius * normal[1] - glide;
+                let slip_dot = radius * normal[2] - object.omega.cross(&glide) - glide_dot;
+                (r, normal, slip, slip_dot)
+            }
+        };
+        let p = &object.position;
+        for k in 0..3 {
+            state.contact[k] = p[k] + r[k];
+            state.tip[k] = state.contact[k] - radius * normal[k];
+        }
+        state.normal = normal;
+        // (69) in the tangent basis (w1, w2) of n_i: with t_i = r n_i, n × w1 = w2 and
+        // n × w2 = −w1, A_i = −W^T [t_i×] Q_i = r [[a·w2, b·w2], [−a·w1, −b·w1]].
         let (w1, w2) = tangent_basis(&normal[0]);
         let q = &finger.roller_axes;
-        // columns of −[t×]Q: a × t, b × t
-        let m1 = q.column(0).cross(&lever);
-        let m2 = q.column(1).cross(&lever);
-        let system = Matrix2::new(w1.dot(&m1), w1.dot(&m2), w2.dot(&m1), w2.dot(&m2));
-        let rank = normal[0].dot(&q.column(0).cross(&q.column(1)));
+        let (a, b) = (q.column(0), q.column(1));
+        let system = radius * Matrix2::new(a.dot(&w2), b.dot(&w2), -a.dot(&w1), -b.dot(&w1));
+        let rank = normal[0].dot(&finger.roller_normal);
         if rank.is_nan() || rank.abs() < ROLLER_RANK_TOLERANCE {
-            return Err(Error::Singular {
-                time: t,
-                reason: format!(
-                    "finger {}: the rolling system (69) loses rank: the inward normal \
-                     ({:.6}, {:.6}, {:.6}) lies in the plane of the roller axes \
-                     (|n·(a×b)| = {:.3e} < {ROLLER_RANK_TOLERANCE:.0e}), so the rollers cannot \
-                     roll the tip in every tangent direction; choose roller axes whose normal a×b \
-                     stays away from the contact's tangent plane",
-                    i + 1,
-                    normal[0].x,
-                    normal[0].y,
-                    normal[0].z,
-                    rank.abs()
-                ),
-            });
+            return Err(roller_rank_error(i, t, &normal[0], rank));
         }
         let inverse = inverse_2x2(&system);
         let rates = inverse * Vector2::new(w1.dot(&slip), w2.dot(&slip));
         let tip_omega = q * rates;
-        let rhs = slip_dot + lever_dot.cross(&tip_omega);
-        let accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
-        Ok(FingerState {
-            sigma,
-            contact,
-            normal,
-            tip,
-            roller_rates: rates,
-            roller_accelerations: accelerations,
-        })
+        let rhs = slip_dot + (radius * normal[1]).cross(&tip_omega);
+        state.roller_rates = rates;
+        state.roller_accelerations = inverse * Vector2::new(w1.dot(&rhs), w2.dot(&rhs));
+        Ok(())
     }
 
     /// The roller rates $(\dot q_{i4}, \dot q_{i5})$ of finger `i` at time `t`: the integrand of the
@@ -1038,21 +1205,29 @@ impl SpecialHandStructure {
         i: usize,
         t: f64,
         object: &ObjectFrame,
+        track: &mut SurfaceTrack,
     ) -> Result<Vector2<f64>> {
         let finger = &self.fingers[i];
-        let s1 = object.profile.component(&self.contacts[i][0]);
-        let s2 = object.profile.component(&self.contacts[i][1]);
-        let ([_, point_rate], [normal, normal_rate]) = match &self.fixed_contacts[i] {
-            // a contact that stays put on the object: σ̇ = 0
-            Some((_, inward)) => ([Vector3::zeros(); 2], [inward.value, Vector3::zeros()]),
-            None => self
-                .surface
-                .point_and_normal_rates(&Vector2::new(s1[0], s2[0]), &Vector2::new(s1[1], s2[1])),
-        };
         let rotation = &object.rotation;
-        let n = rotation * normal;
-        let n_dot = object.omega.cross(&n) + rotation * normal_rate;
-        let slip = finger.tip_radius * n_dot - rotation * point_rate;
+        let (n, slip) = match &self.fixed_contacts[i] {
+            // a contact that stays put on the object: σ̇ = 0, no glide
+            Some(fixed) => {
+                let n = rotation * fixed.normal;
+                (n, finger.tip_radius * object.omega.cross(&n))
+            }
+            None => {
+                let s1 = object.profile.component(&self.contacts[i][0]);
+                let s2 = object.profile.component(&self.contacts[i][1]);
+                let ([_, point_rate], [normal, normal_rate]) = self.surface.point_and_normal_rates(
+                    &Vector2::new(s1[0], s2[0]),
+                    &Vector2::new(s1[1], s2[1]),
+                    track,
+                );
+                let n = rotation * normal;
+                let n_dot = object.omega.cross(&n) + rotation * normal_rate;
+                (n, finger.tip_radius * n_dot - rotation * point_rate)
+            }
+        };
         let q = &finger.roller_axes;
         let g = q.transpose() * n;
         let det = 1.0 - g.norm_squared();
@@ -1066,25 +1241,26 @@ impl SpecialHandStructure {
     }
 
     /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
-    /// evaluation shared by the fingers), into `out`.
-    fn node_rates(&self, t: f64, out: &mut [Vector2<f64>]) -> Result<()> {
-        let object = self.object_frame(t)?;
-        for (i, rates) in out.iter_mut().enumerate() {
-            *rates = self.roller_rates_first_order(i, t, &object)?;
+    /// evaluation shared by the fingers), into `out`, with the plan's `tracks`.
+    fn node_rates(&self, t: f64, tracks: &mut Tracks, out: &mut [Vector2<f64>]) -> Result<()> {
+        let object = self.object_frame(t, &mut tracks.rpy)?;
+        for (i, (rates, track)) in out.iter_mut().zip(&mut tracks.contacts).enumerate() {
+            *rates = self.roller_rates_first_order(i, t, &object, track)?;
         }
         Ok(())
     }
 
     /// Every finger's kinematics at time `t` into `states` (finger order; the first finger whose
-    /// rolling system loses rank is reported).
+    /// rolling system loses rank is reported), with the plan's surface tracks `tracks`.
     fn finger_states(
         &self,
         t: f64,
         object: &ObjectState,
         states: &mut [FingerState],
+        tracks: &mut [SurfaceTrack],
     ) -> Result<()> {
-        for (i, state) in states.iter_mut().enumerate() {
-            *state = self.finger_state(i, t, object)?;
+        for (i, (state, track)) in states.iter_mut().zip(tracks).enumerate() {
+            self.finger_state_into(i, t, object, state, track)?;
         }
         Ok(())
     }
@@ -1095,10 +1271,11 @@ impl SpecialHandStructure {
         let motion = &self.hand.motion;
         let m = self.fingers.len();
         let mut samples = crate::forces::ForceSamples::with_capacity(m, motion.samples);
+        let mut state = FingerState::default();
         for t in sample_times(motion.start_time, motion.duration, motion.samples) {
             let object = self.object_state(t)?;
             for i in 0..m {
-                let state = self.finger_state(i, t, &object)?;
+                self.finger_state_into(i, t, &object, &mut state, &mut SurfaceTrack::default())?;
                 samples.blocks.push(crate::forces::spatial_block(
                     &(state.contact[0] - object.position[0]),
                 ));
@@ -1111,22 +1288,29 @@ impl SpecialHandStructure {
     }
 
     /// The wrench (Example 6) the contact forces must produce at object state `object`:
-    /// $(m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$.
+    /// $(m\ddot p_o + m g e_z,\ \Theta_b\dot\omega_o + \omega_o\times\Theta_b\omega_o)$ (N, N m,
+    /// $K_b$), $\Theta_b = \Omega\Theta\Omega^T$. The moment is formed in the object frame, where
+    /// $\Theta$ is diagonal: $\Omega\,(\Theta\dot\omega' + \omega'\times\Theta\omega')$ with
+    /// $\omega' = \Omega^T\omega_o$, $\dot\omega' = \Omega^T\dot\omega_o$.
     pub fn required_wrench(&self, object: &ObjectState) -> SVector<f64, 6> {
         let mass = self.hand.object.mass;
-        let inertia = object.rotation * self.inertia * object.rotation.transpose();
         let force = mass * (object.position[2] + Vector3::new(0.0, 0.0, GRAVITY));
-        let moment = inertia * object.omega_dot + object.omega.cross(&(inertia * object.omega));
+        let principal = self.inertia.diagonal();
+        let omega = object.rotation.tr_mul(&object.omega);
+        let omega_dot = object.rotation.tr_mul(&object.omega_dot);
+        let moment = object.rotation
+            * (principal.component_mul(&omega_dot) + omega.cross(&principal.component_mul(&omega)));
         SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
     }
 
-    /// The object's inertia in its own frame (diagonal), kg m².
+    /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
     pub fn inertia(&self) -> Matrix3<f64> {
         self.inertia
     }
 
     /// One row of the trajectory at time `t` into `row` (in [`columns`] order), from the object state
-    /// `object` and the finger states already in `scratch.states` at that time.
+    /// `object`, the finger states already in `scratch.states` at that time and the roller angles
+    /// `angles`.
     ///
     /// The contact forces are `forces` when given (computed for all samples beforehand, as the
     /// friction-cone method does), otherwise they are distributed here sample by sample.
@@ -1137,64 +1321,49 @@ impl SpecialHandStructure {
         angles: &[Vector2<f64>],
         forces: Option<&[Vector3<f64>]>,
         scratch: &mut Scratch,
-        row: &mut Vec<f64>,
+        row: &mut [f64],
     ) -> Result<()> {
-        let m = self.fingers.len();
-        for i in 0..m {
-            let state = &scratch.states[i];
-            scratch.blocks[i] =
-                crate::forces::spatial_block(&(state.contact[0] - object.position[0]));
-            scratch.normals[i] = state.normal[0];
+        for ((lever, normal), state) in scratch
+            .levers
+            .iter_mut()
+            .zip(scratch.normals.iter_mut())
+            .zip(&scratch.states)
+        {
+            *lever = state.contact[0] - object.position[0];
+            *normal = state.normal[0];
         }
         match forces {
             Some(given) => scratch.forces.copy_from_slice(given),
             None => distribution::contact_forces(
                 &self.hand.forces,
-                &scratch.blocks,
+                &scratch.levers,
                 &scratch.normals,
                 &self.required_wrench(object),
                 &mut scratch.forces,
                 t,
             )?,
         }
-        for i in 0..m {
-            let s = &scratch.states[i];
-            let q_ddot = [
-                s.tip[2].z,
-                s.tip[2].y,
-                s.tip[2].x,
-                s.roller_accelerations[0],
-                s.roller_accelerations[1],
-            ];
-            let lever = s.contact[0] - s.tip[0];
-            scratch.torques[i] = self.fingers[i].torques(&q_ddot, &scratch.forces[i], &lever);
-        }
-
-        row.clear();
-        row.push(t);
+        let states = &scratch.states;
+        let mut out = RowWriter { rest: row };
+        out.put([t]);
         for order in 0..3 {
-            row.extend(object.position[order].iter());
-            row.extend(object.angles[order].iter());
+            out.vector(&object.position[order]);
+            out.vector(&object.angles[order]);
         }
         for order in 0..2 {
-            for s in &scratch.states {
-                row.extend(s.sigma[order].iter());
+            for s in states {
+                out.put([s.sigma[order].x, s.sigma[order].y]);
             }
         }
         for order in 0..3 {
-            for (i, s) in scratch.states.iter().enumerate() {
+            for ((s, finger), angle) in states.iter().zip(&self.fingers).zip(angles) {
                 let d = &s.tip[order];
-                let base = if order == 0 {
-                    self.fingers[i].base
-                } else {
-                    Vector3::zeros()
+                let (base, rollers) = match order {
+                    0 => (finger.base, angle),
+                    1 => (Vector3::zeros(), &s.roller_rates),
+                    _ => (Vector3::zeros(), &s.roller_accelerations),
                 };
-                let rollers = match order {
-                    0 => angles[i],
-                    1 => s.roller_rates,
-                    _ => s.roller_accelerations,
-                };
-                row.extend([
+                out.put([
                     d.z - base.z,
                     d.y - base.y,
                     d.x - base.x,
@@ -1203,33 +1372,41 @@ impl SpecialHandStructure {
                 ]);
             }
         }
-        for s in &scratch.states {
-            row.extend(s.contact[0].iter());
+        for s in states {
+            out.vector(&s.contact[0]);
         }
         for f in &scratch.forces {
-            row.extend(f.iter());
+            out.vector(f);
         }
-        for tau in &scratch.torques {
-            row.extend(tau.iter());
+        for ((s, finger), f) in states.iter().zip(&self.fingers).zip(&scratch.forces) {
+            let q_ddot = [
+                s.tip[2].z,
+                s.tip[2].y,
+                s.tip[2].x,
+                s.roller_accelerations[0],
+                s.roller_accelerations[1],
+            ];
+            let lever = s.contact[0] - s.tip[0];
+            out.put(finger.torques(&q_ddot, f, &lever));
         }
         for (f, n) in scratch.forces.iter().zip(&scratch.normals) {
             let norm = f.norm();
-            row.push(if norm > 0.0 { f.dot(n) / norm } else { 0.0 });
+            out.put([if norm > 0.0 { f.dot(n) / norm } else { 0.0 }]);
         }
-        for s in &scratch.states {
-            row.extend(s.sigma[2].iter());
+        for s in states {
+            out.put([s.sigma[2].x, s.sigma[2].y]);
         }
-        for s in &scratch.states {
-            row.extend(s.tip[0].iter());
+        for s in states {
+            out.vector(&s.tip[0]);
         }
         for n in &scratch.normals {
-            row.extend(n.iter());
+            out.vector(n);
         }
-        row.extend(object.omega.iter());
+        out.vector(&object.omega);
         for f in &scratch.forces {
-            row.push(f.norm_squared());
+            out.put([f.norm_squared()]);
         }
-        debug_assert_eq!(row.len(), self.names.len());
+        debug_assert!(out.rest.is_empty());
         Ok(())
     }
 }
@@ -1241,13 +1418,11 @@ impl Structure for SpecialHandStructure {
         let m = self.fingers.len();
         let mut scratch = Scratch {
             states: vec![FingerState::default(); m],
-            blocks: vec![SMatrix::<f64, 6, 3>::zeros(); m],
+            levers: vec![Vector3::zeros(); m],
             normals: vec![Vector3::zeros(); m],
             forces: vec![Vector3::zeros(); m],
-            torques: vec![[0.0; 5]; m],
         };
-        let mut table = Table::with_capacity(self.names.clone(), times.len());
-        let mut row = Vec::with_capacity(self.names.len());
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         // Minimum-norm forces are distributed inside the sample loop; friction-cone forces are one
         // cone program per sample, solved for all samples at once (in parallel chunks).
         let (all_forces, counts) = match &self.hand.forces {
@@ -1275,17 +1450,18 @@ impl Structure for SpecialHandStructure {
                 .expect("validation fills the roller angles"),
             ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
         );
+        let mut tracks = Tracks::new(m);
         for (k, &t) in times.iter().enumerate() {
-            let object = self.object_state(t)?;
-            self.finger_states(t, &object, &mut scratch.states)?;
+            let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
+            self.finger_states(t, &object, &mut scratch.states, &mut tracks.contacts)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
             } else {
-                rollers.advance(self, t, &scratch.states)?;
+                rollers.advance(self, t, &scratch.states, &mut tracks)?;
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
-            self.sample(t, &object, rollers.angles(), given, &mut scratch, &mut row)?;
-            table.push_row(&row);
+            let row = table.push_zeroed_row();
+            self.sample(t, &object, rollers.angles(), given, &mut scratch, row)?;
         }
         Ok(Plan::new(Hand::SpecialHand(self.hand.clone()), table).with_force_solver(counts))
     }
@@ -1299,18 +1475,52 @@ impl Structure for SpecialHandStructure {
 /// (`jet` = $s, \dot s, \ddot s$), expressed in $K_b$ with its absolute derivatives:
 /// $x = \Omega s$, $\dot x = \omega\times x + \Omega\dot s$,
 /// $\ddot x = \dot\omega\times x + \omega\times(\omega\times x) + 2\,\omega\times\Omega\dot s +
-/// \Omega\ddot s$.
+/// \Omega\ddot s = \dot\omega\times x + \omega\times(\dot x + \Omega\dot s) + \Omega\ddot s$.
+/// Also returns the relative derivatives in $K_b$, $(\Omega\dot s, \Omega\ddot s)$.
 #[inline]
-fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64>; 3] {
+fn object_to_base(
+    object: &ObjectState,
+    jet: &[Vector3<f64>; 3],
+) -> ([Vector3<f64>; 3], [Vector3<f64>; 2]) {
     let (w, w_dot) = (&object.omega, &object.omega_dot);
     let x = object.rotation * jet[0];
     let relative_rate = object.rotation * jet[1];
+    let relative_acceleration = object.rotation * jet[2];
     let x_dot = w.cross(&x) + relative_rate;
-    let x_ddot = w_dot.cross(&x)
-        + w.cross(&w.cross(&x))
-        + 2.0 * w.cross(&relative_rate)
-        + object.rotation * jet[2];
+    let x_ddot = w_dot.cross(&x) + w.cross(&(x_dot + relative_rate)) + relative_acceleration;
+    ([x, x_dot, x_ddot], [relative_rate, relative_acceleration])
+}
+
+/// [`object_to_base`] for a vector `s` fixed in the object frame ($\dot s = \ddot s = 0$):
+/// $x = \Omega s$, $\dot x = \omega\times x$, $\ddot x = \dot\omega\times x + \omega\times\dot x$.
+#[inline]
+fn rigid_to_base(object: &ObjectState, s: &Vector3<f64>) -> [Vector3<f64>; 3] {
+    let x = object.rotation * s;
+    let x_dot = object.omega.cross(&x);
+    let x_ddot = object.omega_dot.cross(&x) + object.omega.cross(&x_dot);
     [x, x_dot, x_ddot]
+}
+
+/// The refusal of (69) for finger `i` (0-based) at time `t`, inward normal `normal`,
+/// $n_i\cdot(a_i\times b_i)$ = `rank`.
+#[cold]
+#[inline(never)]
+fn roller_rank_error(i: usize, t: f64, normal: &Vector3<f64>, rank: f64) -> Error {
+    Error::Singular {
+        time: t,
+        reason: format!(
+            "finger {}: the rolling system (69) loses rank: the inward normal \
+             ({:.6}, {:.6}, {:.6}) lies in the plane of the roller axes \
+             (|n·(a×b)| = {:.3e} < {ROLLER_RANK_TOLERANCE:.0e}), so the rollers cannot \
+             roll the tip in every tangent direction; choose roller axes whose normal a×b \
+             stays away from the contact's tangent plane",
+            i + 1,
+            normal.x,
+            normal.y,
+            normal.z,
+            rank.abs()
+        ),
+    }
 }
 
 /// An orthonormal basis $(w_1, w_2)$ of the plane orthogonal to the unit vector `n`, with
@@ -1318,14 +1528,15 @@ fn object_to_base(object: &ObjectState, jet: &[Vector3<f64>; 3]) -> [Vector3<f64
 #[inline]
 pub fn tangent_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let abs = n.abs();
-    let axis = if abs.x <= abs.y && abs.x <= abs.z {
-        Vector3::x()
+    // e × n for that axis e
+    let w1 = if abs.x <= abs.y && abs.x <= abs.z {
+        Vector3::new(0.0, -n.z, n.y)
     } else if abs.y <= abs.z {
-        Vector3::y()
+        Vector3::new(n.z, 0.0, -n.x)
     } else {
-        Vector3::z()
-    };
-    let w1 = axis.cross(n).normalize();
+        Vector3::new(-n.y, n.x, 0.0)
+    }
+    .normalize();
     let w2 = n.cross(&w1);
     (w1, w2)
 }
@@ -1342,7 +1553,8 @@ mod tests {
     use super::*;
     use crate::rotations::{angular_acceleration, angular_velocity};
 
-    /// The shared-sin_cos kinematics are those of `rotations`, bit for bit.
+    /// The shared-sin_cos kinematics are those of `rotations`, bit for bit, and fresh anchors are
+    /// `sin_cos` itself.
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1351,7 +1563,12 @@ mod tests {
             let rates = Vector3::new((2.1 * x).cos(), -0.4 + 0.03 * x, (x * 0.9).sin() * 2.0);
             let accelerations =
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
-            let rpy = RpyKinematics::new(&angles, 0.0).unwrap();
+            let rpy = RpyKinematics::exact(&angles, 0.0).unwrap();
+            let fresh = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
+            assert_eq!(
+                [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp],
+                [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp]
+            );
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
             assert_eq!(
@@ -1362,10 +1579,38 @@ mod tests {
         // the chart is still refused, by check_chart
         let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
         assert!(matches!(
-            RpyKinematics::new(&pole, 0.25),
+            RpyKinematics::exact(&pole, 0.25),
             Err(Error::Singular { time, .. }) if time == 0.25
         ));
-        assert!(RpyKinematics::new(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
+        assert!(RpyKinematics::exact(&Vector3::new(0.0, f64::NAN, 0.0), 0.0).is_err());
+    }
+
+    /// Along a plan the anchored RPY kinematics are the exact ones to rounding, and refuse the
+    /// chart's singularity as they do.
+    #[test]
+    fn anchored_rpy_kinematics_are_exact_to_rounding() {
+        let mut anchors = RpyAnchors::default();
+        for k in 0..=10_000 {
+            let x = 0.3 + 2.0 * (k as f64 * 1e-4).powi(2);
+            let angles = Vector3::new(x, -0.5 * x, 3.0 - x);
+            let rpy = anchors.kinematics(&angles, 0.0).unwrap();
+            let exact = RpyKinematics::exact(&angles, 0.0).unwrap();
+            for (a, b) in [
+                (rpy.sf, exact.sf),
+                (rpy.cf, exact.cf),
+                (rpy.st, exact.st),
+                (rpy.ct, exact.ct),
+                (rpy.sp, exact.sp),
+                (rpy.cp, exact.cp),
+            ] {
+                assert!((a - b).abs() <= 4e-16, "{k}");
+            }
+        }
+        let pole = Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2);
+        assert!(anchors.kinematics(&pole, 0.5).is_err());
+        assert!(anchors
+            .kinematics(&Vector3::new(0.0, f64::NAN, 0.0), 0.0)
+            .is_err());
     }
 
     /// The midpoint rates of the quadrature (basis-free form) agree with those of (69).
@@ -1392,13 +1637,22 @@ mod tests {
         let mut rates = vec![Vector2::zeros(); 3];
         for k in 0..=20 {
             let t = k as f64 / 20.0;
-            structure.node_rates(t, &mut rates).unwrap();
-            for (i, r) in rates.iter().enumerate() {
-                let exact = structure.roller_rates(i, t).unwrap();
-                assert!(
-                    (r - exact).norm() <= 1e-13 * exact.norm().max(1.0),
-                    "t = {t}"
-                );
+            // the trigonometry turned from anchors set nearby (as in the plan), and fresh
+            for start in [Some((t - 5e-3).max(0.0)), None] {
+                let mut tracks = Tracks::new(3);
+                if let Some(start) = start {
+                    structure
+                        .node_rates(start, &mut tracks, &mut rates)
+                        .unwrap();
+                }
+                structure.node_rates(t, &mut tracks, &mut rates).unwrap();
+                for (i, r) in rates.iter().enumerate() {
+                    let exact = structure.roller_rates(i, t).unwrap();
+                    assert!(
+                        (r - exact).norm() <= 1e-13 * exact.norm().max(1.0),
+                        "t = {t}"
+                    );
+                }
             }
         }
     }
