@@ -113,12 +113,19 @@ impl<const N: usize> Jet<N> {
     /// the value's sine and cosine by [`crate::trig::sin_cos`].
     #[inline(always)]
     pub fn sin_cos(&self) -> (Self, Self) {
+        self.sin_cos_with(crate::trig::sin_cos(self.coefficients[0]))
+    }
+
+    /// [`Jet::sin_cos`] with the sine and cosine of the value given (e.g. by a
+    /// [`crate::trig::SinCosAnchor`] that follows the value along a plan).
+    #[inline(always)]
+    pub fn sin_cos_with(&self, (sin, cos): (f64, f64)) -> (Self, Self) {
         let mut s = [0.0; N];
         let mut c = [0.0; N];
         if N == 0 {
             return (Jet { coefficients: s }, Jet { coefficients: c });
         }
-        (s[0], c[0]) = crate::trig::sin_cos(self.coefficients[0]);
+        (s[0], c[0]) = (sin, cos);
         for k in 1..N {
             let mut sk = 0.0;
             let mut ck = 0.0;

@@ -55,8 +55,9 @@
 //!   $(\dot x_C, \dot y_C)$ by the two-point Hermite rule of order six on the sample grid
 //!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
 //!   samples only: no evaluation between samples on grids of 501 samples or more.
-//! * Sines and cosines in the planners come from [`crate::trig::sin_cos`] (inlined fdlibm kernels);
-//!   the verification uses the C library's.
+//! * Sines and cosines of φ and θ in the planners follow the angles along the plan
+//!   ([`SinCosAnchor`]: one angle addition from an exact anchor); the verification uses the C
+//!   library's.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
@@ -64,6 +65,7 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
+use crate::trig::SinCosAnchor;
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
@@ -405,10 +407,10 @@ impl SpherePlane {
     #[inline]
     fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
         if let Planned::FlatOutput { .. } = &self.planned {
-            let sample = self.flat_sample(t);
+            let sample = self.flat_sample(t, &mut Anchors::default());
             return (sample.kinematics, sample.omega);
         }
-        let sample = self.integral_sample(t);
+        let sample = self.integral_sample(t, &mut Anchors::default());
         (sample.kinematics, sample.omega)
     }
 
@@ -423,7 +425,7 @@ impl SpherePlane {
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
     #[inline]
-    fn integral_sample(&self, t: f64) -> IntegralSample {
+    fn integral_sample(&self, t: f64, anchors: &mut Anchors) -> IntegralSample {
         let radius = self.hand.object.radius;
         // the angles and their s-derivatives X′(s), as jets in s
         let (s, angles, rates, cos_theta, g) = match &self.planned {
@@ -443,7 +445,7 @@ impl SpherePlane {
                 let p2 = 2.0 * a2 + th * 6.0 * a3;
                 let p3 = 6.0 * a3;
                 let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
-                let (st, ct) = theta_jet.sin_cos();
+                let (st, ct) = theta_jet.sin_cos_with(anchors[1].sin_cos(th));
                 let psi_slope = Jet::from_derivatives(&[
                     p1 * travel,
                     p2 * travel * travel,
@@ -455,7 +457,8 @@ impl SpherePlane {
                 let phi = phi_slope.antiderivative(phi_value);
                 let slopes = [phi_slope, Jet::constant(travel), psi_slope];
                 let sc_theta = (st, ct);
-                let g = rotations::angular_velocity_jet(phi.sin_cos(), sc_theta, slopes);
+                let sc_phi = phi.sin_cos_with(anchors[0].sin_cos(phi_value));
+                let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
                 let rates = slopes.map(|j| s[1] * j.value());
                 (s, [phi.value(), th, p], rates, ct.value(), g)
             }
@@ -465,8 +468,9 @@ impl SpherePlane {
                 let travel = angles.travel();
                 let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
                 let (phi, theta) = (jet(0), jet(1));
-                let sc_theta = theta.sin_cos();
-                let g = rotations::angular_velocity_jet(phi.sin_cos(), sc_theta, travel);
+                let sc_theta = theta.sin_cos_with(anchors[1].sin_cos(values[1][0]));
+                let sc_phi = phi.sin_cos_with(anchors[0].sin_cos(values[0][0]));
+                let g = rotations::angular_velocity_jet(sc_phi, sc_theta, travel);
                 let rates = travel.map(|d| s[1] * d);
                 let angles = [values[0][0], values[1][0], values[2][0]];
                 (s, angles, rates, sc_theta.1.value(), g)
@@ -498,7 +502,7 @@ impl SpherePlane {
 
     /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
     /// orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
-    fn flat_sample(&self, t: f64) -> FlatSample {
+    fn flat_sample(&self, t: f64, anchors: &mut Anchors) -> FlatSample {
         let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
             unreachable!("flat_sample of a flat_output plan only")
         };
@@ -508,7 +512,7 @@ impl SpherePlane {
             theta.derivatives(t),
             [z4[0], z4[1], z4[2], z4[3], 0.0],
         ];
-        state_from_flat_output(&y, self.hand.object.radius)
+        state_from_flat_output_anchored(&y, self.hand.object.radius, anchors)
     }
 
     /// Writes one row: `t` then the columns of the planner, from the kinematics and ω at t and the
@@ -876,6 +880,9 @@ impl SingularDistance {
     }
 }
 
+/// The sines and cosines of φ and θ along a plan, one [`SinCosAnchor`] each.
+type Anchors = [SinCosAnchor; 2];
+
 /// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
 /// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
 #[derive(Debug, Clone, Copy)]
@@ -920,6 +927,17 @@ impl FlatSample {
 /// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
+    state_from_flat_output_anchored(y, radius, &mut Anchors::default())
+}
+
+/// [`state_from_flat_output`] with the sines and cosines of φ and θ from anchors that follow them
+/// along a plan ([`SinCosAnchor`]).
+#[inline]
+fn state_from_flat_output_anchored(
+    y: &[[f64; 5]; 3],
+    radius: f64,
+    anchors: &mut Anchors,
+) -> FlatSample {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
@@ -929,8 +947,12 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     let theta = Jet::<5>::from_derivatives(&y[1]);
     let zeta = Jet::<5>::from_derivatives(&y[2]);
     let (phi_dot, theta_dot) = (phi.derivative(), theta.derivative());
-    let (sf, cf) = phi.truncate::<4>().sin_cos();
-    let (st, ct) = theta.truncate::<4>().sin_cos();
+    let (sf, cf) = phi
+        .truncate::<4>()
+        .sin_cos_with(anchors[0].sin_cos(y[0][0]));
+    let (st, ct) = theta
+        .truncate::<4>()
+        .sin_cos_with(anchors[1].sin_cos(y[1][0]));
     let (p, q) = row_58_of(
         &phi_dot.truncate::<4>(),
         &theta_dot.truncate::<4>(),
@@ -997,11 +1019,12 @@ impl Structure for SpherePlane {
         let mut table = Table::with_capacity(names, times.len());
         let mut row = [0.0; ROW];
         let mut chart = ChartCrossing::default();
+        let mut anchors = Anchors::default();
         if let Planned::FlatOutput { .. } = &self.planned {
             // the contact point is algebraic: one pass; refuse a plan near or across the singular set
             let mut previous: Option<f64> = None;
             for &t in &times {
-                let sample = self.flat_sample(t);
+                let sample = self.flat_sample(t, &mut anchors);
                 let k = &sample.kinematics;
                 chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
                 sample.check_regular(t)?;
@@ -1030,10 +1053,12 @@ impl Structure for SpherePlane {
             );
             let mut contact = quadrature::HermiteIntegral::new(start, times.len());
             for &t in &times {
-                let sample = self.integral_sample(t);
+                let sample = self.integral_sample(t, &mut anchors);
                 let k = &sample.kinematics;
                 chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-                let c = contact.advance(t, sample.integrand, |t| self.integral_sample(t).integrand);
+                let c = contact.advance(t, sample.integrand, |t| {
+                    self.integral_sample(t, &mut anchors).integrand
+                });
                 let len = self.write_row(t, k, &sample.omega, (c[0], c[1]), &mut row);
                 table.push_row(&row[..len]);
             }

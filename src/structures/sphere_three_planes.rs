@@ -39,6 +39,7 @@ use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
 use crate::structures::sphere_plane::{ChartCrossing, Sphere};
+use crate::trig::SinCosAnchor;
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -278,7 +279,7 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
-        self.sample(t).0
+        self.sample(t, &mut Default::default()).0
     }
 
     /// The kinematics at t, cos θ, and the integrand of the quadrature, $R u$ with
@@ -288,14 +289,19 @@ impl SphereThreePlanes {
     /// travels: $E(x)\Delta$ is carried as a jet in s ([`rotations::angular_velocity_jet`]) and
     /// [`rate_along_profile`] gives ω, ω̇, ω̈.
     #[inline]
-    fn sample(&self, t: f64) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
+    fn sample(
+        &self,
+        t: f64,
+        anchors: &mut [SinCosAnchor; 2],
+    ) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
         let s = self.pose.profile_derivatives(t);
         let d: [[f64; 2]; 6] = self.pose.derivatives_from_profile(t, &s);
         let travel = self.pose.travel();
         let angle = |i: usize| Jet::<3>::from_derivatives(&[d[i][0], travel[i], 0.0]);
-        let sc_theta = angle(4).sin_cos();
+        let sc_theta = angle(4).sin_cos_with(anchors[1].sin_cos(d[4][0]));
         let slopes = [travel[3], travel[4], travel[5]];
-        let g = rotations::angular_velocity_jet(angle(3).sin_cos(), sc_theta, slopes);
+        let sc_phi = angle(3).sin_cos_with(anchors[0].sin_cos(d[3][0]));
+        let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
         let omega = g.map(|gi| rate_along_profile(&gi, &s));
         let radius = self.hand.object.radius;
         let integrand = [0, 1, 2].map(|k| {
@@ -377,10 +383,11 @@ impl Structure for SphereThreePlanes {
         // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
         let mut integral = quadrature::HermiteIntegral::new(start, times.len());
+        let mut anchors = [SinCosAnchor::default(); 2]; // φ, θ along the plan
         for &t in &times {
-            let (k, cos_theta, integrand) = self.sample(t);
+            let (k, cos_theta, integrand) = self.sample(t, &mut anchors);
             chart.check_with_cos(k.angles[1], cos_theta, t)?;
-            let contacts = integral.advance(t, integrand, |t| self.sample(t).2);
+            let contacts = integral.advance(t, integrand, |t| self.sample(t, &mut anchors).2);
             self.write_row(t, &k, &contacts, &mut row);
             table.push_row(&row);
         }

@@ -65,20 +65,20 @@
 
 pub mod distribution;
 pub mod surface;
-pub mod trig;
+
 mod verify;
 
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::rotations::{check_chart, rpy_matrix};
+use crate::trig::SinCosAnchor;
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, PoisonError};
 use surface::{Sphere, Surface};
-use trig::SinCosAnchor;
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
 /// (dimensionless; $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$).

@@ -10,7 +10,7 @@
 //! All quantities here are in the **object frame** (the frame of $p^o_{C_i}$ in (44)); the planner
 //! rotates them into $K_b$ with $\Omega(\varphi_o)$.
 
-use super::trig::SinCosAnchor;
+use crate::trig::SinCosAnchor;
 use nalgebra::{Vector2, Vector3};
 
 /// A vector field on the surface with its first and second derivatives with respect to the surface
