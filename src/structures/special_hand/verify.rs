@@ -15,7 +15,7 @@ use crate::plan::Plan;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
 use crate::verification::{
     self, spatial_material_velocity, spatial_newton_euler, Check, ContactForces, Report, Residual,
-    GRAVITY,
+    Standard, GRAVITY,
 };
 use crate::Result;
 use nalgebra::{SVector, Vector2, Vector3};
@@ -88,42 +88,36 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
     let inertia = structure.inertia();
     let size = surface.size();
 
-    let mut force_balance = Residual::new(
-        "newton_euler_force",
+    let mut force_balance = Residual::standard(
+        Standard::NewtonEulerForce,
         "|m p̈_o + m g e_z − Σ f_i| with the exported forces, relative to the largest force",
-        verification::DYNAMICS_TOLERANCE,
     );
-    let mut moment_balance = Residual::new(
-        "newton_euler_moment",
+    let mut moment_balance = Residual::standard(
+        Standard::NewtonEulerMoment,
         "|Θ_b ω̇ + ω × Θ_b ω − Σ r_i × f_i|, ω and ω̇ from the exported RPY columns by (10), r_i = \
          c_i − p_o, relative to R times the largest force",
-        verification::DYNAMICS_TOLERANCE,
     );
-    let mut rolling = Residual::new(
-        "rolling_tangential",
+    let mut rolling = Residual::standard(
+        Standard::RollingTangential,
         "both tangential components of the velocity of the tip's material point at c_i (ḋ_i from \
          the exported q̇_i1..3 by (44), ω_tip = q̇_i4 a_i + q̇_i5 b_i) relative to the object's \
          (ṗ_o + ω_o × r_i), relative to the largest material speed of the object",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut separation = Residual::new(
-        "contact_normal_velocity",
+    let mut separation = Residual::standard(
+        Standard::ContactNormalVelocity,
         "normal component of the same relative velocity (the contact neither opens nor penetrates)",
-        verification::ROLLING_TOLERANCE,
     );
-    let mut geometry = Residual::new(
-        "contact_geometry",
+    let mut geometry = Residual::standard(
+        Standard::ContactGeometry,
         "c_i against (77) at the exported σ_i, the tip centre of the exported joints (44) against \
          c_i − r n_i and against the d_i columns, c_i as the surface point closest to the tip \
          centre, the n_i columns against (77), relative to R",
-        verification::GEOMETRY_TOLERANCE,
     );
-    let mut torques = Residual::new(
-        "joint_torques",
+    let mut torques = Residual::standard(
+        Standard::JointTorques,
         "exported torques against the finger dynamics of conventions.md (prismatic joints carrying \
          their segments, rollers with I_tip and the moment a·(t × f) of the contact force), \
          relative to the largest torque of the finger's kind (force or moment)",
-        verification::DYNAMICS_TOLERANCE,
     );
     let mut power = Residual::new(
         "finger_power",
@@ -301,12 +295,11 @@ fn boundary(structure: &SpecialHandStructure, plan: &Plan) -> Check {
     let hand = structure.hand();
     let surface = structure.surface();
     let table = &plan.trajectory;
-    let mut residual = Residual::new(
-        "boundary",
+    let mut residual = Residual::standard(
+        Standard::Boundary,
         "first and last samples against the start and goal of the hand file (pose, contact \
          coordinates, initial joints), and the vanishing velocities and accelerations of a \
          rest-to-rest plan",
-        verification::BOUNDARY_TOLERANCE,
     );
     let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
     let mut start: Vec<(String, f64)> = Vec::new();
@@ -373,12 +366,11 @@ fn reintegration(structure: &SpecialHandStructure, plan: &Plan) -> Result<[Check
     let table = &plan.trajectory;
     let times = table.times();
     let size = surface.size();
-    let mut tips = Residual::new(
-        "reintegration",
+    let mut tips = Residual::standard(
+        Standard::Reintegration,
         "fingertip centres re-integrated from the rolling constraint with the planned object motion \
          and roller rates (adaptive Runge–Kutta, DOP853) against those of the exported joints (44), \
          relative to R",
-        verification::REINTEGRATION_TOLERANCE,
     );
     let mut rollers = Residual::new(
         "roller_quadrature",
