@@ -336,8 +336,9 @@ impl Polynomial {
 /// Several components of a flat output planned by (70) with one κ between rest states,
 /// $\chi_i(t) = \chi_{I,i} + \Delta_i\, s(\tau)$ with $\Delta_i = \chi_{F,i} - \chi_{I,i}$: the
 /// coefficients $a_j$ of (70) "are the same for all trajectories", so the normalised profile s
-/// (0 at $t_I$, 1 at $t_I + T$) is evaluated once per time — one Horner pass for all the
-/// components and all the derivatives asked for — and each component costs one multiply-add per
+/// (0 at $t_I$, 1 at $t_I + T$) is evaluated once per time for all the components — its value by
+/// one Horner pass, its derivatives up to order 3 in closed form
+/// ([`RestToRestProfile::profile_derivatives`]) — and each component costs one multiply-add per
 /// derivative.
 ///
 /// In the second half of the motion a value is formed from the goal, $\chi_{F,i} - \Delta_i(1 - s)$

@@ -110,14 +110,15 @@ impl<const N: usize> Jet<N> {
 
     /// $(\sin f, \cos f)$ by the recurrences
     /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$, from
-    /// the value's sine and cosine by [`crate::trig::sin_cos`].
+    /// the value's sine and cosine by the C library ([`f64::sin_cos`]; the verification's path).
     #[inline(always)]
     pub fn sin_cos(&self) -> (Self, Self) {
-        self.sin_cos_with(crate::trig::sin_cos(self.coefficients[0]))
+        self.sin_cos_with(self.coefficients[0].sin_cos())
     }
 
-    /// [`Jet::sin_cos`] with the sine and cosine of the value given (e.g. by a
-    /// [`crate::trig::SinCosAnchor`] that follows the value along a plan).
+    /// [`Jet::sin_cos`] with the sine and cosine of the value given — the planners' path, with
+    /// [`crate::trig::sin_cos`] or a [`crate::trig::SinCosAnchor`] that follows the value along a
+    /// plan.
     #[inline(always)]
     pub fn sin_cos_with(&self, (sin, cos): (f64, f64)) -> (Self, Self) {
         let mut s = [0.0; N];

@@ -1,17 +1,18 @@
-//! Gauss–Legendre quadrature for the integral variables of the plans.
+//! Quadrature of the integral variables of the plans.
 //!
 //! The idea: several outputs of a flat plan are *integral variables* — e.g. the contact coordinates
 //! x_c(t) = ∫ u1 dt of the sphere on a plane, or roller angles of the special-morphology hand — whose
 //! integrand is an analytic function of time (a composition of the planned polynomials with sin,
 //! cos, …). They are computed here as plain quadratures, interval by interval over the sample grid,
-//! with a Gauss–Legendre rule of fixed order: no ODE solver, no finite differences.
-//!
-//! Two families of rules:
-//! * **Gauss–Legendre** ([`GaussLegendre`], [`cumulative`], [`cumulative_vector`],
-//!   [`cumulative_pieces`]): the integrand is evaluated at the rule's nodes inside each interval.
+//! with rules of fixed order: no ODE solver, no finite differences. Two families:
 //! * **Hermite** ([`hermite_increment`], [`HermiteIntegral`]): the integrand and its first two
 //!   time derivatives at the sample times themselves, for planners that get those derivatives
-//!   exactly from jets while writing the rows (one pass, no evaluation between samples).
+//!   exactly from jets while writing the rows (one pass, no evaluation between samples) — the
+//!   sphere structures.
+//! * **Gauss–Legendre** ([`GaussLegendre`], [`cumulative`], [`cumulative_vector`],
+//!   [`cumulative_pieces`]): the integrand alone, evaluated at the rule's nodes inside each
+//!   interval — for integrands without derivatives at hand (the line integrals of
+//!   [`crate::nonholonomy`], the library's users).
 //!
 //! The Gauss–Legendre rule is computed, not tabulated ([`GaussLegendre::new`]): the nodes are the roots of the
 //! Legendre polynomial P_n found by Newton's method from Tricomi's initial guesses, the weights are
@@ -323,16 +324,32 @@ pub fn cumulative_pieces<const N: usize, F: FnMut(f64, f64) -> SVector<f64, N>>(
 /// needs (jets, [`crate::jet`]).
 pub type HermiteSample<const N: usize> = [SVector<f64, N>; 3];
 
-/// Fewest intervals over a plan for [`hermite_increment`]: a planner whose grid has fewer
-/// sample intervals evaluates its integrand at [`hermite_substeps`] equally spaced points inside
-/// each interval, so that the quadrature is as accurate on a coarse grid as on the 1001-sample one.
-pub const MIN_HERMITE_INTERVALS: usize = 500;
+/// Fewest quadrature intervals over a plan for [`hermite_increment`]: a planner whose grid has
+/// fewer sample intervals evaluates its integrand at `substeps − 1` equally spaced points inside
+/// each interval ([`hermite_substeps`]), so that the quadrature is as accurate on a coarse grid as
+/// on the 1001-sample one.
+pub const MIN_HERMITE_INTERVALS: usize = 1000;
 
-/// Sub-intervals per sample interval for a grid of `samples` samples: $\lceil$
-/// [`MIN_HERMITE_INTERVALS`] / (samples − 1) $\rceil$, at least 1 (1 for 501 samples or more).
-pub fn hermite_substeps(samples: usize) -> usize {
+/// Fewest quadrature intervals per radian of the largest travel of an angle inside the integrand:
+/// the integrands oscillate as sin and cos of the planned angles, and the rule's error grows as
+/// (travel / intervals)⁶. With 100 per radian (and at least [`MIN_HERMITE_INTERVALS`]) the tests
+/// measure ≤ 2e-14 on $\int\cos\varphi\,\dot\varphi\,dt$ for travels of 2.5 and 12 rad and
+/// κ ≤ 4 (≤ 3e-13 for 12 rad with κ = 8, the rounding floor of the degree-17 polynomial).
+pub const HERMITE_INTERVALS_PER_RADIAN: f64 = 100.0;
+
+/// Sub-intervals per sample interval for a grid of `samples` samples and an integrand whose angles
+/// travel at most `travel` rad: enough for [`MIN_HERMITE_INTERVALS`] intervals over the plan and
+/// [`HERMITE_INTERVALS_PER_RADIAN`] per radian of travel, at least 1 (1 for the default grid of
+/// 1001 samples and travels up to 10 rad).
+pub fn hermite_substeps(samples: usize, travel: f64) -> usize {
     let intervals = samples.saturating_sub(1).max(1);
-    MIN_HERMITE_INTERVALS.div_ceil(intervals).max(1)
+    let by_travel = (HERMITE_INTERVALS_PER_RADIAN * travel.abs()).ceil();
+    let needed = if by_travel.is_finite() && by_travel > MIN_HERMITE_INTERVALS as f64 {
+        by_travel.min(1e7) as usize
+    } else {
+        MIN_HERMITE_INTERVALS
+    };
+    needed.div_ceil(intervals).max(1)
 }
 
 /// $\int_a^{a+h} f\,dt$ by the two-point Hermite rule of order six from $(f, \dot f, \ddot f)$ at
@@ -342,11 +359,12 @@ pub fn hermite_substeps(samples: usize) -> usize {
 /// It is exact for polynomials of degree ≤ 5. Over a plan of duration T split into n intervals the
 /// truncation error is at most $T h^6 \max|f^{(6)}| / 100800$ with h = T/n: for the rest-to-rest
 /// profiles of (70) (whose derivatives in t scale as $T^{-k}$) a relative error of order
-/// $\max|s^{(6)}| / (100800\, n^6)$, far below rounding for n ≥ [`MIN_HERMITE_INTERVALS`]: the
-/// tests measure ≤ 1.3e-15 absolute on $\int\cos\varphi\,\dot\varphi\,dt$ over a travel of
-/// 2.5 rad with κ = 4 (1.5e-14 with κ = 8, the rounding of φ's degree-17 polynomial itself) on 11,
-/// 101 and 1001 samples. Unlike a Gauss rule it needs no evaluation between the samples: the
-/// planner evaluates the integrand where it writes a row.
+/// $\max|s^{(6)}| / (100800\, n^6)$, and for integrands that oscillate with the planned angles one
+/// that grows as (travel/n)⁶: hence the interval counts of [`hermite_substeps`], with which the
+/// tests measure ≤ 2e-14 absolute on $\int\cos\varphi\,\dot\varphi\,dt$ (travels 2.5 and
+/// 12 rad, κ = 1, 4, 8, 11 to 1001 samples), except 3e-13 for κ = 8 over 12 rad, which is the
+/// rounding of φ's degree-17 polynomial itself. Unlike a Gauss rule it needs no evaluation between
+/// the samples: the planner evaluates the integrand where it writes a row.
 #[inline]
 pub fn hermite_increment<const N: usize>(
     h: f64,
@@ -408,12 +426,13 @@ pub struct HermiteIntegral<const N: usize> {
 }
 
 impl<const N: usize> HermiteIntegral<N> {
-    /// Starts at `initial` for a grid of `samples` samples.
-    pub fn new(initial: SVector<f64, N>, samples: usize) -> Self {
+    /// Starts at `initial` for a grid of `samples` samples and an integrand whose angles travel at
+    /// most `travel` rad ([`hermite_substeps`]).
+    pub fn new(initial: SVector<f64, N>, samples: usize, travel: f64) -> Self {
         HermiteIntegral {
             sum: RunningSum::new(initial),
             previous: None,
-            substeps: hermite_substeps(samples),
+            substeps: hermite_substeps(samples, travel),
         }
     }
 
@@ -645,39 +664,50 @@ mod tests {
         use crate::interpolation::Polynomial;
         // ∫ cos φ φ̇ dt = sin φ(t) − sin φ(0), with f, ḟ, f̈ from φ's derivatives
         let big_t = 10.0;
-        for kappa in [1, 4, 8] {
-            let phi = Polynomial::rest_to_rest(0.0, big_t, 0.3, 2.8, kappa).unwrap();
-            let sample = |t: f64| {
-                let [p, p1, p2, p3]: [f64; 4] = phi.derivatives(t);
-                let (s, c) = p.sin_cos();
-                [
-                    c * p1,
-                    -s * p1 * p1 + c * p2,
-                    -c * p1 * p1 * p1 - 3.0 * s * p1 * p2 + c * p3,
-                ]
-                .map(SVector::<f64, 1>::new)
-            };
-            for &n in &[11usize, 101, 1001] {
-                let grid = linspace(0.0, big_t, n);
-                let mut integral = HermiteIntegral::new(SVector::<f64, 1>::zeros(), n);
-                let mut worst: f64 = 0.0;
-                for &t in &grid {
-                    let v = integral.advance(t, sample(t), sample)[0];
-                    let exact = phi.value(t).sin() - 0.3f64.sin();
-                    worst = worst.max((v - exact).abs());
+        for travel in [2.5, 12.0] {
+            for kappa in [1, 4, 8] {
+                let phi = Polynomial::rest_to_rest(0.0, big_t, 0.3, 0.3 + travel, kappa).unwrap();
+                let sample = |t: f64| {
+                    let [p, p1, p2, p3]: [f64; 4] = phi.derivatives(t);
+                    let (s, c) = p.sin_cos();
+                    [
+                        c * p1,
+                        -s * p1 * p1 + c * p2,
+                        -c * p1 * p1 * p1 - 3.0 * s * p1 * p2 + c * p3,
+                    ]
+                    .map(SVector::<f64, 1>::new)
+                };
+                for &n in &[11usize, 101, 501, 1001] {
+                    let grid = linspace(0.0, big_t, n);
+                    let mut integral = HermiteIntegral::new(SVector::<f64, 1>::zeros(), n, travel);
+                    let mut worst: f64 = 0.0;
+                    for &t in &grid {
+                        let v = integral.advance(t, sample(t), sample)[0];
+                        let exact = phi.value(t).sin() - 0.3f64.sin();
+                        worst = worst.max((v - exact).abs());
+                    }
+                    println!("Hermite, travel {travel}, κ = {kappa}, {n} samples: {worst:.2e}");
+                    // κ = 8 over 12 rad: the floor is the rounding of φ's degree-17 polynomial
+                    // (its derivatives and its value disagree at that level), not the rule
+                    let bound = if kappa == 8 && travel > 10.0 {
+                        5e-13
+                    } else {
+                        2e-14
+                    };
+                    assert!(
+                        worst <= bound,
+                        "travel {travel}, κ = {kappa}, n = {n}: {worst:e}"
+                    );
                 }
-                println!("Hermite, κ = {kappa}, {n} samples: worst error {worst:.2e}");
-                assert!(
-                    worst <= 1e-13,
-                    "κ = {kappa}, n = {n}: worst error {worst:e}"
-                );
             }
         }
-        assert_eq!(hermite_substeps(1001), 1);
-        assert_eq!(hermite_substeps(501), 1);
-        assert_eq!(hermite_substeps(101), 5);
-        assert_eq!(hermite_substeps(11), 50);
-        assert_eq!(hermite_substeps(1), MIN_HERMITE_INTERVALS);
+        assert_eq!(hermite_substeps(1001, 3.0), 1);
+        assert_eq!(hermite_substeps(1001, 12.0), 2);
+        assert_eq!(hermite_substeps(501, 0.0), 2);
+        assert_eq!(hermite_substeps(101, 0.0), 10);
+        assert_eq!(hermite_substeps(11, 0.0), 100);
+        assert_eq!(hermite_substeps(1, 0.0), MIN_HERMITE_INTERVALS);
+        assert_eq!(hermite_substeps(1001, f64::NAN), 1);
     }
 
     #[test]

@@ -8,11 +8,14 @@
 //!
 //! 1. **Reduction.** $x = n\frac\pi2 + r$ with $n = \operatorname{round}(x \cdot \frac2\pi)$ and
 //!    $|r| \le \frac\pi4$ (slightly more near the rounding boundary). The product $n\frac\pi2$ is
-//!    subtracted in three pieces (Cody–Waite): $\frac\pi2 \approx P_1 + P_2 + P_3$, each of 33
-//!    significant bits (fdlibm's `pio2_1`, `pio2_2`, `pio2_3`), so that every $n P_i$ is exact
-//!    for $|n| < 2^{20}$, $x - nP_1$ is exact by Sterbenz's lemma and the remaining two
-//!    subtractions round once each: r carries an absolute error of about one ulp of r plus
-//!    $|n|\,2^{-152}$.
+//!    subtracted in three pieces (Cody–Waite): $\frac\pi2 \approx P_1 + P_2 + P_3$, the leading
+//!    33, next 33 and next 33 bits of π/2 (fdlibm's `pio2_1`, `pio2_2`, `pio2_3`; with trailing
+//!    zeros, so each has at most 33 significant bits), so that every $n P_i$ is exact for
+//!    $|n| < 2^{20}$, $x - nP_1$ is exact by Sterbenz's lemma and the remaining subtractions round
+//!    once each; the last piece is $P_3 + P_{3t}$ rounded to a double. r carries an absolute error
+//!    of about one ulp of r plus $|n|\,2^{-122}$ — within 1 ulp of the result except for results
+//!    below about $|n|\,10^{-21}$ in magnitude, i.e. x within that distance of a multiple of π/2
+//!    (there the error stays below $10^{-36}$ absolute).
 //! 2. **Kernels.** On $|r| \le \frac\pi4$, fdlibm's minimax polynomials $\sin r = r + r^3 P(r^2)$
 //!    (`__kernel_sin`, coefficients $S_1..S_6$, error below $2^{-58}$) and
 //!    $\cos r = 1 - \frac{r^2}2 + r^4 Q(r^2)$ (`__kernel_cos`, $C_1..C_6$, error below $2^{-58}$,
@@ -51,8 +54,8 @@ const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
 /// $1.5 \cdot 2^{52}$: adding and subtracting it rounds a double of magnitude below $2^{51}$ to the
 /// nearest integer (ties to even).
 const TO_INT: f64 = 6_755_399_441_055_744.0;
-/// Largest |x| reduced here ($2^{19}\pi$, so $|n| < 2^{20}$); beyond, [`f64::sin_cos`].
-pub const REDUCTION_LIMIT: f64 = 1_647_099.337_579_015_6;
+/// Largest |x| reduced here ($2^{19}\pi$, so $|n| \le 2^{20}$); beyond, [`f64::sin_cos`].
+pub const REDUCTION_LIMIT: f64 = 1_647_099.329_165_285_5;
 
 /// Coefficients of fdlibm's `__kernel_sin`: $\sin r \approx r + S_1 r^3 + \dots + S_6 r^{13}$.
 const S: [f64; 6] = [

@@ -429,9 +429,11 @@ pub fn boundary(table: &Table, row: usize, expected: &[(&str, f64)], residual: &
 /// compares the derivative column with the fourth-order central difference of the other one on the
 /// sample grid (interior samples with a full stencil of step h and 2h; a grid with fewer than 9 samples
 /// is not checked). The allowed error at each sample is the tolerance times the largest value of the
-/// derivative column, plus four times the largest difference between the step-h and step-2h
-/// estimates at this sample and its neighbours (a bound on the truncation error of the finite
-/// difference, which that difference overestimates 15-fold asymptotically).
+/// derivative column, plus twice the largest difference between the step-h and step-2h estimates
+/// at this sample and its neighbours (a bound on the truncation error of the finite difference,
+/// which that difference overestimates 15-fold asymptotically). Samples where that difference
+/// exceeds [`UNRESOLVED`] of the column's largest value are not resolved by the grid and are not
+/// checked (the description counts them).
 pub fn derivative_consistency(table: &Table) -> Check {
     let mut residual = Residual::new(
         "derivatives",
@@ -442,6 +444,7 @@ pub fn derivative_consistency(table: &Table) -> Check {
     let n = times.len();
     let mut worst_ratio = 0.0_f64;
     let mut worst_time = f64::NAN;
+    let (mut checked, mut unresolved) = (0usize, 0usize);
     if n >= 9 {
         let h = times[1] - times[0];
         for name in table.names() {
@@ -460,11 +463,11 @@ pub fn derivative_consistency(table: &Table) -> Check {
                 .fold(0.0_f64, |m, v| m.max(v.abs()))
                 .max(1e-300);
             // d1: step h, d2: step 2h; their difference is 15 times d1's truncation error
-            // asymptotically, and the allowance is 4 times it (a margin of 60, for grids that
-            // resolve the motion only coarsely). It is taken as the largest over the neighbouring
-            // samples too, so that a sign change of the estimate at one sample does not hide the
-            // error there. A wrong derivative (a flipped sign, a missing factor) errs by the order
-            // of the column itself and still fails.
+            // asymptotically, and the allowance is twice it, taken as the largest over the
+            // sample and its neighbours (so that a sign change of the estimate at one sample does
+            // not hide the error there). Where that spread exceeds UNRESOLVED of the column's
+            // largest value the grid does not resolve the column and the sample is not checked:
+            // there a finite difference cannot tell a wrong derivative from a right one.
             let estimate = |k: usize| {
                 let d1 = (8.0 * (values[k + 1] - values[k - 1]) - (values[k + 2] - values[k - 2]))
                     / (12.0 * h);
@@ -478,7 +481,12 @@ pub fn derivative_consistency(table: &Table) -> Check {
                     .map(|j| estimate(j).1)
                     .into_iter()
                     .fold(spread, f64::max);
-                let allowed = DERIVATIVE_TOLERANCE * scale + 4.0 * neighbours;
+                checked += 1;
+                if neighbours > UNRESOLVED * scale {
+                    unresolved += 1;
+                    continue;
+                }
+                let allowed = DERIVATIVE_TOLERANCE * scale + 2.0 * neighbours;
                 let error = (derivative[k] - d1).abs();
                 let ratio = error / allowed * DERIVATIVE_TOLERANCE;
                 if ratio > worst_ratio || ratio.is_nan() {
@@ -494,8 +502,18 @@ pub fn derivative_consistency(table: &Table) -> Check {
     check
         .description
         .push_str(" (figure: error / allowed error × tolerance)");
+    if unresolved > 0 {
+        check.description.push_str(&format!(
+            "; {unresolved} of {checked} column samples not resolved by the grid (finite \
+             differences disagree by more than {UNRESOLVED:e} of the column), not checked"
+        ));
+    }
     check
 }
+
+/// Largest spread between the step-h and step-2h finite differences, relative to the largest value
+/// of the derivative column, at which [`derivative_consistency`] still checks a sample.
+pub const UNRESOLVED: f64 = 1e-3;
 
 #[cfg(test)]
 mod tests {

@@ -321,34 +321,6 @@ pub fn frobenius(form: &dyn DynPfaffian, q: &[f64], tolerance: f64) -> Result<Fo
     })
 }
 
-/// Gauss–Legendre nodes and weights on $[0, 1]$ (Newton iteration on $P_k$).
-fn gauss_legendre(points: usize) -> Vec<(f64, f64)> {
-    let k = points;
-    (0..k)
-        .map(|i| {
-            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (k as f64 + 0.5)).cos();
-            let mut derivative = 1.0;
-            for _ in 0..100 {
-                let (mut p0, mut p1) = (1.0, x);
-                for order in 2..=k {
-                    let p2 =
-                        ((2 * order - 1) as f64 * x * p1 - (order - 1) as f64 * p0) / order as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                derivative = k as f64 * (x * p1 - p0) / (x * x - 1.0);
-                let step = p1 / derivative;
-                x -= step;
-                if step.abs() < 1e-16 {
-                    break;
-                }
-            }
-            let weight = 2.0 / ((1.0 - x * x) * derivative * derivative);
-            ((1.0 - x) / 2.0, weight / 2.0)
-        })
-        .collect()
-}
-
 /// Number of Gauss–Legendre nodes per unit of path length used by [`integral`].
 pub const QUADRATURE_NODES: usize = 40;
 
@@ -373,16 +345,22 @@ pub fn integral(form: &dyn DynPfaffian, base: &[f64], q: &[f64], tolerance: f64)
     let delta: Vec<f64> = q.iter().zip(base).map(|(a, b)| a - b).collect();
     let length = delta.iter().map(|x| x * x).sum::<f64>().sqrt();
     let pieces = length.ceil().max(1.0) as usize;
-    let nodes = gauss_legendre(QUADRATURE_NODES);
+    let rule = crate::quadrature::GaussLegendre::new(QUADRATURE_NODES);
     let mut sum = 0.0;
     for piece in 0..pieces {
-        for &(t, w) in &nodes {
-            let s = (piece as f64 + t) / pieces as f64;
-            let point: Vec<f64> = base.iter().zip(&delta).map(|(b, d)| b + s * d).collect();
-            let a = form.eval_f64(&point).remove(0);
-            let dot: f64 = a.iter().zip(&delta).map(|(x, d)| x * d).sum();
-            sum += w * dot / pieces as f64;
-        }
+        let (from, to) = (
+            piece as f64 / pieces as f64,
+            (piece + 1) as f64 / pieces as f64,
+        );
+        sum += rule.integrate(
+            |s| {
+                let point: Vec<f64> = base.iter().zip(&delta).map(|(b, d)| b + s * d).collect();
+                let a = form.eval_f64(&point).remove(0);
+                a.iter().zip(&delta).map(|(x, d)| x * d).sum()
+            },
+            from,
+            to,
+        );
     }
     Ok(sum)
 }

@@ -589,7 +589,9 @@ impl ChartCrossing {
                 return Err(Error::Singular {
                     time,
                     reason: format!(
-                        "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock)                          between the previous sample and this one (θ = {theta:.9} rad); keep the                          pitch on one side of ±π/2 along the whole plan"
+                        "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock) \
+                         between the previous sample and this one (θ = {theta:.9} rad); keep \
+                         the pitch on one side of ±π/2 along the whole plan"
                     ),
                 });
             }
@@ -612,7 +614,7 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
     )
 }
 
-/// $\sin$ and $\cos$ of φ and θ, evaluated once per time and shared by the inputs (62) and ω (10).
+/// $\sin$ and $\cos$ of φ and θ at one time, for ω (10) in the forward map of Proposition 3.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Trig {
     pub(crate) sf: f64,
@@ -626,7 +628,7 @@ impl Trig {
         Trig { sf, cf, st, ct }
     }
 
-    /// [`angular_velocity`] (same operations, so the same bits).
+    /// [`angular_velocity`] with these sines and cosines (the same operations).
     #[inline]
     pub(crate) fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
         let Trig { sf, cf, st, ct } = *self;
@@ -1051,7 +1053,9 @@ impl Structure for SpherePlane {
                 self.hand.start.x_c.unwrap_or(0.0),
                 self.hand.start.y_c.unwrap_or(0.0),
             );
-            let mut contact = quadrature::HermiteIntegral::new(start, times.len());
+            // the integrand oscillates with the angles: size the quadrature by their travel
+            let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
+            let mut contact = quadrature::HermiteIntegral::new(start, times.len(), travel);
             for &t in &times {
                 let sample = self.integral_sample(t, &mut anchors);
                 let k = &sample.kinematics;

@@ -382,7 +382,11 @@ impl Structure for SphereThreePlanes {
         let mut chart = ChartCrossing::default();
         // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
-        let mut integral = quadrature::HermiteIntegral::new(start, times.len());
+        // the integrand oscillates with the angles: size the quadrature by their travel
+        let travel = self.pose.travel()[3..]
+            .iter()
+            .fold(0.0_f64, |m, d| m.max(d.abs()));
+        let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
         let mut anchors = [SinCosAnchor::default(); 2]; // φ, θ along the plan
         for &t in &times {
             let (k, cos_theta, integrand) = self.sample(t, &mut anchors);
