@@ -71,6 +71,7 @@ mod verify;
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
+use crate::quadrature::RunningSum;
 use crate::rotations::{check_chart, rpy_matrix};
 use crate::trig::SinCosAnchor;
 use crate::verification::{Report, GRAVITY};
@@ -693,9 +694,8 @@ struct RollerQuadrature {
 struct RollerSum {
     /// $(\dot\xi_i, \ddot\xi_i)$ at the last grid time reached.
     end: [Vector2<f64>; 2],
-    /// The compensated sum: $\xi_i$ = `sum + compensation`.
-    sum: Vector2<f64>,
-    compensation: Vector2<f64>,
+    /// The compensated sum of the roller angles.
+    sum: RunningSum<2>,
 }
 
 impl RollerQuadrature {
@@ -712,10 +712,9 @@ impl RollerQuadrature {
             time: f64::NAN,
             sums: angles
                 .iter()
-                .map(|&sum| RollerSum {
+                .map(|&start| RollerSum {
                     end: [Vector2::zeros(); 2],
-                    sum,
-                    compensation: Vector2::zeros(),
+                    sum: RunningSum::new(start),
                 })
                 .collect(),
             next: vec![[Vector2::zeros(); 2]; m],
@@ -767,7 +766,7 @@ impl RollerQuadrature {
                 .map(|s| [s.roller_rates, s.roller_accelerations]),
         );
         for (angle, sum) in self.angles.iter_mut().zip(&self.sums) {
-            *angle = sum.sum + sum.compensation;
+            *angle = sum.sum.value();
         }
         Ok(())
     }
@@ -780,8 +779,7 @@ impl RollerQuadrature {
         for ((sum, middle), [fb, db]) in self.sums.iter_mut().zip(&self.middle).zip(ends) {
             let [fa, da] = sum.end;
             let piece = (7.0 * (fa + fb) + 16.0 * middle) * weight + (da - db) * slope_weight;
-            neumaier(&mut sum.sum.x, &mut sum.compensation.x, piece.x);
-            neumaier(&mut sum.sum.y, &mut sum.compensation.y, piece.y);
+            sum.sum.add(&piece);
             sum.end = [fb, db];
         }
         self.time = b;
@@ -791,19 +789,6 @@ impl RollerQuadrature {
     fn angles(&self) -> &[Vector2<f64>] {
         &self.angles
     }
-}
-
-/// Neumaier's compensated addition of `x` to `sum`, the lost low-order part accumulating in `comp`
-/// (the total is `sum + comp`), as in [`crate::quadrature::cumulative_vector`].
-#[inline]
-fn neumaier(sum: &mut f64, comp: &mut f64, x: f64) {
-    let t = *sum + x;
-    if sum.abs() >= x.abs() {
-        *comp += (*sum - t) + x;
-    } else {
-        *comp += (x - t) + *sum;
-    }
-    *sum = t;
 }
 
 /// The object's orientation and angular velocity at a quadrature node ([`ObjectState`] without
