@@ -32,10 +32,11 @@
 //! # Along a motion
 //! A planner evaluates the same angles (RPY angles, contact coordinates) at every sample, in time
 //! order, and they move little from one evaluation to the next. A [`SinCosAnchor`] keeps an
-//! *anchor* angle with its exact `sin_cos` and turns it by angle addition to every angle within
+//! *anchor* angle with its [`sin_cos`] and turns it by angle addition to every angle within
 //! [`SinCosAnchor::REACH`] of it ([`turned`], about 15 instructions); a farther angle gets
-//! `sin_cos` and becomes the new anchor. Every value is thus one turn from an exact one: it equals
-//! `sin_cos` to a few units in the last place, and the rounding does not accumulate along a plan.
+//! [`sin_cos`] and becomes the new anchor. Every value is thus one turn from an anchor computed
+//! afresh: it equals the C library's `sin_cos` to a few units in the last place (tested to 4e-16),
+//! and the rounding does not accumulate along a plan.
 //! A plan needs about 64 anchors per radian an angle travels.
 
 // The constants are fdlibm's decimal literals, kept verbatim (they round to fdlibm's bit patterns).
@@ -124,7 +125,7 @@ pub fn turned(delta: f64, s0: f64, c0: f64) -> (f64, f64) {
 }
 
 /// One angle's sine and cosine along a motion (see the module documentation). The default has no
-/// anchor: its first evaluation is `sin_cos` itself.
+/// anchor: its first evaluation is [`sin_cos`] itself.
 #[derive(Debug, Clone, Copy)]
 pub struct SinCosAnchor {
     /// $(x_0, \sin x_0, \cos x_0)$; NaN before the first evaluation.
@@ -144,7 +145,8 @@ impl SinCosAnchor {
     pub const REACH: f64 = 1.0 / 64.0;
 
     /// $(\sin x, \cos x)$: turned from the anchor when `x` is within [`SinCosAnchor::REACH`] of
-    /// it, otherwise `x.sin_cos()`, which becomes the anchor (so also for NaN).
+    /// it, otherwise [`sin_cos`] (inlined: no call in the planner's loop), which becomes the
+    /// anchor (so also for NaN).
     #[inline]
     pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
         let (x0, s0, c0) = self.anchor;
@@ -152,7 +154,7 @@ impl SinCosAnchor {
         if delta.abs() <= Self::REACH {
             turned(delta, s0, c0)
         } else {
-            let (s, c) = x.sin_cos();
+            let (s, c) = sin_cos(x);
             self.anchor = (x, s, c);
             (s, c)
         }
@@ -258,7 +260,7 @@ mod tests {
         // 1.75 rad travelled: an anchor per REACH (64 per radian), the first included
         assert!((108..=116).contains(&renewed), "{renewed}");
         // a fresh anchor is sin_cos itself; NaN passes through
-        assert_eq!(SinCosAnchor::default().sin_cos(0.7), 0.7f64.sin_cos());
+        assert_eq!(SinCosAnchor::default().sin_cos(0.7), sin_cos(0.7));
         assert!(SinCosAnchor::default().sin_cos(f64::NAN).0.is_nan());
     }
 }

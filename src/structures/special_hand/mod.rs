@@ -906,7 +906,7 @@ impl RpyKinematics {
 
 /// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
 /// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` ([`RpyKinematics::exact`]) to
-/// rounding, without a `sin_cos` per evaluation (module [`trig`]). Fresh anchors give `sin_cos`
+/// rounding, without a `sin_cos` per evaluation (module [`crate::trig`]). Fresh anchors give `sin_cos`
 /// itself.
 #[derive(Debug, Clone, Copy, Default)]
 struct RpyAnchors {
@@ -930,7 +930,7 @@ impl RpyAnchors {
 type SurfaceTrack = <Sphere as Surface>::Track;
 
 /// The trigonometry a plan carries from one evaluation to the next, in time order (samples and
-/// quadrature nodes, module [`trig`]): the RPY anchors and each contact's surface track.
+/// quadrature nodes, module [`crate::trig`]): the RPY anchors and each contact's surface track.
 #[derive(Debug, Clone)]
 struct Tracks {
     rpy: RpyAnchors,
@@ -1539,7 +1539,7 @@ mod tests {
     use crate::rotations::{angular_acceleration, angular_velocity};
 
     /// The shared-sin_cos kinematics are those of `rotations`, bit for bit, and fresh anchors are
-    /// `sin_cos` itself.
+    /// `sin_cos` to 2 ulps.
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1550,10 +1550,12 @@ mod tests {
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
             let rpy = RpyKinematics::exact(&angles, 0.0).unwrap();
             let fresh = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
-            assert_eq!(
-                [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp],
-                [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp]
-            );
+            // fresh anchors are the inlined kernel, within 2 ulps of the C library's sin_cos
+            let exact = [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp];
+            let anchored = [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp];
+            for (a, b) in exact.iter().zip(&anchored) {
+                assert!((a - b).abs() <= 2.3e-16, "{a} vs {b}");
+            }
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));
             assert_eq!(
