@@ -61,9 +61,21 @@ pub fn rotation_z(a: f64) -> Matrix3<f64> {
 ///
 /// Ω maps object-frame coordinates to K_b: a point p^o of the object is at p + Ω p^o.
 pub fn rpy_matrix(angles: &Vector3<f64>) -> Matrix3<f64> {
-    let (sf, cf) = angles[0].sin_cos();
-    let (st, ct) = angles[1].sin_cos();
-    let (sp, cp) = angles[2].sin_cos();
+    rpy_matrix_from(
+        angles[0].sin_cos(),
+        angles[1].sin_cos(),
+        angles[2].sin_cos(),
+    )
+}
+
+/// [`rpy_matrix`] from the sines and cosines of φ, θ and ψ, for a planner that has them already
+/// (evaluated once per time for Ω, ω and ω̇, or followed along a plan).
+#[inline]
+pub fn rpy_matrix_from(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    (sp, cp): (f64, f64),
+) -> Matrix3<f64> {
     Matrix3::new(
         cf * ct,
         cf * st * sp - sf * cp,
@@ -126,8 +138,16 @@ pub fn angular_velocity_matrix_derivative(
 ///
 /// for `angles` = (φ, θ, ψ) and `rates` = (φ̇, θ̇, ψ̇). It satisfies [ω×] = Ω̇ Ωᵀ (seed (80)).
 pub fn angular_velocity(angles: &Vector3<f64>, rates: &Vector3<f64>) -> Vector3<f64> {
-    let (sf, cf) = angles[0].sin_cos();
-    let (st, ct) = angles[1].sin_cos();
+    angular_velocity_from(angles[0].sin_cos(), angles[1].sin_cos(), rates)
+}
+
+/// [`angular_velocity`] from the sines and cosines of φ and θ.
+#[inline]
+pub fn angular_velocity_from(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    rates: &Vector3<f64>,
+) -> Vector3<f64> {
     let (df, dt, dp) = (rates[0], rates[1], rates[2]);
     Vector3::new(
         -dt * sf + dp * cf * ct,
@@ -173,8 +193,22 @@ pub fn angular_acceleration(
     rates: &Vector3<f64>,
     accelerations: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let (sf, cf) = angles[0].sin_cos();
-    let (st, ct) = angles[1].sin_cos();
+    angular_acceleration_from(
+        angles[0].sin_cos(),
+        angles[1].sin_cos(),
+        rates,
+        accelerations,
+    )
+}
+
+/// [`angular_acceleration`] from the sines and cosines of φ and θ.
+#[inline]
+pub fn angular_acceleration_from(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    rates: &Vector3<f64>,
+    accelerations: &Vector3<f64>,
+) -> Vector3<f64> {
     let (df, dt, dp) = (rates[0], rates[1], rates[2]);
     let (ddf, ddt, ddp) = (accelerations[0], accelerations[1], accelerations[2]);
     Vector3::new(
@@ -277,6 +311,39 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The ω jet carries (10) and its derivative: its coefficients 0 and 1 are
+    /// [`angular_velocity`] and [`angular_acceleration`] of the same motion, with jet or constant
+    /// rates; and the `_from` forms are the angle forms bit for bit.
+    #[test]
+    fn angular_velocity_jet_is_omega_and_its_derivative() {
+        let angles = Vector3::new(0.7, -0.4, 1.9);
+        let rates = Vector3::new(-0.3, 1.1, 0.6);
+        let accelerations = Vector3::new(0.8, -1.4, 0.25);
+        let jet = |i: usize| Jet::<3>::from_derivatives(&[angles[i], rates[i], accelerations[i]]);
+        let rate = |i: usize| Jet::<3>::from_derivatives(&[rates[i], accelerations[i], 0.0]);
+        let omega = angular_velocity_jet(jet(0).sin_cos(), jet(1).sin_cos(), [0, 1, 2].map(rate));
+        let w = angular_velocity(&angles, &rates);
+        let w_dot = angular_acceleration(&angles, &rates, &accelerations);
+        for i in 0..3 {
+            assert!((omega[i].coefficients[0] - w[i]).abs() < 1e-15, "ω_{i}");
+            assert!((omega[i].coefficients[1] - w_dot[i]).abs() < 1e-14, "ω̇_{i}");
+        }
+        // constant rates: ω̇ = Ė ẋ only
+        let fixed = [rates[0], rates[1], rates[2]];
+        let frozen = |i: usize| Jet::<3>::from_derivatives(&[angles[i], rates[i], 0.0]);
+        let omega = angular_velocity_jet(frozen(0).sin_cos(), frozen(1).sin_cos(), fixed);
+        let w_dot = angular_acceleration(&angles, &rates, &Vector3::zeros());
+        for i in 0..3 {
+            assert!(
+                (omega[i].coefficients[1] - w_dot[i]).abs() < 1e-14,
+                "ω̇_{i}, constant rates"
+            );
+        }
+        let sc = [0, 1, 2].map(|i| angles[i].sin_cos());
+        assert_eq!(rpy_matrix_from(sc[0], sc[1], sc[2]), rpy_matrix(&angles));
+        assert_eq!(angular_velocity_from(sc[0], sc[1], &rates), w);
+    }
 
     /// Tiny deterministic generator (xorshift64*) for reproducible random points.
     struct Rng(u64);

@@ -614,33 +614,6 @@ pub fn inputs_from_rates(angles: &Vector3<f64>, rates: &Vector3<f64>, radius: f6
     )
 }
 
-/// $\sin$ and $\cos$ of φ and θ at one time, for ω (10) in the forward map of Proposition 3.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Trig {
-    pub(crate) sf: f64,
-    pub(crate) cf: f64,
-    pub(crate) st: f64,
-    pub(crate) ct: f64,
-}
-
-impl Trig {
-    pub(crate) fn new((sf, cf): (f64, f64), (st, ct): (f64, f64)) -> Self {
-        Trig { sf, cf, st, ct }
-    }
-
-    /// [`angular_velocity`] with these sines and cosines (the same operations).
-    #[inline]
-    pub(crate) fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
-        let Trig { sf, cf, st, ct } = *self;
-        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-        Vector3::new(
-            -dt * sf + dp * cf * ct,
-            dt * cf + dp * sf * ct,
-            df - dp * st,
-        )
-    }
-}
-
 /// The right-hand side of (63) (and, with $u_3 = 0$, (64)) for the state
 /// $(\varphi, \theta, \psi, x_C, y_C)$ and inputs $u$: the RPY rates and $(\dot x_C, \dot y_C) = (u_1, u_2)$.
 pub fn kinematics_rhs(
@@ -985,7 +958,6 @@ fn state_from_flat_output_anchored(
     let x_c = (theta2 * cf2 + psi * sf2 * ct2) * radius - y1.truncate::<2>();
     let y_c = (theta2 * sf2 - psi * cf2 * ct2) * radius - y2.truncate::<2>();
     let rates = Vector3::new(phi_dot.value(), theta_dot.value(), psi.derivative().value());
-    let trig = Trig::new((sf.value(), cf.value()), (st.value(), ct.value()));
     let u3 = rates[0] - rates[2] * st.value();
     FlatSample {
         kinematics: SphereKinematics {
@@ -1000,7 +972,11 @@ fn state_from_flat_output_anchored(
             [p.value(), q.value(), a.value(), b.value()],
             [phi_dot.value(), theta_dot.value()],
         ),
-        omega: trig.omega(&rates),
+        omega: rotations::angular_velocity_from(
+            (sf.value(), cf.value()),
+            (st.value(), ct.value()),
+            &rates,
+        ),
         cos_theta: ct.value(),
     }
 }

@@ -72,7 +72,7 @@ use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Moti
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
-use crate::rotations::{check_chart, rpy_matrix};
+use crate::rotations::{self, check_chart, rpy_matrix};
 use crate::trig::SinCosAnchor;
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
@@ -804,9 +804,9 @@ struct ObjectFrame {
 }
 
 /// The sines and cosines of the RPY angles, computed once for $\Omega$ (79), $\omega$ (10) and
-/// $\dot\omega$. The formulas are those of [`crate::rotations::rpy_matrix`],
-/// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] term for
-/// term, so with the sines and cosines of `sin_cos` the results are the same to the bit (test
+/// $\dot\omega$ by the `_from` forms of [`crate::rotations::rpy_matrix`],
+/// [`crate::rotations::angular_velocity`] and [`crate::rotations::angular_acceleration`] (so with
+/// the sines and cosines of `sin_cos` the results are the same to the bit, test
 /// `rpy_kinematics_match_rotations`); those functions call `sin_cos` again for each, and this is
 /// the inner loop of the plan. Along a plan the sines and cosines come from [`RpyAnchors`], equal
 /// to `sin_cos` to rounding.
@@ -857,49 +857,24 @@ impl RpyKinematics {
         })
     }
 
-    /// $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$.
+    /// $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$ ([`rotations::rpy_matrix_from`]).
     fn rotation(&self) -> Matrix3<f64> {
-        let RpyKinematics {
-            sf,
-            cf,
-            st,
-            ct,
-            sp,
-            cp,
-        } = *self;
-        Matrix3::new(
-            cf * ct,
-            cf * st * sp - sf * cp,
-            cf * st * cp + sf * sp,
-            sf * ct,
-            sf * st * sp + cf * cp,
-            sf * st * cp - cf * sp,
-            -st,
-            ct * sp,
-            ct * cp,
-        )
+        rotations::rpy_matrix_from((self.sf, self.cf), (self.st, self.ct), (self.sp, self.cp))
     }
 
-    /// $\omega$ for the RPY `rates`.
+    /// $\omega$ for the RPY `rates` ([`rotations::angular_velocity_from`]).
     fn omega(&self, rates: &Vector3<f64>) -> Vector3<f64> {
-        let (sf, cf, st, ct) = (self.sf, self.cf, self.st, self.ct);
-        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-        Vector3::new(
-            -dt * sf + dp * cf * ct,
-            dt * cf + dp * sf * ct,
-            df - dp * st,
-        )
+        rotations::angular_velocity_from((self.sf, self.cf), (self.st, self.ct), rates)
     }
 
-    /// $\dot\omega$ for the RPY `rates` and `accelerations`.
+    /// $\dot\omega$ for the RPY `rates` and `accelerations`
+    /// ([`rotations::angular_acceleration_from`]).
     fn omega_dot(&self, rates: &Vector3<f64>, accelerations: &Vector3<f64>) -> Vector3<f64> {
-        let (sf, cf, st, ct) = (self.sf, self.cf, self.st, self.ct);
-        let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-        let (ddf, ddt, ddp) = (accelerations[0], accelerations[1], accelerations[2]);
-        Vector3::new(
-            -ddt * sf - dt * df * cf + ddp * cf * ct - dp * df * sf * ct - dp * dt * cf * st,
-            ddt * cf - dt * df * sf + ddp * sf * ct + dp * df * cf * ct - dp * dt * sf * st,
-            ddf - ddp * st - dp * dt * ct,
+        rotations::angular_acceleration_from(
+            (self.sf, self.cf),
+            (self.st, self.ct),
+            rates,
+            accelerations,
         )
     }
 }
