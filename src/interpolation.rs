@@ -17,6 +17,7 @@
 //! Evaluation allocates nothing.
 
 use crate::jet::Jet;
+use crate::lanes::Real;
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
@@ -389,19 +390,25 @@ impl<const D: usize> RestToRestProfile<D> {
     /// $$s'' = C\kappa u^{\kappa-1}u',\qquad s''' = C\kappa\bigl((\kappa-1)u^{\kappa-2}u'^2 - 2u^{\kappa-1}\bigr),$$
     /// divided by $T^k$ for the k-th time derivative — a handful of products instead of a Horner
     /// pass per order (the tests compare both).
-    #[inline]
-    pub fn profile_derivatives(&self, t: f64) -> [f64; 4] {
+    ///
+    /// Generic over [`Real`]: one sample (`f64`) or four ([`crate::lanes::Lanes`]). The value is
+    /// taken on the second half of the motion from the symmetry $s(\tau) = 1 - s(1 - \tau)$ of
+    /// (70) — the same number, bit for bit, as Horner on the expansion about τ = 1, whose
+    /// coefficients are those of s about 0 with alternating signs — so that both halves are one
+    /// Horner pass and the lanes need no branch.
+    #[inline(always)]
+    pub fn profile_derivatives<T: Real>(&self, t: T) -> [T; 4] {
         let p = &self.profile;
         let tau = (t - p.start_time) / p.duration;
-        let u = tau * (1.0 - tau);
-        let du = 1.0 - 2.0 * tau;
+        let u = tau * (T::from(1.0) - tau);
+        let du = T::from(1.0) - tau * 2.0;
         let kappa = self.kappa;
         // u^κ, u^(κ−1), u^(κ−2), with 0 for negative powers (their factors vanish)
         let (u0, u1, u2) = match kappa {
-            0 => (1.0, 0.0, 0.0),
-            1 => (u, 1.0, 0.0),
+            0 => (T::from(1.0), T::from(0.0), T::from(0.0)),
+            1 => (u, T::from(1.0), T::from(0.0)),
             _ => {
-                let mut power = 1.0;
+                let mut power = T::from(1.0);
                 for _ in 2..kappa {
                     power *= u;
                 }
@@ -411,11 +418,16 @@ impl<const D: usize> RestToRestProfile<D> {
         let k = kappa as f64;
         let c = self.slope_scale;
         let inverse = 1.0 / p.duration;
+        // the value: Horner on the nearer end (the profile has no constant term)
+        let mirrored = T::from(1.0) - tau;
+        let near = tau.select_above(0.5, mirrored, tau);
+        let h = horner(&p.coefficients, near);
+        let value = tau.select_above(0.5, T::from(1.0) - h, h);
         [
-            p.value(t),
-            c * u0 * inverse,
-            c * k * u1 * du * inverse * inverse,
-            c * k * ((k - 1.0) * u2 * du * du - 2.0 * u1) * inverse * inverse * inverse,
+            value,
+            u0 * c * inverse,
+            u1 * (c * k) * du * inverse * inverse,
+            (u2 * (k - 1.0) * du * du - u1 * 2.0) * (c * k) * inverse * inverse * inverse,
         ]
     }
 
@@ -445,16 +457,15 @@ impl<const D: usize> RestToRestProfile<D> {
     /// [`RestToRestProfile::derivatives`] from the profile's derivatives at t, already evaluated
     /// (`s[k]` $= s^{(k)}(t)$, at least N of them).
     #[inline]
-    pub fn derivatives_from_profile<const N: usize>(&self, t: f64, s: &[f64]) -> [[f64; N]; D] {
-        let tail = t > self.midpoint;
+    pub fn derivatives_from_profile<const N: usize, T: Real>(&self, t: T, s: &[T]) -> [[T; N]; D] {
         std::array::from_fn(|i| {
             std::array::from_fn(|k| {
                 if k > 0 {
-                    self.travel[i] * s[k]
-                } else if tail {
-                    self.goal[i] - self.travel[i] * (1.0 - s[0])
+                    s[k] * self.travel[i]
                 } else {
-                    self.start[i] + self.travel[i] * s[0]
+                    let tail = (T::from(1.0) - s[0]) * -self.travel[i] + self.goal[i];
+                    let head = s[0] * self.travel[i] + self.start[i];
+                    t.select_above(self.midpoint, tail, head)
                 }
             })
         })
@@ -479,20 +490,20 @@ impl<const D: usize> RestToRestProfile<D> {
 /// the angular velocity (10), the rolling rates — is such an h, so its derivatives cost a jet in
 /// the one variable s, not in time.
 #[inline]
-pub fn rate_along_profile(g: &Jet<3>, s: &[f64; 4]) -> [f64; 3] {
+pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
     let [g0, g1, g2_half] = g.coefficients;
     let [_, s1, s2, s3] = *s;
     [
         s1 * g0,
         s2 * g0 + s1 * s1 * g1,
-        s3 * g0 + 3.0 * s1 * s2 * g1 + 2.0 * s1 * s1 * s1 * g2_half,
+        s3 * g0 + s1 * s2 * g1 * 3.0 + s1 * s1 * s1 * g2_half * 2.0,
     ]
 }
 
 /// $\sum_i c_i x^i$ by Horner's scheme.
-#[inline]
-fn horner(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, ci| acc * x + ci)
+#[inline(always)]
+fn horner<T: Real>(c: &[f64], x: T) -> T {
+    c.iter().rev().fold(T::from(0.0), |acc, &ci| acc * x + ci)
 }
 
 fn check_interval(start_time: f64, duration: f64) -> Result<()> {

@@ -76,6 +76,7 @@ pub mod hand;
 pub mod integrate;
 pub mod interpolation;
 pub mod jet;
+pub mod lanes;
 pub mod nonholonomy;
 pub mod output;
 pub mod plan;

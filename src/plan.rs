@@ -45,6 +45,20 @@ impl Table {
         self.data.extend_from_slice(row);
     }
 
+    /// Appends several rows at once, stored one after the other in `rows`.
+    ///
+    /// # Panics
+    /// If the length of `rows` is not a multiple of the number of columns.
+    #[inline]
+    pub fn push_rows(&mut self, rows: &[f64]) {
+        assert_eq!(
+            rows.len() % self.names.len().max(1),
+            0,
+            "rows must be whole rows of the columns"
+        );
+        self.data.extend_from_slice(rows);
+    }
+
     /// Appends a row of zeros and returns it, for a planner that writes its row in place.
     pub fn push_zeroed_row(&mut self) -> &mut [f64] {
         let (n, len) = (self.names.len(), self.data.len());

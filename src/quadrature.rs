@@ -29,6 +29,7 @@
 //! exp/sin/cos compositions; the documented guarantee is ≤ 1e-12 relative. The running sum over the intervals is compensated (Neumaier), so
 //! rounding does not grow with the number of samples.
 
+use crate::lanes::{Lanes, LANES};
 use nalgebra::SVector;
 
 use crate::{Error, Result};
@@ -458,6 +459,69 @@ impl<const N: usize> HermiteIntegral<N> {
         }
         self.previous = Some((t, at_t));
         self.sum.value()
+    }
+}
+
+impl<const N: usize> HermiteIntegral<N> {
+    /// [`HermiteIntegral::advance`] over a block of up to [`LANES`] consecutive sample times
+    /// `times`, with the integrand at them as lanes (`at[k][i]`: derivative k of component i; lanes
+    /// beyond `times.len()` are ignored). On a grid without sub-intervals the increments of the
+    /// block are formed four at once, by the same operations as [`hermite_increment`] (the same
+    /// numbers); the sum stays sequential. Returns the integral variables at each time.
+    #[inline(always)]
+    pub fn advance_lanes<F: FnMut(f64) -> HermiteSample<N>>(
+        &mut self,
+        times: &[f64],
+        at: &[[Lanes; N]; 3],
+        mut integrand: F,
+    ) -> [SVector<f64, N>; LANES] {
+        let lane = |j: usize| -> HermiteSample<N> {
+            let mut sample = [SVector::<f64, N>::zeros(); 3];
+            for (k, derivative) in sample.iter_mut().enumerate() {
+                for i in 0..N {
+                    derivative[i] = at[k][i].0[j];
+                }
+            }
+            sample
+        };
+        let mut out = [SVector::<f64, N>::zeros(); LANES];
+        let count = times.len().min(LANES);
+        match self.previous {
+            Some((previous_time, previous)) if self.substeps == 1 && count > 0 => {
+                // each lane's interval: from the previous lane (the previous block's last sample
+                // for lane 0) to its own
+                let shift = |first: f64, x: &Lanes| Lanes([first, x.0[0], x.0[1], x.0[2]]);
+                let time = |j: usize| times[j.min(count - 1)];
+                let t = Lanes([time(0), time(1), time(2), time(3)]);
+                let h = t - shift(previous_time, &t);
+                let (w0, w1, w2) = (h * 0.5, h * h / 10.0, h * h * h / 120.0);
+                let mut increments = [Lanes::splat(0.0); N];
+                for (i, increment) in increments.iter_mut().enumerate() {
+                    let b = [at[0][i], at[1][i], at[2][i]];
+                    let a = [
+                        shift(previous[0][i], &b[0]),
+                        shift(previous[1][i], &b[1]),
+                        shift(previous[2][i], &b[2]),
+                    ];
+                    *increment = w0 * (a[0] + b[0]) + w1 * (a[1] - b[1]) + w2 * (a[2] + b[2]);
+                }
+                for (j, o) in out.iter_mut().enumerate().take(count) {
+                    let mut piece = SVector::<f64, N>::zeros();
+                    for i in 0..N {
+                        piece[i] = increments[i].0[j];
+                    }
+                    self.sum.add(&piece);
+                    *o = self.sum.value();
+                }
+                self.previous = Some((times[count - 1], lane(count - 1)));
+            }
+            _ => {
+                for (j, (o, &t)) in out.iter_mut().zip(times).enumerate() {
+                    *o = self.advance(t, lane(j), &mut integrand);
+                }
+            }
+        }
+        out
     }
 }
 

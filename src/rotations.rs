@@ -163,14 +163,14 @@ pub fn angular_velocity_from(
 /// (e.g. the travels of angles linear in the variable of the jets), which saves the products
 /// with their zero coefficients.
 #[inline(always)]
-pub fn angular_velocity_jet<const N: usize, R>(
-    (sf, cf): (Jet<N>, Jet<N>),
-    (st, ct): (Jet<N>, Jet<N>),
+pub fn angular_velocity_jet<const N: usize, T: crate::lanes::Real, R>(
+    (sf, cf): (Jet<N, T>, Jet<N, T>),
+    (st, ct): (Jet<N, T>, Jet<N, T>),
     [df, dt, dp]: [R; 3],
-) -> [Jet<N>; 3]
+) -> [Jet<N, T>; 3]
 where
-    R: Copy + Into<Jet<N>>,
-    Jet<N>: std::ops::Mul<R, Output = Jet<N>> + std::ops::Mul<Jet<N>, Output = Jet<N>>,
+    R: Copy + Into<Jet<N, T>>,
+    Jet<N, T>: std::ops::Mul<R, Output = Jet<N, T>> + std::ops::Mul<Jet<N, T>, Output = Jet<N, T>>,
 {
     let dp_ct = ct * dp;
     [

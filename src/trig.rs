@@ -42,6 +42,8 @@
 // The constants are fdlibm's decimal literals, kept verbatim (they round to fdlibm's bit patterns).
 #![allow(clippy::excessive_precision)]
 
+use crate::lanes::{Lanes, Real};
+
 /// The first 33 bits of $\frac\pi2$ (fdlibm's `pio2_1`).
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
 /// The next 33 bits of $\frac\pi2$ (`pio2_2`).
@@ -86,26 +88,58 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !in_range {
         return x.sin_cos();
     }
+    let (shifted, r, s, c) = kernels(x);
+    quadrant(shifted, r, s, c)
+}
+
+/// [`sin_cos`] of every lane of a block of samples: the reduction and the kernels as [`Lanes`]
+/// arithmetic (one vector instruction per step), the quadrant lane by lane; a block with a lane
+/// outside the reduction's range takes [`sin_cos`] lane by lane. Every lane is bit for bit
+/// [`sin_cos`] of its value.
+#[inline(always)]
+pub fn sin_cos_lanes(x: Lanes) -> (Lanes, Lanes) {
+    if !x.0.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
+        let pairs = x.0.map(sin_cos);
+        return (Lanes(pairs.map(|p| p.0)), Lanes(pairs.map(|p| p.1)));
+    }
+    let (shifted, r, s, c) = kernels(x);
+    let lane = |i: usize| quadrant(shifted.0[i], r.0[i], s.0[i], c.0[i]);
+    let [(s0, c0), (s1, c1), (s2, c2), (s3, c3)] = [lane(0), lane(1), lane(2), lane(3)];
+    (Lanes([s0, s1, s2, s3]), Lanes([c0, c1, c2, c3]))
+}
+
+/// Steps 1 and 2 of the method for |x| < [`REDUCTION_LIMIT`]: $n + 1.5\cdot 2^{52}$ (whose low
+/// bits are n), r, and the kernels' $\sin r$, $\cos r$.
+#[inline(always)]
+fn kernels<T: Real>(x: T) -> (T, T, T, T) {
     // 1. x = n π/2 + r
-    let n = x * INV_PIO2 + TO_INT - TO_INT;
+    let shifted = x * INV_PIO2 + TO_INT;
+    let n = shifted - TO_INT;
     let r = ((x - n * PIO2_1) - n * PIO2_2) - n * (PIO2_3 + PIO2_3T);
     // 2. fdlibm's kernels on |r| ≤ π/4 (tail zero)
     let z = r * r;
     let w = z * z;
-    let p = S[1] + z * (S[2] + z * S[3]) + z * w * (S[4] + z * S[5]);
-    let s = r + z * r * (S[0] + z * p);
-    let s = if z == 0.0 { r } else { s }; // keep the sign of ±0 (and tiny r exactly)
-    let q = z * (C[0] + z * (C[1] + z * C[2])) + w * w * (C[3] + z * (C[4] + z * C[5]));
-    let hz = 0.5 * z;
-    let one_minus = 1.0 - hz;
-    let c = one_minus + (((1.0 - one_minus) - hz) + z * q);
-    // 3. quadrant: odd n swaps, bit 1 of n (of n + 1) negates the sine (the cosine)
-    let n = n as i64;
+    let p = (z * (z * S[3] + S[2]) + S[1]) + z * w * (z * S[5] + S[4]);
+    let s = r + z * r * (z * p + S[0]);
+    let q = z * (z * (z * C[2] + C[1]) + C[0]) + w * w * (z * (z * C[5] + C[4]) + C[3]);
+    let hz = z * 0.5;
+    let one_minus = T::from(1.0) - hz;
+    let c = one_minus + (((T::from(1.0) - one_minus) - hz) + z * q);
+    (shifted, r, s, c)
+}
+
+/// Step 3: n mod 4 (the low bits of `shifted`) swaps and negates, without a branch:
+/// odd n swaps, bit 1 of n (of n + 1) negates the sine (the cosine). A zero r (x = ±0 or tiny)
+/// keeps its sign and value: its sine is r itself.
+#[inline(always)]
+fn quadrant(shifted: f64, r: f64, s: f64, c: f64) -> (f64, f64) {
+    let s = if r == 0.0 { r } else { s };
+    let n = shifted.to_bits();
     let (a, b) = if n & 1 == 0 { (s, c) } else { (c, s) };
-    let sign = |bit: i64| ((bit as u64) & 2) << 62;
+    let sign = |bits: u64| (bits & 2) << 62;
     (
         f64::from_bits(a.to_bits() ^ sign(n)),
-        f64::from_bits(b.to_bits() ^ sign(n + 1)),
+        f64::from_bits(b.to_bits() ^ sign(n.wrapping_add(1))),
     )
 }
 

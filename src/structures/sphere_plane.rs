@@ -62,6 +62,7 @@
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
 use crate::jet::Jet;
+use crate::lanes::{self, LaneWork, Lanes, Real, LANES};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
@@ -410,12 +411,30 @@ impl SpherePlane {
             let sample = self.flat_sample(t, &mut Anchors::default());
             return (sample.kinematics, sample.omega);
         }
-        let sample = self.integral_sample(t, &mut Anchors::default());
+        let sample = self.integral_sample(t);
         (sample.kinematics, sample.omega)
     }
 
     /// One sample of the planners whose contact point is an integral variable (`no_pivoting`,
-    /// `rest_to_rest`): the kinematics, ω and cos θ at t, and the integrand of the quadrature,
+    /// `rest_to_rest`) at one time: [`SpherePlane::integral_lanes`] of one lane.
+    fn integral_sample(&self, t: f64) -> IntegralSample {
+        let lanes = self.integral_lanes(t);
+        let omega = Vector3::from(lanes.omega);
+        IntegralSample {
+            kinematics: SphereKinematics {
+                angles: Vector3::from(lanes.angles),
+                rates: Vector3::from(lanes.rates),
+                inputs: Vector3::new(lanes.integrand[0][0], lanes.integrand[0][1], lanes.u3),
+                contact: Vector2::new(f64::NAN, f64::NAN),
+                zeta: [f64::NAN; 2],
+            },
+            omega,
+            integrand: lanes.integrand.map(SVector::<f64, 2>::from),
+        }
+    }
+
+    /// One sample, or four ([`Lanes`]), of the planners whose contact point is an integral
+    /// variable: the angles, rates, ω and cos θ at t, and the integrand of the quadrature,
     /// $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time derivatives for
     /// [`quadrature::hermite_increment`].
     ///
@@ -424,8 +443,8 @@ impl SpherePlane {
     /// (75) and φ the closed form of Section 4.2 with $d\varphi/ds = \sin\theta\, d\psi/ds$ (76) —
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
-    #[inline]
-    fn integral_sample(&self, t: f64, anchors: &mut Anchors) -> IntegralSample {
+    #[inline(always)]
+    fn integral_lanes<T: Real>(&self, t: T) -> IntegralLanes<T> {
         let radius = self.hand.object.radius;
         // the angles and their s-derivatives X′(s), as jets in s
         let (s, angles, rates, cos_theta, g) = match &self.planned {
@@ -436,65 +455,72 @@ impl SpherePlane {
                 antiderivative_start,
             } => {
                 let s = theta.profile_derivatives(t);
-                let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
+                let [[th]] = theta.derivatives_from_profile::<1, T>(t, &s);
                 let travel = theta.travel()[0];
                 let [a0, a1, a2, a3] = *psi;
                 // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
-                let p = a0 + th * (a1 + th * (a2 + th * a3));
-                let p1 = a1 + th * (2.0 * a2 + th * 3.0 * a3);
-                let p2 = 2.0 * a2 + th * 6.0 * a3;
+                let p = th * (th * (th * a3 + a2) + a1) + a0;
+                let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
+                let p2 = th * 6.0 * a3 + 2.0 * a2;
                 let p3 = 6.0 * a3;
-                let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
-                let (st, ct) = theta_jet.sin_cos_with(anchors[1].sin_cos(th));
+                let theta_jet = Jet::<3, T>::from_derivatives(&[th, travel.into(), 0.0.into()]);
+                let (st, ct) = theta_jet.sin_cos_with(th.sin_cos());
                 let psi_slope = Jet::from_derivatives(&[
                     p1 * travel,
                     p2 * travel * travel,
-                    p3 * travel * travel * travel,
+                    T::from(p3 * travel * travel * travel),
                 ]);
                 let phi_slope = st * psi_slope; // (76)
-                let phi_value = phi_start
-                    + (phi_antiderivative(psi, th, st.value(), ct.value()) - antiderivative_start);
+                let phi_value = (phi_antiderivative(psi, th, st.value(), ct.value())
+                    - *antiderivative_start)
+                    + *phi_start;
                 let phi = phi_slope.antiderivative(phi_value);
-                let slopes = [phi_slope, Jet::constant(travel), psi_slope];
+                let slopes = [phi_slope, Jet::from(travel), psi_slope];
                 let sc_theta = (st, ct);
-                let sc_phi = phi.sin_cos_with(anchors[0].sin_cos(phi_value));
+                let sc_phi = phi.sin_cos_with(phi_value.sin_cos());
                 let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
-                let rates = slopes.map(|j| s[1] * j.value());
+                let rates = [
+                    s[1] * slopes[0].value(),
+                    s[1] * slopes[1].value(),
+                    s[1] * slopes[2].value(),
+                ];
                 (s, [phi.value(), th, p], rates, ct.value(), g)
             }
             Planned::RestToRest { angles } => {
                 let s = angles.profile_derivatives(t);
-                let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
+                let values: [[T; 1]; 3] = angles.derivatives_from_profile(t, &s);
                 let travel = angles.travel();
-                let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
+                let jet = |i: usize| {
+                    Jet::<3, T>::from_derivatives(&[values[i][0], travel[i].into(), 0.0.into()])
+                };
                 let (phi, theta) = (jet(0), jet(1));
-                let sc_theta = theta.sin_cos_with(anchors[1].sin_cos(values[1][0]));
-                let sc_phi = phi.sin_cos_with(anchors[0].sin_cos(values[0][0]));
+                let sc_theta = theta.sin_cos_with(values[1][0].sin_cos());
+                let sc_phi = phi.sin_cos_with(values[0][0].sin_cos());
                 let g = rotations::angular_velocity_jet(sc_phi, sc_theta, travel);
-                let rates = travel.map(|d| s[1] * d);
+                let rates = [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]];
                 let angles = [values[0][0], values[1][0], values[2][0]];
                 (s, angles, rates, sc_theta.1.value(), g)
             }
             Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
         };
-        let omega = g.map(|gi| rate_along_profile(&gi, &s));
+        // (written out: `map` over arrays is not always inlined into the vector loop)
+        let omega = [
+            rate_along_profile(&g[0], &s),
+            rate_along_profile(&g[1], &s),
+            rate_along_profile(&g[2], &s),
+        ];
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
-        let integrand = [0, 1, 2]
-            .map(|k| SVector::<f64, 2>::new(radius * omega[1][k], -(radius * omega[0][k])));
-        let omega = Vector3::new(omega[0][0], omega[1][0], omega[2][0]);
+        let rolling = |k: usize| [omega[1][k] * radius, -(omega[0][k] * radius)];
+        let integrand = [rolling(0), rolling(1), rolling(2)];
         let u3 = match &self.planned {
-            Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
-            _ => omega[2],
+            Planned::NoPivoting { .. } => T::from(0.0), // u3 = ω_z = 0 by (12)
+            _ => omega[2][0],
         };
-        IntegralSample {
-            kinematics: SphereKinematics {
-                angles: Vector3::from(angles),
-                rates: Vector3::from(rates),
-                inputs: Vector3::new(integrand[0][0], integrand[0][1], u3),
-                contact: Vector2::new(f64::NAN, f64::NAN),
-                zeta: [f64::NAN; 2],
-            },
-            omega,
+        IntegralLanes {
+            angles,
+            rates,
+            omega: [omega[0][0], omega[1][0], omega[2][0]],
+            u3,
             cos_theta,
             integrand,
         }
@@ -515,6 +541,7 @@ impl SpherePlane {
         state_from_flat_output_anchored(&y, self.hand.object.radius, anchors)
     }
 
+    #[inline(always)]
     /// Writes one row: `t` then the columns of the planner, from the kinematics and ω at t and the
     /// contact point $(x_C, y_C)$; returns the row's length.
     fn write_row(
@@ -523,7 +550,7 @@ impl SpherePlane {
         k: &SphereKinematics,
         omega: &Vector3<f64>,
         (x_c, y_c): (f64, f64),
-        row: &mut [f64; ROW],
+        row: &mut [f64],
     ) -> usize {
         let (a, r, u) = (k.angles, k.rates, k.inputs);
         let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
@@ -534,8 +561,10 @@ impl SpherePlane {
         } else {
             row[11] = u[2];
             row[12..19].copy_from_slice(&tail);
-            row[19] = k.zeta[0];
-            row[20] = k.zeta[1];
+            if self.hand.planner == SpherePlanePlanner::FlatOutput {
+                row[19] = k.zeta[0];
+                row[20] = k.zeta[1];
+            }
         }
         self.columns().len() + 1
     }
@@ -547,6 +576,59 @@ impl SpherePlane {
             SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
             SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
         }
+    }
+}
+
+/// The rows of a plan with integral variables ([`SpherePlane::integral_lanes`]) for
+/// [`lanes::dispatch`].
+struct IntegralRows<'a> {
+    structure: &'a SpherePlane,
+    times: &'a [f64],
+    table: &'a mut Table,
+    contact: &'a mut quadrature::HermiteIntegral<2>,
+}
+
+impl LaneWork for IntegralRows<'_> {
+    type Output = Result<()>;
+
+    /// Four samples at a time
+    /// ([`SpherePlane::integral_lanes`]; the last block repeats the last time): the chart check,
+    /// the running quadrature of the contact point, the row.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        let IntegralRows {
+            structure,
+            times,
+            table,
+            contact,
+        } = self;
+        let mut chart = ChartCrossing::default();
+        let mut rows = [0.0; LANES * ROW];
+        let width = structure.columns().len() + 1;
+        for block in times.chunks(LANES) {
+            let time = |j: usize| block[j.min(block.len() - 1)];
+            let sample = structure.integral_lanes(Lanes([time(0), time(1), time(2), time(3)]));
+            let contacts = contact.advance_lanes(block, &sample.integrand, |t| {
+                structure.integral_sample(t).integrand
+            });
+            for (j, &t) in block.iter().enumerate() {
+                let lane = |x: &[Lanes; 3]| Vector3::new(x[0].0[j], x[1].0[j], x[2].0[j]);
+                chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
+                let [u1, u2] = [sample.integrand[0][0].0[j], sample.integrand[0][1].0[j]];
+                let k = SphereKinematics {
+                    angles: lane(&sample.angles),
+                    rates: lane(&sample.rates),
+                    inputs: Vector3::new(u1, u2, sample.u3.0[j]),
+                    contact: Vector2::new(f64::NAN, f64::NAN),
+                    zeta: [f64::NAN; 2],
+                };
+                let c = contacts[j];
+                let row = &mut rows[j * width..(j + 1) * width];
+                structure.write_row(t, &k, &lane(&sample.omega), (c[0], c[1]), row);
+            }
+            table.push_rows(&rows[..block.len() * width]);
+        }
+        Ok(())
     }
 }
 
@@ -575,6 +657,7 @@ impl ChartCrossing {
     ///
     /// # Errors
     /// As [`ChartCrossing::check`].
+    #[inline(always)]
     pub fn check_with_cos(&mut self, theta: f64, cos_theta: f64, time: f64) -> Result<()> {
         if cos_theta.abs() >= 2.0 * rotations::CHART_TOLERANCE {
             self.check_sign(theta, cos_theta, time)
@@ -583,20 +666,26 @@ impl ChartCrossing {
         }
     }
 
+    #[inline(always)]
     fn check_sign(&mut self, theta: f64, c: f64, time: f64) -> Result<()> {
         if let Some(previous) = self.previous.replace(c) {
             if previous.signum() != c.signum() {
-                return Err(Error::Singular {
-                    time,
-                    reason: format!(
-                        "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock) \
-                         between the previous sample and this one (θ = {theta:.9} rad); keep \
-                         the pitch on one side of ±π/2 along the whole plan"
-                    ),
-                });
+                return Err(Self::crossing(theta, time));
             }
         }
         Ok(())
+    }
+
+    #[cold]
+    fn crossing(theta: f64, time: f64) -> Error {
+        Error::Singular {
+            time,
+            reason: format!(
+                "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock) \
+                 between the previous sample and this one (θ = {theta:.9} rad); keep the pitch \
+                 on one side of ±π/2 along the whole plan"
+            ),
+        }
     }
 }
 
@@ -642,8 +731,11 @@ fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
 }
 
 /// An antiderivative of $\sin s\,\psi'(s)$ for the cubic (75), at $s$ with $(\sin s, \cos s)$ given.
-fn phi_antiderivative(a: &[f64; 4], s: f64, ss: f64, cs: f64) -> f64 {
-    a[1] * (-cs) + 2.0 * a[2] * (ss - s * cs) + 3.0 * a[3] * (-s * s * cs + 2.0 * s * ss + 2.0 * cs)
+#[inline(always)]
+fn phi_antiderivative<T: Real>(a: &[f64; 4], s: T, ss: T, cs: T) -> T {
+    -cs * a[1]
+        + (ss - s * cs) * (2.0 * a[2])
+        + (-(s * s * cs) + s * ss * 2.0 + cs * 2.0) * (3.0 * a[3])
 }
 
 /// The coefficients $a_0..a_3$ of (75) from the four linear conditions of Section 4.2.
@@ -858,6 +950,24 @@ impl SingularDistance {
 /// The sines and cosines of φ and θ along a plan, one [`SinCosAnchor`] each.
 type Anchors = [SinCosAnchor; 2];
 
+/// One sample, or four ([`Lanes`]), of the planners with integral variables
+/// ([`SpherePlane::integral_lanes`]).
+#[derive(Debug, Clone, Copy)]
+struct IntegralLanes<T> {
+    /// (φ, θ, ψ), rad.
+    angles: [T; 3],
+    /// Their rates, rad/s.
+    rates: [T; 3],
+    /// ω of (10), rad/s.
+    omega: [T; 3],
+    /// $u_3$, rad/s.
+    u3: T,
+    /// cos θ, for the chart check.
+    cos_theta: T,
+    /// $(\dot x_C, \dot y_C)$ (m/s) and their first two time derivatives.
+    integrand: [[T; 2]; 3],
+}
+
 /// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
 /// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
 #[derive(Debug, Clone, Copy)]
@@ -866,8 +976,6 @@ struct IntegralSample {
     kinematics: SphereKinematics,
     /// ω of (10), rad/s.
     omega: Vector3<f64>,
-    /// cos θ, for the chart check.
-    cos_theta: f64,
     /// $(\dot x_C, \dot y_C)$ and their first two derivatives.
     integrand: quadrature::HermiteSample<2>,
 }
@@ -1032,16 +1140,12 @@ impl Structure for SpherePlane {
             // the integrand oscillates with the angles: size the quadrature by their travel
             let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
             let mut contact = quadrature::HermiteIntegral::new(start, times.len(), travel);
-            for &t in &times {
-                let sample = self.integral_sample(t, &mut anchors);
-                let k = &sample.kinematics;
-                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-                let c = contact.advance(t, sample.integrand, |t| {
-                    self.integral_sample(t, &mut anchors).integrand
-                });
-                let len = self.write_row(t, k, &sample.omega, (c[0], c[1]), &mut row);
-                table.push_row(&row[..len]);
-            }
+            lanes::dispatch(IntegralRows {
+                structure: self,
+                times: &times,
+                table: &mut table,
+                contact: &mut contact,
+            })?;
         }
         Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
     }

@@ -1,0 +1,260 @@
+//! Four samples at once: the number type of the planners' inner loops.
+//!
+//! The idea: a plan evaluates the same chain of formulas — the profile (70), sines and cosines, the
+//! angular velocity (10), the jets of the integrands — at 1001 sample times that do not depend on
+//! each other. [`Lanes`] holds one value for each of [`LANES`] consecutive samples and does every
+//! operation lane by lane, so that the compiler emits one vector instruction for four samples
+//! (AVX on x86-64, selected at run time by [`dispatch`]; two SSE2 instructions otherwise).
+//!
+//! The arithmetic of a lane is exactly the scalar arithmetic of its sample — the same operations in
+//! the same order, no fused multiply-add — so a plan is bit for bit the same on every machine, with
+//! or without AVX; [`Real`] is what [`crate::jet::Jet`] and the planners need of a number, and both
+//! `f64` and [`Lanes`] have it.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// The number of samples a [`Lanes`] holds.
+pub const LANES: usize = 4;
+
+/// One `f64` per sample of a block of [`LANES`] consecutive samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct Lanes(pub [f64; LANES]);
+
+/// What the planners' formulas need of a number: field arithmetic, products with `f64` constants,
+/// square roots, and the sine and cosine of [`crate::trig::sin_cos`]. Implemented by `f64` (one
+/// sample) and [`Lanes`] (four).
+pub trait Real:
+    Copy
+    + Debug
+    + PartialEq
+    + From<f64>
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// $(\sin x, \cos x)$ of every lane by [`crate::trig::sin_cos`] (within about 1 ulp).
+    fn sin_cos(self) -> (Self, Self);
+    /// $\sqrt x$ of every lane (correctly rounded).
+    fn sqrt(self) -> Self;
+    /// The lane-wise choice `if self > threshold { above } else { below }`.
+    fn select_above(self, threshold: f64, above: Self, below: Self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn sin_cos(self) -> (f64, f64) {
+        crate::trig::sin_cos(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn select_above(self, threshold: f64, above: f64, below: f64) -> f64 {
+        if self > threshold {
+            above
+        } else {
+            below
+        }
+    }
+}
+
+impl Lanes {
+    /// Every lane equal to `value`.
+    #[inline(always)]
+    pub fn splat(value: f64) -> Self {
+        Lanes([value; LANES])
+    }
+
+    /// Lane by lane `f`.
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
+        let a = self.0;
+        Lanes([f(a[0]), f(a[1]), f(a[2]), f(a[3])])
+    }
+
+    /// Lane by lane `f(a, b)`.
+    #[inline(always)]
+    pub fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+        let (a, b) = (self.0, other.0);
+        Lanes([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
+    }
+
+    /// The value of lane `i`.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+}
+
+impl Real for Lanes {
+    #[inline(always)]
+    fn sin_cos(self) -> (Lanes, Lanes) {
+        crate::trig::sin_cos_lanes(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Lanes {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn select_above(self, threshold: f64, above: Lanes, below: Lanes) -> Lanes {
+        let choose = |i: usize| {
+            if self.0[i] > threshold {
+                above.0[i]
+            } else {
+                below.0[i]
+            }
+        };
+        Lanes([choose(0), choose(1), choose(2), choose(3)])
+    }
+}
+
+impl From<f64> for Lanes {
+    #[inline(always)]
+    fn from(value: f64) -> Self {
+        Lanes::splat(value)
+    }
+}
+
+impl From<[f64; LANES]> for Lanes {
+    #[inline(always)]
+    fn from(values: [f64; LANES]) -> Self {
+        Lanes(values)
+    }
+}
+
+macro_rules! lane_operator {
+    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
+        impl $trait for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $method(self, other: Lanes) -> Lanes {
+                self.zip(other, |a, b| a $op b)
+            }
+        }
+        impl $trait<f64> for Lanes {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $method(self, other: f64) -> Lanes {
+                self.map(|a| a $op other)
+            }
+        }
+        impl $trait<Lanes> for f64 {
+            type Output = Lanes;
+            #[inline(always)]
+            fn $method(self, other: Lanes) -> Lanes {
+                other.map(|b| self $op b)
+            }
+        }
+        impl $assign for Lanes {
+            #[inline(always)]
+            fn $assign_method(&mut self, other: Lanes) {
+                *self = *self $op other;
+            }
+        }
+    };
+}
+
+lane_operator!(Add, add, AddAssign, add_assign, +);
+lane_operator!(Sub, sub, SubAssign, sub_assign, -);
+lane_operator!(Mul, mul, MulAssign, mul_assign, *);
+
+impl Div for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn div(self, other: Lanes) -> Lanes {
+        self.zip(other, |a, b| a / b)
+    }
+}
+
+impl Div<f64> for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn div(self, other: f64) -> Lanes {
+        self.map(|a| a / other)
+    }
+}
+
+impl Neg for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        self.map(|a| -a)
+    }
+}
+
+/// A loop over blocks of samples for [`dispatch`]: its `run` is `#[inline(always)]`, so that the
+/// whole loop is compiled into [`dispatch`]'s AVX function (a closure would stay a separate function,
+/// compiled for the baseline processor).
+pub trait LaneWork {
+    /// What the loop returns.
+    type Output;
+    /// The loop; implementations are `#[inline(always)]`.
+    fn run(self) -> Self::Output;
+}
+
+/// Runs `work` compiled for AVX2 when the processor has it (x86-64, detected at run time), and as
+/// portable code otherwise (SSE2 on x86-64: two lanes per instruction). The results are the same
+/// either way: no instruction that changes the rounding is enabled (no fused multiply-add).
+#[inline(always)]
+pub fn dispatch<W: LaneWork>(work: W) -> W::Output {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn with_avx<W: LaneWork>(work: W) -> W::Output {
+            work.run()
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (detected just above), the only requirement of a
+            // function compiled with `target_feature(enable = "avx2")`.
+            return unsafe { with_avx(work) };
+        }
+    }
+    work.run()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanes_do_the_scalar_arithmetic_lane_by_lane() {
+        let a = Lanes([1.0, -2.5, 3.25, 1e-300]);
+        let b = Lanes([0.5, 4.0, -1.0, 3.0]);
+        let expect = |f: fn(f64, f64) -> f64| Lanes(std::array::from_fn(|i| f(a.0[i], b.0[i])));
+        assert_eq!(a + b, expect(|x, y| x + y));
+        assert_eq!(a - b, expect(|x, y| x - y));
+        assert_eq!(a * b, expect(|x, y| x * y));
+        assert_eq!(a / b, expect(|x, y| x / y));
+        assert_eq!(-a, a.map(|x| -x));
+        assert_eq!(2.0 * a, a * 2.0);
+        assert_eq!(1.0 - a, a.map(|x| 1.0 - x));
+        assert_eq!(Real::sqrt(b * b), b.map(f64::abs));
+        let chosen = a.select_above(1.0, Lanes::splat(7.0), Lanes::splat(-7.0));
+        assert_eq!(chosen, Lanes([-7.0, -7.0, 7.0, -7.0]));
+        let (s, c) = Real::sin_cos(a);
+        for i in 0..LANES {
+            assert_eq!((s.0[i], c.0[i]), crate::trig::sin_cos(a.0[i]));
+        }
+        struct Product(Lanes, Lanes);
+        impl LaneWork for Product {
+            type Output = Lanes;
+            #[inline(always)]
+            fn run(self) -> Lanes {
+                self.0 * self.1
+            }
+        }
+        assert_eq!(dispatch(Product(a, b)), a * b);
+    }
+}
