@@ -456,19 +456,22 @@ impl<const D: usize> RestToRestProfile<D> {
 
     /// [`RestToRestProfile::derivatives`] from the profile's derivatives at t, already evaluated
     /// (`s[k]` $= s^{(k)}(t)$, at least N of them).
-    #[inline]
+    #[inline(always)]
     pub fn derivatives_from_profile<const N: usize, T: Real>(&self, t: T, s: &[T]) -> [[T; N]; D] {
-        std::array::from_fn(|i| {
-            std::array::from_fn(|k| {
-                if k > 0 {
+        // loops, not `array::from_fn`, which is not always inlined into a vector loop
+        let mut out = [[T::from(0.0); N]; D];
+        for (i, component) in out.iter_mut().enumerate() {
+            for (k, value) in component.iter_mut().enumerate() {
+                *value = if k > 0 {
                     s[k] * self.travel[i]
                 } else {
                     let tail = (T::from(1.0) - s[0]) * -self.travel[i] + self.goal[i];
                     let head = s[0] * self.travel[i] + self.start[i];
                     t.select_above(self.midpoint, tail, head)
-                }
-            })
-        })
+                };
+            }
+        }
+        out
     }
 
     /// The values and the rates of all components at t (the first two orders of

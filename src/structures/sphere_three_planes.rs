@@ -35,11 +35,11 @@
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
 use crate::jet::Jet;
+use crate::lanes::{self, LaneWork, Lanes, Real, LANES};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
 use crate::structures::sphere_plane::{ChartCrossing, Sphere};
-use crate::trig::SinCosAnchor;
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
@@ -279,57 +279,66 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
-        self.sample(t, &mut Default::default()).0
+        self.sample(t).0
     }
 
-    /// The kinematics at t, cos θ, and the integrand of the quadrature, $R u$ with
-    /// $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time derivatives (for
-    /// [`quadrature::hermite_increment`]). The six components of the pose share one profile s of
-    /// (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ the angles'
-    /// travels: $E(x)\Delta$ is carried as a jet in s ([`rotations::angular_velocity_jet`]) and
-    /// [`rate_along_profile`] gives ω, ω̇, ω̈.
-    #[inline]
-    fn sample(
-        &self,
-        t: f64,
-        anchors: &mut [SinCosAnchor; 2],
-    ) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
+    /// [`SphereThreePlanes::sample_lanes`] at one time: the kinematics, cos θ and the integrand.
+    fn sample(&self, t: f64) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
+        let sample = self.sample_lanes(t);
+        let integrand = sample.integrand.map(SVector::<f64, 3>::from);
+        (sample.kinematics(|x| x), sample.cos_theta, integrand)
+    }
+
+    /// The kinematics at t — one time, or four ([`Lanes`]) — cos θ, and the integrand of the
+    /// quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time
+    /// derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
+    /// one profile s of (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ
+    /// the angles' travels: $E(x)\Delta$ is carried as a jet in s
+    /// ([`rotations::angular_velocity_jet`]) and [`rate_along_profile`] gives ω, ω̇, ω̈.
+    #[inline(always)]
+    fn sample_lanes<T: Real>(&self, t: T) -> ThreePlanesLanes<T> {
         let s = self.pose.profile_derivatives(t);
-        let d: [[f64; 2]; 6] = self.pose.derivatives_from_profile(t, &s);
+        let d: [[T; 2]; 6] = self.pose.derivatives_from_profile(t, &s);
         let travel = self.pose.travel();
-        let angle = |i: usize| Jet::<3>::from_derivatives(&[d[i][0], travel[i], 0.0]);
-        let sc_theta = angle(4).sin_cos_with(anchors[1].sin_cos(d[4][0]));
+        let angle =
+            |i: usize| Jet::<3, T>::from_derivatives(&[d[i][0], travel[i].into(), 0.0.into()]);
+        let sc_theta = angle(4).sin_cos_with(d[4][0].sin_cos());
         let slopes = [travel[3], travel[4], travel[5]];
-        let sc_phi = angle(3).sin_cos_with(anchors[0].sin_cos(d[3][0]));
+        let sc_phi = angle(3).sin_cos_with(d[3][0].sin_cos());
         let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
-        let omega = g.map(|gi| rate_along_profile(&gi, &s));
+        // (written out: `map` over arrays is not always inlined into the vector loop)
+        let omega = [
+            rate_along_profile(&g[0], &s),
+            rate_along_profile(&g[1], &s),
+            rate_along_profile(&g[2], &s),
+        ];
         let radius = self.hand.object.radius;
-        let integrand = [0, 1, 2].map(|k| {
-            SVector::<f64, 3>::new(
-                radius * omega[2][k],
-                -(radius * omega[1][k]),
-                -(radius * omega[0][k]),
-            )
-        });
-        let omega = Vector3::new(omega[0][0], omega[1][0], omega[2][0]);
-        let kinematics = ThreePlanesKinematics {
-            centre: Vector3::new(d[0][0], d[1][0], d[2][0]),
-            velocity: Vector3::new(d[0][1], d[1][1], d[2][1]),
-            angles: Vector3::new(d[3][0], d[4][0], d[5][0]),
-            rates: Vector3::new(d[3][1], d[4][1], d[5][1]),
-            omega,
-            inputs: Vector3::new(omega.z, -omega.y, -omega.x),
+        let rolling = |k: usize| {
+            [
+                omega[2][k] * radius,
+                -(omega[1][k] * radius),
+                -(omega[0][k] * radius),
+            ]
         };
-        (kinematics, sc_theta.1.value(), integrand)
+        ThreePlanesLanes {
+            centre: [d[0][0], d[1][0], d[2][0]],
+            velocity: [d[0][1], d[1][1], d[2][1]],
+            angles: [d[3][0], d[4][0], d[5][0]],
+            rates: [d[3][1], d[4][1], d[5][1]],
+            omega: [omega[0][0], omega[1][0], omega[2][0]],
+            cos_theta: sc_theta.1.value(),
+            integrand: [rolling(0), rolling(1), rolling(2)],
+        }
     }
 
+    #[inline(always)]
     /// Writes the row at t from the kinematics and the integral variables $(y_{C1}, z_{C1}, z_{C2})$.
     fn write_row(
         &self,
         t: f64,
         k: &ThreePlanesKinematics,
         integral: &SVector<f64, 3>,
-        row: &mut [f64; ROW],
+        row: &mut [f64],
     ) {
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
@@ -368,6 +377,76 @@ impl SphereThreePlanes {
     }
 }
 
+/// One time, or four ([`Lanes`]), of [`SphereThreePlanes::sample_lanes`].
+#[derive(Debug, Clone, Copy)]
+struct ThreePlanesLanes<T> {
+    centre: [T; 3],
+    velocity: [T; 3],
+    angles: [T; 3],
+    rates: [T; 3],
+    omega: [T; 3],
+    cos_theta: T,
+    /// $R u$ (m/s) and its first two time derivatives.
+    integrand: [[T; 3]; 3],
+}
+
+impl<T: Copy> ThreePlanesLanes<T> {
+    /// The kinematics of one lane (`lane` picks it from a `T`).
+    #[inline(always)]
+    fn kinematics(&self, lane: impl Fn(T) -> f64) -> ThreePlanesKinematics {
+        let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
+        let omega = vector(&self.omega);
+        ThreePlanesKinematics {
+            centre: vector(&self.centre),
+            velocity: vector(&self.velocity),
+            angles: vector(&self.angles),
+            rates: vector(&self.rates),
+            omega,
+            inputs: Vector3::new(omega.z, -omega.y, -omega.x),
+        }
+    }
+}
+
+/// The rows of a plan, four samples at a time, for [`lanes::dispatch`].
+struct Rows<'a> {
+    structure: &'a SphereThreePlanes,
+    times: &'a [f64],
+    table: &'a mut Table,
+    integral: &'a mut quadrature::HermiteIntegral<3>,
+}
+
+impl LaneWork for Rows<'_> {
+    type Output = Result<()>;
+
+    /// Four samples at a time ([`SphereThreePlanes::sample_lanes`]; the last block repeats the last
+    /// time): the chart check, the running quadrature of the integral variables, the rows.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        let Rows {
+            structure,
+            times,
+            table,
+            integral,
+        } = self;
+        let mut chart = ChartCrossing::default();
+        let mut rows = [0.0; LANES * ROW];
+        for block in times.chunks(LANES) {
+            let time = |j: usize| block[j.min(block.len() - 1)];
+            let sample = structure.sample_lanes(Lanes([time(0), time(1), time(2), time(3)]));
+            let contacts =
+                integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).2);
+            for (j, &t) in block.iter().enumerate() {
+                chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
+                let k = sample.kinematics(|x| x.0[j]);
+                let row = &mut rows[j * ROW..(j + 1) * ROW];
+                structure.write_row(t, &k, &contacts[j], row);
+            }
+            table.push_rows(&rows[..block.len() * ROW]);
+        }
+        Ok(())
+    }
+}
+
 impl Structure for SphereThreePlanes {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
@@ -378,8 +457,6 @@ impl Structure for SphereThreePlanes {
             .map(String::from)
             .collect();
         let mut table = Table::with_capacity(names, times.len());
-        let mut row = [0.0; ROW];
-        let mut chart = ChartCrossing::default();
         // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
         // the integrand oscillates with the angles: size the quadrature by their travel
@@ -387,14 +464,12 @@ impl Structure for SphereThreePlanes {
             .iter()
             .fold(0.0_f64, |m, d| m.max(d.abs()));
         let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
-        let mut anchors = [SinCosAnchor::default(); 2]; // φ, θ along the plan
-        for &t in &times {
-            let (k, cos_theta, integrand) = self.sample(t, &mut anchors);
-            chart.check_with_cos(k.angles[1], cos_theta, t)?;
-            let contacts = integral.advance(t, integrand, |t| self.sample(t, &mut anchors).2);
-            self.write_row(t, &k, &contacts, &mut row);
-            table.push_row(&row);
-        }
+        lanes::dispatch(Rows {
+            structure: self,
+            times: &times,
+            table: &mut table,
+            integral: &mut integral,
+        })?;
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
     }
 
