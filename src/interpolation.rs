@@ -305,22 +305,39 @@ impl Polynomial {
     /// One pass of Horner's scheme carries the Taylor coefficients of every order together
     /// (`acc[k]` accumulates $p^{(k)}/k!$), so that the cost is N fused multiply-adds per coefficient
     /// — three for value, velocity and acceleration — with no allocation.
-    pub fn derivatives<const N: usize>(&self, t: f64) -> [f64; N] {
+    ///
+    /// Generic over [`Real`]: for four times ([`crate::lanes::Lanes`]) on one side of the middle
+    /// the pass is the same as for each; a block that straddles it takes both expansions and picks
+    /// lane by lane.
+    #[inline(always)]
+    pub fn derivatives<const N: usize, T: Real>(&self, t: T) -> [T; N] {
         let tau = (t - self.start_time) / self.duration;
-        let (x, c) = if tau <= 0.5 {
-            (tau, self.coefficients.as_slice())
-        } else {
-            (tau - 1.0, self.end_coefficients.as_slice())
+        let pass = |x: T, c: &[f64]| {
+            let mut acc = [T::from(0.0); N];
+            for &cj in c.iter().rev() {
+                for k in (1..N).rev() {
+                    acc[k] = acc[k] * x + acc[k - 1];
+                }
+                if N > 0 {
+                    acc[0] = acc[0] * x + cj;
+                }
+            }
+            acc
         };
-        let mut acc = [0.0; N];
-        for &cj in c.iter().rev() {
-            for k in (1..N).rev() {
-                acc[k] = acc[k] * x + acc[k - 1];
+        let start = || pass(tau, &self.coefficients);
+        let end = || pass(tau - 1.0, &self.end_coefficients);
+        let mut acc = match tau.all_above(0.5) {
+            Some(false) => start(),
+            Some(true) => end(),
+            None => {
+                let (head, tail) = (start(), end());
+                let mut acc = head;
+                for k in 0..N {
+                    acc[k] = tau.select_above(0.5, tail[k], head[k]);
+                }
+                acc
             }
-            if N > 0 {
-                acc[0] = acc[0] * x + cj;
-            }
-        }
+        };
         // p^(k)(x) = k! acc[k]; d^k/dt^k = T^-k d^k/dτ^k
         let mut factor = 1.0;
         let inverse_duration = 1.0 / self.duration;
@@ -328,7 +345,7 @@ impl Polynomial {
             if k > 0 {
                 factor *= k as f64 * inverse_duration;
             }
-            *a *= factor;
+            *a = *a * factor;
         }
         acc
     }

@@ -49,6 +49,9 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// The lane-wise choice `if self > threshold { above } else { below }`.
     fn select_above(self, threshold: f64, above: Self, below: Self) -> Self;
+    /// Whether every lane is above `threshold` (`Some(true)`), none is (`Some(false)`), or some
+    /// are (`None`): a loop over blocks takes one branch for a whole block.
+    fn all_above(self, threshold: f64) -> Option<bool>;
 }
 
 impl Real for f64 {
@@ -67,6 +70,10 @@ impl Real for f64 {
         } else {
             below
         }
+    }
+    #[inline(always)]
+    fn all_above(self, threshold: f64) -> Option<bool> {
+        Some(self > threshold)
     }
 }
 
@@ -117,6 +124,15 @@ impl Real for Lanes {
             }
         };
         Lanes([choose(0), choose(1), choose(2), choose(3)])
+    }
+    #[inline(always)]
+    fn all_above(self, threshold: f64) -> Option<bool> {
+        let above = self.0.iter().filter(|&&x| x > threshold).count();
+        match above {
+            0 => Some(false),
+            LANES => Some(true),
+            _ => None,
+        }
     }
 }
 

@@ -66,7 +66,6 @@ use crate::lanes::{self, LaneWork, Lanes, Real, LANES};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
-use crate::trig::SinCosAnchor;
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
@@ -408,7 +407,7 @@ impl SpherePlane {
     #[inline]
     fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
         if let Planned::FlatOutput { .. } = &self.planned {
-            let sample = self.flat_sample(t, &mut Anchors::default());
+            let sample = self.flat_lanes(t).sample(|x| x);
             return (sample.kinematics, sample.omega);
         }
         let sample = self.integral_sample(t);
@@ -526,19 +525,21 @@ impl SpherePlane {
         }
     }
 
-    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives of
-    /// orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
-    fn flat_sample(&self, t: f64, anchors: &mut Anchors) -> FlatSample {
+    /// The forward map of Proposition 3 at t — one time or four ([`Lanes`]) — (`flat_output`
+    /// only): the polynomials' derivatives of orders 0–4 in one Horner pass each, then
+    /// [`state_from_flat_output`].
+    #[inline(always)]
+    fn flat_lanes<T: Real>(&self, t: T) -> FlatLanes<T> {
         let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
-            unreachable!("flat_sample of a flat_output plan only")
+            unreachable!("flat_lanes of a flat_output plan only")
         };
-        let z4: [f64; 4] = zeta.derivatives(t);
+        let z4: [T; 4] = zeta.derivatives(t);
         let y = [
             phi.derivatives(t),
             theta.derivatives(t),
-            [z4[0], z4[1], z4[2], z4[3], 0.0],
+            [z4[0], z4[1], z4[2], z4[3], T::from(0.0)],
         ];
-        state_from_flat_output_anchored(&y, self.hand.object.radius, anchors)
+        flat_output_lanes(&y, self.hand.object.radius)
     }
 
     #[inline(always)]
@@ -625,6 +626,61 @@ impl LaneWork for IntegralRows<'_> {
                 let c = contacts[j];
                 let row = &mut rows[j * width..(j + 1) * width];
                 structure.write_row(t, &k, &lane(&sample.omega), (c[0], c[1]), row);
+            }
+            table.push_rows(&rows[..block.len() * width]);
+        }
+        Ok(())
+    }
+}
+
+/// The rows of a `flat_output` plan ([`SpherePlane::flat_lanes`]) for [`lanes::dispatch`].
+struct FlatRows<'a> {
+    structure: &'a SpherePlane,
+    times: &'a [f64],
+    table: &'a mut Table,
+}
+
+impl LaneWork for FlatRows<'_> {
+    type Output = Result<()>;
+
+    /// Four samples at a time (the last block repeats the last time): the chart check, the
+    /// distance to the flat output's singular set and the sign of its determinant (a plan across
+    /// the singular set is refused), the rows.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        let FlatRows {
+            structure,
+            times,
+            table,
+        } = self;
+        let mut chart = ChartCrossing::default();
+        let mut previous: Option<f64> = None;
+        let mut rows = [0.0; LANES * ROW];
+        let width = structure.columns().len() + 1;
+        for block in times.chunks(LANES) {
+            let time = |j: usize| block[j.min(block.len() - 1)];
+            let lanes = structure.flat_lanes(Lanes([time(0), time(1), time(2), time(3)]));
+            for (j, &t) in block.iter().enumerate() {
+                let sample = lanes.sample(|x| x.0[j]);
+                let k = &sample.kinematics;
+                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
+                sample.check_regular(t)?;
+                if let Some(d) = previous {
+                    if d.signum() != sample.determinant.signum() {
+                        return Err(Error::Singular {
+                            time: t,
+                            reason: "the plan crosses the singular set of the flat output \
+                                     (58): the determinant of (58)/(60) changes sign between \
+                                     this sample and the previous one; change the boundary \
+                                     rates or the duration"
+                                .into(),
+                        });
+                    }
+                }
+                previous = Some(sample.determinant);
+                let contact = (k.contact[0], k.contact[1]);
+                let row = &mut rows[j * width..(j + 1) * width];
+                structure.write_row(t, k, &sample.omega, contact, row);
             }
             table.push_rows(&rows[..block.len() * width]);
         }
@@ -800,13 +856,13 @@ fn row_58<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> (Jet<N>, Jet<N>) {
 }
 
 /// [`row_58`] from the jets of $\dot\varphi$, $\dot\theta$ and of the sines and cosines of φ, θ.
-#[inline]
-fn row_58_of<const N: usize>(
-    df: &Jet<N>,
-    dt: &Jet<N>,
-    (sf, cf): (&Jet<N>, &Jet<N>),
-    (st, ct): (&Jet<N>, &Jet<N>),
-) -> (Jet<N>, Jet<N>) {
+#[inline(always)]
+fn row_58_of<const N: usize, T: Real>(
+    df: &Jet<N, T>,
+    dt: &Jet<N, T>,
+    (sf, cf): (&Jet<N, T>, &Jet<N, T>),
+    (st, ct): (&Jet<N, T>, &Jet<N, T>),
+) -> (Jet<N, T>, Jet<N, T>) {
     let (df, dt, sf, cf, st, ct) = (*df, *dt, *sf, *cf, *st, *ct);
     (df * sf * ct + dt * cf * st, dt * sf * st - df * cf * ct)
 }
@@ -947,9 +1003,6 @@ impl SingularDistance {
     }
 }
 
-/// The sines and cosines of φ and θ along a plan, one [`SinCosAnchor`] each.
-type Anchors = [SinCosAnchor; 2];
-
 /// One sample, or four ([`Lanes`]), of the planners with integral variables
 /// ([`SpherePlane::integral_lanes`]).
 #[derive(Debug, Clone, Copy)]
@@ -1010,32 +1063,61 @@ impl FlatSample {
 /// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
-    state_from_flat_output_anchored(y, radius, &mut Anchors::default())
+    flat_output_lanes(y, radius).sample(|x| x)
 }
 
-/// [`state_from_flat_output`] with the sines and cosines of φ and θ from anchors that follow them
-/// along a plan ([`SinCosAnchor`]).
-#[inline]
-fn state_from_flat_output_anchored(
-    y: &[[f64; 5]; 3],
-    radius: f64,
-    anchors: &mut Anchors,
-) -> FlatSample {
+/// One time, or four ([`Lanes`]), of the forward map of Proposition 3
+/// ([`flat_output_lanes`]).
+#[derive(Debug, Clone, Copy)]
+struct FlatLanes<T> {
+    angles: [T; 3],
+    rates: [T; 3],
+    inputs: [T; 3],
+    contact: [T; 2],
+    zeta: [T; 2],
+    /// p, q, a, b of (58)/(60).
+    rows: [T; 4],
+    omega: [T; 3],
+    cos_theta: T,
+}
+
+impl<T: Copy> FlatLanes<T> {
+    /// The sample of one lane (`lane` picks it from a `T`).
+    #[inline(always)]
+    fn sample(&self, lane: impl Fn(T) -> f64) -> FlatSample {
+        let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
+        let [p, q, a, b] = self.rows.map(&lane);
+        let rates = vector(&self.rates);
+        FlatSample {
+            kinematics: SphereKinematics {
+                angles: vector(&self.angles),
+                rates,
+                inputs: vector(&self.inputs),
+                contact: Vector2::new(lane(self.contact[0]), lane(self.contact[1])),
+                zeta: [lane(self.zeta[0]), lane(self.zeta[1])],
+            },
+            determinant: p * b - q * a,
+            distance: singular_distance_of([p, q, a, b], [rates[0], rates[1]]),
+            omega: vector(&self.omega),
+            cos_theta: lane(self.cos_theta),
+        }
+    }
+}
+
+/// [`state_from_flat_output`] of one time or four ([`Lanes`]).
+#[inline(always)]
+fn flat_output_lanes<T: Real>(y: &[[T; 5]; 3], radius: f64) -> FlatLanes<T> {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
     // because (a, b) = (ṗ, q̇) enter y; hence φ, θ to order 4 (5 coefficients). The sines and
     // cosines of φ and θ are expanded once.
-    let phi = Jet::<5>::from_derivatives(&y[0]);
-    let theta = Jet::<5>::from_derivatives(&y[1]);
-    let zeta = Jet::<5>::from_derivatives(&y[2]);
+    let phi = Jet::<5, T>::from_derivatives(&y[0]);
+    let theta = Jet::<5, T>::from_derivatives(&y[1]);
+    let zeta = Jet::<5, T>::from_derivatives(&y[2]);
     let (phi_dot, theta_dot) = (phi.derivative(), theta.derivative());
-    let (sf, cf) = phi
-        .truncate::<4>()
-        .sin_cos_with(anchors[0].sin_cos(y[0][0]));
-    let (st, ct) = theta
-        .truncate::<4>()
-        .sin_cos_with(anchors[1].sin_cos(y[1][0]));
+    let (sf, cf) = phi.truncate::<4>().sin_cos_with(y[0][0].sin_cos());
+    let (st, ct) = theta.truncate::<4>().sin_cos_with(y[1][0].sin_cos());
     let (p, q) = row_58_of(
         &phi_dot.truncate::<4>(),
         &theta_dot.truncate::<4>(),
@@ -1065,27 +1147,25 @@ fn state_from_flat_output_anchored(
     let psi = (p2 * n2 - q2 * n1) / (p2 * p2 + q2 * q2);
     let x_c = (theta2 * cf2 + psi * sf2 * ct2) * radius - y1.truncate::<2>();
     let y_c = (theta2 * sf2 - psi * cf2 * ct2) * radius - y2.truncate::<2>();
-    let rates = Vector3::new(phi_dot.value(), theta_dot.value(), psi.derivative().value());
+    let rates = [phi_dot.value(), theta_dot.value(), psi.derivative().value()];
     let u3 = rates[0] - rates[2] * st.value();
-    FlatSample {
-        kinematics: SphereKinematics {
-            angles: Vector3::new(phi.value(), theta.value(), psi.value()),
-            rates,
-            inputs: Vector3::new(x_c.derivative().value(), y_c.derivative().value(), u3),
-            contact: Vector2::new(x_c.value(), y_c.value()),
-            zeta: [zeta.value(), zeta.derivative().value()],
-        },
-        determinant: det.value(),
-        distance: singular_distance_of(
-            [p.value(), q.value(), a.value(), b.value()],
-            [phi_dot.value(), theta_dot.value()],
-        ),
-        omega: rotations::angular_velocity_from(
-            (sf.value(), cf.value()),
-            (st.value(), ct.value()),
-            &rates,
-        ),
-        cos_theta: ct.value(),
+    // ω of (10)
+    let (sf, cf, st, ct) = (sf.value(), cf.value(), st.value(), ct.value());
+    let (df, dt, dp) = (rates[0], rates[1], rates[2]);
+    let omega = [
+        -dt * sf + dp * cf * ct,
+        dt * cf + dp * sf * ct,
+        df - dp * st,
+    ];
+    FlatLanes {
+        angles: [phi.value(), theta.value(), psi.value()],
+        rates,
+        inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
+        contact: [x_c.value(), y_c.value()],
+        zeta: [zeta.value(), zeta.derivative().value()],
+        rows: [p.value(), q.value(), a.value(), b.value()],
+        omega,
+        cos_theta: ct,
     }
 }
 
@@ -1103,34 +1183,13 @@ impl Structure for SpherePlane {
             .map(String::from)
             .collect();
         let mut table = Table::with_capacity(names, times.len());
-        let mut row = [0.0; ROW];
-        let mut chart = ChartCrossing::default();
-        let mut anchors = Anchors::default();
         if let Planned::FlatOutput { .. } = &self.planned {
             // the contact point is algebraic: one pass; refuse a plan near or across the singular set
-            let mut previous: Option<f64> = None;
-            for &t in &times {
-                let sample = self.flat_sample(t, &mut anchors);
-                let k = &sample.kinematics;
-                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-                sample.check_regular(t)?;
-                if let Some(d) = previous {
-                    if d.signum() != sample.determinant.signum() {
-                        return Err(Error::Singular {
-                            time: t,
-                            reason: "the plan crosses the singular set of the flat output \
-                                     (58): the determinant of (58)/(60) changes sign between \
-                                     this sample and the previous one; change the boundary \
-                                     rates or the duration"
-                                .into(),
-                        });
-                    }
-                }
-                previous = Some(sample.determinant);
-                let contact = (k.contact[0], k.contact[1]);
-                let len = self.write_row(t, k, &sample.omega, contact, &mut row);
-                table.push_row(&row[..len]);
-            }
+            lanes::dispatch(FlatRows {
+                structure: self,
+                times: &times,
+                table: &mut table,
+            })?;
         } else {
             // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
             let start = SVector::<f64, 2>::new(

@@ -1020,7 +1020,7 @@ impl SpecialHandStructure {
         kinematics: impl FnOnce(&Vector3<f64>) -> Result<RpyKinematics>,
     ) -> Result<ObjectState> {
         let profile = ProfileValue {
-            s: self.profile.derivatives::<3>(t),
+            s: self.profile.derivatives::<3, f64>(t),
             tail: t > self.midpoint,
         };
         let d: [[f64; 3]; 6] = std::array::from_fn(|k| profile.component(&self.pose[k]));
@@ -1048,7 +1048,7 @@ impl SpecialHandStructure {
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
     fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
-        let [s, s_dot] = self.profile.derivatives::<2>(t);
+        let [s, s_dot] = self.profile.derivatives::<2, f64>(t);
         let profile = ProfileValue {
             s: [s, s_dot, 0.0],
             tail: t > self.midpoint,
