@@ -300,17 +300,24 @@ impl Polynomial {
         }
     }
 
-    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]`.
+    /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]` ([`Polynomial::taylor`] times
+    /// the factorials).
+    #[inline(always)]
+    pub fn derivatives<const N: usize, T: Real>(&self, t: T) -> [T; N] {
+        self.taylor::<N, T>(t).derivatives()
+    }
+
+    /// The Taylor coefficients $\chi^{(k)}(t)/k!$, $k < N$, as a [`Jet`] about t.
     ///
     /// One pass of Horner's scheme carries the Taylor coefficients of every order together
-    /// (`acc[k]` accumulates $p^{(k)}/k!$), so that the cost is N fused multiply-adds per coefficient
-    /// — three for value, velocity and acceleration — with no allocation.
+    /// (`acc[k]` accumulates $p^{(k)}/k!$ in τ), so that the cost is N multiply-adds per
+    /// coefficient, with no allocation; coefficient k is then divided by $T^k$.
     ///
     /// Generic over [`Real`]: for four times ([`crate::lanes::Lanes`]) on one side of the middle
     /// the pass is the same as for each; a block that straddles it takes both expansions and picks
     /// lane by lane.
     #[inline(always)]
-    pub fn derivatives<const N: usize, T: Real>(&self, t: T) -> [T; N] {
+    pub fn taylor<const N: usize, T: Real>(&self, t: T) -> Jet<N, T> {
         let tau = (t - self.start_time) / self.duration;
         let pass = |x: T, c: &[f64]| {
             let mut acc = [T::from(0.0); N];
@@ -338,16 +345,14 @@ impl Polynomial {
                 acc
             }
         };
-        // p^(k)(x) = k! acc[k]; d^k/dt^k = T^-k d^k/dτ^k
+        // d^k/dt^k = T^-k d^k/dτ^k
         let mut factor = 1.0;
         let inverse_duration = 1.0 / self.duration;
-        for (k, a) in acc.iter_mut().enumerate() {
-            if k > 0 {
-                factor *= k as f64 * inverse_duration;
-            }
+        for a in acc.iter_mut().skip(1) {
+            factor *= inverse_duration;
             *a = *a * factor;
         }
-        acc
+        Jet { coefficients: acc }
     }
 }
 

@@ -47,6 +47,8 @@ pub trait Real:
     fn sin_cos(self) -> (Self, Self);
     /// $\sqrt x$ of every lane (correctly rounded).
     fn sqrt(self) -> Self;
+    /// $|x|$ of every lane.
+    fn abs(self) -> Self;
     /// The lane-wise choice `if self > threshold { above } else { below }`.
     fn select_above(self, threshold: f64, above: Self, below: Self) -> Self;
     /// Whether every lane is above `threshold` (`Some(true)`), none is (`Some(false)`), or some
@@ -62,6 +64,10 @@ impl Real for f64 {
     #[inline(always)]
     fn sqrt(self) -> f64 {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
     }
     #[inline(always)]
     fn select_above(self, threshold: f64, above: f64, below: f64) -> f64 {
@@ -113,6 +119,10 @@ impl Real for Lanes {
     #[inline(always)]
     fn sqrt(self) -> Lanes {
         self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn abs(self) -> Lanes {
+        self.map(f64::abs)
     }
     #[inline(always)]
     fn select_above(self, threshold: f64, above: Lanes, below: Lanes) -> Lanes {

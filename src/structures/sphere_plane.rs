@@ -533,13 +533,8 @@ impl SpherePlane {
         let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
             unreachable!("flat_lanes of a flat_output plan only")
         };
-        let z4: [T; 4] = zeta.derivatives(t);
-        let y = [
-            phi.derivatives(t),
-            theta.derivatives(t),
-            [z4[0], z4[1], z4[2], z4[3], T::from(0.0)],
-        ];
-        flat_output_lanes(&y, self.hand.object.radius)
+        let jets = (phi.taylor(t), theta.taylor(t), zeta.taylor(t));
+        flat_output_jets(jets, self.hand.object.radius)
     }
 
     #[inline(always)]
@@ -661,12 +656,18 @@ impl LaneWork for FlatRows<'_> {
             let time = |j: usize| block[j.min(block.len() - 1)];
             let lanes = structure.flat_lanes(Lanes([time(0), time(1), time(2), time(3)]));
             for (j, &t) in block.iter().enumerate() {
-                let sample = lanes.sample(|x| x.0[j]);
-                let k = &sample.kinematics;
-                chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-                sample.check_regular(t)?;
+                let lane = |x: &[Lanes; 3]| Vector3::new(x[0].0[j], x[1].0[j], x[2].0[j]);
+                chart.check_with_cos(lanes.angles[1].0[j], lanes.cos_theta.0[j], t)?;
+                let [rows_measure, denominator] = lanes.distance.map(|d| d.0[j]);
+                if !(rows_measure >= FLAT_SINGULARITY_TOLERANCE
+                    && denominator >= FLAT_SINGULARITY_TOLERANCE)
+                {
+                    // the error, with its numbers
+                    lanes.sample(|x| x.0[j]).check_regular(t)?;
+                }
+                let determinant = lanes.determinant.0[j];
                 if let Some(d) = previous {
-                    if d.signum() != sample.determinant.signum() {
+                    if d.signum() != determinant.signum() {
                         return Err(Error::Singular {
                             time: t,
                             reason: "the plan crosses the singular set of the flat output \
@@ -677,10 +678,17 @@ impl LaneWork for FlatRows<'_> {
                         });
                     }
                 }
-                previous = Some(sample.determinant);
+                previous = Some(determinant);
+                let k = SphereKinematics {
+                    angles: lane(&lanes.angles),
+                    rates: lane(&lanes.rates),
+                    inputs: lane(&lanes.inputs),
+                    contact: Vector2::new(lanes.contact[0].0[j], lanes.contact[1].0[j]),
+                    zeta: [lanes.zeta[0].0[j], lanes.zeta[1].0[j]],
+                };
                 let contact = (k.contact[0], k.contact[1]);
                 let row = &mut rows[j * width..(j + 1) * width];
-                structure.write_row(t, k, &sample.omega, contact, row);
+                structure.write_row(t, &k, &lane(&lanes.omega), contact, row);
             }
             table.push_rows(&rows[..block.len() * width]);
         }
@@ -980,15 +988,22 @@ fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> Singul
 }
 
 /// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
-fn singular_distance_of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> SingularDistance {
+fn singular_distance_of(rows: [f64; 4], rates: [f64; 2]) -> SingularDistance {
+    let [rows, denominator] = singular_measures(rows, rates);
+    SingularDistance { rows, denominator }.nan_is_singular()
+}
+
+/// The two measures of [`SingularDistance`] (NaN where they are undefined), for one time or four
+/// ([`Lanes`]).
+#[inline(always)]
+fn singular_measures<T: Real>([p, q, a, b]: [T; 4], [df, dt]: [T; 2]) -> [T; 2] {
     // squared norms (the entries are angles, rates and their products, far from overflow)
     let determinant = p * b - q * a;
     let first = p * p + q * q;
-    SingularDistance {
-        rows: (determinant / (first * (a * a + b * b)).sqrt()).abs(),
-        denominator: (first / (df * df + dt * dt)).sqrt(),
-    }
-    .nan_is_singular()
+    [
+        (determinant / (first * (a * a + b * b)).sqrt()).abs(),
+        (first / (df * df + dt * dt)).sqrt(),
+    ]
 }
 
 impl SingularDistance {
@@ -1043,8 +1058,6 @@ pub struct FlatSample {
     distance: SingularDistance,
     /// ω of (10) from the angles and rates.
     omega: Vector3<f64>,
-    /// cos θ.
-    cos_theta: f64,
 }
 
 impl FlatSample {
@@ -1063,7 +1076,8 @@ impl FlatSample {
 /// then $x_C, y_C$ from $y = AX$ (misprint 7) and $u = (\dot x_C, \dot y_C, \dot\varphi - \dot\psi\sin\theta)$.
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
-    flat_output_lanes(y, radius).sample(|x| x)
+    let [phi, theta, zeta] = y.map(|d| Jet::<5>::from_derivatives(&d));
+    flat_output_jets((phi, theta, zeta.truncate()), radius).sample(|x| x)
 }
 
 /// One time, or four ([`Lanes`]), of the forward map of Proposition 3
@@ -1075,8 +1089,10 @@ struct FlatLanes<T> {
     inputs: [T; 3],
     contact: [T; 2],
     zeta: [T; 2],
-    /// p, q, a, b of (58)/(60).
-    rows: [T; 4],
+    /// The measures of [`SingularDistance`].
+    distance: [T; 2],
+    /// $pb - qa$.
+    determinant: T,
     omega: [T; 3],
     cos_theta: T,
 }
@@ -1086,7 +1102,6 @@ impl<T: Copy> FlatLanes<T> {
     #[inline(always)]
     fn sample(&self, lane: impl Fn(T) -> f64) -> FlatSample {
         let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
-        let [p, q, a, b] = self.rows.map(&lane);
         let rates = vector(&self.rates);
         FlatSample {
             kinematics: SphereKinematics {
@@ -1096,28 +1111,32 @@ impl<T: Copy> FlatLanes<T> {
                 contact: Vector2::new(lane(self.contact[0]), lane(self.contact[1])),
                 zeta: [lane(self.zeta[0]), lane(self.zeta[1])],
             },
-            determinant: p * b - q * a,
-            distance: singular_distance_of([p, q, a, b], [rates[0], rates[1]]),
+            determinant: lane(self.determinant),
+            distance: SingularDistance {
+                rows: lane(self.distance[0]),
+                denominator: lane(self.distance[1]),
+            }
+            .nan_is_singular(),
             omega: vector(&self.omega),
-            cos_theta: lane(self.cos_theta),
         }
     }
 }
 
-/// [`state_from_flat_output`] of one time or four ([`Lanes`]).
+/// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4), of one time or
+/// four ([`Lanes`]).
 #[inline(always)]
-fn flat_output_lanes<T: Real>(y: &[[T; 5]; 3], radius: f64) -> FlatLanes<T> {
+fn flat_output_jets<T: Real>(
+    (phi, theta, zeta): (Jet<5, T>, Jet<5, T>, Jet<4, T>),
+    radius: f64,
+) -> FlatLanes<T> {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
     // because (a, b) = (ṗ, q̇) enter y; hence φ, θ to order 4 (5 coefficients). The sines and
     // cosines of φ and θ are expanded once.
-    let phi = Jet::<5, T>::from_derivatives(&y[0]);
-    let theta = Jet::<5, T>::from_derivatives(&y[1]);
-    let zeta = Jet::<5, T>::from_derivatives(&y[2]);
     let (phi_dot, theta_dot) = (phi.derivative(), theta.derivative());
-    let (sf, cf) = phi.truncate::<4>().sin_cos_with(y[0][0].sin_cos());
-    let (st, ct) = theta.truncate::<4>().sin_cos_with(y[1][0].sin_cos());
+    let (sf, cf) = phi.truncate::<4>().sin_cos_with(phi.value().sin_cos());
+    let (st, ct) = theta.truncate::<4>().sin_cos_with(theta.value().sin_cos());
     let (p, q) = row_58_of(
         &phi_dot.truncate::<4>(),
         &theta_dot.truncate::<4>(),
@@ -1163,7 +1182,11 @@ fn flat_output_lanes<T: Real>(y: &[[T; 5]; 3], radius: f64) -> FlatLanes<T> {
         inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
         contact: [x_c.value(), y_c.value()],
         zeta: [zeta.value(), zeta.derivative().value()],
-        rows: [p.value(), q.value(), a.value(), b.value()],
+        distance: singular_measures(
+            [p.value(), q.value(), a.value(), b.value()],
+            [rates[0], rates[1]],
+        ),
+        determinant: det.value(),
         omega,
         cos_theta: ct,
     }
