@@ -8,6 +8,7 @@
 
 use crate::forces::SolverCounts;
 use crate::hand::Hand;
+use crate::lanes::{Lanes, LANES};
 use crate::verification::Report;
 use crate::Result;
 use std::sync::Arc;
@@ -57,6 +58,38 @@ impl Table {
             "rows must be whole rows of the columns"
         );
         self.data.extend_from_slice(rows);
+    }
+
+    /// Appends the first `count` rows of a block of [`LANES`] samples given by columns:
+    /// `columns[c].0[j]` is column c of row j (what a planner that evaluates four samples at once
+    /// holds).
+    ///
+    /// # Panics
+    /// If there are not as many columns as names, or `count` exceeds [`LANES`].
+    #[inline(always)]
+    pub fn push_lanes(&mut self, columns: &[Lanes], count: usize) {
+        let width = self.names.len();
+        assert_eq!(columns.len(), width, "one lane column per name");
+        assert!(count <= LANES, "at most {LANES} rows from lanes");
+        let start = self.data.len();
+        self.data.resize(start + count * width, 0.0);
+        let rows = &mut self.data[start..];
+        if count == LANES {
+            // a full block: four rows side by side, one store per value
+            let (r0, rest) = rows.split_at_mut(width);
+            let (r1, rest) = rest.split_at_mut(width);
+            let (r2, r3) = rest.split_at_mut(width);
+            for (c, column) in columns.iter().enumerate() {
+                let [a, b, d, e] = column.0;
+                (r0[c], r1[c], r2[c], r3[c]) = (a, b, d, e);
+            }
+        } else {
+            for (c, column) in columns.iter().enumerate() {
+                for (j, &value) in column.0.iter().enumerate().take(count) {
+                    rows[j * width + c] = value;
+                }
+            }
+        }
     }
 
     /// Appends a row of zeros and returns it, for a planner that writes its row in place.

@@ -467,14 +467,15 @@ impl<const N: usize> HermiteIntegral<N> {
     /// `times`, with the integrand at them as lanes (`at[k][i]`: derivative k of component i; lanes
     /// beyond `times.len()` are ignored). On a grid without sub-intervals the increments of the
     /// block are formed four at once, by the same operations as [`hermite_increment`] (the same
-    /// numbers); the sum stays sequential. Returns the integral variables at each time.
+    /// numbers); the sum stays sequential. Returns the integral variables at each time, as lanes
+    /// (lanes beyond `times.len()` repeat the last).
     #[inline(always)]
     pub fn advance_lanes<F: FnMut(f64) -> HermiteSample<N>>(
         &mut self,
         times: &[f64],
         at: &[[Lanes; N]; 3],
         mut integrand: F,
-    ) -> [SVector<f64, N>; LANES] {
+    ) -> [Lanes; N] {
         let lane = |j: usize| -> HermiteSample<N> {
             let mut sample = [SVector::<f64, N>::zeros(); 3];
             for (k, derivative) in sample.iter_mut().enumerate() {
@@ -486,6 +487,15 @@ impl<const N: usize> HermiteIntegral<N> {
         };
         let mut out = [SVector::<f64, N>::zeros(); LANES];
         let count = times.len().min(LANES);
+        let as_lanes = |out: &[SVector<f64, N>; LANES]| {
+            let mut lanes = [Lanes::splat(0.0); N];
+            for (i, l) in lanes.iter_mut().enumerate() {
+                for j in 0..LANES {
+                    l.0[j] = out[j.min(count.max(1) - 1)][i];
+                }
+            }
+            lanes
+        };
         match self.previous {
             Some((previous_time, previous)) if self.substeps == 1 && count > 0 => {
                 // each lane's interval: from the previous lane (the previous block's last sample
@@ -521,7 +531,7 @@ impl<const N: usize> HermiteIntegral<N> {
                 }
             }
         }
-        out
+        as_lanes(&out)
     }
 }
 

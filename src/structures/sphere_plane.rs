@@ -537,32 +537,25 @@ impl SpherePlane {
         flat_output_jets(jets, self.hand.object.radius)
     }
 
+    /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
+    /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
+    /// ζ (NaN where the planner has none), for one time or four ([`Lanes`]).
     #[inline(always)]
-    /// Writes one row: `t` then the columns of the planner, from the kinematics and ω at t and the
-    /// contact point $(x_C, y_C)$; returns the row's length.
-    fn write_row(
-        &self,
-        t: f64,
-        k: &SphereKinematics,
-        omega: &Vector3<f64>,
-        (x_c, y_c): (f64, f64),
-        row: &mut [f64],
-    ) -> usize {
-        let (a, r, u) = (k.angles, k.rates, k.inputs);
+    fn row<T: Real>(&self, t: T, k: &RowValues<T>) -> [T; ROW] {
+        let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
+        let mut row = [T::from(0.0); ROW];
         let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
         row[..11].copy_from_slice(&head);
-        let tail = [omega[0], omega[1], omega[2], -x_c, -y_c, -u[0], -u[1]];
+        let tail = [w[0], w[1], w[2], -x_c, -y_c, -u[0], -u[1]];
         if self.hand.planner == SpherePlanePlanner::NoPivoting {
             row[11..18].copy_from_slice(&tail);
         } else {
             row[11] = u[2];
             row[12..19].copy_from_slice(&tail);
-            if self.hand.planner == SpherePlanePlanner::FlatOutput {
-                row[19] = k.zeta[0];
-                row[20] = k.zeta[1];
-            }
+            row[19] = k.zeta[0];
+            row[20] = k.zeta[1];
         }
-        self.columns().len() + 1
+        row
     }
 
     /// The column names of this planner (after `t`).
@@ -599,30 +592,27 @@ impl LaneWork for IntegralRows<'_> {
             contact,
         } = self;
         let mut chart = ChartCrossing::default();
-        let mut rows = [0.0; LANES * ROW];
         let width = structure.columns().len() + 1;
         for block in times.chunks(LANES) {
             let time = |j: usize| block[j.min(block.len() - 1)];
-            let sample = structure.integral_lanes(Lanes([time(0), time(1), time(2), time(3)]));
-            let contacts = contact.advance_lanes(block, &sample.integrand, |t| {
+            let t = Lanes([time(0), time(1), time(2), time(3)]);
+            let sample = structure.integral_lanes(t);
+            let [x_c, y_c] = contact.advance_lanes(block, &sample.integrand, |t| {
                 structure.integral_sample(t).integrand
             });
             for (j, &t) in block.iter().enumerate() {
-                let lane = |x: &[Lanes; 3]| Vector3::new(x[0].0[j], x[1].0[j], x[2].0[j]);
                 chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
-                let [u1, u2] = [sample.integrand[0][0].0[j], sample.integrand[0][1].0[j]];
-                let k = SphereKinematics {
-                    angles: lane(&sample.angles),
-                    rates: lane(&sample.rates),
-                    inputs: Vector3::new(u1, u2, sample.u3.0[j]),
-                    contact: Vector2::new(f64::NAN, f64::NAN),
-                    zeta: [f64::NAN; 2],
-                };
-                let c = contacts[j];
-                let row = &mut rows[j * width..(j + 1) * width];
-                structure.write_row(t, &k, &lane(&sample.omega), (c[0], c[1]), row);
             }
-            table.push_rows(&rows[..block.len() * width]);
+            let [u1, u2] = sample.integrand[0];
+            let values = RowValues {
+                angles: sample.angles,
+                rates: sample.rates,
+                inputs: [u1, u2, sample.u3],
+                omega: sample.omega,
+                contact: [x_c, y_c],
+                zeta: [Lanes::splat(f64::NAN); 2],
+            };
+            table.push_lanes(&structure.row(t, &values)[..width], block.len());
         }
         Ok(())
     }
@@ -650,13 +640,12 @@ impl LaneWork for FlatRows<'_> {
         } = self;
         let mut chart = ChartCrossing::default();
         let mut previous: Option<f64> = None;
-        let mut rows = [0.0; LANES * ROW];
         let width = structure.columns().len() + 1;
         for block in times.chunks(LANES) {
             let time = |j: usize| block[j.min(block.len() - 1)];
-            let lanes = structure.flat_lanes(Lanes([time(0), time(1), time(2), time(3)]));
+            let t = Lanes([time(0), time(1), time(2), time(3)]);
+            let lanes = structure.flat_lanes(t);
             for (j, &t) in block.iter().enumerate() {
-                let lane = |x: &[Lanes; 3]| Vector3::new(x[0].0[j], x[1].0[j], x[2].0[j]);
                 chart.check_with_cos(lanes.angles[1].0[j], lanes.cos_theta.0[j], t)?;
                 let [rows_measure, denominator] = lanes.distance.map(|d| d.0[j]);
                 if !(rows_measure >= FLAT_SINGULARITY_TOLERANCE
@@ -679,18 +668,9 @@ impl LaneWork for FlatRows<'_> {
                     }
                 }
                 previous = Some(determinant);
-                let k = SphereKinematics {
-                    angles: lane(&lanes.angles),
-                    rates: lane(&lanes.rates),
-                    inputs: lane(&lanes.inputs),
-                    contact: Vector2::new(lanes.contact[0].0[j], lanes.contact[1].0[j]),
-                    zeta: [lanes.zeta[0].0[j], lanes.zeta[1].0[j]],
-                };
-                let contact = (k.contact[0], k.contact[1]);
-                let row = &mut rows[j * width..(j + 1) * width];
-                structure.write_row(t, &k, &lane(&lanes.omega), contact, row);
             }
-            table.push_rows(&rows[..block.len() * width]);
+            let row = structure.row(t, &lanes.row_values());
+            table.push_lanes(&row[..width], block.len());
         }
         Ok(())
     }
@@ -1080,6 +1060,18 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     flat_output_jets((phi, theta, zeta.truncate()), radius).sample(|x| x)
 }
 
+/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]), for one
+/// time or four ([`Lanes`]).
+#[derive(Debug, Clone, Copy)]
+struct RowValues<T> {
+    angles: [T; 3],
+    rates: [T; 3],
+    inputs: [T; 3],
+    omega: [T; 3],
+    contact: [T; 2],
+    zeta: [T; 2],
+}
+
 /// One time, or four ([`Lanes`]), of the forward map of Proposition 3
 /// ([`flat_output_lanes`]).
 #[derive(Debug, Clone, Copy)]
@@ -1098,6 +1090,19 @@ struct FlatLanes<T> {
 }
 
 impl<T: Copy> FlatLanes<T> {
+    /// The values of the row.
+    #[inline(always)]
+    fn row_values(&self) -> RowValues<T> {
+        RowValues {
+            angles: self.angles,
+            rates: self.rates,
+            inputs: self.inputs,
+            omega: self.omega,
+            contact: self.contact,
+            zeta: self.zeta,
+        }
+    }
+
     /// The sample of one lane (`lane` picks it from a `T`).
     #[inline(always)]
     fn sample(&self, lane: impl Fn(T) -> f64) -> FlatSample {

@@ -331,49 +331,47 @@ impl SphereThreePlanes {
         }
     }
 
+    /// The row at t — one time or four ([`Lanes`]) — from the kinematics and the integral
+    /// variables $(y_{C1}, z_{C1}, z_{C2})$: the other contact coordinates by (18) (misprint 1),
+    /// the planes by (15) (misprint 8) and their velocities.
     #[inline(always)]
-    /// Writes the row at t from the kinematics and the integral variables $(y_{C1}, z_{C1}, z_{C2})$.
-    fn write_row(
-        &self,
-        t: f64,
-        k: &ThreePlanesKinematics,
-        integral: &SVector<f64, 3>,
-        row: &mut [f64],
-    ) {
+    fn row<T: Real>(&self, t: T, k: &ThreePlanesLanes<T>, [y_c1, z_c1, z_c2]: [T; 3]) -> [T; ROW] {
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
-        let (y_c1, z_c1, z_c2) = (integral[0], integral[1], integral[2]);
         // (18), misprint 1
-        let x_c2 = c0[2] + (y_c1 - c0[0]);
-        let x_c3 = c0[4] - (z_c1 - c0[1]);
-        let y_c3 = c0[5] + (z_c2 - c0[3]);
-        let (p, v, u) = (k.centre, k.velocity, k.inputs);
+        let x_c2 = (y_c1 - c0[0]) + c0[2];
+        let x_c3 = -(z_c1 - c0[1]) + c0[4];
+        let y_c3 = (z_c2 - c0[3]) + c0[5];
+        let (p, v, w) = (k.centre, k.velocity, k.omega);
+        let u = [w[2], -w[1], -w[0]];
         // (15), misprint 8
         let planes = [
-            [p.x - radius, p.y - y_c1, p.z - z_c1],
-            [p.x - x_c2, p.y + radius, p.z - z_c2],
-            [p.x - x_c3, p.y - y_c3, p.z - radius],
+            [p[0] - radius, p[1] - y_c1, p[2] - z_c1],
+            [p[0] - x_c2, p[1] + radius, p[2] - z_c2],
+            [p[0] - x_c3, p[1] - y_c3, p[2] - radius],
         ];
         // their derivatives: ẏ_C1 = R u1, ż_C1 = R u2, ż_C2 = R u3, ẋ_C2 = ẏ_C1, ẋ_C3 = −ż_C1, ẏ_C3 = ż_C2
-        let ru = u * radius;
+        let ru = [u[0] * radius, u[1] * radius, u[2] * radius];
         let plane_velocities = [
-            [v.x, v.y - ru[0], v.z - ru[1]],
-            [v.x - ru[0], v.y, v.z - ru[2]],
-            [v.x + ru[1], v.y - ru[2], v.z],
+            [v[0], v[1] - ru[0], v[2] - ru[1]],
+            [v[0] - ru[0], v[1], v[2] - ru[2]],
+            [v[0] + ru[1], v[1] - ru[2], v[2]],
         ];
         let (a, r) = (k.angles, k.rates);
         let values = [
-            t, p.x, p.y, p.z, a[0], a[1], a[2], v.x, v.y, v.z, r[0], r[1], r[2], u[0], u[1], u[2],
-            y_c1, z_c1, x_c2, z_c2, x_c3, y_c3,
+            t, p[0], p[1], p[2], a[0], a[1], a[2], v[0], v[1], v[2], r[0], r[1], r[2], u[0], u[1],
+            u[2], y_c1, z_c1, x_c2, z_c2, x_c3, y_c3,
         ];
+        let mut row = [T::from(0.0); ROW];
         row[..22].copy_from_slice(&values);
         for i in 0..3 {
             row[22 + 3 * i..25 + 3 * i].copy_from_slice(&planes[i]);
             row[31 + 3 * i..34 + 3 * i].copy_from_slice(&plane_velocities[i]);
         }
-        row[40] = k.omega.x;
-        row[41] = k.omega.y;
-        row[42] = k.omega.z;
+        row[40] = w[0];
+        row[41] = w[1];
+        row[42] = w[2];
+        row
     }
 }
 
@@ -429,19 +427,16 @@ impl LaneWork for Rows<'_> {
             integral,
         } = self;
         let mut chart = ChartCrossing::default();
-        let mut rows = [0.0; LANES * ROW];
         for block in times.chunks(LANES) {
             let time = |j: usize| block[j.min(block.len() - 1)];
-            let sample = structure.sample_lanes(Lanes([time(0), time(1), time(2), time(3)]));
-            let contacts =
+            let t = Lanes([time(0), time(1), time(2), time(3)]);
+            let sample = structure.sample_lanes(t);
+            let integral =
                 integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).2);
             for (j, &t) in block.iter().enumerate() {
                 chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
-                let k = sample.kinematics(|x| x.0[j]);
-                let row = &mut rows[j * ROW..(j + 1) * ROW];
-                structure.write_row(t, &k, &contacts[j], row);
             }
-            table.push_rows(&rows[..block.len() * ROW]);
+            table.push_lanes(&structure.row(t, &sample, integral), block.len());
         }
         Ok(())
     }
