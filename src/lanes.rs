@@ -13,6 +13,7 @@
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The number of samples a [`Lanes`] holds.
 pub const LANES: usize = 4;
@@ -230,9 +231,32 @@ pub trait LaneWork {
     fn run(self) -> Self::Output;
 }
 
-/// Runs `work` compiled for AVX2 when the processor has it (x86-64, detected at run time), and as
-/// portable code otherwise (SSE2 on x86-64: two lanes per instruction). The results are the same
-/// either way: no instruction that changes the rounding is enabled (no fused multiply-add).
+/// Set by [`set_portable`]: [`dispatch`] runs the portable code even where AVX2 is available.
+static PORTABLE: AtomicBool = AtomicBool::new(false);
+
+/// Makes [`dispatch`] run the portable code (`true`) or detect AVX2 again (`false`, the default),
+/// for the whole process. The plans are the same bit for bit either way; this is for comparing the
+/// two (the tests do) and for timing.
+pub fn set_portable(portable: bool) {
+    PORTABLE.store(portable, Ordering::Relaxed);
+}
+
+/// Whether [`dispatch`] runs the AVX2 code: the processor has it and [`set_portable`] is off.
+pub fn uses_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !PORTABLE.load(Ordering::Relaxed) && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Runs `work` compiled for AVX2 when the processor has it (x86-64, detected at run time, unless
+/// [`set_portable`]), and as portable code otherwise (SSE2 on x86-64: two lanes per instruction).
+/// The results are the same either way: no instruction that changes the rounding is enabled (no
+/// fused multiply-add).
 #[inline(always)]
 pub fn dispatch<W: LaneWork>(work: W) -> W::Output {
     #[cfg(target_arch = "x86_64")]
@@ -241,7 +265,7 @@ pub fn dispatch<W: LaneWork>(work: W) -> W::Output {
         fn with_avx<W: LaneWork>(work: W) -> W::Output {
             work.run()
         }
-        if std::is_x86_feature_detected!("avx2") {
+        if uses_avx2() {
             // SAFETY: the processor has AVX2 (detected just above), the only requirement of a
             // function compiled with `target_feature(enable = "avx2")`.
             return unsafe { with_avx(work) };
