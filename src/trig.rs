@@ -29,6 +29,9 @@
 //! [`f64::sin_cos`]. The verification module keeps using [`f64::sin_cos`], so the physics checks
 //! do not share this code with the planners.
 //!
+//! [`sin_cos_lanes`] does the same for the four samples of a [`Lanes`] (the sphere planners):
+//! the reduction and the kernels are lane arithmetic, bit for bit [`sin_cos`] in every lane.
+//!
 //! # Along a motion
 //! A planner evaluates the same angles (RPY angles, contact coordinates) at every sample, in time
 //! order, and they move little from one evaluation to the next. A [`SinCosAnchor`] keeps an

@@ -43,21 +43,24 @@
 //! ([`crate::jet`]), never by finite differences.
 //!
 //! # Cost (1001 samples)
-//! * `flat_output`: one pass over the samples; at each, one fused Horner pass per polynomial
-//!   (`Polynomial::derivatives`, orders 0–4), the sines and cosines of φ and θ expanded once as
-//!   jets, and every quantity carried only to the order its consumers need ([`Jet::truncate`];
-//!   the same bits as the full-order chain).
-//! * `no_pivoting`, `rest_to_rest`: one pass too. Both move along one rest-to-rest profile s(t)
-//!   of (70) (`rest_to_rest`: all three angles linear in s; `no_pivoting`: θ linear in s, ψ and φ
+//! Every planner makes one pass over the samples, four at a time ([`crate::lanes`]: each sample's
+//! arithmetic in its own lane, one AVX2 instruction for four, the same bits as one sample alone —
+//! [`SpherePlane::kinematics`] at a sample time gives its row exactly).
+//! * `flat_output`: at each time, one fused Horner pass per polynomial straight to its Taylor
+//!   coefficients (`Polynomial::taylor`, orders 0–4), the sines and cosines of φ and θ expanded
+//!   once as jets, and every quantity carried only to the order its consumers need
+//!   ([`Jet::truncate`]; the same bits as the full-order chain).
+//! * `no_pivoting`, `rest_to_rest`: both move along one rest-to-rest profile s(t) of (70)
+//!   (`rest_to_rest`: all three angles linear in s; `no_pivoting`: θ linear in s, ψ and φ
 //!   functions of θ), so ω = ṡ g(s) with g carried as a jet in s of order 2 and ω, ω̇, ω̈ by the
 //!   chain rule ([`rate_along_profile`]); the profile's derivatives come in closed form
 //!   ([`RestToRestProfile::profile_derivatives`]). The contact point is the running quadrature of
 //!   $(\dot x_C, \dot y_C)$ by the two-point Hermite rule of order six on the sample grid
 //!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
-//!   samples only: no evaluation between samples on grids of 501 samples or more.
-//! * Sines and cosines of φ and θ in the planners follow the angles along the plan
-//!   ([`SinCosAnchor`]: one angle addition from an exact anchor); the verification uses the C
-//!   library's.
+//!   samples only: no evaluation between samples on grids of 1001 samples or more (while the
+//!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
+//! * Sines and cosines in the planners are fdlibm's kernels, inlined and in lanes
+//!   ([`crate::trig::sin_cos_lanes`]); the verification uses the C library's.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};

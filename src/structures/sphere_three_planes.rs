@@ -30,7 +30,9 @@
 //! ω = ṡ E(x)Δ: $E(x)\Delta$ is a jet in s and ω, ω̇, ω̈ follow by the chain rule
 //! ([`rate_along_profile`]). The quadrature is the two-point Hermite rule of order six on the
 //! sample grid ([`quadrature::HermiteIntegral`]): one pass over the samples, no evaluation between
-//! them on grids of 501 samples or more.
+//! them on grids of 1001 samples or more (while the angles travel at most 10 rad;
+//! [`quadrature::hermite_substeps`]). The pass takes four samples at a time ([`crate::lanes`];
+//! the same bits as one at a time, [`SphereThreePlanes::kinematics`]).
 
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
