@@ -79,9 +79,10 @@ impl Table {
             let (r0, rest) = rows.split_at_mut(width);
             let (r1, rest) = rest.split_at_mut(width);
             let (r2, r3) = rest.split_at_mut(width);
-            for (c, column) in columns.iter().enumerate() {
+            let rows = r0.iter_mut().zip(r1).zip(r2).zip(r3);
+            for (column, (((x0, x1), x2), x3)) in columns.iter().zip(rows) {
                 let [a, b, d, e] = column.0;
-                (r0[c], r1[c], r2[c], r3[c]) = (a, b, d, e);
+                (*x0, *x1, *x2, *x3) = (a, b, d, e);
             }
         } else {
             for (c, column) in columns.iter().enumerate() {

@@ -603,9 +603,7 @@ impl LaneWork for IntegralRows<'_> {
             let [x_c, y_c] = contact.advance_lanes(block, &sample.integrand, |t| {
                 structure.integral_sample(t).integrand
             });
-            for (j, &t) in block.iter().enumerate() {
-                chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
-            }
+            chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
             let [u1, u2] = sample.integrand[0];
             let values = RowValues {
                 angles: sample.angles,
@@ -648,35 +646,56 @@ impl LaneWork for FlatRows<'_> {
             let time = |j: usize| block[j.min(block.len() - 1)];
             let t = Lanes([time(0), time(1), time(2), time(3)]);
             let lanes = structure.flat_lanes(t);
-            for (j, &t) in block.iter().enumerate() {
-                chart.check_with_cos(lanes.angles[1].0[j], lanes.cos_theta.0[j], t)?;
-                let [rows_measure, denominator] = lanes.distance.map(|d| d.0[j]);
-                if !(rows_measure >= FLAT_SINGULARITY_TOLERANCE
-                    && denominator >= FLAT_SINGULARITY_TOLERANCE)
-                {
-                    // the error, with its numbers
-                    lanes.sample(|x| x.0[j]).check_regular(t)?;
-                }
-                let determinant = lanes.determinant.0[j];
-                if let Some(d) = previous {
-                    if d.signum() != determinant.signum() {
-                        return Err(Error::Singular {
-                            time: t,
-                            reason: "the plan crosses the singular set of the flat output \
-                                     (58): the determinant of (58)/(60) changes sign between \
-                                     this sample and the previous one; change the boundary \
-                                     rates or the duration"
-                                .into(),
-                        });
-                    }
-                }
-                previous = Some(determinant);
+            // the block at once when it is regular (the common case), else sample by sample
+            let reference = previous.unwrap_or(lanes.determinant.0[0]).signum();
+            let mut regular = chart.regular_lanes(&lanes.cos_theta);
+            for j in 0..LANES {
+                regular &= (lanes.distance[0].0[j] >= FLAT_SINGULARITY_TOLERANCE)
+                    & (lanes.distance[1].0[j] >= FLAT_SINGULARITY_TOLERANCE)
+                    & (lanes.determinant.0[j].signum() == reference);
+            }
+            if regular {
+                chart.check_lanes(&lanes.angles[1], &lanes.cos_theta, block)?;
+                previous = Some(lanes.determinant.0[block.len() - 1]);
+            } else {
+                check_one_by_one(&lanes, block, &mut chart, &mut previous)?;
             }
             let row = structure.row(t, &lanes.row_values());
             table.push_lanes(&row[..width], block.len());
         }
         Ok(())
     }
+}
+
+/// The checks of a `flat_output` block, sample by sample (a block near the chart's or the flat
+/// output's singular set): the chart, the distance to the singular set, the sign of the
+/// determinant of (58)/(60) against the previous sample's.
+#[inline(never)]
+#[cold]
+fn check_one_by_one(
+    lanes: &FlatLanes<Lanes>,
+    block: &[f64],
+    chart: &mut ChartCrossing,
+    previous: &mut Option<f64>,
+) -> Result<()> {
+    for (j, &t) in block.iter().enumerate() {
+        chart.check_with_cos(lanes.angles[1].0[j], lanes.cos_theta.0[j], t)?;
+        lanes.sample(|x| x.0[j]).check_regular(t)?;
+        let determinant = lanes.determinant.0[j];
+        if let Some(d) = *previous {
+            if d.signum() != determinant.signum() {
+                return Err(Error::Singular {
+                    time: t,
+                    reason: "the plan crosses the singular set of the flat output (58): the \
+                             determinant of (58)/(60) changes sign between this sample and the \
+                             previous one; change the boundary rates or the duration"
+                        .into(),
+                });
+            }
+        }
+        *previous = Some(determinant);
+    }
+    Ok(())
 }
 
 /// Detects a plan that crosses the RPY singularity cos θ = 0 between two samples (where
@@ -711,6 +730,44 @@ impl ChartCrossing {
         } else {
             self.check(theta, time)
         }
+    }
+
+    /// [`ChartCrossing::check_with_cos`] for a block of samples at `times` (the lanes beyond
+    /// `times.len()` repeat the last sample): one comparison for the block when every |cos θ| is
+    /// at least twice the tolerance and of the previous sample's sign, the samples one by one
+    /// otherwise (the same outcome, and the same error at the same time).
+    ///
+    /// # Errors
+    /// As [`ChartCrossing::check`].
+    #[inline(always)]
+    pub fn check_lanes(&mut self, theta: &Lanes, cos_theta: &Lanes, times: &[f64]) -> Result<()> {
+        if self.regular_lanes(cos_theta) && !times.is_empty() {
+            self.previous = Some(cos_theta.0[times.len() - 1]);
+            return Ok(());
+        }
+        self.check_one_by_one(theta, cos_theta, times)
+    }
+
+    #[inline(never)]
+    #[cold]
+    fn check_one_by_one(&mut self, theta: &Lanes, cos_theta: &Lanes, times: &[f64]) -> Result<()> {
+        for (j, &t) in times.iter().enumerate() {
+            self.check_with_cos(theta.0[j], cos_theta.0[j], t)?;
+        }
+        Ok(())
+    }
+
+    /// Whether every lane of `cos_theta` is at least twice the tolerance from 0 and of the
+    /// previous sample's sign (then [`ChartCrossing::check_with_cos`] passes for each).
+    #[inline(always)]
+    fn regular_lanes(&self, cos_theta: &Lanes) -> bool {
+        let reference = self.previous.unwrap_or(cos_theta.0[0]).signum();
+        let far = 2.0 * rotations::CHART_TOLERANCE;
+        let mut regular = true;
+        for &c in &cos_theta.0 {
+            regular &= (c.abs() >= far) & (c.signum() == reference);
+        }
+        regular
     }
 
     #[inline(always)]

@@ -360,20 +360,15 @@ impl SphereThreePlanes {
             [v[0] + ru[1], v[1] - ru[2], v[2]],
         ];
         let (a, r) = (k.angles, k.rates);
-        let values = [
+        let [d1, d2, d3] = planes;
+        let [v1, v2, v3] = plane_velocities;
+        // the columns in the order of COLUMNS (one array: no copies)
+        [
             t, p[0], p[1], p[2], a[0], a[1], a[2], v[0], v[1], v[2], r[0], r[1], r[2], u[0], u[1],
-            u[2], y_c1, z_c1, x_c2, z_c2, x_c3, y_c3,
-        ];
-        let mut row = [T::from(0.0); ROW];
-        row[..22].copy_from_slice(&values);
-        for i in 0..3 {
-            row[22 + 3 * i..25 + 3 * i].copy_from_slice(&planes[i]);
-            row[31 + 3 * i..34 + 3 * i].copy_from_slice(&plane_velocities[i]);
-        }
-        row[40] = w[0];
-        row[41] = w[1];
-        row[42] = w[2];
-        row
+            u[2], y_c1, z_c1, x_c2, z_c2, x_c3, y_c3, d1[0], d1[1], d1[2], d2[0], d2[1], d2[2],
+            d3[0], d3[1], d3[2], v1[0], v1[1], v1[2], v2[0], v2[1], v2[2], v3[0], v3[1], v3[2],
+            w[0], w[1], w[2],
+        ]
     }
 }
 
@@ -435,9 +430,7 @@ impl LaneWork for Rows<'_> {
             let sample = structure.sample_lanes(t);
             let integral =
                 integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).2);
-            for (j, &t) in block.iter().enumerate() {
-                chart.check_with_cos(sample.angles[1].0[j], sample.cos_theta.0[j], t)?;
-            }
+            chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
             table.push_lanes(&structure.row(t, &sample, integral), block.len());
         }
         Ok(())
