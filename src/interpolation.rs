@@ -528,7 +528,10 @@ pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
 /// $\sum_i c_i x^i$ by Horner's scheme.
 #[inline(always)]
 fn horner<T: Real>(c: &[f64], x: T) -> T {
-    c.iter().rev().fold(T::from(0.0), |acc, &ci| acc * x + ci)
+    match c.split_last() {
+        Some((&last, rest)) => rest.iter().rev().fold(T::from(last), |acc, &ci| acc * x + ci),
+        None => T::from(0.0),
+    }
 }
 
 fn check_interval(start_time: f64, duration: f64) -> Result<()> {
