@@ -319,20 +319,8 @@ impl Polynomial {
     #[inline(always)]
     pub fn taylor<const N: usize, T: Real>(&self, t: T) -> Jet<N, T> {
         let tau = (t - self.start_time) / self.duration;
-        let pass = |x: T, c: &[f64]| {
-            let mut acc = [T::from(0.0); N];
-            for &cj in c.iter().rev() {
-                for k in (1..N).rev() {
-                    acc[k] = acc[k] * x + acc[k - 1];
-                }
-                if N > 0 {
-                    acc[0] = acc[0] * x + cj;
-                }
-            }
-            acc
-        };
-        let start = || pass(tau, &self.coefficients);
-        let end = || pass(tau - 1.0, &self.end_coefficients);
+        let start = || taylor_pass::<N, T>(tau, &self.coefficients);
+        let end = || taylor_pass::<N, T>(tau - 1.0, &self.end_coefficients);
         let mut acc = match tau.all_above(0.5) {
             Some(false) => start(),
             Some(true) => end(),
@@ -525,11 +513,31 @@ pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
     ]
 }
 
+/// The Taylor coefficients $p^{(k)}(x)/k!$, $k < N$, of $p(x) = \sum_j c_j x^j$ by one pass of
+/// Horner's scheme that carries every order (`acc[k]` accumulates $p^{(k)}/k!$; the zero
+/// accumulators of the first steps cost a few products, but a branch-free loop is faster).
+#[inline(always)]
+fn taylor_pass<const N: usize, T: Real>(x: T, c: &[f64]) -> [T; N] {
+    let mut acc = [T::from(0.0); N];
+    for &cj in c.iter().rev() {
+        for k in (1..N).rev() {
+            acc[k] = acc[k] * x + acc[k - 1];
+        }
+        if N > 0 {
+            acc[0] = acc[0] * x + cj;
+        }
+    }
+    acc
+}
+
 /// $\sum_i c_i x^i$ by Horner's scheme.
 #[inline(always)]
 fn horner<T: Real>(c: &[f64], x: T) -> T {
     match c.split_last() {
-        Some((&last, rest)) => rest.iter().rev().fold(T::from(last), |acc, &ci| acc * x + ci),
+        Some((&last, rest)) => rest
+            .iter()
+            .rev()
+            .fold(T::from(last), |acc, &ci| acc * x + ci),
         None => T::from(0.0),
     }
 }
