@@ -221,6 +221,17 @@ impl Neg for Lanes {
     }
 }
 
+/// The blocks of [`LANES`] consecutive times of a grid: each block's times and the same as
+/// [`Lanes`], whose lanes beyond the block (in the last block) repeat its last time, so that every
+/// lane holds a valid sample.
+#[inline(always)]
+pub fn blocks(times: &[f64]) -> impl Iterator<Item = (&[f64], Lanes)> {
+    times.chunks(LANES).map(|block| {
+        let time = |j: usize| block[j.min(block.len() - 1)];
+        (block, Lanes([time(0), time(1), time(2), time(3)]))
+    })
+}
+
 /// A loop over blocks of samples for [`dispatch`]: its `run` is `#[inline(always)]`, so that the
 /// whole loop is compiled into [`dispatch`]'s AVX function (a closure would stay a separate function,
 /// compiled for the baseline processor).
@@ -306,5 +317,10 @@ mod tests {
             }
         }
         assert_eq!(dispatch(Product(a, b)), a * b);
+        let times = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5];
+        let blocks: Vec<_> = blocks(&times).collect();
+        assert_eq!(blocks.len(), 2);
+        assert_eq!(blocks[0], (&times[..4], Lanes([0.0, 0.5, 1.0, 1.5])));
+        assert_eq!(blocks[1], (&times[4..], Lanes([2.0, 2.5, 2.5, 2.5])));
     }
 }

@@ -596,9 +596,7 @@ impl LaneWork for IntegralRows<'_> {
         } = self;
         let mut chart = ChartCrossing::default();
         let width = structure.columns().len() + 1;
-        for block in times.chunks(LANES) {
-            let time = |j: usize| block[j.min(block.len() - 1)];
-            let t = Lanes([time(0), time(1), time(2), time(3)]);
+        for (block, t) in lanes::blocks(times) {
             let sample = structure.integral_lanes(t);
             let [x_c, y_c] = contact.advance_lanes(block, &sample.integrand, |t| {
                 structure.integral_sample(t).integrand
@@ -642,25 +640,23 @@ impl LaneWork for FlatRows<'_> {
         let mut chart = ChartCrossing::default();
         let mut previous: Option<f64> = None;
         let width = structure.columns().len() + 1;
-        for block in times.chunks(LANES) {
-            let time = |j: usize| block[j.min(block.len() - 1)];
-            let t = Lanes([time(0), time(1), time(2), time(3)]);
-            let lanes = structure.flat_lanes(t);
+        for (block, t) in lanes::blocks(times) {
+            let sample = structure.flat_lanes(t);
             // the block at once when it is regular (the common case), else sample by sample
-            let reference = previous.unwrap_or(lanes.determinant.0[0]).signum();
-            let mut regular = chart.regular_lanes(&lanes.cos_theta);
+            let reference = previous.unwrap_or(sample.determinant.0[0]).signum();
+            let mut regular = chart.regular_lanes(&sample.cos_theta);
             for j in 0..LANES {
-                regular &= (lanes.distance[0].0[j] >= FLAT_SINGULARITY_TOLERANCE)
-                    & (lanes.distance[1].0[j] >= FLAT_SINGULARITY_TOLERANCE)
-                    & (lanes.determinant.0[j].signum() == reference);
+                regular &= (sample.distance[0].0[j] >= FLAT_SINGULARITY_TOLERANCE)
+                    & (sample.distance[1].0[j] >= FLAT_SINGULARITY_TOLERANCE)
+                    & (sample.determinant.0[j].signum() == reference);
             }
             if regular {
-                chart.check_lanes(&lanes.angles[1], &lanes.cos_theta, block)?;
-                previous = Some(lanes.determinant.0[block.len() - 1]);
+                chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
+                previous = Some(sample.determinant.0[block.len() - 1]);
             } else {
-                check_one_by_one(&lanes, block, &mut chart, &mut previous)?;
+                check_one_by_one(&sample, block, &mut chart, &mut previous)?;
             }
-            let row = structure.row(t, &lanes.row_values());
+            let row = structure.row(t, &sample.row_values());
             table.push_lanes(&row[..width], block.len());
         }
         Ok(())

@@ -37,7 +37,7 @@
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
 use crate::jet::Jet;
-use crate::lanes::{self, LaneWork, Lanes, Real, LANES};
+use crate::lanes::{self, LaneWork, Real};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
@@ -424,9 +424,7 @@ impl LaneWork for Rows<'_> {
             integral,
         } = self;
         let mut chart = ChartCrossing::default();
-        for block in times.chunks(LANES) {
-            let time = |j: usize| block[j.min(block.len() - 1)];
-            let t = Lanes([time(0), time(1), time(2), time(3)]);
+        for (block, t) in lanes::blocks(times) {
             let sample = structure.sample_lanes(t);
             let integral =
                 integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).2);
