@@ -1,5 +1,7 @@
 //! The sphere structures: planning 1001 samples in memory with each planner (sphere on a plane: no
-//! pivoting, flat output, rest to rest; sphere between three planes), and verifying them.
+//! pivoting, flat output, rest to rest; sphere between three planes), and verifying them. The
+//! `plan_1001_portable` benchmarks plan without AVX2 (`flathand::lanes::set_portable`), for
+//! comparison; the plans are the same bit for bit.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flathand::structures::sphere_plane::SpherePlane;
@@ -32,6 +34,14 @@ fn spheres(c: &mut Criterion) {
                 black_box(structure.plan().unwrap())
             })
         });
+        c.bench_function(&format!("sphere_plane/{name}/plan_1001_portable"), |b| {
+            flathand::lanes::set_portable(true);
+            b.iter(|| {
+                let structure = SpherePlane::new(black_box(&hand)).unwrap();
+                black_box(structure.plan().unwrap())
+            });
+            flathand::lanes::set_portable(false);
+        });
         let structure = SpherePlane::new(&hand).unwrap();
         let plan = structure.plan().unwrap();
         c.bench_function(&format!("sphere_plane/{name}/verify_1001"), |b| {
@@ -46,6 +56,14 @@ fn spheres(c: &mut Criterion) {
             let structure = SphereThreePlanes::new(black_box(&hand)).unwrap();
             black_box(structure.plan().unwrap())
         })
+    });
+    c.bench_function("sphere_three_planes/plan_1001_portable", |b| {
+        flathand::lanes::set_portable(true);
+        b.iter(|| {
+            let structure = SphereThreePlanes::new(black_box(&hand)).unwrap();
+            black_box(structure.plan().unwrap())
+        });
+        flathand::lanes::set_portable(false);
     });
     let structure = SphereThreePlanes::new(&hand).unwrap();
     let plan = structure.plan().unwrap();
