@@ -120,7 +120,7 @@ impl Polynomial {
         end_coefficients[0] = end_value;
         for (j, aj) in a.iter().enumerate() {
             let degree = kappa + 1 + j;
-            let sign = if degree % 2 == 0 { -1.0 } else { 1.0 };
+            let sign = if degree.is_multiple_of(2) { -1.0 } else { 1.0 };
             end_coefficients[degree] = sign * delta * aj;
         }
         Ok(Polynomial::assemble(
@@ -394,8 +394,8 @@ impl<const D: usize> RestToRestProfile<D> {
         })
     }
 
-    /// $s$ and its first three time derivatives at t. The value is the polynomial (Horner on the
-    /// nearer expansion, [`Polynomial::value`]); the derivatives are the closed form behind (70),
+    /// $s$ and its first three time derivatives at t. The value is the polynomial, by Horner near
+    /// the nearer end (below); the derivatives are the closed form behind (70),
     /// $s' = C u^\kappa$ with $u = \tau(1 - \tau)$, $u' = 1 - 2\tau$, $u'' = -2$:
     /// $$s'' = C\kappa u^{\kappa-1}u',\qquad s''' = C\kappa\bigl((\kappa-1)u^{\kappa-2}u'^2 - 2u^{\kappa-1}\bigr),$$
     /// divided by $T^k$ for the k-th time derivative — a handful of products instead of a Horner

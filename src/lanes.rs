@@ -4,7 +4,7 @@
 //! angular velocity (10), the jets of the integrands — at 1001 sample times that do not depend on
 //! each other. [`Lanes`] holds one value for each of [`LANES`] consecutive samples and does every
 //! operation lane by lane, so that the compiler emits one vector instruction for four samples
-//! (AVX on x86-64, selected at run time by [`dispatch`]; two SSE2 instructions otherwise).
+//! (AVX2 on x86-64, selected at run time by [`dispatch`]; two SSE2 instructions otherwise).
 //!
 //! The arithmetic of a lane is exactly the scalar arithmetic of its sample — the same operations in
 //! the same order, no fused multiply-add — so a plan is bit for bit the same on every machine, with

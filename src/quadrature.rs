@@ -468,7 +468,10 @@ impl<const N: usize> HermiteIntegral<N> {
     /// beyond `times.len()` are ignored). On a grid without sub-intervals the increments of the
     /// block are formed four at once, by the same operations as [`hermite_increment`] (the same
     /// numbers); the sum stays sequential. Returns the integral variables at each time, as lanes
-    /// (lanes beyond `times.len()` repeat the last).
+    /// (lanes beyond `times.len()` repeat the last; an empty block returns the current value).
+    ///
+    /// # Panics
+    /// If there are more than [`LANES`] times.
     #[inline(always)]
     pub fn advance_lanes<F: FnMut(f64) -> HermiteSample<N>>(
         &mut self,
@@ -485,13 +488,14 @@ impl<const N: usize> HermiteIntegral<N> {
             }
             sample
         };
-        let mut out = [SVector::<f64, N>::zeros(); LANES];
-        let count = times.len().min(LANES);
+        assert!(times.len() <= LANES, "a block has at most {LANES} samples");
+        let mut out = [self.sum.value(); LANES];
+        let count = times.len();
         let as_lanes = |out: &[SVector<f64, N>; LANES]| {
             let mut lanes = [Lanes::splat(0.0); N];
             for (i, l) in lanes.iter_mut().enumerate() {
                 for j in 0..LANES {
-                    l.0[j] = out[j.min(count.max(1) - 1)][i];
+                    l.0[j] = out[j.min(count.max(1) - 1)][i]; // (an empty block: the sum)
                 }
             }
             lanes
@@ -730,6 +734,56 @@ mod tests {
                 rel(err, predicted) < 1e-12,
                 "h = {h}: {err:e} vs {predicted:e}"
             );
+        }
+    }
+
+    /// `advance_lanes` over blocks of four gives the same bits as `advance` sample by sample: on
+    /// the first block, on a grid without sub-intervals (the increments in lanes), on a coarse one
+    /// (sub-intervals, sample by sample), on a partial last block and on an empty block.
+    #[test]
+    fn advance_lanes_is_advance_bit_for_bit() {
+        // f = (sin 3t, cos t²) with its first two derivatives
+        let at = |t: f64| -> HermiteSample<2> {
+            let (s, c) = (3.0 * t).sin_cos();
+            let (s2, c2) = (t * t).sin_cos();
+            [
+                SVector::<f64, 2>::new(s, c2),
+                SVector::<f64, 2>::new(3.0 * c, -2.0 * t * s2),
+                SVector::<f64, 2>::new(-9.0 * s, -2.0 * s2 - 4.0 * t * t * c2),
+            ]
+        };
+        for samples in [1001, 1002, 14, 3] {
+            let times = linspace(0.5, 2.5, samples);
+            let initial = SVector::<f64, 2>::new(0.25, -1.0);
+            let mut one_by_one = HermiteIntegral::new(initial, samples, 3.0);
+            let mut by_blocks = HermiteIntegral::new(initial, samples, 3.0);
+            let mut expected = Vec::new();
+            for &t in &times {
+                expected.push(one_by_one.advance(t, at(t), at));
+            }
+            let mut got = Vec::new();
+            for (block, t) in crate::lanes::blocks(&times) {
+                let samples: [HermiteSample<2>; LANES] = std::array::from_fn(|j| at(t.0[j]));
+                let lanes: [[Lanes; 2]; 3] = std::array::from_fn(|k| {
+                    std::array::from_fn(|i| Lanes(std::array::from_fn(|j| samples[j][k][i])))
+                });
+                let values = by_blocks.advance_lanes(block, &lanes, at);
+                for j in 0..block.len() {
+                    got.push(SVector::<f64, 2>::new(values[0].0[j], values[1].0[j]));
+                }
+                // padding lanes repeat the last value
+                for j in block.len()..LANES {
+                    assert_eq!(values[0].0[j], values[0].0[block.len() - 1]);
+                }
+            }
+            assert_eq!(got.len(), expected.len());
+            for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+                for c in 0..2 {
+                    assert_eq!(g[c].to_bits(), e[c].to_bits(), "{samples} samples, row {i}");
+                }
+            }
+            let empty = by_blocks.advance_lanes(&[], &[[Lanes::splat(f64::NAN); 2]; 3], at);
+            assert_eq!(empty[0], Lanes::splat(expected[samples - 1][0]));
         }
     }
 

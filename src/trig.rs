@@ -84,7 +84,8 @@ const C: [f64; 6] = [
 ];
 
 /// $(\sin x, \cos x)$ within about 1 ulp (see the module documentation for the method); the same
-/// contract as [`f64::sin_cos`], inlined and without branches for |x| < [`REDUCTION_LIMIT`].
+/// contract as [`f64::sin_cos`], inlined, and for |x| < [`REDUCTION_LIMIT`] with selects only
+/// (no data-dependent jump once compiled).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     let in_range = x.abs() < REDUCTION_LIMIT; // false for infinities and NaN

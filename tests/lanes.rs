@@ -1,11 +1,14 @@
 //! The sphere planners evaluate four samples at once (`flathand::lanes`): the plans must be the
 //! same bit for bit with AVX2 and with the portable code, and every row must be, bit for bit, the
 //! one-sample evaluation at its time (`kinematics(t)`) — including the last, partial block and the
-//! block that straddles the middle of the motion, where the polynomials change expansion.
+//! block that straddles the middle of the motion, where the polynomials change expansion. (The
+//! integral variables are compared with a sample-by-sample quadrature in `quadrature`'s unit
+//! tests, and every field of a block with its one-sample evaluation in the structures' unit tests.)
 
 use flathand::structures::sphere_plane::SpherePlane;
 use flathand::structures::sphere_three_planes::SphereThreePlanes;
 use flathand::{Hand, Plan, Structure};
+use std::sync::Mutex;
 
 fn hand(name: &str, planner: Option<&str>, samples: usize) -> Hand {
     let path = format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -17,8 +20,15 @@ fn hand(name: &str, planner: Option<&str>, samples: usize) -> Hand {
     Hand::from_toml_str(&text, name).unwrap()
 }
 
+/// `set_portable` is process-wide: the tests that switch it take turns.
+static PORTABLE_SWITCH: Mutex<()> = Mutex::new(());
+
 /// The plan with the dispatched code and with the portable code.
 fn both_ways(structure: &dyn Structure) -> (Plan, Plan) {
+    let _turn = PORTABLE_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
+    if !flathand::lanes::uses_avx2() {
+        eprintln!("no AVX2 on this processor: both plans are the portable code");
+    }
     let dispatched = structure.plan().unwrap();
     flathand::lanes::set_portable(true);
     let portable = structure.plan();
@@ -54,7 +64,7 @@ fn assert_row(plan: &Plan, i: usize, names: &[&str], values: &[f64]) {
 #[test]
 fn sphere_on_a_plane_rows_are_the_one_sample_evaluation_with_and_without_avx2() {
     // 1001 samples: 250 full blocks and one of 1; 14: a partial block of 2 and a block across
-    // the middle (t = 5 s lies inside the block of samples 4–7)
+    // the middle of the motion (samples 4–7, τ from 4/13 to 7/13)
     for samples in [1001, 14] {
         for (file, planner) in [
             ("sphere_plane.toml", None),

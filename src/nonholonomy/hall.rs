@@ -111,7 +111,7 @@ pub fn witt_dimension(generators: usize, length: usize) -> usize {
     }
     let m = generators as i128;
     let sum: i128 = (1..=length)
-        .filter(|d| length % d == 0)
+        .filter(|d| length.is_multiple_of(*d))
         .map(|d| mobius(d) as i128 * m.pow((length / d) as u32))
         .sum();
     (sum / length as i128) as usize
@@ -123,9 +123,9 @@ pub fn mobius(n: usize) -> i32 {
     let mut result = 1;
     let mut p = 2;
     while p * p <= n {
-        if n % p == 0 {
+        if n.is_multiple_of(p) {
             n /= p;
-            if n % p == 0 {
+            if n.is_multiple_of(p) {
                 return 0;
             }
             result = -result;

@@ -735,8 +735,12 @@ impl ChartCrossing {
     ///
     /// # Errors
     /// As [`ChartCrossing::check`].
+    ///
+    /// # Panics
+    /// If there are more than [`LANES`] times.
     #[inline(always)]
     pub fn check_lanes(&mut self, theta: &Lanes, cos_theta: &Lanes, times: &[f64]) -> Result<()> {
+        assert!(times.len() <= LANES, "a block has at most {LANES} samples");
         if self.regular_lanes(cos_theta) && !times.is_empty() {
             self.previous = Some(cos_theta.0[times.len() - 1]);
             return Ok(());
@@ -1129,7 +1133,7 @@ struct RowValues<T> {
 }
 
 /// One time, or four ([`Lanes`]), of the forward map of Proposition 3
-/// ([`flat_output_lanes`]).
+/// ([`flat_output_jets`]).
 #[derive(Debug, Clone, Copy)]
 struct FlatLanes<T> {
     angles: [T; 3],
@@ -1523,4 +1527,69 @@ fn flat_output_check(table: &Table, radius: f64) -> Check {
         residual.scale_by(c[8][k]);
     }
     residual.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn structure(text: &str) -> SpherePlane {
+        let Hand::SpherePlane(hand) = Hand::from_toml_str(text, "test").unwrap() else {
+            unreachable!()
+        };
+        SpherePlane::new(&hand).unwrap()
+    }
+
+    /// Every field of a block of four — the integrand's derivatives included — is, bit for bit,
+    /// the one-sample evaluation at its lane's time, on blocks before, across and after the middle
+    /// of the motion.
+    #[test]
+    fn lanes_are_the_one_sample_evaluation() {
+        let no_pivoting = include_str!("../../hands/sphere_plane.toml");
+        let rest_to_rest = no_pivoting.replace("\"no_pivoting\"", "\"rest_to_rest\"");
+        let flat = include_str!("../../hands/sphere_plane_three_inputs.toml");
+        let same = |a: f64, b: f64, what: &str| {
+            assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} vs {b:e}");
+        };
+        for text in [no_pivoting, rest_to_rest.as_str()] {
+            let s = structure(text);
+            for start in [0.0, 4.99, 9.97] {
+                let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
+                let block = s.integral_lanes(t);
+                for j in 0..LANES {
+                    let one = s.integral_lanes(t.0[j]);
+                    for i in 0..3 {
+                        same(block.angles[i].0[j], one.angles[i], "angle");
+                        same(block.rates[i].0[j], one.rates[i], "rate");
+                        same(block.omega[i].0[j], one.omega[i], "omega");
+                        for c in 0..2 {
+                            same(block.integrand[i][c].0[j], one.integrand[i][c], "integrand");
+                        }
+                    }
+                    same(block.u3.0[j], one.u3, "u3");
+                    same(block.cos_theta.0[j], one.cos_theta, "cos θ");
+                }
+            }
+        }
+        let s = structure(flat);
+        for start in [0.0, 1.99, 3.97] {
+            let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
+            let block = s.flat_lanes(t);
+            for j in 0..LANES {
+                let one = s.flat_lanes(t.0[j]);
+                for i in 0..3 {
+                    same(block.angles[i].0[j], one.angles[i], "angle");
+                    same(block.rates[i].0[j], one.rates[i], "rate");
+                    same(block.inputs[i].0[j], one.inputs[i], "input");
+                    same(block.omega[i].0[j], one.omega[i], "omega");
+                }
+                for i in 0..2 {
+                    same(block.contact[i].0[j], one.contact[i], "contact");
+                    same(block.zeta[i].0[j], one.zeta[i], "ζ");
+                    same(block.distance[i].0[j], one.distance[i], "distance");
+                }
+                same(block.determinant.0[j], one.determinant, "determinant");
+            }
+        }
+    }
 }

@@ -291,7 +291,7 @@ impl SphereThreePlanes {
         (sample.kinematics(|x| x), sample.cos_theta, integrand)
     }
 
-    /// The kinematics at t — one time, or four ([`Lanes`]) — cos θ, and the integrand of the
+    /// The kinematics at t — one time, or four ([`Lanes`](crate::lanes::Lanes)) — cos θ, and the integrand of the
     /// quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time
     /// derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
     /// one profile s of (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ
@@ -333,7 +333,7 @@ impl SphereThreePlanes {
         }
     }
 
-    /// The row at t — one time or four ([`Lanes`]) — from the kinematics and the integral
+    /// The row at t — one time or four ([`Lanes`](crate::lanes::Lanes)) — from the kinematics and the integral
     /// variables $(y_{C1}, z_{C1}, z_{C2})$: the other contact coordinates by (18) (misprint 1),
     /// the planes by (15) (misprint 8) and their velocities.
     #[inline(always)]
@@ -372,7 +372,7 @@ impl SphereThreePlanes {
     }
 }
 
-/// One time, or four ([`Lanes`]), of [`SphereThreePlanes::sample_lanes`].
+/// One time, or four ([`Lanes`](crate::lanes::Lanes)), of [`SphereThreePlanes::sample_lanes`].
 #[derive(Debug, Clone, Copy)]
 struct ThreePlanesLanes<T> {
     centre: [T; 3],
@@ -664,4 +664,50 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
         verification::derivative_consistency(table),
     ];
     Report::new("sphere_three_planes", times.len(), checks, Vec::new())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lanes::{Lanes, LANES};
+
+    /// Every field of a block of four is, bit for bit, the one-sample evaluation at its lane's
+    /// time, on blocks before, across and after the middle of the motion.
+    #[test]
+    fn lanes_are_the_one_sample_evaluation() {
+        let text = include_str!("../../hands/sphere_three_planes.toml");
+        let Hand::SphereThreePlanes(hand) = Hand::from_toml_str(text, "test").unwrap() else {
+            unreachable!()
+        };
+        let s = SphereThreePlanes::new(&hand).unwrap();
+        let same = |a: f64, b: f64, what: &str| {
+            assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} vs {b:e}");
+        };
+        for start in [0.0, 4.99, 9.97] {
+            let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
+            let block = s.sample_lanes(t);
+            for j in 0..LANES {
+                let one = s.sample_lanes(t.0[j]);
+                for i in 0..3 {
+                    same(block.centre[i].0[j], one.centre[i], "centre");
+                    same(block.velocity[i].0[j], one.velocity[i], "velocity");
+                    same(block.angles[i].0[j], one.angles[i], "angle");
+                    same(block.rates[i].0[j], one.rates[i], "rate");
+                    same(block.omega[i].0[j], one.omega[i], "omega");
+                    for c in 0..3 {
+                        same(block.integrand[i][c].0[j], one.integrand[i][c], "integrand");
+                    }
+                }
+                same(block.cos_theta.0[j], one.cos_theta, "cos θ");
+                let integral = [0.1, -0.2, 0.3];
+                let rows = (
+                    s.row(t, &block, integral.map(Lanes::splat)),
+                    s.row(t.0[j], &one, integral),
+                );
+                for (c, (a, b)) in rows.0.iter().zip(&rows.1).enumerate() {
+                    same(a.0[j], *b, COLUMNS.get(c.wrapping_sub(1)).unwrap_or(&"t"));
+                }
+            }
+        }
+    }
 }
