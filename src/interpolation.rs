@@ -228,9 +228,14 @@ impl Polynomial {
             let n = c.len();
             let mut t = vec![0.0; n * n];
             let mut inverse_scale = 1.0;
+            // j!/(j − k)!, updated from k − 1 to k (exact integers, as `falling_factorial`)
+            let mut falling = vec![1.0; n];
             for k in 0..n {
                 for j in k..n {
-                    t[k * n + j] = c[j] * falling_factorial(j, k) * inverse_scale;
+                    if k > 0 {
+                        falling[j] *= (j + 1 - k) as f64;
+                    }
+                    t[k * n + j] = c[j] * falling[j] * inverse_scale;
                 }
                 inverse_scale /= duration;
             }

@@ -151,9 +151,14 @@ impl SpherePlaneHand {
         positive("object.radius", self.object.radius)?;
         let flat = self.planner == SpherePlanePlanner::FlatOutput;
         for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
-            finite(&format!("{name}.phi"), state.phi.radians())?;
-            finite(&format!("{name}.theta"), state.theta.radians())?;
-            finite(&format!("{name}.psi"), state.psi.radians())?;
+            // the field's name is formatted only for an error
+            let finite = |field: &str, value: f64| match value.is_finite() {
+                true => Ok(()),
+                false => finite(&format!("{name}.{field}"), value),
+            };
+            finite("phi", state.phi.radians())?;
+            finite("theta", state.theta.radians())?;
+            finite("psi", state.psi.radians())?;
             if state.theta.radians().cos().abs() < rotations::CHART_TOLERANCE {
                 return Err(Error::field(
                     format!("{name}.theta"),
@@ -166,7 +171,7 @@ impl SpherePlaneHand {
             }
             for (field, value) in [("x_c", &mut state.x_c), ("y_c", &mut state.y_c)] {
                 match value {
-                    Some(v) => finite(&format!("{name}.{field}"), *v)?,
+                    Some(v) => finite(field, *v)?,
                     None if name == "start" || !flat => {
                         if name == "start" {
                             *value = Some(0.0);
@@ -189,8 +194,8 @@ impl SpherePlaneHand {
             }
             match (&state.rates, flat) {
                 (Some(rates), true) => {
-                    for (i, r) in rates.iter().enumerate() {
-                        finite(&format!("{name}.rates[{i}]"), *r)?;
+                    if let Some(i) = rates.iter().position(|r| !r.is_finite()) {
+                        finite(&format!("rates[{i}]"), rates[i])?;
                     }
                 }
                 (None, true) => {
