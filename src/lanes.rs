@@ -8,7 +8,7 @@
 //!
 //! The arithmetic of a lane is exactly the scalar arithmetic of its sample — the same operations in
 //! the same order, no fused multiply-add — so a plan is bit for bit the same on every machine, with
-//! or without AVX; [`Real`] is what [`crate::jet::Jet`] and the planners need of a number, and both
+//! or without AVX2; [`Real`] is what [`crate::jet::Jet`] and the planners need of a number, and both
 //! `f64` and [`Lanes`] have it.
 
 use std::fmt::Debug;
