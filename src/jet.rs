@@ -203,18 +203,6 @@ impl<const N: usize, T: Real> Mul for Jet<N, T> {
     }
 }
 
-impl<const N: usize> Mul<crate::lanes::Lanes> for Jet<N, crate::lanes::Lanes> {
-    type Output = Self;
-    /// Every coefficient times the lanes' factor.
-    #[inline(always)]
-    fn mul(mut self, factor: crate::lanes::Lanes) -> Self {
-        for a in self.coefficients.iter_mut() {
-            *a *= factor;
-        }
-        self
-    }
-}
-
 impl<const N: usize, T: Real> Mul<f64> for Jet<N, T> {
     type Output = Self;
     #[inline(always)]

@@ -105,6 +105,19 @@ impl Lanes {
         Lanes([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
     }
 
+    /// The lanes of up to [`LANES`] values; lanes beyond `values.len()` repeat the last value (a
+    /// block at the end of a grid), all lanes are NaN for no value.
+    ///
+    /// # Panics
+    /// If there are more than [`LANES`] values.
+    #[inline(always)]
+    pub fn padded(values: &[f64]) -> Self {
+        assert!(values.len() <= LANES, "at most {LANES} values in lanes");
+        let last = values.len().wrapping_sub(1);
+        let value = |j: usize| values.get(j.min(last)).copied().unwrap_or(f64::NAN);
+        Lanes([value(0), value(1), value(2), value(3)])
+    }
+
     /// The value of lane `i`.
     #[inline(always)]
     pub fn lane(&self, i: usize) -> f64 {
@@ -226,10 +239,9 @@ impl Neg for Lanes {
 /// lane holds a valid sample.
 #[inline(always)]
 pub fn blocks(times: &[f64]) -> impl Iterator<Item = (&[f64], Lanes)> {
-    times.chunks(LANES).map(|block| {
-        let time = |j: usize| block[j.min(block.len() - 1)];
-        (block, Lanes([time(0), time(1), time(2), time(3)]))
-    })
+    times
+        .chunks(LANES)
+        .map(|block| (block, Lanes::padded(block)))
 }
 
 /// A loop over blocks of samples for [`dispatch`]: its `run` is `#[inline(always)]`, so that the
@@ -322,5 +334,6 @@ mod tests {
         assert_eq!(blocks.len(), 2);
         assert_eq!(blocks[0], (&times[..4], Lanes([0.0, 0.5, 1.0, 1.5])));
         assert_eq!(blocks[1], (&times[4..], Lanes([2.0, 2.5, 2.5, 2.5])));
+        assert!(Lanes::padded(&[]).0.iter().all(|x| x.is_nan()));
     }
 }

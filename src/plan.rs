@@ -46,20 +46,6 @@ impl Table {
         self.data.extend_from_slice(row);
     }
 
-    /// Appends several rows at once, stored one after the other in `rows`.
-    ///
-    /// # Panics
-    /// If the length of `rows` is not a multiple of the number of columns.
-    #[inline]
-    pub fn push_rows(&mut self, rows: &[f64]) {
-        assert_eq!(
-            rows.len() % self.names.len().max(1),
-            0,
-            "rows must be whole rows of the columns"
-        );
-        self.data.extend_from_slice(rows);
-    }
-
     /// Appends the first `count` rows of a block of [`LANES`] samples given by columns:
     /// `columns[c].0[j]` is column c of row j (what a planner that evaluates four samples at once
     /// holds).

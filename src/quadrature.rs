@@ -29,7 +29,7 @@
 //! exp/sin/cos compositions; the documented guarantee is ≤ 1e-12 relative. The running sum over the intervals is compensated (Neumaier), so
 //! rounding does not grow with the number of samples.
 
-use crate::lanes::{Lanes, LANES};
+use crate::lanes::{Lanes, Real, LANES};
 use nalgebra::SVector;
 
 use crate::{Error, Result};
@@ -372,10 +372,17 @@ pub fn hermite_increment<const N: usize>(
     a: &HermiteSample<N>,
     b: &HermiteSample<N>,
 ) -> SVector<f64, N> {
-    let (w0, w1, w2) = (0.5 * h, h * h / 10.0, h * h * h / 120.0);
     SVector::<f64, N>::from_fn(|i, _| {
-        w0 * (a[0][i] + b[0][i]) + w1 * (a[1][i] - b[1][i]) + w2 * (a[2][i] + b[2][i])
+        hermite_rule(h, [a[0][i], a[1][i], a[2][i]], [b[0][i], b[1][i], b[2][i]])
     })
+}
+
+/// The rule of [`hermite_increment`] for one component, of one interval or four
+/// ([`Lanes`]: four intervals side by side).
+#[inline(always)]
+fn hermite_rule<T: Real>(h: T, a: [T; 3], b: [T; 3]) -> T {
+    let (w0, w1, w2) = (h * 0.5, h * h / 10.0, h * h * h / 120.0);
+    w0 * (a[0] + b[0]) + w1 * (a[1] - b[1]) + w2 * (a[2] + b[2])
 }
 
 /// A running compensated (Neumaier) sum of vectors, for a cumulative integral built interval by
@@ -460,9 +467,7 @@ impl<const N: usize> HermiteIntegral<N> {
         self.previous = Some((t, at_t));
         self.sum.value()
     }
-}
 
-impl<const N: usize> HermiteIntegral<N> {
     /// [`HermiteIntegral::advance`] over a block of up to [`LANES`] consecutive sample times
     /// `times`, with the integrand at them as lanes (`at[k][i]`: derivative k of component i; lanes
     /// beyond `times.len()` are ignored). On a grid without sub-intervals the increments of the
@@ -505,10 +510,8 @@ impl<const N: usize> HermiteIntegral<N> {
                 // each lane's interval: from the previous lane (the previous block's last sample
                 // for lane 0) to its own
                 let shift = |first: f64, x: &Lanes| Lanes([first, x.0[0], x.0[1], x.0[2]]);
-                let time = |j: usize| times[j.min(count - 1)];
-                let t = Lanes([time(0), time(1), time(2), time(3)]);
+                let t = Lanes::padded(times);
                 let h = t - shift(previous_time, &t);
-                let (w0, w1, w2) = (h * 0.5, h * h / 10.0, h * h * h / 120.0);
                 let mut increments = [Lanes::splat(0.0); N];
                 for (i, increment) in increments.iter_mut().enumerate() {
                     let b = [at[0][i], at[1][i], at[2][i]];
@@ -517,7 +520,7 @@ impl<const N: usize> HermiteIntegral<N> {
                         shift(previous[1][i], &b[1]),
                         shift(previous[2][i], &b[2]),
                     ];
-                    *increment = w0 * (a[0] + b[0]) + w1 * (a[1] - b[1]) + w2 * (a[2] + b[2]);
+                    *increment = hermite_rule(h, a, b);
                 }
                 for (j, o) in out.iter_mut().enumerate().take(count) {
                     let mut piece = SVector::<f64, N>::zeros();

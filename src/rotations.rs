@@ -148,12 +148,25 @@ pub fn angular_velocity_from(
     (st, ct): (f64, f64),
     rates: &Vector3<f64>,
 ) -> Vector3<f64> {
-    let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-    Vector3::new(
+    Vector3::from(angular_velocity_of(
+        (sf, cf),
+        (st, ct),
+        [rates[0], rates[1], rates[2]],
+    ))
+}
+
+/// [`angular_velocity_from`] for one time or four ([`crate::lanes::Lanes`]).
+#[inline(always)]
+pub fn angular_velocity_of<T: crate::lanes::Real>(
+    (sf, cf): (T, T),
+    (st, ct): (T, T),
+    [df, dt, dp]: [T; 3],
+) -> [T; 3] {
+    [
         -dt * sf + dp * cf * ct,
         dt * cf + dp * sf * ct,
         df - dp * st,
-    )
+    ]
 }
 
 /// [`angular_velocity`] (10) carried as jets ([`crate::jet`]): from the jets of $(\sin\varphi,

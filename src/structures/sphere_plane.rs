@@ -1238,14 +1238,8 @@ fn flat_output_jets<T: Real>(
     let y_c = (theta2 * sf2 - psi * cf2 * ct2) * radius - y2.truncate::<2>();
     let rates = [phi_dot.value(), theta_dot.value(), psi.derivative().value()];
     let u3 = rates[0] - rates[2] * st.value();
-    // ω of (10)
-    let (sf, cf, st, ct) = (sf.value(), cf.value(), st.value(), ct.value());
-    let (df, dt, dp) = (rates[0], rates[1], rates[2]);
-    let omega = [
-        -dt * sf + dp * cf * ct,
-        dt * cf + dp * sf * ct,
-        df - dp * st,
-    ];
+    let omega =
+        rotations::angular_velocity_of((sf.value(), cf.value()), (st.value(), ct.value()), rates);
     FlatLanes {
         angles: [phi.value(), theta.value(), psi.value()],
         rates,
@@ -1258,7 +1252,7 @@ fn flat_output_jets<T: Real>(
         ),
         determinant: det.value(),
         omega,
-        cos_theta: ct,
+        cos_theta: ct.value(),
     }
 }
 

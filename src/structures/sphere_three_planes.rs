@@ -284,16 +284,16 @@ impl SphereThreePlanes {
         self.sample(t).0
     }
 
-    /// [`SphereThreePlanes::sample_lanes`] at one time: the kinematics, cos θ and the integrand.
-    fn sample(&self, t: f64) -> (ThreePlanesKinematics, f64, HermiteSample<3>) {
+    /// [`SphereThreePlanes::sample_lanes`] at one time: the kinematics and the integrand.
+    fn sample(&self, t: f64) -> (ThreePlanesKinematics, HermiteSample<3>) {
         let sample = self.sample_lanes(t);
         let integrand = sample.integrand.map(SVector::<f64, 3>::from);
-        (sample.kinematics(|x| x), sample.cos_theta, integrand)
+        (sample.kinematics(|x| x), integrand)
     }
 
-    /// The kinematics at t — one time, or four ([`Lanes`](crate::lanes::Lanes)) — cos θ, and the integrand of the
-    /// quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time
-    /// derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
+    /// The kinematics at t — one time, or four ([`Lanes`](crate::lanes::Lanes)) — cos θ, and the
+    /// integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its
+    /// first two time derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
     /// one profile s of (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ
     /// the angles' travels: $E(x)\Delta$ is carried as a jet in s
     /// ([`rotations::angular_velocity_jet`]) and [`rate_along_profile`] gives ω, ω̇, ω̈.
@@ -328,6 +328,8 @@ impl SphereThreePlanes {
             angles: [d[3][0], d[4][0], d[5][0]],
             rates: [d[3][1], d[4][1], d[5][1]],
             omega: [omega[0][0], omega[1][0], omega[2][0]],
+            // misprint 2
+            inputs: [omega[2][0], -omega[1][0], -omega[0][0]],
             cos_theta: sc_theta.1.value(),
             integrand: [rolling(0), rolling(1), rolling(2)],
         }
@@ -344,8 +346,7 @@ impl SphereThreePlanes {
         let x_c2 = (y_c1 - c0[0]) + c0[2];
         let x_c3 = -(z_c1 - c0[1]) + c0[4];
         let y_c3 = (z_c2 - c0[3]) + c0[5];
-        let (p, v, w) = (k.centre, k.velocity, k.omega);
-        let u = [w[2], -w[1], -w[0]];
+        let (p, v, w, u) = (k.centre, k.velocity, k.omega, k.inputs);
         // (15), misprint 8
         let planes = [
             [p[0] - radius, p[1] - y_c1, p[2] - z_c1],
@@ -380,6 +381,8 @@ struct ThreePlanesLanes<T> {
     angles: [T; 3],
     rates: [T; 3],
     omega: [T; 3],
+    /// $u = (\omega_z, -\omega_y, -\omega_x)$, rad/s.
+    inputs: [T; 3],
     cos_theta: T,
     /// $R u$ (m/s) and its first two time derivatives.
     integrand: [[T; 3]; 3],
@@ -390,14 +393,13 @@ impl<T: Copy> ThreePlanesLanes<T> {
     #[inline(always)]
     fn kinematics(&self, lane: impl Fn(T) -> f64) -> ThreePlanesKinematics {
         let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
-        let omega = vector(&self.omega);
         ThreePlanesKinematics {
             centre: vector(&self.centre),
             velocity: vector(&self.velocity),
             angles: vector(&self.angles),
             rates: vector(&self.rates),
-            omega,
-            inputs: Vector3::new(omega.z, -omega.y, -omega.x),
+            omega: vector(&self.omega),
+            inputs: vector(&self.inputs),
         }
     }
 }
@@ -427,7 +429,7 @@ impl LaneWork for Rows<'_> {
         for (block, t) in lanes::blocks(times) {
             let sample = structure.sample_lanes(t);
             let integral =
-                integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).2);
+                integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).1);
             chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
             table.push_lanes(&structure.row(t, &sample, integral), block.len());
         }
