@@ -113,8 +113,10 @@ impl Lanes {
     #[inline(always)]
     pub fn padded(values: &[f64]) -> Self {
         assert!(values.len() <= LANES, "at most {LANES} values in lanes");
-        let last = values.len().wrapping_sub(1);
-        let value = |j: usize| values.get(j.min(last)).copied().unwrap_or(f64::NAN);
+        let Some(last) = values.len().checked_sub(1) else {
+            return Lanes::splat(f64::NAN);
+        };
+        let value = |j: usize| values[j.min(last)];
         Lanes([value(0), value(1), value(2), value(3)])
     }
 
