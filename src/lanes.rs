@@ -246,6 +246,82 @@ pub fn blocks(times: &[f64]) -> impl Iterator<Item = (&[f64], Lanes)> {
         .map(|block| (block, Lanes::padded(block)))
 }
 
+/// Writes a full block given by columns as rows: `rows` holds [`LANES`] rows of
+/// `columns.len()` values each, and row j receives `columns[c].0[j]` at c — the transposition of
+/// a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]).
+///
+/// With AVX2 (where [`dispatch`] uses it) four columns at a time are transposed in registers —
+/// two unpacks and two permutations of 128-bit halves give four rows of four — and each row
+/// receives them in one store; the last `columns.len() % 4` columns, and every column without
+/// AVX2, go value by value. Only data moves, so the rows are the same bit for bit either way.
+///
+/// # Panics
+/// If `rows.len()` is not [`LANES`] times `columns.len()`.
+#[inline(always)]
+pub fn write_rows(columns: &[Lanes], rows: &mut [f64]) {
+    let width = columns.len();
+    assert_eq!(rows.len(), LANES * width, "a block of {LANES} rows");
+    let (r0, rest) = rows.split_at_mut(width);
+    let (r1, rest) = rest.split_at_mut(width);
+    let (r2, r3) = rest.split_at_mut(width);
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if uses_avx2() {
+        // SAFETY: the processor has AVX2 (`uses_avx2`), the only requirement of a function
+        // compiled with `target_feature(enable = "avx2")`.
+        done = unsafe { transpose_avx2(columns, [&mut *r0, &mut *r1, &mut *r2, &mut *r3]) };
+    }
+    let rows = r0[done..]
+        .iter_mut()
+        .zip(&mut r1[done..])
+        .zip(&mut r2[done..])
+        .zip(&mut r3[done..]);
+    for (column, (((x0, x1), x2), x3)) in columns[done..].iter().zip(rows) {
+        let [a, b, c, d] = column.0;
+        (*x0, *x1, *x2, *x3) = (a, b, c, d);
+    }
+}
+
+/// The AVX2 part of [`write_rows`]: columns `0..4⌊width/4⌋`, four at a time, into the four rows;
+/// returns how many columns it wrote.
+///
+/// # Panics
+/// If a row is shorter than the columns.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn transpose_avx2(columns: &[Lanes], rows: [&mut [f64]; LANES]) -> usize {
+    use std::arch::x86_64::{
+        __m256d, _mm256_load_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd,
+        _mm256_unpacklo_pd,
+    };
+    let quads = columns.len() / LANES * LANES;
+    let [r0, r1, r2, r3] = rows;
+    for row in [&*r0, &*r1, &*r2, &*r3] {
+        assert!(row.len() >= quads, "rows as wide as the columns");
+    }
+    // SAFETY: `Lanes` is four f64 aligned to 32 bytes (`repr(C, align(32))`), what the aligned
+    // load reads.
+    let load = |x: &Lanes| unsafe { _mm256_load_pd(x.0.as_ptr()) };
+    let store = |row: &mut [f64], c: usize, v: __m256d| {
+        let out = &mut row[c..c + LANES];
+        // SAFETY: `out` holds the four f64 that the unaligned store writes.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) }
+    };
+    for c in (0..quads).step_by(LANES) {
+        let [a, b, x, y] = [0, 1, 2, 3].map(|k| load(&columns[c + k]));
+        // (a0 b0 a2 b2), (a1 b1 a3 b3), (x0 y0 x2 y2), (x1 y1 x3 y3)
+        let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (xy_even, xy_odd) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+        // the low halves give rows 0 and 1, the high halves rows 2 and 3
+        store(r0, c, _mm256_permute2f128_pd::<0x20>(ab_even, xy_even));
+        store(r1, c, _mm256_permute2f128_pd::<0x20>(ab_odd, xy_odd));
+        store(r2, c, _mm256_permute2f128_pd::<0x31>(ab_even, xy_even));
+        store(r3, c, _mm256_permute2f128_pd::<0x31>(ab_odd, xy_odd));
+    }
+    quads
+}
+
 /// A loop over blocks of samples for [`dispatch`]: its `run` is `#[inline(always)]`, so that the
 /// whole loop is compiled into [`dispatch`]'s AVX function (a closure would stay a separate function,
 /// compiled for the baseline processor).
@@ -337,5 +413,40 @@ mod tests {
         assert_eq!(blocks[0], (&times[..4], Lanes([0.0, 0.5, 1.0, 1.5])));
         assert_eq!(blocks[1], (&times[4..], Lanes([2.0, 2.5, 2.5, 2.5])));
         assert!(Lanes::padded(&[]).0.iter().all(|x| x.is_nan()));
+    }
+
+    /// `write_rows` puts column c, lane j at row j, column c, for widths with and without a
+    /// remainder of four, with AVX2 (where the processor has it) and value by value.
+    #[test]
+    fn write_rows_transposes_lanes_into_rows() {
+        for width in 0..=11 {
+            let value = |c: usize, j: usize| (100 * c + j) as f64 + 0.25;
+            let columns: Vec<Lanes> = (0..width)
+                .map(|c| Lanes([value(c, 0), value(c, 1), value(c, 2), value(c, 3)]))
+                .collect();
+            let mut rows = vec![f64::NAN; LANES * width];
+            write_rows(&columns, &mut rows);
+            for j in 0..LANES {
+                for c in 0..width {
+                    assert_eq!(rows[j * width + c], value(c, j), "width {width}, row {j}");
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                let mut direct = vec![f64::NAN; LANES * width];
+                let (r0, rest) = direct.split_at_mut(width);
+                let (r1, rest) = rest.split_at_mut(width);
+                let (r2, r3) = rest.split_at_mut(width);
+                // SAFETY: AVX2 is detected just above.
+                let done = unsafe { transpose_avx2(&columns, [r0, r1, r2, r3]) };
+                assert_eq!(done, width / 4 * 4);
+                for j in 0..LANES {
+                    for c in 0..width {
+                        let expected = if c < done { value(c, j) } else { f64::NAN };
+                        assert_eq!(direct[j * width + c].to_bits(), expected.to_bits());
+                    }
+                }
+            }
+        }
     }
 }

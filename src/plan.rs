@@ -48,7 +48,7 @@ impl Table {
 
     /// Appends the first `count` rows of a block of [`LANES`] samples given by columns:
     /// `columns[c].0[j]` is column c of row j (what a planner that evaluates four samples at once
-    /// holds).
+    /// holds). A full block is transposed by [`crate::lanes::write_rows`] (AVX2 where available).
     ///
     /// # Panics
     /// If there are not as many columns as names, or `count` exceeds [`LANES`].
@@ -61,15 +61,7 @@ impl Table {
         self.data.resize(start + count * width, 0.0);
         let rows = &mut self.data[start..];
         if count == LANES {
-            // a full block: four rows side by side, one store per value
-            let (r0, rest) = rows.split_at_mut(width);
-            let (r1, rest) = rest.split_at_mut(width);
-            let (r2, r3) = rest.split_at_mut(width);
-            let rows = r0.iter_mut().zip(r1).zip(r2).zip(r3);
-            for (column, (((x0, x1), x2), x3)) in columns.iter().zip(rows) {
-                let [a, b, d, e] = column.0;
-                (*x0, *x1, *x2, *x3) = (a, b, d, e);
-            }
+            crate::lanes::write_rows(columns, rows);
         } else {
             for (c, column) in columns.iter().enumerate() {
                 for (j, &value) in column.0.iter().enumerate().take(count) {
