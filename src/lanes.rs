@@ -8,8 +8,13 @@
 //!
 //! The arithmetic of a lane is exactly the scalar arithmetic of its sample — the same operations in
 //! the same order, no fused multiply-add — so a plan is bit for bit the same on every machine, with
-//! or without AVX2; [`Real`] is what [`crate::jet::Jet`] and the planners need of a number, and both
-//! `f64` and [`Lanes`] have it.
+//! or without AVX2; [`Real`] is what [`crate::jet::Jet`] and the planners need of a number, and
+//! `f64`, [`Lanes`] and [`Lanes8`] have it.
+//!
+//! [`Lanes8`] holds eight samples, one AVX-512 register: [`dispatch_wide`] runs a loop written for
+//! any [`LaneBlock`] on it where the processor has AVX-512F. Only the `flat_output` planner uses
+//! it — its jets are dense enough in arithmetic to gain (about a fifth of its time); the other
+//! planners measured no faster, or slower, on eight lanes. The bits are the same at any width.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -18,14 +23,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// The number of samples a [`Lanes`] holds.
 pub const LANES: usize = 4;
 
-/// One `f64` per sample of a block of [`LANES`] consecutive samples.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(32))]
-pub struct Lanes(pub [f64; LANES]);
+/// The number of samples a [`Lanes8`] holds.
+pub const WIDE_LANES: usize = 8;
 
 /// What the planners' formulas need of a number: field arithmetic, products with `f64` constants,
 /// square roots, and the sine and cosine of [`crate::trig::sin_cos`]. Implemented by `f64` (one
-/// sample) and [`Lanes`] (four).
+/// sample), [`Lanes`] (four) and [`Lanes8`] (eight).
 pub trait Real:
     Copy
     + Debug
@@ -84,215 +87,294 @@ impl Real for f64 {
     }
 }
 
-impl Lanes {
-    /// Every lane equal to `value`.
-    #[inline(always)]
-    pub fn splat(value: f64) -> Self {
-        Lanes([value; LANES])
-    }
-
-    /// Lane by lane `f`.
-    #[inline(always)]
-    pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        let a = self.0;
-        Lanes([f(a[0]), f(a[1]), f(a[2]), f(a[3])])
-    }
-
-    /// Lane by lane `f(a, b)`.
-    #[inline(always)]
-    pub fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        let (a, b) = (self.0, other.0);
-        Lanes([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
-    }
-
-    /// The lanes of up to [`LANES`] values; lanes beyond `values.len()` repeat the last value (a
+/// What a block of samples is, beyond its arithmetic ([`Real`]): a fixed number of `f64` lanes,
+/// one per sample. Implemented by [`Lanes`] (four, the planners' block) and [`Lanes8`] (eight,
+/// for [`dispatch_wide`]).
+pub trait LaneBlock: Real {
+    /// The number of lanes.
+    const WIDTH: usize;
+    /// The lanes of up to `WIDTH` values; lanes beyond `values.len()` repeat the last value (a
     /// block at the end of a grid), all lanes are NaN for no value.
     ///
     /// # Panics
-    /// If there are more than [`LANES`] values.
-    #[inline(always)]
-    pub fn padded(values: &[f64]) -> Self {
-        assert!(values.len() <= LANES, "at most {LANES} values in lanes");
-        let Some(last) = values.len().checked_sub(1) else {
-            return Lanes::splat(f64::NAN);
-        };
-        let value = |j: usize| values[j.min(last)];
-        Lanes([value(0), value(1), value(2), value(3)])
-    }
-
+    /// If there are more than `WIDTH` values.
+    fn padded(values: &[f64]) -> Self;
+    /// The lanes as a slice.
+    fn lanes(&self) -> &[f64];
     /// The value of lane `i`.
     #[inline(always)]
-    pub fn lane(&self, i: usize) -> f64 {
-        self.0[i]
+    fn lane(&self, i: usize) -> f64 {
+        self.lanes()[i]
     }
+    /// Two blocks from a function of the lane returning a pair (lane i of each is `f(i)`).
+    fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
 }
 
-impl Real for Lanes {
-    #[inline(always)]
-    fn sin_cos(self) -> (Lanes, Lanes) {
-        crate::trig::sin_cos_lanes(self)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Lanes {
-        self.map(f64::sqrt)
-    }
-    #[inline(always)]
-    fn abs(self) -> Lanes {
-        self.map(f64::abs)
-    }
-    #[inline(always)]
-    fn select_above(self, threshold: f64, above: Lanes, below: Lanes) -> Lanes {
-        let choose = |i: usize| {
-            if self.0[i] > threshold {
-                above.0[i]
-            } else {
-                below.0[i]
+/// Defines a block type of `$width` lanes (`$index` lists 0..width): its constructors,
+/// [`Real`] and [`LaneBlock`] — every operation lane by lane, written out (not `array::map`,
+/// which is not always inlined into a vector loop).
+macro_rules! lane_block {
+    ($(#[$attribute:meta])* $name:ident, $width:expr, $align:literal, [$($index:literal)*]) => {
+        $(#[$attribute])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        #[repr(C, align($align))]
+        pub struct $name(pub [f64; $width]);
+
+        impl $name {
+            /// Every lane equal to `value`.
+            #[inline(always)]
+            pub fn splat(value: f64) -> Self {
+                $name([value; $width])
             }
-        };
-        Lanes([choose(0), choose(1), choose(2), choose(3)])
-    }
-    #[inline(always)]
-    fn all_above(self, threshold: f64) -> Option<bool> {
-        let above = self.0.iter().filter(|&&x| x > threshold).count();
-        match above {
-            0 => Some(false),
-            LANES => Some(true),
-            _ => None,
+
+            /// Lane by lane `f`.
+            #[inline(always)]
+            pub fn map(self, f: impl Fn(f64) -> f64) -> Self {
+                let a = self.0;
+                $name([$(f(a[$index])),*])
+            }
+
+            /// Lane by lane `f(a, b)`.
+            #[inline(always)]
+            pub fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+                let (a, b) = (self.0, other.0);
+                $name([$(f(a[$index], b[$index])),*])
+            }
+
+            /// The lanes of up to as many values as lanes; lanes beyond `values.len()` repeat the
+            /// last value (a block at the end of a grid), all lanes are NaN for no value.
+            ///
+            /// # Panics
+            /// If there are more values than lanes.
+            #[inline(always)]
+            pub fn padded(values: &[f64]) -> Self {
+                assert!(values.len() <= $width, "at most {} values in lanes", $width);
+                let Some(last) = values.len().checked_sub(1) else {
+                    return $name::splat(f64::NAN);
+                };
+                let value = |j: usize| values[j.min(last)];
+                $name([$(value($index)),*])
+            }
+
+            /// The value of lane `i`.
+            #[inline(always)]
+            pub fn lane(&self, i: usize) -> f64 {
+                self.0[i]
+            }
         }
-    }
-}
 
-impl From<f64> for Lanes {
-    #[inline(always)]
-    fn from(value: f64) -> Self {
-        Lanes::splat(value)
-    }
-}
+        impl LaneBlock for $name {
+            const WIDTH: usize = $width;
+            #[inline(always)]
+            fn padded(values: &[f64]) -> Self {
+                $name::padded(values)
+            }
+            #[inline(always)]
+            fn lanes(&self) -> &[f64] {
+                &self.0
+            }
+            #[inline(always)]
+            fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self) {
+                let pairs = [$(f($index)),*];
+                ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
+            }
+        }
 
-impl From<[f64; LANES]> for Lanes {
-    #[inline(always)]
-    fn from(values: [f64; LANES]) -> Self {
-        Lanes(values)
-    }
+        impl Real for $name {
+            #[inline(always)]
+            fn sin_cos(self) -> ($name, $name) {
+                crate::trig::sin_cos_lanes(self)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> $name {
+                self.map(f64::sqrt)
+            }
+            #[inline(always)]
+            fn abs(self) -> $name {
+                self.map(f64::abs)
+            }
+            #[inline(always)]
+            fn select_above(self, threshold: f64, above: $name, below: $name) -> $name {
+                let choose = |i: usize| {
+                    if self.0[i] > threshold {
+                        above.0[i]
+                    } else {
+                        below.0[i]
+                    }
+                };
+                $name([$(choose($index)),*])
+            }
+            #[inline(always)]
+            fn all_above(self, threshold: f64) -> Option<bool> {
+                let above = self.0.iter().filter(|&&x| x > threshold).count();
+                match above {
+                    0 => Some(false),
+                    n if n == $width => Some(true),
+                    _ => None,
+                }
+            }
+        }
+
+        impl From<f64> for $name {
+            #[inline(always)]
+            fn from(value: f64) -> Self {
+                $name::splat(value)
+            }
+        }
+
+        impl From<[f64; $width]> for $name {
+            #[inline(always)]
+            fn from(values: [f64; $width]) -> Self {
+                $name(values)
+            }
+        }
+
+        lane_operator!($name, Add, add, AddAssign, add_assign, +);
+        lane_operator!($name, Sub, sub, SubAssign, sub_assign, -);
+        lane_operator!($name, Mul, mul, MulAssign, mul_assign, *);
+
+        impl Div for $name {
+            type Output = $name;
+            #[inline(always)]
+            fn div(self, other: $name) -> $name {
+                self.zip(other, |a, b| a / b)
+            }
+        }
+
+        impl Div<f64> for $name {
+            type Output = $name;
+            #[inline(always)]
+            fn div(self, other: f64) -> $name {
+                self.map(|a| a / other)
+            }
+        }
+
+        impl Neg for $name {
+            type Output = $name;
+            #[inline(always)]
+            fn neg(self) -> $name {
+                self.map(|a| -a)
+            }
+        }
+    };
 }
 
 macro_rules! lane_operator {
-    ($trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
-        impl $trait for Lanes {
-            type Output = Lanes;
+    ($name:ident, $trait:ident, $method:ident, $assign:ident, $assign_method:ident, $op:tt) => {
+        impl $trait for $name {
+            type Output = $name;
             #[inline(always)]
-            fn $method(self, other: Lanes) -> Lanes {
+            fn $method(self, other: $name) -> $name {
                 self.zip(other, |a, b| a $op b)
             }
         }
-        impl $trait<f64> for Lanes {
-            type Output = Lanes;
+        impl $trait<f64> for $name {
+            type Output = $name;
             #[inline(always)]
-            fn $method(self, other: f64) -> Lanes {
+            fn $method(self, other: f64) -> $name {
                 self.map(|a| a $op other)
             }
         }
-        impl $trait<Lanes> for f64 {
-            type Output = Lanes;
+        impl $trait<$name> for f64 {
+            type Output = $name;
             #[inline(always)]
-            fn $method(self, other: Lanes) -> Lanes {
+            fn $method(self, other: $name) -> $name {
                 other.map(|b| self $op b)
             }
         }
-        impl $assign for Lanes {
+        impl $assign for $name {
             #[inline(always)]
-            fn $assign_method(&mut self, other: Lanes) {
+            fn $assign_method(&mut self, other: $name) {
                 *self = *self $op other;
             }
         }
     };
 }
 
-lane_operator!(Add, add, AddAssign, add_assign, +);
-lane_operator!(Sub, sub, SubAssign, sub_assign, -);
-lane_operator!(Mul, mul, MulAssign, mul_assign, *);
+lane_block!(
+    /// One `f64` per sample of a block of [`LANES`] consecutive samples: the planners' number
+    /// type (one AVX2 register).
+    Lanes, LANES, 32, [0 1 2 3]
+);
 
-impl Div for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn div(self, other: Lanes) -> Lanes {
-        self.zip(other, |a, b| a / b)
-    }
-}
-
-impl Div<f64> for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn div(self, other: f64) -> Lanes {
-        self.map(|a| a / other)
-    }
-}
-
-impl Neg for Lanes {
-    type Output = Lanes;
-    #[inline(always)]
-    fn neg(self) -> Lanes {
-        self.map(|a| -a)
-    }
-}
+lane_block!(
+    /// One `f64` per sample of a block of [`WIDE_LANES`] consecutive samples (one AVX-512
+    /// register), for the planner whose formulas are dense enough to gain from it
+    /// ([`dispatch_wide`]).
+    Lanes8, WIDE_LANES, 64, [0 1 2 3 4 5 6 7]
+);
 
 /// The blocks of [`LANES`] consecutive times of a grid: each block's times and the same as
 /// [`Lanes`], whose lanes beyond the block (in the last block) repeat its last time, so that every
 /// lane holds a valid sample.
 #[inline(always)]
 pub fn blocks(times: &[f64]) -> impl Iterator<Item = (&[f64], Lanes)> {
-    times
-        .chunks(LANES)
-        .map(|block| (block, Lanes::padded(block)))
+    blocks_of::<Lanes>(times)
 }
 
-/// Writes a full block given by columns as rows: `rows` holds [`LANES`] rows of
-/// `columns.len()` values each, and row j receives `columns[c].0[j]` at c — the transposition of
-/// a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]).
-///
-/// With AVX2 (where [`dispatch`] uses it) four columns at a time are transposed in registers —
-/// two unpacks and two permutations of 128-bit halves give four rows of four — and each row
-/// receives them in one store; the last `columns.len() % 4` columns, and every column without
-/// AVX2, go value by value. Only data moves, so the rows are the same bit for bit either way.
-///
-/// # Panics
-/// If `rows.len()` is not [`LANES`] times `columns.len()`.
+/// [`blocks`] of `L::WIDTH` times.
 #[inline(always)]
-pub fn write_rows(columns: &[Lanes], rows: &mut [f64]) {
+pub fn blocks_of<L: LaneBlock>(times: &[f64]) -> impl Iterator<Item = (&[f64], L)> {
+    times
+        .chunks(L::WIDTH)
+        .map(|block| (block, <L as LaneBlock>::padded(block)))
+}
+
+/// Writes a full block given by columns as rows: `rows` holds `L::WIDTH` rows of
+/// `columns.len()` values each, and row j receives `columns[c].lane(j)` at c — the transposition
+/// of a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]).
+///
+/// Four rows at a time: with AVX2 (where [`dispatch`] uses it) four columns at a time are
+/// transposed in registers — two unpacks and two permutations of 128-bit halves give four rows
+/// of four — and each row receives them in one store; the last `columns.len() % 4` columns, and
+/// every column without AVX2, go value by value. Only data moves, so the rows are the same bit
+/// for bit either way.
+///
+/// # Panics
+/// If `rows.len()` is not `L::WIDTH` times `columns.len()`.
+#[inline(always)]
+pub fn write_rows<L: LaneBlock>(columns: &[L], rows: &mut [f64]) {
     let width = columns.len();
-    assert_eq!(rows.len(), LANES * width, "a block of {LANES} rows");
-    let (r0, rest) = rows.split_at_mut(width);
-    let (r1, rest) = rest.split_at_mut(width);
-    let (r2, r3) = rest.split_at_mut(width);
-    let mut done = 0;
-    #[cfg(target_arch = "x86_64")]
-    if uses_avx2() {
-        // SAFETY: the processor has AVX2 (`uses_avx2`), the only requirement of a function
-        // compiled with `target_feature(enable = "avx2")`.
-        done = unsafe { transpose_avx2(columns, [&mut *r0, &mut *r1, &mut *r2, &mut *r3]) };
+    assert_eq!(rows.len(), L::WIDTH * width, "a block of {} rows", L::WIDTH);
+    if width == 0 {
+        return;
     }
-    let rows = r0[done..]
-        .iter_mut()
-        .zip(&mut r1[done..])
-        .zip(&mut r2[done..])
-        .zip(&mut r3[done..]);
-    for (column, (((x0, x1), x2), x3)) in columns[done..].iter().zip(rows) {
-        let [a, b, c, d] = column.0;
-        (*x0, *x1, *x2, *x3) = (a, b, c, d);
+    for (quarter, rows) in rows.chunks_exact_mut(LANES * width).enumerate() {
+        let first = quarter * LANES; // the lane of the first of these four rows
+        let (r0, rest) = rows.split_at_mut(width);
+        let (r1, rest) = rest.split_at_mut(width);
+        let (r2, r3) = rest.split_at_mut(width);
+        let mut done = 0;
+        #[cfg(target_arch = "x86_64")]
+        if uses_avx2() {
+            let rows = [&mut *r0, &mut *r1, &mut *r2, &mut *r3];
+            // SAFETY: the processor has AVX2 (`uses_avx2`), the only requirement of a function
+            // compiled with `target_feature(enable = "avx2")`.
+            done = unsafe { transpose_avx2(columns, first, rows) };
+        }
+        let rows = r0[done..]
+            .iter_mut()
+            .zip(&mut r1[done..])
+            .zip(&mut r2[done..])
+            .zip(&mut r3[done..]);
+        for (column, (((x0, x1), x2), x3)) in columns[done..].iter().zip(rows) {
+            let lanes = &column.lanes()[first..first + LANES];
+            (*x0, *x1, *x2, *x3) = (lanes[0], lanes[1], lanes[2], lanes[3]);
+        }
     }
 }
 
-/// The AVX2 part of [`write_rows`]: columns `0..4⌊width/4⌋`, four at a time, into the four rows;
-/// returns how many columns it wrote.
+/// The AVX2 part of [`write_rows`]: lanes `first..first + 4` of columns `0..4⌊width/4⌋`, four
+/// columns at a time, into four rows; returns how many columns it wrote.
 ///
 /// # Panics
-/// If a row is shorter than the columns.
+/// If a row is shorter than the columns, or a column has fewer than `first + 4` lanes.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn transpose_avx2(columns: &[Lanes], rows: [&mut [f64]; LANES]) -> usize {
+fn transpose_avx2<L: LaneBlock>(columns: &[L], first: usize, rows: [&mut [f64]; LANES]) -> usize {
     use std::arch::x86_64::{
-        __m256d, _mm256_load_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd,
+        __m256d, _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd,
         _mm256_unpacklo_pd,
     };
     let quads = columns.len() / LANES * LANES;
@@ -300,16 +382,23 @@ fn transpose_avx2(columns: &[Lanes], rows: [&mut [f64]; LANES]) -> usize {
     for row in [&*r0, &*r1, &*r2, &*r3] {
         assert!(row.len() >= quads, "rows as wide as the columns");
     }
-    // SAFETY: `Lanes` is four f64 aligned to 32 bytes (`repr(C, align(32))`), what the aligned
-    // load reads.
-    let load = |x: &Lanes| unsafe { _mm256_load_pd(x.0.as_ptr()) };
+    let load = |x: &L| {
+        let lanes = &x.lanes()[first..first + LANES];
+        // SAFETY: `lanes` holds the four f64 that the unaligned load reads.
+        unsafe { _mm256_loadu_pd(lanes.as_ptr()) }
+    };
     let store = |row: &mut [f64], c: usize, v: __m256d| {
         let out = &mut row[c..c + LANES];
         // SAFETY: `out` holds the four f64 that the unaligned store writes.
         unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) }
     };
     for c in (0..quads).step_by(LANES) {
-        let [a, b, x, y] = [0, 1, 2, 3].map(|k| load(&columns[c + k]));
+        let (a, b, x, y) = (
+            load(&columns[c]),
+            load(&columns[c + 1]),
+            load(&columns[c + 2]),
+            load(&columns[c + 3]),
+        );
         // (a0 b0 a2 b2), (a1 b1 a3 b3), (x0 y0 x2 y2), (x1 y1 x3 y3)
         let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
         let (xy_even, xy_odd) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
@@ -375,6 +464,49 @@ pub fn dispatch<W: LaneWork>(work: W) -> W::Output {
     work.run()
 }
 
+/// A [`LaneWork`] that can also run on blocks of [`WIDE_LANES`] samples ([`Lanes8`]), for
+/// [`dispatch_wide`]: its loops are generic over the block type, and `run_wide` is the same loop
+/// on [`Lanes8`] (also `#[inline(always)]`).
+pub trait WideLaneWork: LaneWork {
+    /// The loop on blocks of eight samples.
+    fn run_wide(self) -> Self::Output;
+}
+
+/// Whether [`dispatch_wide`] runs the AVX-512 code on eight lanes: the processor has AVX-512F and
+/// [`set_portable`] is off.
+pub fn uses_avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        !PORTABLE.load(Ordering::Relaxed) && std::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`dispatch`] for a loop whose arithmetic is dense enough to gain from AVX-512: where the
+/// processor has AVX-512F (and unless [`set_portable`]) `work.run_wide()` on eight lanes compiled
+/// for it, else [`dispatch`]. The results are the same bit for bit: a lane does the scalar
+/// arithmetic of its sample whatever the width, and no instruction that changes the rounding is
+/// used (Rust never fuses a multiply and an add on its own).
+#[inline(always)]
+pub fn dispatch_wide<W: WideLaneWork>(work: W) -> W::Output {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn with_avx512<W: WideLaneWork>(work: W) -> W::Output {
+            work.run_wide()
+        }
+        if uses_avx512() {
+            // SAFETY: the processor has AVX-512F (detected just above), the only requirement of
+            // a function compiled with `target_feature(enable = "avx512f")`.
+            return unsafe { with_avx512(work) };
+        }
+    }
+    dispatch(work)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -415,6 +547,45 @@ mod tests {
         assert!(Lanes::padded(&[]).0.iter().all(|x| x.is_nan()));
     }
 
+    /// Eight lanes do the scalar arithmetic lane by lane too, and a block of eight is written as
+    /// eight rows (two groups of four by `write_rows`).
+    #[test]
+    fn eight_lanes_do_the_scalar_arithmetic_and_make_eight_rows() {
+        let a = Lanes8([1.0, -2.5, 3.25, 1e-300, 7.0, -0.0, 2e10, 0.3]);
+        let b = Lanes8([0.5, 4.0, -1.0, 3.0, -7.0, 2.0, 1e-5, 0.7]);
+        let expect = |f: fn(f64, f64) -> f64| Lanes8(std::array::from_fn(|i| f(a.0[i], b.0[i])));
+        assert_eq!(a + b, expect(|x, y| x + y));
+        assert_eq!(a - b, expect(|x, y| x - y));
+        assert_eq!(a * b, expect(|x, y| x * y));
+        assert_eq!(a / b, expect(|x, y| x / y));
+        assert_eq!(Real::sqrt(b * b), b.map(f64::abs));
+        let (s, c) = Real::sin_cos(a);
+        for i in 0..WIDE_LANES {
+            assert_eq!((s.0[i], c.0[i]), crate::trig::sin_cos(a.0[i]));
+        }
+        assert_eq!(a.all_above(-3.0), Some(true));
+        assert_eq!(a.all_above(0.0), None);
+        let times = [0.0, 0.5, 1.0];
+        let blocks: Vec<(&[f64], Lanes8)> = blocks_of(&times).collect();
+        assert_eq!(
+            blocks[0].1,
+            Lanes8([0.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+        );
+        for width in [0, 3, 4, 9] {
+            let value = |c: usize, j: usize| (100 * c + j) as f64;
+            let columns: Vec<Lanes8> = (0..width)
+                .map(|c| Lanes8(std::array::from_fn(|j| value(c, j))))
+                .collect();
+            let mut rows = vec![f64::NAN; WIDE_LANES * width];
+            write_rows(&columns, &mut rows);
+            for j in 0..WIDE_LANES {
+                for c in 0..width {
+                    assert_eq!(rows[j * width + c], value(c, j), "width {width}, row {j}");
+                }
+            }
+        }
+    }
+
     /// `write_rows` puts column c, lane j at row j, column c, for widths with and without a
     /// remainder of four, with AVX2 (where the processor has it) and value by value.
     #[test]
@@ -438,7 +609,7 @@ mod tests {
                 let (r1, rest) = rest.split_at_mut(width);
                 let (r2, r3) = rest.split_at_mut(width);
                 // SAFETY: AVX2 is detected just above.
-                let done = unsafe { transpose_avx2(&columns, [r0, r1, r2, r3]) };
+                let done = unsafe { transpose_avx2(&columns, 0, [r0, r1, r2, r3]) };
                 assert_eq!(done, width / 4 * 4);
                 for j in 0..LANES {
                     for c in 0..width {

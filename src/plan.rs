@@ -8,7 +8,7 @@
 
 use crate::forces::SolverCounts;
 use crate::hand::Hand;
-use crate::lanes::{Lanes, LANES};
+use crate::lanes::LaneBlock;
 use crate::verification::Report;
 use crate::Result;
 use std::sync::Arc;
@@ -46,25 +46,26 @@ impl Table {
         self.data.extend_from_slice(row);
     }
 
-    /// Appends the first `count` rows of a block of [`LANES`] samples given by columns:
-    /// `columns[c].0[j]` is column c of row j (what a planner that evaluates four samples at once
-    /// holds). A full block is transposed by [`crate::lanes::write_rows`] (AVX2 where available).
+    /// Appends the first `count` rows of a block of samples given by columns:
+    /// `columns[c].lane(j)` is column c of row j (what a planner that evaluates four or eight
+    /// samples at once holds, [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]). A full block
+    /// is transposed by [`crate::lanes::write_rows`] (AVX2 where available).
     ///
     /// # Panics
-    /// If there are not as many columns as names, or `count` exceeds [`LANES`].
+    /// If there are not as many columns as names, or `count` exceeds the block's width.
     #[inline(always)]
-    pub fn push_lanes(&mut self, columns: &[Lanes], count: usize) {
+    pub fn push_lanes<L: LaneBlock>(&mut self, columns: &[L], count: usize) {
         let width = self.names.len();
         assert_eq!(columns.len(), width, "one lane column per name");
-        assert!(count <= LANES, "at most {LANES} rows from lanes");
+        assert!(count <= L::WIDTH, "at most {} rows from lanes", L::WIDTH);
         let start = self.data.len();
         self.data.resize(start + count * width, 0.0);
         let rows = &mut self.data[start..];
-        if count == LANES {
+        if count == L::WIDTH {
             crate::lanes::write_rows(columns, rows);
         } else {
             for (c, column) in columns.iter().enumerate() {
-                for (j, &value) in column.0.iter().enumerate().take(count) {
+                for (j, &value) in column.lanes().iter().enumerate().take(count) {
                     rows[j * width + c] = value;
                 }
             }

@@ -29,8 +29,9 @@
 //! [`f64::sin_cos`]. The verification module keeps using [`f64::sin_cos`], so the physics checks
 //! do not share this code with the planners.
 //!
-//! [`sin_cos_lanes`] does the same for the four samples of a [`Lanes`] (the sphere planners):
-//! the reduction and the kernels are lane arithmetic, bit for bit [`sin_cos`] in every lane.
+//! [`sin_cos_lanes`] does the same for the four or eight samples of a [`crate::lanes::Lanes`] or
+//! [`crate::lanes::Lanes8`] (the sphere planners): the reduction and the kernels are lane
+//! arithmetic, bit for bit [`sin_cos`] in every lane.
 //!
 //! # Along a motion
 //! A planner evaluates the same angles (RPY angles, contact coordinates) at every sample, in time
@@ -45,7 +46,7 @@
 // The constants are fdlibm's decimal literals, kept verbatim (they round to fdlibm's bit patterns).
 #![allow(clippy::excessive_precision)]
 
-use crate::lanes::{Lanes, Real};
+use crate::lanes::{LaneBlock, Real};
 
 /// The first 33 bits of $\frac\pi2$ (fdlibm's `pio2_1`).
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
@@ -96,20 +97,18 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     quadrant(shifted, r, s, c)
 }
 
-/// [`sin_cos`] of every lane of a block of samples: the reduction and the kernels as [`Lanes`]
+/// [`sin_cos`] of every lane of a block of samples ([`crate::lanes::Lanes`] or
+/// [`crate::lanes::Lanes8`]): the reduction and the kernels as lane
 /// arithmetic (one vector instruction per step), the quadrant lane by lane; a block with a lane
 /// outside the reduction's range takes [`sin_cos`] lane by lane. Every lane is bit for bit
 /// [`sin_cos`] of its value.
 #[inline(always)]
-pub fn sin_cos_lanes(x: Lanes) -> (Lanes, Lanes) {
-    if !x.0.iter().all(|v| v.abs() < REDUCTION_LIMIT) {
-        let pairs = x.0.map(sin_cos);
-        return (Lanes(pairs.map(|p| p.0)), Lanes(pairs.map(|p| p.1)));
+pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
+    if !x.lanes().iter().all(|v| v.abs() < REDUCTION_LIMIT) {
+        return L::from_pairs(|i| sin_cos(x.lane(i)));
     }
     let (shifted, r, s, c) = kernels(x);
-    let lane = |i: usize| quadrant(shifted.0[i], r.0[i], s.0[i], c.0[i]);
-    let [(s0, c0), (s1, c1), (s2, c2), (s3, c3)] = [lane(0), lane(1), lane(2), lane(3)];
-    (Lanes([s0, s1, s2, s3]), Lanes([c0, c1, c2, c3]))
+    L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
 
 /// Steps 1 and 2 of the method for |x| < [`REDUCTION_LIMIT`]: $n + 1.5\cdot 2^{52}$ (whose low

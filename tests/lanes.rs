@@ -1,5 +1,6 @@
-//! The sphere planners evaluate four samples at once (`flathand::lanes`): the plans must be the
-//! same bit for bit with AVX2 and with the portable code, and every row must be, bit for bit, the
+//! The sphere planners evaluate four samples at once (`flathand::lanes`; `flat_output` eight at
+//! once where the processor has AVX-512): the plans must be the same bit for bit with AVX2 (and
+//! AVX-512) and with the portable code, and every row must be, bit for bit, the
 //! one-sample evaluation at its time (`kinematics(t)`) — including the last, partial block and the
 //! block that straddles the middle of the motion, where the polynomials change expansion. (The
 //! integral variables are compared with a sample-by-sample quadrature in `quadrature`'s unit
@@ -28,6 +29,11 @@ fn both_ways(structure: &dyn Structure) -> (Plan, Plan) {
     let _turn = PORTABLE_SWITCH.lock().unwrap_or_else(|e| e.into_inner());
     if !flathand::lanes::uses_avx2() {
         eprintln!("no AVX2 on this processor: both plans are the portable code");
+    }
+    if !flathand::lanes::uses_avx512() {
+        eprintln!(
+            "no AVX-512 on this processor: flat_output's eight-lane loop is compared in unit tests"
+        );
     }
     let dispatched = structure.plan().unwrap();
     flathand::lanes::set_portable(true);

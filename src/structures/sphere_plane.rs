@@ -65,7 +65,7 @@
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
 use crate::jet::Jet;
-use crate::lanes::{self, LaneWork, Lanes, Real, LANES};
+use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
@@ -629,14 +629,12 @@ struct FlatRows<'a> {
     table: &'a mut Table,
 }
 
-impl LaneWork for FlatRows<'_> {
-    type Output = Result<()>;
-
-    /// Four samples at a time (the last block repeats the last time): the chart check, the
+impl FlatRows<'_> {
+    /// Blocks of `L::WIDTH` samples (the last block repeats the last time): the chart check, the
     /// distance to the flat output's singular set and the sign of its determinant (a plan across
     /// the singular set is refused), the rows.
     #[inline(always)]
-    fn run(self) -> Result<()> {
+    fn rows<L: LaneBlock>(self) -> Result<()> {
         let FlatRows {
             structure,
             times,
@@ -645,19 +643,19 @@ impl LaneWork for FlatRows<'_> {
         let mut chart = ChartCrossing::default();
         let mut previous: Option<f64> = None;
         let width = structure.columns().len() + 1;
-        for (block, t) in lanes::blocks(times) {
+        for (block, t) in lanes::blocks_of::<L>(times) {
             let sample = structure.flat_lanes(t);
             // the block at once when it is regular (the common case), else sample by sample
-            let reference = previous.unwrap_or(sample.determinant.0[0]).signum();
+            let reference = previous.unwrap_or(sample.determinant.lane(0)).signum();
             let mut regular = chart.regular_lanes(&sample.cos_theta);
-            for j in 0..LANES {
-                regular &= (sample.distance[0].0[j] >= FLAT_SINGULARITY_TOLERANCE)
-                    & (sample.distance[1].0[j] >= FLAT_SINGULARITY_TOLERANCE)
-                    & (sample.determinant.0[j].signum() == reference);
+            for j in 0..L::WIDTH {
+                regular &= (sample.distance[0].lane(j) >= FLAT_SINGULARITY_TOLERANCE)
+                    & (sample.distance[1].lane(j) >= FLAT_SINGULARITY_TOLERANCE)
+                    & (sample.determinant.lane(j).signum() == reference);
             }
             if regular {
                 chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
-                previous = Some(sample.determinant.0[block.len() - 1]);
+                previous = Some(sample.determinant.lane(block.len() - 1));
             } else {
                 check_one_by_one(&sample, block, &mut chart, &mut previous)?;
             }
@@ -668,21 +666,39 @@ impl LaneWork for FlatRows<'_> {
     }
 }
 
+impl LaneWork for FlatRows<'_> {
+    type Output = Result<()>;
+
+    /// [`FlatRows::rows`] four samples at a time.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        self.rows::<Lanes>()
+    }
+}
+
+impl WideLaneWork for FlatRows<'_> {
+    /// [`FlatRows::rows`] eight samples at a time.
+    #[inline(always)]
+    fn run_wide(self) -> Result<()> {
+        self.rows::<Lanes8>()
+    }
+}
+
 /// The checks of a `flat_output` block, sample by sample (a block near the chart's or the flat
 /// output's singular set): the chart, the distance to the singular set, the sign of the
 /// determinant of (58)/(60) against the previous sample's.
 #[inline(never)]
 #[cold]
-fn check_one_by_one(
-    lanes: &FlatLanes<Lanes>,
+fn check_one_by_one<L: LaneBlock>(
+    lanes: &FlatLanes<L>,
     block: &[f64],
     chart: &mut ChartCrossing,
     previous: &mut Option<f64>,
 ) -> Result<()> {
     for (j, &t) in block.iter().enumerate() {
-        chart.check_with_cos(lanes.angles[1].0[j], lanes.cos_theta.0[j], t)?;
-        lanes.sample(|x| x.0[j]).check_regular(t)?;
-        let determinant = lanes.determinant.0[j];
+        chart.check_with_cos(lanes.angles[1].lane(j), lanes.cos_theta.lane(j), t)?;
+        lanes.sample(|x| x.lane(j)).check_regular(t)?;
+        let determinant = lanes.determinant.lane(j);
         if let Some(d) = *previous {
             if d.signum() != determinant.signum() {
                 return Err(Error::Singular {
@@ -742,12 +758,21 @@ impl ChartCrossing {
     /// As [`ChartCrossing::check`].
     ///
     /// # Panics
-    /// If there are more than [`LANES`] times.
+    /// If there are more times than lanes.
     #[inline(always)]
-    pub fn check_lanes(&mut self, theta: &Lanes, cos_theta: &Lanes, times: &[f64]) -> Result<()> {
-        assert!(times.len() <= LANES, "a block has at most {LANES} samples");
+    pub fn check_lanes<L: LaneBlock>(
+        &mut self,
+        theta: &L,
+        cos_theta: &L,
+        times: &[f64],
+    ) -> Result<()> {
+        assert!(
+            times.len() <= L::WIDTH,
+            "a block has at most {} samples",
+            L::WIDTH
+        );
         if self.regular_lanes(cos_theta) && !times.is_empty() {
-            self.previous = Some(cos_theta.0[times.len() - 1]);
+            self.previous = Some(cos_theta.lane(times.len() - 1));
             return Ok(());
         }
         self.check_one_by_one(theta, cos_theta, times)
@@ -755,9 +780,14 @@ impl ChartCrossing {
 
     #[inline(never)]
     #[cold]
-    fn check_one_by_one(&mut self, theta: &Lanes, cos_theta: &Lanes, times: &[f64]) -> Result<()> {
+    fn check_one_by_one<L: LaneBlock>(
+        &mut self,
+        theta: &L,
+        cos_theta: &L,
+        times: &[f64],
+    ) -> Result<()> {
         for (j, &t) in times.iter().enumerate() {
-            self.check_with_cos(theta.0[j], cos_theta.0[j], t)?;
+            self.check_with_cos(theta.lane(j), cos_theta.lane(j), t)?;
         }
         Ok(())
     }
@@ -765,11 +795,11 @@ impl ChartCrossing {
     /// Whether every lane of `cos_theta` is at least twice the tolerance from 0 and of the
     /// previous sample's sign (then [`ChartCrossing::check_with_cos`] passes for each).
     #[inline(always)]
-    fn regular_lanes(&self, cos_theta: &Lanes) -> bool {
-        let reference = self.previous.unwrap_or(cos_theta.0[0]).signum();
+    fn regular_lanes<L: LaneBlock>(&self, cos_theta: &L) -> bool {
+        let reference = self.previous.unwrap_or(cos_theta.lane(0)).signum();
         let far = 2.0 * rotations::CHART_TOLERANCE;
         let mut regular = true;
-        for &c in &cos_theta.0 {
+        for &c in cos_theta.lanes() {
             regular &= (c.abs() >= far) & (c.signum() == reference);
         }
         regular
@@ -1272,7 +1302,7 @@ impl Structure for SpherePlane {
         let mut table = Table::with_capacity(names, times.len());
         if let Planned::FlatOutput { .. } = &self.planned {
             // the contact point is algebraic: one pass; refuse a plan near or across the singular set
-            lanes::dispatch(FlatRows {
+            lanes::dispatch_wide(FlatRows {
                 structure: self,
                 times: &times,
                 table: &mut table,
@@ -1531,6 +1561,7 @@ fn flat_output_check(table: &Table, radius: f64) -> Check {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::LANES;
 
     fn structure(text: &str) -> SpherePlane {
         let Hand::SpherePlane(hand) = Hand::from_toml_str(text, "test").unwrap() else {
@@ -1588,6 +1619,37 @@ mod tests {
                     same(block.distance[i].0[j], one.distance[i], "distance");
                 }
                 same(block.determinant.0[j], one.determinant, "determinant");
+            }
+        }
+    }
+
+    /// The `flat_output` rows on blocks of eight ([`Lanes8`], here compiled without AVX-512, so
+    /// that the wide loop is tested on every machine) are bit for bit those on blocks of four,
+    /// on a grid of 1001 samples (125 blocks and one of 1) and of 14 (a block of 8 and one of 6).
+    #[test]
+    fn eight_lanes_are_four_lanes() {
+        let s = structure(include_str!("../../hands/sphere_plane_three_inputs.toml"));
+        let m = &s.hand.motion;
+        for samples in [1001, 14] {
+            let times = sample_times(m.start_time, m.duration, samples);
+            let names: Vec<String> = std::iter::once("t")
+                .chain(s.columns().iter().copied())
+                .map(String::from)
+                .collect();
+            let mut tables = [4, 8].map(|_| Table::with_capacity(names.clone(), samples));
+            let [four, eight] = &mut tables;
+            let rows = |table| FlatRows {
+                structure: &s,
+                times: &times,
+                table,
+            };
+            rows(four).rows::<Lanes>().unwrap();
+            rows(eight).rows::<Lanes8>().unwrap();
+            assert_eq!(four.rows(), samples);
+            for i in 0..samples {
+                for (a, b) in four.row(i).iter().zip(eight.row(i)) {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}");
+                }
             }
         }
     }
