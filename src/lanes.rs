@@ -1,4 +1,4 @@
-//! Four samples at once: the number type of the planners' inner loops.
+//! Four (or eight) samples at once: the number types of the planners' inner loops.
 //!
 //! The idea: a plan evaluates the same chain of formulas — the profile (70), sines and cosines, the
 //! angular velocity (10), the jets of the integrands — at 1001 sample times that do not depend on
@@ -88,9 +88,9 @@ impl Real for f64 {
 }
 
 /// What a block of samples is, beyond its arithmetic ([`Real`]): a fixed number of `f64` lanes,
-/// one per sample. Implemented by [`Lanes`] (four, the planners' block) and [`Lanes8`] (eight,
-/// for [`dispatch_wide`]).
-pub trait LaneBlock: Real {
+/// one per sample, a multiple of four, with `lanes().len() == WIDTH`. Implemented by [`Lanes`]
+/// (four, the planners' block) and [`Lanes8`] (eight, for [`dispatch_wide`]) only (sealed).
+pub trait LaneBlock: Real + sealed::Sealed {
     /// The number of lanes.
     const WIDTH: usize;
     /// The lanes of up to `WIDTH` values; lanes beyond `values.len()` repeat the last value (a
@@ -106,15 +106,29 @@ pub trait LaneBlock: Real {
     fn lane(&self, i: usize) -> f64 {
         self.lanes()[i]
     }
-    /// Two blocks from a function of the lane returning a pair (lane i of each is `f(i)`).
+    /// Two blocks from a function of the lane returning a pair: lane i of the first is `f(i).0`,
+    /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
+    /// [`write_rows`]: the block's rows from its columns, four rows at a time (constant lane
+    /// indices, so that nothing is checked per value).
+    fn write_rows(columns: &[Self], rows: &mut [f64]);
 }
 
-/// Defines a block type of `$width` lanes (`$index` lists 0..width): its constructors,
+/// Keeps [`LaneBlock`] to the block types defined here (its `write_rows` relies on their
+/// layout).
+mod sealed {
+    pub trait Sealed {}
+}
+
+/// Defines a block type of `$width` lanes (`$index` lists 0..width, `$quarter` 0..width/4): its
+/// constructors,
 /// [`Real`] and [`LaneBlock`] — every operation lane by lane, written out (not `array::map`,
 /// which is not always inlined into a vector loop).
 macro_rules! lane_block {
-    ($(#[$attribute:meta])* $name:ident, $width:expr, $align:literal, [$($index:literal)*]) => {
+    (
+        $(#[$attribute:meta])* $name:ident, $width:expr, $align:literal,
+        [$($index:literal)*], [$($quarter:literal)*]
+    ) => {
         $(#[$attribute])*
         #[derive(Debug, Clone, Copy, PartialEq)]
         #[repr(C, align($align))]
@@ -163,6 +177,8 @@ macro_rules! lane_block {
             }
         }
 
+        impl sealed::Sealed for $name {}
+
         impl LaneBlock for $name {
             const WIDTH: usize = $width;
             #[inline(always)]
@@ -174,16 +190,49 @@ macro_rules! lane_block {
                 &self.0
             }
             #[inline(always)]
+            fn lane(&self, i: usize) -> f64 {
+                self.0[i]
+            }
+            #[inline(always)]
             fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self) {
                 let pairs = [$(f($index)),*];
                 ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
             }
+            #[inline(always)]
+            fn write_rows(columns: &[Self], rows: &mut [f64]) {
+                let width = columns.len();
+                assert_eq!(rows.len(), $width * width, "a block of {} rows", $width);
+                if width == 0 {
+                    return;
+                }
+                let mut groups = rows.chunks_exact_mut(LANES * width);
+                $(
+                    let quarter = columns.iter().map(|column| {
+                        let a = &column.0;
+                        let first = LANES * $quarter;
+                        [a[first], a[first + 1], a[first + 2], a[first + 3]]
+                    });
+                    write_four_rows(quarter, groups.next().expect("four rows"), width);
+                )*
+            }
         }
 
         impl Real for $name {
+            /// [`crate::trig::sin_cos_lanes`], written out per type: the range check and the
+            /// quadrants on the array itself, so that they stay in vector registers.
             #[inline(always)]
             fn sin_cos(self) -> ($name, $name) {
-                crate::trig::sin_cos_lanes(self)
+                use crate::trig::{kernels, quadrant, sin_cos, REDUCTION_LIMIT};
+                let x = self.0;
+                // every lane in range (`&`, not `&&`: one vector comparison, no early exit)
+                let in_range = true $(& (x[$index].abs() < REDUCTION_LIMIT))*;
+                let pairs = if in_range {
+                    let (shifted, r, s, c) = kernels(self);
+                    [$(quadrant(shifted.0[$index], r.0[$index], s.0[$index], c.0[$index])),*]
+                } else {
+                    [$(sin_cos(x[$index])),*]
+                };
+                ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
             }
             #[inline(always)]
             fn sqrt(self) -> $name {
@@ -294,14 +343,14 @@ macro_rules! lane_operator {
 lane_block!(
     /// One `f64` per sample of a block of [`LANES`] consecutive samples: the planners' number
     /// type (one AVX2 register).
-    Lanes, LANES, 32, [0 1 2 3]
+    Lanes, LANES, 32, [0 1 2 3], [0]
 );
 
 lane_block!(
     /// One `f64` per sample of a block of [`WIDE_LANES`] consecutive samples (one AVX-512
     /// register), for the planner whose formulas are dense enough to gain from it
     /// ([`dispatch_wide`]).
-    Lanes8, WIDE_LANES, 64, [0 1 2 3 4 5 6 7]
+    Lanes8, WIDE_LANES, 64, [0 1 2 3 4 5 6 7], [0 1]
 );
 
 /// The blocks of [`LANES`] consecutive times of a grid: each block's times and the same as
@@ -322,93 +371,27 @@ pub fn blocks_of<L: LaneBlock>(times: &[f64]) -> impl Iterator<Item = (&[f64], L
 
 /// Writes a full block given by columns as rows: `rows` holds `L::WIDTH` rows of
 /// `columns.len()` values each, and row j receives `columns[c].lane(j)` at c — the transposition
-/// of a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]).
-///
-/// Four rows at a time: with AVX2 (where [`dispatch`] uses it) four columns at a time are
-/// transposed in registers — two unpacks and two permutations of 128-bit halves give four rows
-/// of four — and each row receives them in one store; the last `columns.len() % 4` columns, and
-/// every column without AVX2, go value by value. Only data moves, so the rows are the same bit
-/// for bit either way.
+/// of a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]) —
+/// [`LaneBlock::write_rows`].
 ///
 /// # Panics
 /// If `rows.len()` is not `L::WIDTH` times `columns.len()`.
 #[inline(always)]
 pub fn write_rows<L: LaneBlock>(columns: &[L], rows: &mut [f64]) {
-    let width = columns.len();
-    assert_eq!(rows.len(), L::WIDTH * width, "a block of {} rows", L::WIDTH);
-    if width == 0 {
-        return;
-    }
-    for (quarter, rows) in rows.chunks_exact_mut(LANES * width).enumerate() {
-        let first = quarter * LANES; // the lane of the first of these four rows
-        let (r0, rest) = rows.split_at_mut(width);
-        let (r1, rest) = rest.split_at_mut(width);
-        let (r2, r3) = rest.split_at_mut(width);
-        let mut done = 0;
-        #[cfg(target_arch = "x86_64")]
-        if uses_avx2() {
-            let rows = [&mut *r0, &mut *r1, &mut *r2, &mut *r3];
-            // SAFETY: the processor has AVX2 (`uses_avx2`), the only requirement of a function
-            // compiled with `target_feature(enable = "avx2")`.
-            done = unsafe { transpose_avx2(columns, first, rows) };
-        }
-        let rows = r0[done..]
-            .iter_mut()
-            .zip(&mut r1[done..])
-            .zip(&mut r2[done..])
-            .zip(&mut r3[done..]);
-        for (column, (((x0, x1), x2), x3)) in columns[done..].iter().zip(rows) {
-            let lanes = &column.lanes()[first..first + LANES];
-            (*x0, *x1, *x2, *x3) = (lanes[0], lanes[1], lanes[2], lanes[3]);
-        }
-    }
+    L::write_rows(columns, rows)
 }
 
-/// The AVX2 part of [`write_rows`]: lanes `first..first + 4` of columns `0..4⌊width/4⌋`, four
-/// columns at a time, into four rows; returns how many columns it wrote.
-///
-/// # Panics
-/// If a row is shorter than the columns, or a column has fewer than `first + 4` lanes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn transpose_avx2<L: LaneBlock>(columns: &[L], first: usize, rows: [&mut [f64]; LANES]) -> usize {
-    use std::arch::x86_64::{
-        __m256d, _mm256_loadu_pd, _mm256_permute2f128_pd, _mm256_storeu_pd, _mm256_unpackhi_pd,
-        _mm256_unpacklo_pd,
-    };
-    let quads = columns.len() / LANES * LANES;
-    let [r0, r1, r2, r3] = rows;
-    for row in [&*r0, &*r1, &*r2, &*r3] {
-        assert!(row.len() >= quads, "rows as wide as the columns");
+/// Four rows from four lanes of each column (`quarters` yields them column by column): four rows
+/// side by side, one store per value.
+#[inline(always)]
+fn write_four_rows(quarters: impl Iterator<Item = [f64; LANES]>, rows: &mut [f64], width: usize) {
+    let (r0, rest) = rows.split_at_mut(width);
+    let (r1, rest) = rest.split_at_mut(width);
+    let (r2, r3) = rest.split_at_mut(width);
+    let rows = r0.iter_mut().zip(r1).zip(r2).zip(r3);
+    for ([a, b, c, d], (((x0, x1), x2), x3)) in quarters.zip(rows) {
+        (*x0, *x1, *x2, *x3) = (a, b, c, d);
     }
-    let load = |x: &L| {
-        let lanes = &x.lanes()[first..first + LANES];
-        // SAFETY: `lanes` holds the four f64 that the unaligned load reads.
-        unsafe { _mm256_loadu_pd(lanes.as_ptr()) }
-    };
-    let store = |row: &mut [f64], c: usize, v: __m256d| {
-        let out = &mut row[c..c + LANES];
-        // SAFETY: `out` holds the four f64 that the unaligned store writes.
-        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), v) }
-    };
-    for c in (0..quads).step_by(LANES) {
-        let (a, b, x, y) = (
-            load(&columns[c]),
-            load(&columns[c + 1]),
-            load(&columns[c + 2]),
-            load(&columns[c + 3]),
-        );
-        // (a0 b0 a2 b2), (a1 b1 a3 b3), (x0 y0 x2 y2), (x1 y1 x3 y3)
-        let (ab_even, ab_odd) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
-        let (xy_even, xy_odd) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
-        // the low halves give rows 0 and 1, the high halves rows 2 and 3
-        store(r0, c, _mm256_permute2f128_pd::<0x20>(ab_even, xy_even));
-        store(r1, c, _mm256_permute2f128_pd::<0x20>(ab_odd, xy_odd));
-        store(r2, c, _mm256_permute2f128_pd::<0x31>(ab_even, xy_even));
-        store(r3, c, _mm256_permute2f128_pd::<0x31>(ab_odd, xy_odd));
-    }
-    quads
 }
 
 /// A loop over blocks of samples for [`dispatch`]: its `run` is `#[inline(always)]`, so that the
@@ -421,12 +404,13 @@ pub trait LaneWork {
     fn run(self) -> Self::Output;
 }
 
-/// Set by [`set_portable`]: [`dispatch`] runs the portable code even where AVX2 is available.
+/// Set by [`set_portable`]: [`dispatch`] and [`dispatch_wide`] run the portable code even where
+/// AVX2 or AVX-512 is available.
 static PORTABLE: AtomicBool = AtomicBool::new(false);
 
-/// Makes [`dispatch`] run the portable code (`true`) or detect AVX2 again (`false`, the default),
-/// for the whole process. The plans are the same bit for bit either way; this is for comparing the
-/// two (the tests do) and for timing.
+/// Makes [`dispatch`] and [`dispatch_wide`] run the portable code on four lanes (`true`) or detect
+/// AVX2 and AVX-512 again (`false`, the default), for the whole process. The plans are the same
+/// bit for bit either way; this is for comparing them (the tests do) and for timing.
 pub fn set_portable(portable: bool) {
     PORTABLE.store(portable, Ordering::Relaxed);
 }
@@ -472,12 +456,14 @@ pub trait WideLaneWork: LaneWork {
     fn run_wide(self) -> Self::Output;
 }
 
-/// Whether [`dispatch_wide`] runs the AVX-512 code on eight lanes: the processor has AVX-512F and
-/// [`set_portable`] is off.
+/// Whether [`dispatch_wide`] runs the AVX-512 code on eight lanes: the processor has AVX-512F (and
+/// the AVX2 and FMA that compiling for it also enables) and [`set_portable`] is off.
 pub fn uses_avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        !PORTABLE.load(Ordering::Relaxed) && std::is_x86_feature_detected!("avx512f")
+        uses_avx2()
+            && std::is_x86_feature_detected!("fma")
+            && std::is_x86_feature_detected!("avx512f")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -499,8 +485,9 @@ pub fn dispatch_wide<W: WideLaneWork>(work: W) -> W::Output {
             work.run_wide()
         }
         if uses_avx512() {
-            // SAFETY: the processor has AVX-512F (detected just above), the only requirement of
-            // a function compiled with `target_feature(enable = "avx512f")`.
+            // SAFETY: the processor has AVX-512F, and the AVX2 and FMA that the feature implies
+            // (detected just above): the requirement of a function compiled with
+            // `target_feature(enable = "avx512f")`.
             return unsafe { with_avx512(work) };
         }
     }
@@ -551,7 +538,7 @@ mod tests {
     /// eight rows (two groups of four by `write_rows`).
     #[test]
     fn eight_lanes_do_the_scalar_arithmetic_and_make_eight_rows() {
-        let a = Lanes8([1.0, -2.5, 3.25, 1e-300, 7.0, -0.0, 2e10, 0.3]);
+        let a = Lanes8([1.0, -2.5, 3.25, 1e-300, 7.0, -0.0, 20.0, 0.3]);
         let b = Lanes8([0.5, 4.0, -1.0, 3.0, -7.0, 2.0, 1e-5, 0.7]);
         let expect = |f: fn(f64, f64) -> f64| Lanes8(std::array::from_fn(|i| f(a.0[i], b.0[i])));
         assert_eq!(a + b, expect(|x, y| x + y));
@@ -559,10 +546,17 @@ mod tests {
         assert_eq!(a * b, expect(|x, y| x * y));
         assert_eq!(a / b, expect(|x, y| x / y));
         assert_eq!(Real::sqrt(b * b), b.map(f64::abs));
-        let (s, c) = Real::sin_cos(a);
-        for i in 0..WIDE_LANES {
-            assert_eq!((s.0[i], c.0[i]), crate::trig::sin_cos(a.0[i]));
+        // in range (the kernels in lanes), and with one lane beyond the reduction's range
+        for x in [a, Lanes8([1.0, -2.5, 3.25, 1e-300, 7.0, -0.0, 2e10, 0.3])] {
+            let (s, c) = Real::sin_cos(x);
+            for i in 0..WIDE_LANES {
+                assert_eq!((s.0[i], c.0[i]), crate::trig::sin_cos(x.0[i]));
+            }
         }
+        let chosen = a.select_above(1.0, Lanes8::splat(7.0), Lanes8::splat(-7.0));
+        assert_eq!(chosen.0, [-7.0, -7.0, 7.0, -7.0, 7.0, -7.0, 7.0, -7.0]);
+        assert_eq!(-a, a.map(|x| -x));
+        assert!(Lanes8::padded(&[]).0.iter().all(|x| x.is_nan()));
         assert_eq!(a.all_above(-3.0), Some(true));
         assert_eq!(a.all_above(0.0), None);
         let times = [0.0, 0.5, 1.0];
@@ -586,8 +580,7 @@ mod tests {
         }
     }
 
-    /// `write_rows` puts column c, lane j at row j, column c, for widths with and without a
-    /// remainder of four, with AVX2 (where the processor has it) and value by value.
+    /// `write_rows` puts column c, lane j at row j, column c, for every width up to 11.
     #[test]
     fn write_rows_transposes_lanes_into_rows() {
         for width in 0..=11 {
@@ -600,22 +593,6 @@ mod tests {
             for j in 0..LANES {
                 for c in 0..width {
                     assert_eq!(rows[j * width + c], value(c, j), "width {width}, row {j}");
-                }
-            }
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
-                let mut direct = vec![f64::NAN; LANES * width];
-                let (r0, rest) = direct.split_at_mut(width);
-                let (r1, rest) = rest.split_at_mut(width);
-                let (r2, r3) = rest.split_at_mut(width);
-                // SAFETY: AVX2 is detected just above.
-                let done = unsafe { transpose_avx2(&columns, 0, [r0, r1, r2, r3]) };
-                assert_eq!(done, width / 4 * 4);
-                for j in 0..LANES {
-                    for c in 0..width {
-                        let expected = if c < done { value(c, j) } else { f64::NAN };
-                        assert_eq!(direct[j * width + c].to_bits(), expected.to_bits());
-                    }
                 }
             }
         }

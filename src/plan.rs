@@ -49,7 +49,7 @@ impl Table {
     /// Appends the first `count` rows of a block of samples given by columns:
     /// `columns[c].lane(j)` is column c of row j (what a planner that evaluates four or eight
     /// samples at once holds, [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]). A full block
-    /// is transposed by [`crate::lanes::write_rows`] (AVX2 where available).
+    /// is transposed by [`crate::lanes::write_rows`].
     ///
     /// # Panics
     /// If there are not as many columns as names, or `count` exceeds the block's width.

@@ -69,8 +69,10 @@ fn assert_row(plan: &Plan, i: usize, names: &[&str], values: &[f64]) {
 
 #[test]
 fn sphere_on_a_plane_rows_are_the_one_sample_evaluation_with_and_without_avx2() {
-    // 1001 samples: 250 full blocks and one of 1; 14: a partial block of 2 and a block across
-    // the middle of the motion (samples 4–7, τ from 4/13 to 7/13)
+    // blocks of four: 1001 samples are 250 full blocks and one of 1; 14 are a partial block of 2
+    // and a block across the middle of the motion (samples 4–7, τ from 4/13 to 7/13); blocks of
+    // eight (flat_output with AVX-512): 125 and one of 1, and one of 8 (across the middle) and one
+    // of 6
     for samples in [1001, 14] {
         for (file, planner) in [
             ("sphere_plane.toml", None),

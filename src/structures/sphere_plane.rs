@@ -1624,8 +1624,9 @@ mod tests {
     }
 
     /// The `flat_output` rows on blocks of eight ([`Lanes8`], here compiled without AVX-512, so
-    /// that the wide loop is tested on every machine) are bit for bit those on blocks of four,
-    /// on a grid of 1001 samples (125 blocks and one of 1) and of 14 (a block of 8 and one of 6).
+    /// that the wide loop is tested on every machine) are bit for bit those on blocks of four
+    /// (portable, and as dispatched: AVX2 where the processor has it), on a grid of 1001 samples
+    /// (125 blocks of eight and one of 1) and of 14 (one of 8 and one of 6).
     #[test]
     fn eight_lanes_are_four_lanes() {
         let s = structure(include_str!("../../hands/sphere_plane_three_inputs.toml"));
@@ -1636,19 +1637,22 @@ mod tests {
                 .chain(s.columns().iter().copied())
                 .map(String::from)
                 .collect();
-            let mut tables = [4, 8].map(|_| Table::with_capacity(names.clone(), samples));
-            let [four, eight] = &mut tables;
+            let table = || Table::with_capacity(names.clone(), samples);
+            let (mut four, mut eight, mut dispatched) = (table(), table(), table());
             let rows = |table| FlatRows {
                 structure: &s,
                 times: &times,
                 table,
             };
-            rows(four).rows::<Lanes>().unwrap();
-            rows(eight).rows::<Lanes8>().unwrap();
-            assert_eq!(four.rows(), samples);
-            for i in 0..samples {
-                for (a, b) in four.row(i).iter().zip(eight.row(i)) {
-                    assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}");
+            rows(&mut four).rows::<Lanes>().unwrap();
+            rows(&mut eight).rows::<Lanes8>().unwrap();
+            lanes::dispatch(rows(&mut dispatched)).unwrap();
+            for other in [&eight, &dispatched] {
+                assert_eq!((four.rows(), other.rows()), (samples, samples));
+                for i in 0..samples {
+                    for (a, b) in four.row(i).iter().zip(other.row(i)) {
+                        assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}");
+                    }
                 }
             }
         }
