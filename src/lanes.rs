@@ -106,6 +106,8 @@ pub trait LaneBlock: Real + sealed::Sealed {
     fn lane(&self, i: usize) -> f64 {
         self.lanes()[i]
     }
+    /// Whether |x| < `limit` in every lane — one comparison for the block, no early exit.
+    fn all_abs_below(&self, limit: f64) -> bool;
     /// Two blocks from a function of the lane returning a pair: lane i of the first is `f(i).0`,
     /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
@@ -194,6 +196,11 @@ macro_rules! lane_block {
                 self.0[i]
             }
             #[inline(always)]
+            fn all_abs_below(&self, limit: f64) -> bool {
+                // `&`, not `&&`: the lanes are compared together
+                true $(& (self.0[$index].abs() < limit))*
+            }
+            #[inline(always)]
             fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self) {
                 let pairs = [$(f($index)),*];
                 ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
@@ -218,21 +225,9 @@ macro_rules! lane_block {
         }
 
         impl Real for $name {
-            /// [`crate::trig::sin_cos_lanes`], written out per type: the range check and the
-            /// quadrants on the array itself, so that they stay in vector registers.
             #[inline(always)]
             fn sin_cos(self) -> ($name, $name) {
-                use crate::trig::{kernels, quadrant, sin_cos, REDUCTION_LIMIT};
-                let x = self.0;
-                // every lane in range (`&`, not `&&`: one vector comparison, no early exit)
-                let in_range = true $(& (x[$index].abs() < REDUCTION_LIMIT))*;
-                let pairs = if in_range {
-                    let (shifted, r, s, c) = kernels(self);
-                    [$(quadrant(shifted.0[$index], r.0[$index], s.0[$index], c.0[$index])),*]
-                } else {
-                    [$(sin_cos(x[$index])),*]
-                };
-                ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
+                crate::trig::sin_cos_lanes(self)
             }
             #[inline(always)]
             fn sqrt(self) -> $name {

@@ -98,19 +98,22 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 /// [`sin_cos`] of every lane of a block of samples ([`crate::lanes::Lanes`] or
-/// [`crate::lanes::Lanes8`], whose [`Real::sin_cos`] is written out per type): the reduction and
-/// the kernels as lane arithmetic (one vector instruction per step), the quadrant lane by lane; a
-/// block with a lane outside the reduction's range takes [`sin_cos`] lane by lane. Every lane is
-/// bit for bit [`sin_cos`] of its value.
+/// [`crate::lanes::Lanes8`]): the reduction and the kernels as lane arithmetic (one vector
+/// instruction per step), the quadrant lane by lane; a block with a lane outside the reduction's
+/// range takes [`sin_cos`] lane by lane. Every lane is bit for bit [`sin_cos`] of its value.
 #[inline(always)]
 pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
-    x.sin_cos()
+    if !x.all_abs_below(REDUCTION_LIMIT) {
+        return L::from_pairs(|i| sin_cos(x.lane(i)));
+    }
+    let (shifted, r, s, c) = kernels(x);
+    L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
 
 /// Steps 1 and 2 of the method for |x| < [`REDUCTION_LIMIT`]: $n + 1.5\cdot 2^{52}$ (whose low
 /// bits are n), r, and the kernels' $\sin r$, $\cos r$.
 #[inline(always)]
-pub(crate) fn kernels<T: Real>(x: T) -> (T, T, T, T) {
+fn kernels<T: Real>(x: T) -> (T, T, T, T) {
     // 1. x = n π/2 + r
     let shifted = x * INV_PIO2 + TO_INT;
     let n = shifted - TO_INT;
@@ -131,7 +134,7 @@ pub(crate) fn kernels<T: Real>(x: T) -> (T, T, T, T) {
 /// odd n swaps, bit 1 of n (of n + 1) negates the sine (the cosine). A zero r (x = ±0 or tiny)
 /// keeps its sign and value: its sine is r itself.
 #[inline(always)]
-pub(crate) fn quadrant(shifted: f64, r: f64, s: f64, c: f64) -> (f64, f64) {
+fn quadrant(shifted: f64, r: f64, s: f64, c: f64) -> (f64, f64) {
     let s = if r == 0.0 { r } else { s };
     let n = shifted.to_bits();
     let (a, b) = if n & 1 == 0 { (s, c) } else { (c, s) };
