@@ -108,6 +108,8 @@ pub trait LaneBlock: Real + sealed::Sealed {
     }
     /// Whether |x| < `limit` in every lane — one comparison for the block, no early exit.
     fn all_abs_below(&self, limit: f64) -> bool;
+    /// The block whose lane i is `f(i)`.
+    fn from_fn(f: impl Fn(usize) -> f64) -> Self;
     /// Two blocks from a function of the lane returning a pair: lane i of the first is `f(i).0`,
     /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
@@ -199,6 +201,10 @@ macro_rules! lane_block {
             fn all_abs_below(&self, limit: f64) -> bool {
                 // `&`, not `&&`: the lanes are compared together
                 true $(& (self.0[$index].abs() < limit))*
+            }
+            #[inline(always)]
+            fn from_fn(f: impl Fn(usize) -> f64) -> Self {
+                $name([$(f($index)),*])
             }
             #[inline(always)]
             fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self) {

@@ -29,7 +29,7 @@
 //! exp/sin/cos compositions; the documented guarantee is ≤ 1e-12 relative. The running sum over the intervals is compensated (Neumaier), so
 //! rounding does not grow with the number of samples.
 
-use crate::lanes::{Lanes, Real, LANES};
+use crate::lanes::{LaneBlock, Real, WIDE_LANES};
 use nalgebra::SVector;
 
 use crate::{Error, Result};
@@ -468,51 +468,55 @@ impl<const N: usize> HermiteIntegral<N> {
         self.sum.value()
     }
 
-    /// [`HermiteIntegral::advance`] over a block of up to [`LANES`] consecutive sample times
-    /// `times`, with the integrand at them as lanes (`at[k][i]`: derivative k of component i; lanes
-    /// beyond `times.len()` are ignored). On a grid without sub-intervals the increments of the
-    /// block are formed four at once, by the same operations as [`hermite_increment`] (the same
-    /// numbers); the sum stays sequential. Returns the integral variables at each time, as lanes
-    /// (lanes beyond `times.len()` repeat the last; an empty block returns the current value).
+    /// [`HermiteIntegral::advance`] over a block of up to `L::WIDTH` consecutive sample times
+    /// `times` ([`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]), with the integrand at them as lanes
+    /// (`at[k][i]`: derivative k of component i; lanes beyond `times.len()` are ignored). On a
+    /// grid without sub-intervals the increments of the block are formed at once, by the same
+    /// operations as [`hermite_increment`] (the same numbers); the sum stays sequential. Returns
+    /// the integral variables at each time, as lanes (lanes beyond `times.len()` repeat the last;
+    /// an empty block returns the current value).
     ///
     /// # Panics
-    /// If there are more than [`LANES`] times.
+    /// If there are more than `L::WIDTH` times.
     #[inline(always)]
-    pub fn advance_lanes<F: FnMut(f64) -> HermiteSample<N>>(
+    pub fn advance_lanes<L: LaneBlock, F: FnMut(f64) -> HermiteSample<N>>(
         &mut self,
         times: &[f64],
-        at: &[[Lanes; N]; 3],
+        at: &[[L; N]; 3],
         mut integrand: F,
-    ) -> [Lanes; N] {
+    ) -> [L; N] {
         let lane = |j: usize| -> HermiteSample<N> {
             let mut sample = [SVector::<f64, N>::zeros(); 3];
             for (k, derivative) in sample.iter_mut().enumerate() {
                 for i in 0..N {
-                    derivative[i] = at[k][i].0[j];
+                    derivative[i] = at[k][i].lane(j);
                 }
             }
             sample
         };
-        assert!(times.len() <= LANES, "a block has at most {LANES} samples");
-        let mut out = [self.sum.value(); LANES];
+        assert!(
+            times.len() <= L::WIDTH,
+            "a block has at most {} samples",
+            L::WIDTH
+        );
         let count = times.len();
-        let as_lanes = |out: &[SVector<f64, N>; LANES]| {
-            let mut lanes = [Lanes::splat(0.0); N];
-            for (i, l) in lanes.iter_mut().enumerate() {
-                for j in 0..LANES {
-                    l.0[j] = out[j.min(count.max(1) - 1)][i]; // (an empty block: the sum)
-                }
+        // out[i][j]: component i at time j of the block (the current value for an empty block)
+        let mut out = [[0.0; WIDE_LANES]; N];
+        let mut store = |j: usize, value: &SVector<f64, N>| {
+            for i in 0..N {
+                out[i][j] = value[i];
             }
-            lanes
         };
+        store(0, &self.sum.value());
         match self.previous {
             Some((previous_time, previous)) if self.substeps == 1 && count > 0 => {
                 // each lane's interval: from the previous lane (the previous block's last sample
                 // for lane 0) to its own
-                let shift = |first: f64, x: &Lanes| Lanes([first, x.0[0], x.0[1], x.0[2]]);
-                let t = Lanes::padded(times);
+                let shift =
+                    |first: f64, x: &L| L::from_fn(|j| if j == 0 { first } else { x.lane(j - 1) });
+                let t = L::padded(times);
                 let h = t - shift(previous_time, &t);
-                let mut increments = [Lanes::splat(0.0); N];
+                let mut increments = [L::from(0.0); N];
                 for (i, increment) in increments.iter_mut().enumerate() {
                     let b = [at[0][i], at[1][i], at[2][i]];
                     let a = [
@@ -522,23 +526,25 @@ impl<const N: usize> HermiteIntegral<N> {
                     ];
                     *increment = hermite_rule(h, a, b);
                 }
-                for (j, o) in out.iter_mut().enumerate().take(count) {
+                for j in 0..count {
                     let mut piece = SVector::<f64, N>::zeros();
                     for i in 0..N {
-                        piece[i] = increments[i].0[j];
+                        piece[i] = increments[i].lane(j);
                     }
                     self.sum.add(&piece);
-                    *o = self.sum.value();
+                    store(j, &self.sum.value());
                 }
                 self.previous = Some((times[count - 1], lane(count - 1)));
             }
             _ => {
-                for (j, (o, &t)) in out.iter_mut().zip(times).enumerate() {
-                    *o = self.advance(t, lane(j), &mut integrand);
+                for (j, &t) in times.iter().enumerate() {
+                    let value = self.advance(t, lane(j), &mut integrand);
+                    store(j, &value);
                 }
             }
         }
-        as_lanes(&out)
+        let last = count.max(1) - 1;
+        std::array::from_fn(|i| L::from_fn(|j| out[i][j.min(last)]))
     }
 }
 
@@ -740,11 +746,16 @@ mod tests {
         }
     }
 
-    /// `advance_lanes` over blocks of four gives the same bits as `advance` sample by sample: on
-    /// the first block, on a grid without sub-intervals (the increments in lanes), on a coarse one
-    /// (sub-intervals, sample by sample), on a partial last block and on an empty block.
+    /// `advance_lanes` over blocks of four and of eight gives the same bits as `advance` sample by
+    /// sample: on the first block, on a grid without sub-intervals (the increments in lanes), on a
+    /// coarse one (sub-intervals, sample by sample), on a partial last block and on an empty block.
     #[test]
     fn advance_lanes_is_advance_bit_for_bit() {
+        advance_lanes_of::<crate::lanes::Lanes>();
+        advance_lanes_of::<crate::lanes::Lanes8>();
+    }
+
+    fn advance_lanes_of<L: LaneBlock>() {
         // f = (sin 3t, cos t²) with its first two derivatives
         let at = |t: f64| -> HermiteSample<2> {
             let (s, c) = (3.0 * t).sin_cos();
@@ -765,28 +776,33 @@ mod tests {
                 expected.push(one_by_one.advance(t, at(t), at));
             }
             let mut got = Vec::new();
-            for (block, t) in crate::lanes::blocks(&times) {
-                let samples: [HermiteSample<2>; LANES] = std::array::from_fn(|j| at(t.0[j]));
-                let lanes: [[Lanes; 2]; 3] = std::array::from_fn(|k| {
-                    std::array::from_fn(|i| Lanes(std::array::from_fn(|j| samples[j][k][i])))
+            for (block, t) in crate::lanes::blocks_of::<L>(&times) {
+                let samples: Vec<HermiteSample<2>> = (0..L::WIDTH).map(|j| at(t.lane(j))).collect();
+                let lanes: [[L; 2]; 3] = std::array::from_fn(|k| {
+                    std::array::from_fn(|i| L::from_fn(|j| samples[j][k][i]))
                 });
                 let values = by_blocks.advance_lanes(block, &lanes, at);
                 for j in 0..block.len() {
-                    got.push(SVector::<f64, 2>::new(values[0].0[j], values[1].0[j]));
+                    got.push(SVector::<f64, 2>::new(values[0].lane(j), values[1].lane(j)));
                 }
                 // padding lanes repeat the last value
-                for j in block.len()..LANES {
-                    assert_eq!(values[0].0[j], values[0].0[block.len() - 1]);
+                for j in block.len()..L::WIDTH {
+                    assert_eq!(values[0].lane(j), values[0].lane(block.len() - 1));
                 }
             }
             assert_eq!(got.len(), expected.len());
             for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
                 for c in 0..2 {
-                    assert_eq!(g[c].to_bits(), e[c].to_bits(), "{samples} samples, row {i}");
+                    assert_eq!(
+                        g[c].to_bits(),
+                        e[c].to_bits(),
+                        "{} lanes, {samples} samples, row {i}",
+                        L::WIDTH
+                    );
                 }
             }
-            let empty = by_blocks.advance_lanes(&[], &[[Lanes::splat(f64::NAN); 2]; 3], at);
-            assert_eq!(empty[0], Lanes::splat(expected[samples - 1][0]));
+            let empty = by_blocks.advance_lanes(&[], &[[L::from(f64::NAN); 2]; 3], at);
+            assert_eq!(empty[0], L::from(expected[samples - 1][0]));
         }
     }
 

@@ -585,14 +585,11 @@ struct IntegralRows<'a> {
     contact: &'a mut quadrature::HermiteIntegral<2>,
 }
 
-impl LaneWork for IntegralRows<'_> {
-    type Output = Result<()>;
-
-    /// Four samples at a time
-    /// ([`SpherePlane::integral_lanes`]; the last block repeats the last time): the chart check,
-    /// the running quadrature of the contact point, the row.
+impl IntegralRows<'_> {
+    /// Blocks of `L::WIDTH` samples ([`SpherePlane::integral_lanes`]; the last block repeats
+    /// the last time): the chart check, the running quadrature of the contact point, the row.
     #[inline(always)]
-    fn run(self) -> Result<()> {
+    fn rows<L: LaneBlock>(self) -> Result<()> {
         let IntegralRows {
             structure,
             times,
@@ -601,7 +598,7 @@ impl LaneWork for IntegralRows<'_> {
         } = self;
         let mut chart = ChartCrossing::default();
         let width = structure.columns().len() + 1;
-        for (block, t) in lanes::blocks(times) {
+        for (block, t) in lanes::blocks_of::<L>(times) {
             let sample = structure.integral_lanes(t);
             let [x_c, y_c] = contact.advance_lanes(block, &sample.integrand, |t| {
                 structure.integral_sample(t).integrand
@@ -614,11 +611,29 @@ impl LaneWork for IntegralRows<'_> {
                 inputs: [u1, u2, sample.u3],
                 omega: sample.omega,
                 contact: [x_c, y_c],
-                zeta: [Lanes::splat(f64::NAN); 2],
+                zeta: [L::from(f64::NAN); 2],
             };
             table.push_lanes(&structure.row(t, &values)[..width], block.len());
         }
         Ok(())
+    }
+}
+
+impl LaneWork for IntegralRows<'_> {
+    type Output = Result<()>;
+
+    /// [`IntegralRows::rows`] four samples at a time.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        self.rows::<Lanes>()
+    }
+}
+
+impl WideLaneWork for IntegralRows<'_> {
+    /// [`IntegralRows::rows`] eight samples at a time.
+    #[inline(always)]
+    fn run_wide(self) -> Result<()> {
+        self.rows::<Lanes8>()
     }
 }
 
@@ -1309,14 +1324,8 @@ impl Structure for SpherePlane {
             })?;
         } else {
             // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
-            let start = SVector::<f64, 2>::new(
-                self.hand.start.x_c.unwrap_or(0.0),
-                self.hand.start.y_c.unwrap_or(0.0),
-            );
-            // the integrand oscillates with the angles: size the quadrature by their travel
-            let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
-            let mut contact = quadrature::HermiteIntegral::new(start, times.len(), travel);
-            lanes::dispatch(IntegralRows {
+            let mut contact = self.contact_integral(times.len());
+            lanes::dispatch_wide(IntegralRows {
                 structure: self,
                 times: &times,
                 table: &mut table,
@@ -1338,6 +1347,19 @@ impl Structure for SpherePlane {
 }
 
 impl SpherePlane {
+    /// The running quadrature of the contact point $(x_C, y_C)$ for a plan of `samples` samples
+    /// (`no_pivoting`, `rest_to_rest`), from the start contact point; the integrand oscillates
+    /// with the angles, so the quadrature is sized by their travel
+    /// ([`quadrature::hermite_substeps`]).
+    fn contact_integral(&self, samples: usize) -> quadrature::HermiteIntegral<2> {
+        let start = SVector::<f64, 2>::new(
+            self.hand.start.x_c.unwrap_or(0.0),
+            self.hand.start.y_c.unwrap_or(0.0),
+        );
+        let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
+        quadrature::HermiteIntegral::new(start, samples, travel)
+    }
+
     /// Re-integrates (64) (two inputs) or (63) (three inputs) with the planned inputs by DOP853 from
     /// the start state and compares with the exported states; also returns the `quadrature` check
     /// (exported integral variables against the re-integrated ones) when they are quadratures.
@@ -1623,35 +1645,60 @@ mod tests {
         }
     }
 
-    /// The `flat_output` rows on blocks of eight ([`Lanes8`], here compiled without AVX-512, so
-    /// that the wide loop is tested on every machine) are bit for bit those on blocks of four
-    /// (portable, and as dispatched: AVX2 where the processor has it), on a grid of 1001 samples
-    /// (125 blocks of eight and one of 1) and of 14 (one of 8 and one of 6).
+    /// The rows of every planner on blocks of eight ([`Lanes8`], here compiled without AVX-512,
+    /// so that the wide loops are tested on every machine) are bit for bit those on blocks of
+    /// four (portable, and as dispatched: AVX2 where the processor has it), the running
+    /// quadrature of the contact point included, on a grid of 1001 samples (125 blocks of eight
+    /// and one of 1) and of 14 (one of 8 and one of 6).
     #[test]
     fn eight_lanes_are_four_lanes() {
-        let s = structure(include_str!("../../hands/sphere_plane_three_inputs.toml"));
-        let m = &s.hand.motion;
-        for samples in [1001, 14] {
-            let times = sample_times(m.start_time, m.duration, samples);
-            let names: Vec<String> = std::iter::once("t")
-                .chain(s.columns().iter().copied())
-                .map(String::from)
-                .collect();
-            let table = || Table::with_capacity(names.clone(), samples);
-            let (mut four, mut eight, mut dispatched) = (table(), table(), table());
-            let rows = |table| FlatRows {
-                structure: &s,
-                times: &times,
-                table,
-            };
-            rows(&mut four).rows::<Lanes>().unwrap();
-            rows(&mut eight).rows::<Lanes8>().unwrap();
-            lanes::dispatch(rows(&mut dispatched)).unwrap();
-            for other in [&eight, &dispatched] {
-                assert_eq!((four.rows(), other.rows()), (samples, samples));
-                for i in 0..samples {
-                    for (a, b) in four.row(i).iter().zip(other.row(i)) {
-                        assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}");
+        let no_pivoting = include_str!("../../hands/sphere_plane.toml");
+        let rest_to_rest = no_pivoting.replace("\"no_pivoting\"", "\"rest_to_rest\"");
+        let flat = include_str!("../../hands/sphere_plane_three_inputs.toml");
+        for text in [no_pivoting, rest_to_rest.as_str(), flat] {
+            let s = structure(text);
+            let m = &s.hand.motion;
+            for samples in [1001, 14] {
+                let times = sample_times(m.start_time, m.duration, samples);
+                let names: Vec<String> = std::iter::once("t")
+                    .chain(s.columns().iter().copied())
+                    .map(String::from)
+                    .collect();
+                let table = || Table::with_capacity(names.clone(), samples);
+                let (mut four, mut eight, mut dispatched) = (table(), table(), table());
+                if let Planned::FlatOutput { .. } = &s.planned {
+                    let rows = |table| FlatRows {
+                        structure: &s,
+                        times: &times,
+                        table,
+                    };
+                    rows(&mut four).rows::<Lanes>().unwrap();
+                    rows(&mut eight).rows::<Lanes8>().unwrap();
+                    lanes::dispatch(rows(&mut dispatched)).unwrap();
+                } else {
+                    let mut contact = [s.contact_integral(samples); 3];
+                    let [c4, c8, cd] = &mut contact;
+                    let rows = |table, contact| IntegralRows {
+                        structure: &s,
+                        times: &times,
+                        table,
+                        contact,
+                    };
+                    rows(&mut four, c4).rows::<Lanes>().unwrap();
+                    rows(&mut eight, c8).rows::<Lanes8>().unwrap();
+                    lanes::dispatch(rows(&mut dispatched, cd)).unwrap();
+                }
+                let planner = s.hand.planner;
+                for other in [&eight, &dispatched] {
+                    assert_eq!((four.rows(), other.rows()), (samples, samples));
+                    for i in 0..samples {
+                        for (a, b) in four.row(i).iter().zip(other.row(i)) {
+                            assert_eq!(
+                                a.to_bits(),
+                                b.to_bits(),
+                                "{planner:?}, {samples} samples, row {i}"
+                            );
+                        }
                     }
                 }
             }
