@@ -12,9 +12,10 @@
 //! `f64`, [`Lanes`] and [`Lanes8`] have it.
 //!
 //! [`Lanes8`] holds eight samples, one AVX-512 register: [`dispatch_wide`] runs a loop written for
-//! any [`LaneBlock`] on it where the processor has AVX-512F. Only the `flat_output` planner uses
-//! it — its jets are dense enough in arithmetic to gain (about a fifth of its time); the other
-//! planners measured no faster, or slower, on eight lanes. The bits are the same at any width.
+//! any [`LaneBlock`] on it where the processor has AVX-512F. The three sphere-on-a-plane planners
+//! use it (their arithmetic is dense enough to gain 13–28 %); the sphere between three planes,
+//! whose 44-value rows weigh more than its arithmetic, measured no faster on eight lanes and stays
+//! on four. The bits are the same at any width.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};

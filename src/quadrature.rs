@@ -377,8 +377,8 @@ pub fn hermite_increment<const N: usize>(
     })
 }
 
-/// The rule of [`hermite_increment`] for one component, of one interval or four
-/// ([`Lanes`]: four intervals side by side).
+/// The rule of [`hermite_increment`] for one component, of one interval or of a block
+/// ([`LaneBlock`]: four or eight intervals side by side).
 #[inline(always)]
 fn hermite_rule<T: Real>(h: T, a: [T; 3], b: [T; 3]) -> T {
     let (w0, w1, w2) = (h * 0.5, h * h / 10.0, h * h * h / 120.0);

@@ -1,5 +1,5 @@
-//! The sphere planners evaluate four samples at once (`flathand::lanes`; `flat_output` eight at
-//! once where the processor has AVX-512): the plans must be the same bit for bit with AVX2 (and
+//! The sphere planners evaluate four samples at once (`flathand::lanes`; the sphere-on-a-plane
+//! planners eight at once where the processor has AVX-512): the plans must be the same bit for bit with AVX2 (and
 //! AVX-512) and with the portable code, and every row must be, bit for bit, the
 //! one-sample evaluation at its time (`kinematics(t)`) — including the last, partial block and the
 //! block that straddles the middle of the motion, where the polynomials change expansion. (The
@@ -31,9 +31,7 @@ fn both_ways(structure: &dyn Structure) -> (Plan, Plan) {
         eprintln!("no AVX2 on this processor: both plans are the portable code");
     }
     if !flathand::lanes::uses_avx512() {
-        eprintln!(
-            "no AVX-512 on this processor: flat_output's eight-lane loop is compared in unit tests"
-        );
+        eprintln!("no AVX-512 on this processor: the eight-lane loops are compared in unit tests");
     }
     let dispatched = structure.plan().unwrap();
     flathand::lanes::set_portable(true);
@@ -71,7 +69,7 @@ fn assert_row(plan: &Plan, i: usize, names: &[&str], values: &[f64]) {
 fn sphere_on_a_plane_rows_are_the_one_sample_evaluation_with_and_without_avx2() {
     // blocks of four: 1001 samples are 250 full blocks and one of 1; 14 are a partial block of 2
     // and a block across the middle of the motion (samples 4–7, τ from 4/13 to 7/13); blocks of
-    // eight (flat_output with AVX-512): 125 and one of 1, and one of 8 (across the middle) and one
+    // eight (sphere_plane with AVX-512): 125 and one of 1, and one of 8 (across the middle) and one
     // of 6
     for samples in [1001, 14] {
         for (file, planner) in [

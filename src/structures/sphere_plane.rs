@@ -43,8 +43,9 @@
 //! ([`crate::jet`]), never by finite differences.
 //!
 //! # Cost (1001 samples)
-//! Every planner makes one pass over the samples, four at a time ([`crate::lanes`]: each sample's
-//! arithmetic in its own lane, one AVX2 instruction for four, the same bits as one sample alone —
+//! Every planner makes one pass over the samples, four at a time, or eight where the processor has
+//! AVX-512 ([`crate::lanes`]: each sample's arithmetic in its own lane, one AVX2 instruction for
+//! four or one AVX-512 instruction for eight, the same bits as one sample alone —
 //! [`SpherePlane::kinematics`] at a sample time gives its row exactly).
 //! * `flat_output`: at each time, one fused Horner pass per polynomial straight to its Taylor
 //!   coefficients (`Polynomial::taylor`, orders 0–4), the sines and cosines of φ and θ expanded
@@ -577,7 +578,7 @@ impl SpherePlane {
 }
 
 /// The rows of a plan with integral variables ([`SpherePlane::integral_lanes`]) for
-/// [`lanes::dispatch`].
+/// [`lanes::dispatch_wide`].
 struct IntegralRows<'a> {
     structure: &'a SpherePlane,
     times: &'a [f64],
@@ -637,7 +638,7 @@ impl WideLaneWork for IntegralRows<'_> {
     }
 }
 
-/// The rows of a `flat_output` plan ([`SpherePlane::flat_lanes`]) for [`lanes::dispatch`].
+/// The rows of a `flat_output` plan ([`SpherePlane::flat_lanes`]) for [`lanes::dispatch_wide`].
 struct FlatRows<'a> {
     structure: &'a SpherePlane,
     times: &'a [f64],
