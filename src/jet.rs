@@ -15,7 +15,8 @@ use crate::lanes::Real;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A truncated Taylor series: `coefficients[k]` $= f^{(k)}(t)/k!$ for $k < N$. The coefficients
-/// are `f64` by default, or [`crate::lanes::Lanes`] — the jets of four samples at once.
+/// are `f64` by default, or [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`] — the jets of four
+/// or eight samples at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Jet<const N: usize, T = f64> {
     /// The Taylor coefficients $c_k = f^{(k)}(t)/k!$.

@@ -350,7 +350,7 @@ lane_block!(
 
 lane_block!(
     /// One `f64` per sample of a block of [`WIDE_LANES`] consecutive samples (one AVX-512
-    /// register), for the planner whose formulas are dense enough to gain from it
+    /// register), for the planners whose formulas are dense enough to gain from it
     /// ([`dispatch_wide`]).
     Lanes8, WIDE_LANES, 64, [0 1 2 3 4 5 6 7], [0 1]
 );

@@ -469,12 +469,14 @@ impl<const N: usize> HermiteIntegral<N> {
     }
 
     /// [`HermiteIntegral::advance`] over a block of up to `L::WIDTH` consecutive sample times
-    /// `times` ([`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]), with the integrand at them as lanes
-    /// (`at[k][i]`: derivative k of component i; lanes beyond `times.len()` are ignored). On a
-    /// grid without sub-intervals the increments of the block are formed at once, by the same
-    /// operations as [`hermite_increment`] (the same numbers); the sum stays sequential. Returns
-    /// the integral variables at each time, as lanes (lanes beyond `times.len()` repeat the last;
-    /// an empty block returns the current value).
+    /// `times` (s; `L` is [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]), with the integrand
+    /// at them as lanes (`at[k][i]`: time derivative k of component i; lanes beyond `times.len()`
+    /// are ignored). On a grid without sub-intervals the increments of the block are formed at
+    /// once, by the same operations as [`hermite_increment`] (the same numbers); the sum stays
+    /// sequential. On a coarse grid, and for the first sample, the block goes sample by sample
+    /// through [`HermiteIntegral::advance`], which alone calls `integrand`. Returns the integral
+    /// variables at each time, as lanes (lanes beyond `times.len()` repeat the last; an empty
+    /// block returns the current value).
     ///
     /// # Panics
     /// If there are more than `L::WIDTH` times.
@@ -493,6 +495,12 @@ impl<const N: usize> HermiteIntegral<N> {
                 }
             }
             sample
+        };
+        const {
+            assert!(
+                L::WIDTH <= WIDE_LANES,
+                "a block type of at most WIDE_LANES lanes"
+            )
         };
         assert!(
             times.len() <= L::WIDTH,

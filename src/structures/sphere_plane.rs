@@ -441,8 +441,8 @@ impl SpherePlane {
         }
     }
 
-    /// One sample, or four ([`Lanes`]), of the planners whose contact point is an integral
-    /// variable: the angles, rates, ω and cos θ at t, and the integrand of the quadrature,
+    /// One sample, or a block of four or eight ([`LaneBlock`]), of the planners whose contact
+    /// point is an integral variable: the angles, rates, ω and cos θ at t, and the integrand of the quadrature,
     /// $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time derivatives for
     /// [`quadrature::hermite_increment`].
     ///
@@ -534,7 +534,7 @@ impl SpherePlane {
         }
     }
 
-    /// The forward map of Proposition 3 at t — one time or four ([`Lanes`]) — (`flat_output`
+    /// The forward map of Proposition 3 at t — one time or a block of four or eight ([`LaneBlock`]) — (`flat_output`
     /// only): the polynomials' derivatives of orders 0–4 in one Horner pass each, then
     /// [`state_from_flat_output`].
     #[inline(always)]
@@ -548,7 +548,7 @@ impl SpherePlane {
 
     /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
     /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
-    /// ζ (NaN where the planner has none), for one time or four ([`Lanes`]).
+    /// ζ (NaN where the planner has none), for one time or a block of four or eight ([`LaneBlock`]).
     #[inline(always)]
     fn row<T: Real>(&self, t: T, k: &RowValues<T>) -> [T; ROW] {
         let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
@@ -1084,8 +1084,8 @@ fn singular_distance_of(rows: [f64; 4], rates: [f64; 2]) -> SingularDistance {
     SingularDistance { rows, denominator }.nan_is_singular()
 }
 
-/// The two measures of [`SingularDistance`] (NaN where they are undefined), for one time or four
-/// ([`Lanes`]).
+/// The two measures of [`SingularDistance`] (NaN where they are undefined), for one time or a
+/// block of four or eight ([`LaneBlock`]).
 #[inline(always)]
 fn singular_measures<T: Real>([p, q, a, b]: [T; 4], [df, dt]: [T; 2]) -> [T; 2] {
     // squared norms (the entries are angles, rates and their products, far from overflow)
@@ -1109,8 +1109,8 @@ impl SingularDistance {
     }
 }
 
-/// One sample, or four ([`Lanes`]), of the planners with integral variables
-/// ([`SpherePlane::integral_lanes`]).
+/// One sample, or a block of four or eight ([`LaneBlock`]), of the planners with integral
+/// variables ([`SpherePlane::integral_lanes`]).
 #[derive(Debug, Clone, Copy)]
 struct IntegralLanes<T> {
     /// (φ, θ, ψ), rad.
@@ -1172,7 +1172,7 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
 }
 
 /// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]), for one
-/// time or four ([`Lanes`]).
+/// time or a block of four or eight ([`LaneBlock`]).
 #[derive(Debug, Clone, Copy)]
 struct RowValues<T> {
     angles: [T; 3],
@@ -1183,7 +1183,7 @@ struct RowValues<T> {
     zeta: [T; 2],
 }
 
-/// One time, or four ([`Lanes`]), of the forward map of Proposition 3
+/// One time, or a block of four or eight ([`LaneBlock`]), of the forward map of Proposition 3
 /// ([`flat_output_jets`]).
 #[derive(Debug, Clone, Copy)]
 struct FlatLanes<T> {
@@ -1238,8 +1238,8 @@ impl<T: Copy> FlatLanes<T> {
     }
 }
 
-/// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4), of one time or
-/// four ([`Lanes`]).
+/// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4), of one time or a
+/// block of four or eight ([`LaneBlock`]).
 #[inline(always)]
 fn flat_output_jets<T: Real>(
     (phi, theta, zeta): (Jet<5, T>, Jet<5, T>, Jet<4, T>),
@@ -1650,7 +1650,9 @@ mod tests {
     /// so that the wide loops are tested on every machine) are bit for bit those on blocks of
     /// four (portable, and as dispatched: AVX2 where the processor has it), the running
     /// quadrature of the contact point included, on a grid of 1001 samples (125 blocks of eight
-    /// and one of 1) and of 14 (one of 8 and one of 6).
+    /// and one of 1; the contact point's increments in lanes) and of 14 (one of 8 and one of 6;
+    /// the coarse grid takes the quadrature sample by sample). The lane increments themselves are
+    /// compared with the sample-by-sample quadrature in `quadrature`'s unit tests.
     #[test]
     fn eight_lanes_are_four_lanes() {
         let no_pivoting = include_str!("../../hands/sphere_plane.toml");
