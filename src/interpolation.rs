@@ -32,6 +32,8 @@ use nalgebra::{DMatrix, DVector};
 pub struct Polynomial {
     start_time: f64,
     duration: f64,
+    /// 1/T, so that τ costs a product, not a division.
+    inverse_duration: f64,
     /// Coefficients $c_j$ in τ, lowest degree first.
     coefficients: Vec<f64>,
     /// Coefficients $e_j$ in τ − 1, lowest degree first.
@@ -245,6 +247,7 @@ impl Polynomial {
         Polynomial {
             start_time,
             duration,
+            inverse_duration: 1.0 / duration,
             coefficients,
             end_coefficients,
             derivative_tables,
@@ -293,11 +296,18 @@ impl Polynomial {
         horner(&table[order * n + order..(order + 1) * n], x)
     }
 
+    /// The normalised time $\tau = (t - t_I)/T$, formed as $(t - t_I) \cdot T^{-1}$ (a product:
+    /// the planners evaluate it at every sample).
+    #[inline(always)]
+    fn tau<T: Real>(&self, t: T) -> T {
+        (t - self.start_time) * self.inverse_duration
+    }
+
     /// The variable and the derivative table of the expansion used at time t: τ about 0 on the
     /// first half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
     #[inline]
     fn expansion(&self, t: f64) -> (f64, &[f64]) {
-        let tau = (t - self.start_time) / self.duration;
+        let tau = self.tau(t);
         if tau <= 0.5 {
             (tau, &self.derivative_tables[0])
         } else {
@@ -323,7 +333,7 @@ impl Polynomial {
     /// lane by lane.
     #[inline(always)]
     pub fn taylor<const N: usize, T: Real>(&self, t: T) -> Jet<N, T> {
-        let tau = (t - self.start_time) / self.duration;
+        let tau = self.tau(t);
         let start = || taylor_pass::<N, T>(tau, &self.coefficients);
         let end = || taylor_pass::<N, T>(tau - 1.0, &self.end_coefficients);
         let mut acc = match tau.all_above(0.5) {
@@ -340,9 +350,8 @@ impl Polynomial {
         };
         // d^k/dt^k = T^-k d^k/dτ^k
         let mut factor = 1.0;
-        let inverse_duration = 1.0 / self.duration;
         for a in acc.iter_mut().skip(1) {
-            factor *= inverse_duration;
+            factor *= self.inverse_duration;
             *a = *a * factor;
         }
         Jet { coefficients: acc }
@@ -414,7 +423,7 @@ impl<const D: usize> RestToRestProfile<D> {
     #[inline(always)]
     pub fn profile_derivatives<T: Real>(&self, t: T) -> [T; 4] {
         let p = &self.profile;
-        let tau = (t - p.start_time) / p.duration;
+        let tau = p.tau(t);
         let u = tau * (T::from(1.0) - tau);
         let du = T::from(1.0) - tau * 2.0;
         let kappa = self.kappa;
@@ -432,7 +441,7 @@ impl<const D: usize> RestToRestProfile<D> {
         };
         let k = kappa as f64;
         let c = self.slope_scale;
-        let inverse = 1.0 / p.duration;
+        let inverse = p.inverse_duration;
         // the value: Horner on the nearer end (the profile has no constant term)
         let mirrored = T::from(1.0) - tau;
         let near = tau.select_above(0.5, mirrored, tau);

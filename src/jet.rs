@@ -97,6 +97,27 @@ impl<const N: usize, T: Real> Jet<N, T> {
         Jet { coefficients }
     }
 
+    /// The reciprocal $r = 1/b$ by $r_0 = 1/b_0$, $r_k = -r_0 \sum_{j=1}^k b_j r_{k-j}$ (one
+    /// division), for several quotients with one denominator; a zero $b_0$ gives non-finite
+    /// coefficients.
+    #[inline(always)]
+    pub fn recip(&self) -> Self {
+        let mut r = [T::from(0.0); N];
+        if N == 0 {
+            return Jet { coefficients: r };
+        }
+        let inverse = T::from(1.0) / self.coefficients[0];
+        r[0] = inverse;
+        for k in 1..N {
+            let mut v = T::from(0.0);
+            for j in 1..=k {
+                v -= self.coefficients[j] * r[k - j];
+            }
+            r[k] = v * inverse;
+        }
+        Jet { coefficients: r }
+    }
+
     /// The jet of $F(t) = F_0 + \int f\,dt$ truncated at order N − 1, from this jet of f:
     /// $C_0 = F_0$, $C_{k+1} = c_k / (k + 1)$ (the last coefficient of f is dropped).
     #[inline(always)]
@@ -217,9 +238,10 @@ impl<const N: usize, T: Real> Mul<f64> for Jet<N, T> {
 
 impl<const N: usize, T: Real> Div for Jet<N, T> {
     type Output = Self;
-    /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$ (one division,
-    /// then products with $1/b_0$); a zero $b_0$ gives non-finite coefficients (the callers check
-    /// their denominators first).
+    /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$: one division,
+    /// $1/b_0$, then products with it (each coefficient within an ulp or two of the quotient
+    /// rounded once); a zero $b_0$ gives non-finite coefficients (the callers check their
+    /// denominators first).
     #[inline(always)]
     fn div(self, other: Self) -> Self {
         let mut q = [T::from(0.0); N];
@@ -229,11 +251,7 @@ impl<const N: usize, T: Real> Div for Jet<N, T> {
             for j in 1..=k {
                 v -= other.coefficients[j] * q[k - j];
             }
-            q[k] = if k == 0 {
-                v / other.coefficients[0]
-            } else {
-                v * inverse
-            };
+            q[k] = v * inverse;
         }
         Jet { coefficients: q }
     }
@@ -264,6 +282,36 @@ mod tests {
         let fd = f.derivative().derivatives();
         for k in 0..4 {
             assert!((fd[k] - d[k + 1]).abs() < 1e-12);
+        }
+    }
+
+    /// 1/b by `recip` is the jet of 1/(1 + t)² at t = 0.3, $(-1)^k (k+1)/(1.3)^{k+2}$, and its
+    /// product with b is the jet of 1; a/b by `recip` agrees with the quotient.
+    #[test]
+    fn reciprocal_is_the_jet_of_one_over_b() {
+        let t = 0.3;
+        let time = Jet::<5>::from_derivatives(&[t, 1.0, 0.0, 0.0, 0.0]);
+        let one_plus = time + Jet::constant(1.0);
+        let b = one_plus * one_plus;
+        let r = b.recip();
+        for k in 0..5 {
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let exact = sign * (k + 1) as f64 / (1.0 + t).powi(k as i32 + 2);
+            assert!(
+                (r.coefficients[k] - exact).abs() < 1e-14 * exact.abs(),
+                "order {k}: {} vs {exact}",
+                r.coefficients[k]
+            );
+        }
+        let unit = r * b;
+        assert!((unit.coefficients[0] - 1.0).abs() < 1e-15);
+        for k in 1..5 {
+            assert!(unit.coefficients[k].abs() < 1e-14, "order {k}");
+        }
+        let (a, _) = time.sin_cos();
+        let (by_recip, quotient) = (a * r, a / b);
+        for k in 0..5 {
+            assert!((by_recip.coefficients[k] - quotient.coefficients[k]).abs() < 1e-14);
         }
     }
 

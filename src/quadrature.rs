@@ -381,7 +381,8 @@ pub fn hermite_increment<const N: usize>(
 /// ([`LaneBlock`]: four or eight intervals side by side).
 #[inline(always)]
 fn hermite_rule<T: Real>(h: T, a: [T; 3], b: [T; 3]) -> T {
-    let (w0, w1, w2) = (h * 0.5, h * h / 10.0, h * h * h / 120.0);
+    // (the weights by products with the constants 1/10 and 1/120: no division per interval)
+    let (w0, w1, w2) = (h * 0.5, h * h * (1.0 / 10.0), h * h * h * (1.0 / 120.0));
     w0 * (a[0] + b[0]) + w1 * (a[1] - b[1]) + w2 * (a[2] + b[2])
 }
 

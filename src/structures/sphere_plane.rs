@@ -664,9 +664,10 @@ impl FlatRows<'_> {
             // the block at once when it is regular (the common case), else sample by sample
             let reference = previous.unwrap_or(sample.determinant.lane(0)).signum();
             let mut regular = chart.regular_lanes(&sample.cos_theta);
+            let clear = sample.clear_of_singular_set();
             for j in 0..L::WIDTH {
-                regular &= (sample.distance[0].lane(j) >= FLAT_SINGULARITY_TOLERANCE)
-                    & (sample.distance[1].lane(j) >= FLAT_SINGULARITY_TOLERANCE)
+                regular &= (clear[0].lane(j) >= 0.0)
+                    & (clear[1].lane(j) >= 0.0)
                     & (sample.determinant.lane(j).signum() == reference);
             }
             if regular {
@@ -1084,10 +1085,8 @@ fn singular_distance_of(rows: [f64; 4], rates: [f64; 2]) -> SingularDistance {
     SingularDistance { rows, denominator }.nan_is_singular()
 }
 
-/// The two measures of [`SingularDistance`] (NaN where they are undefined), for one time or a
-/// block of four or eight ([`LaneBlock`]).
-#[inline(always)]
-fn singular_measures<T: Real>([p, q, a, b]: [T; 4], [df, dt]: [T; 2]) -> [T; 2] {
+/// The two measures of [`SingularDistance`] (NaN where they are undefined).
+fn singular_measures([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> [f64; 2] {
     // squared norms (the entries are angles, rates and their products, far from overflow)
     let determinant = p * b - q * a;
     let first = p * p + q * q;
@@ -1192,12 +1191,33 @@ struct FlatLanes<T> {
     inputs: [T; 3],
     contact: [T; 2],
     zeta: [T; 2],
-    /// The measures of [`SingularDistance`].
-    distance: [T; 2],
+    /// The values of p, q, a, b of (58)/(60), from which [`SingularDistance`] is measured.
+    rows_58: [T; 4],
     /// $pb - qa$.
     determinant: T,
     omega: [T; 3],
     cos_theta: T,
+}
+
+impl<T: Real> FlatLanes<T> {
+    /// The test of the block loop, without a division or a square root: both measures of
+    /// [`SingularDistance`] are at least [`FLAT_SINGULARITY_TOLERANCE`] where both entries are
+    /// ≥ 0, as $(pb - qa)^2 \ge \epsilon^2 (p^2 + q^2)(a^2 + b^2)$ and
+    /// $p^2 + q^2 \ge \epsilon^2(\dot\varphi^2 + \dot\theta^2)$, with ε² enlarged by a relative
+    /// 10⁻⁶ so that a lane that passes is clear of the tolerance whatever the rounding (a lane
+    /// that fails, or is NaN, is measured exactly by [`check_one_by_one`]).
+    #[inline(always)]
+    fn clear_of_singular_set(&self) -> [T; 2] {
+        let [p, q, a, b] = self.rows_58;
+        let (df, dt) = (self.rates[0], self.rates[1]);
+        let margin = FLAT_SINGULARITY_TOLERANCE * FLAT_SINGULARITY_TOLERANCE * (1.0 + 1e-6);
+        let first = p * p + q * q;
+        let det = self.determinant;
+        [
+            det * det - first * (a * a + b * b) * margin,
+            first - (df * df + dt * dt) * margin,
+        ]
+    }
 }
 
 impl<T: Copy> FlatLanes<T> {
@@ -1228,11 +1248,10 @@ impl<T: Copy> FlatLanes<T> {
                 zeta: [lane(self.zeta[0]), lane(self.zeta[1])],
             },
             determinant: lane(self.determinant),
-            distance: SingularDistance {
-                rows: lane(self.distance[0]),
-                denominator: lane(self.distance[1]),
-            }
-            .nan_is_singular(),
+            distance: singular_distance_of(
+                self.rows_58.map(&lane),
+                [lane(self.rates[0]), lane(self.rates[1])],
+            ),
             omega: vector(&self.omega),
         }
     }
@@ -1271,8 +1290,9 @@ fn flat_output_jets<T: Real>(
         + theta3 * phi_dot3 * phi_dot3 * ct.truncate::<3>())
         * radius;
     let det = p3 * b - q3 * a;
-    let y1 = (b * r1 - q3 * r2) / det;
-    let y2 = (p3 * r2 - a * r1) / det;
+    let inverse_det = det.recip();
+    let y1 = (b * r1 - q3 * r2) * inverse_det;
+    let y2 = (p3 * r2 - a * r1) * inverse_det;
     // order 1: ψ from (61), the contact point from y = AX (misprint 7)
     let (p2, q2) = (p.truncate::<2>(), q.truncate::<2>());
     let (theta2, phi_dot2) = (theta.truncate::<2>(), phi_dot.truncate::<2>());
@@ -1292,10 +1312,7 @@ fn flat_output_jets<T: Real>(
         inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
         contact: [x_c.value(), y_c.value()],
         zeta: [zeta.value(), zeta.derivative().value()],
-        distance: singular_measures(
-            [p.value(), q.value(), a.value(), b.value()],
-            [rates[0], rates[1]],
-        ),
+        rows_58: [p.value(), q.value(), a.value(), b.value()],
         determinant: det.value(),
         omega,
         cos_theta: ct.value(),
@@ -1639,7 +1656,9 @@ mod tests {
                 for i in 0..2 {
                     same(block.contact[i].0[j], one.contact[i], "contact");
                     same(block.zeta[i].0[j], one.zeta[i], "ζ");
-                    same(block.distance[i].0[j], one.distance[i], "distance");
+                }
+                for i in 0..4 {
+                    same(block.rows_58[i].0[j], one.rows_58[i], "rows of (58)/(60)");
                 }
                 same(block.determinant.0[j], one.determinant, "determinant");
             }
