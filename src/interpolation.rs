@@ -516,7 +516,7 @@ impl<const D: usize> RestToRestProfile<D> {
 /// For a motion $x(t) = X(s(t))$ every velocity-linear quantity, $E(x)\dot x = \dot s\,E(X)X'$ —
 /// the angular velocity (10), the rolling rates — is such an h, so its derivatives cost a jet in
 /// the one variable s, not in time.
-#[inline]
+#[inline(always)]
 pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
     let [g0, g1, g2_half] = g.coefficients;
     let [_, s1, s2, s3] = *s;

@@ -211,7 +211,7 @@ impl Default for GaussLegendre {
 
 /// Neumaier's compensated addition: adds `x` to `sum`, accumulating the lost low-order part in
 /// `comp`; the compensated total is `sum + comp`.
-#[inline]
+#[inline(always)]
 fn neumaier(sum: &mut f64, comp: &mut f64, x: f64) {
     let t = *sum + x;
     if sum.abs() >= x.abs() {
