@@ -62,6 +62,11 @@
 //!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
 //! * Sines and cosines in the planners are fdlibm's kernels, inlined and in lanes
 //!   ([`crate::trig::sin_cos_lanes`]); the verification uses the C library's.
+//! * Divisions are few (a division of eight lanes holds the divider for about 16 cycles): τ is a
+//!   product with 1/T, a jet quotient costs one division ([`Jet::recip`] for the two quotients of
+//!   (58)/(60) with one denominator), and `flat_output`'s test of the distance to the singular
+//!   set in the block loop compares squares, with a margin that sends a lane near the tolerance
+//!   to the exact, sample-by-sample measure.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
