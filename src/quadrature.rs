@@ -211,14 +211,16 @@ impl Default for GaussLegendre {
 
 /// Neumaier's compensated addition: adds `x` to `sum`, accumulating the lost low-order part in
 /// `comp`; the compensated total is `sum + comp`.
+///
+/// The lost part $e = (s + x) - \mathrm{fl}(s + x)$ is formed by Knuth's TwoSum, which is exact
+/// for any magnitudes — so it is the same number as Neumaier's branch on $|s| \ge |x|$ (two
+/// Fast2Sum forms, each exact on its side), without the comparison: the running sum then carries
+/// one addition per piece from one piece to the next, and the compiler needs no mask or blend.
 #[inline(always)]
 fn neumaier(sum: &mut f64, comp: &mut f64, x: f64) {
     let t = *sum + x;
-    if sum.abs() >= x.abs() {
-        *comp += (*sum - t) + x;
-    } else {
-        *comp += (x - t) + *sum;
-    }
+    let z = t - *sum;
+    *comp += (*sum - (t - z)) + (x - z);
     *sum = t;
 }
 
@@ -566,6 +568,54 @@ mod tests {
         (0..n)
             .map(|k| a + (b - a) * k as f64 / (n - 1) as f64)
             .collect()
+    }
+
+    /// The TwoSum error of `neumaier` is, bit for bit, the error of Neumaier's branch form
+    /// (Fast2Sum on the larger magnitude), over pairs of every sign and of magnitudes 2^±60 apart,
+    /// equal, opposite and zero: both are the exact rounding error of the sum.
+    #[test]
+    fn two_sum_is_neumaiers_branch() {
+        let branch = |sum: f64, comp: f64, x: f64| {
+            let t = sum + x;
+            let e = if sum.abs() >= x.abs() {
+                (sum - t) + x
+            } else {
+                (x - t) + sum
+            };
+            (t, comp + e)
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            // xorshift64*: a mantissa in [1, 2), a sign and an exponent in [−60, 60]
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            let r = state.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            let mantissa = 1.0 + (r >> 11) as f64 / (1u64 << 53) as f64;
+            let sign = if r & 1 == 0 { 1.0 } else { -1.0 };
+            sign * mantissa * 2f64.powi((r >> 1 & 127) as i32 - 64)
+        };
+        let mut pairs: Vec<(f64, f64)> = (0..20_000).map(|_| (next(), next())).collect();
+        pairs.extend([
+            (1.0, 1.0),
+            (1.0, -1.0),
+            (0.0, 3.5),
+            (-2.5, 0.0),
+            (1e-300, 1.0),
+        ]);
+        let mut differing_sides = 0;
+        for (sum, x) in pairs {
+            let (mut s, mut c) = (sum, 0.25);
+            neumaier(&mut s, &mut c, x);
+            let (t, e) = branch(sum, 0.25, x);
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (t.to_bits(), e.to_bits()),
+                "{sum:e} + {x:e}"
+            );
+            differing_sides += usize::from(sum.abs() < x.abs());
+        }
+        assert!(differing_sides > 5_000, "both branches exercised");
     }
 
     fn rel(a: f64, b: f64) -> f64 {
