@@ -32,8 +32,10 @@ use nalgebra::{DMatrix, DVector};
 pub struct Polynomial {
     start_time: f64,
     duration: f64,
-    /// 1/T, so that τ costs a product, not a division.
+    /// 1/T, for the time derivatives $T^{-k} d^k/d\tau^k$.
     inverse_duration: f64,
+    /// $t_I + T$.
+    end_time: f64,
     /// Coefficients $c_j$ in τ, lowest degree first.
     coefficients: Vec<f64>,
     /// Coefficients $e_j$ in τ − 1, lowest degree first.
@@ -248,6 +250,7 @@ impl Polynomial {
             start_time,
             duration,
             inverse_duration: 1.0 / duration,
+            end_time: start_time + duration,
             coefficients,
             end_coefficients,
             derivative_tables,
@@ -296,11 +299,12 @@ impl Polynomial {
         horner(&table[order * n + order..(order + 1) * n], x)
     }
 
-    /// The normalised time $\tau = (t - t_I)/T$, formed as $(t - t_I) \cdot T^{-1}$ (a product:
-    /// the planners evaluate it at every sample).
+    /// The normalised time $\tau = (t - t_I)/T$, by a division: a product with 1/T would make
+    /// τ = 1 − 2⁻⁵³ at the end of some durations, where the rest-to-rest derivatives must vanish
+    /// exactly and the goal be met to rounding.
     #[inline(always)]
     fn tau<T: Real>(&self, t: T) -> T {
-        (t - self.start_time) * self.inverse_duration
+        (t - self.start_time) / self.duration
     }
 
     /// The variable and the derivative table of the expansion used at time t: τ about 0 on the
@@ -415,17 +419,23 @@ impl<const D: usize> RestToRestProfile<D> {
     /// divided by $T^k$ for the k-th time derivative — a handful of products instead of a Horner
     /// pass per order (the tests compare both).
     ///
-    /// Generic over [`Real`]: one sample (`f64`) or four ([`crate::lanes::Lanes`]). The value is
-    /// taken on the second half of the motion from the symmetry $s(\tau) = 1 - s(1 - \tau)$ of
-    /// (70) — the same number, bit for bit, as Horner on the expansion about τ = 1, whose
+    /// Generic over [`Real`]: one sample (`f64`) or a block ([`crate::lanes::LaneBlock`]). The
+    /// value is taken on the second half of the motion from the symmetry
+    /// $s(\tau) = 1 - s(1 - \tau)$ of (70) — Horner on the expansion about τ = 1, whose
     /// coefficients are those of s about 0 with alternating signs — so that both halves are one
-    /// Horner pass and the lanes need no branch.
+    /// Horner pass and the lanes need no branch. τ and 1 − τ are formed without a division, each
+    /// from its own end of the motion, so that both vanish exactly at the ends of the grid.
     #[inline(always)]
     pub fn profile_derivatives<T: Real>(&self, t: T) -> [T; 4] {
         let p = &self.profile;
-        let tau = p.tau(t);
-        let u = tau * (T::from(1.0) - tau);
-        let du = T::from(1.0) - tau * 2.0;
+        let inverse = p.inverse_duration;
+        // τ and 1 − τ by products with 1/T, each from its own end: both are exactly 0 at the ends
+        // of the grid (the last sample time is t_I + T, computed as `end_time` is), where the
+        // derivatives of (70) must vanish and the goal be met exactly
+        let tau = (t - p.start_time) * inverse;
+        let back = (T::from(p.end_time) - t) * inverse;
+        let u = tau * back;
+        let du = back - tau;
         let kappa = self.kappa;
         // u^κ, u^(κ−1), u^(κ−2), with 0 for negative powers (their factors vanish)
         let (u0, u1, u2) = match kappa {
@@ -441,10 +451,8 @@ impl<const D: usize> RestToRestProfile<D> {
         };
         let k = kappa as f64;
         let c = self.slope_scale;
-        let inverse = p.inverse_duration;
         // the value: Horner on the nearer end (the profile has no constant term)
-        let mirrored = T::from(1.0) - tau;
-        let near = tau.select_above(0.5, mirrored, tau);
+        let near = tau.select_above(0.5, back, tau);
         let h = horner(&p.coefficients, near);
         let value = tau.select_above(0.5, T::from(1.0) - h, h);
         [
@@ -657,6 +665,41 @@ mod tests {
             .sum()
     }
 
+    /// At the last sample time of a plan starting at 0 the rest-to-rest derivatives vanish exactly
+    /// and the goal is met exactly, whatever the duration — also for durations T whose computed
+    /// reciprocal gives T·(1/T) = 1 − 2⁻⁵³ (49, 1.9, 0.09, 1.27, 2.49), which a τ formed as a
+    /// product with 1/T would miss.
+    #[test]
+    fn rest_to_rest_ends_exactly_at_the_last_sample() {
+        for duration in [49.0, 1.9, 0.09, 1.27, 2.49, 10.0, 4.0] {
+            let last = *sample_times(0.0, duration, 1001).last().unwrap();
+            for kappa in [1, 2, 4] {
+                let profile =
+                    RestToRestProfile::new(0.0, duration, [0.3, -2.0], [1.7, 5.0], kappa).unwrap();
+                let s = profile.profile_derivatives(last);
+                assert_eq!(s[0], 1.0, "T = {duration}, κ = {kappa}");
+                for (k, derivative) in s.iter().enumerate().skip(1).take(kappa.min(3)) {
+                    assert_eq!(*derivative, 0.0, "T = {duration}, κ = {kappa}, order {k}");
+                }
+                let d: [[f64; 4]; 2] = profile.derivatives(last);
+                assert_eq!(
+                    [d[0][0], d[1][0]],
+                    [1.7, 5.0],
+                    "T = {duration}, κ = {kappa}"
+                );
+                let polynomial = Polynomial::rest_to_rest(0.0, duration, 0.3, 1.7, kappa).unwrap();
+                let jet = polynomial.taylor::<4, f64>(last);
+                assert_eq!(jet.coefficients[0], 1.7, "T = {duration}, κ = {kappa}");
+                for k in 1..=kappa.min(3) {
+                    assert_eq!(
+                        jet.coefficients[k], 0.0,
+                        "T = {duration}, κ = {kappa}, order {k}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn hermite_meets_arbitrary_conditions() {
         let start = [1.0, -2.0, 0.5, 3.0];
@@ -712,7 +755,9 @@ mod tests {
                     );
                 }
                 let d: [[f64; 3]; 1] = profile.derivatives(t);
-                assert!((d[0][0] - (0.3 - 1.5 * horner[0])).abs() < 1e-15);
+                // (τ is a product with 1/T here and a quotient in `Polynomial`: an ulp apart, the
+                // two Horner passes of degree up to 23 round differently, as above)
+                assert!((d[0][0] - (0.3 - 1.5 * horner[0])).abs() < 1e-12);
                 assert_eq!(d[0][1], -1.5 * closed[1]);
             }
             // the ends are met exactly

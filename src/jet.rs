@@ -239,8 +239,8 @@ impl<const N: usize, T: Real> Mul<f64> for Jet<N, T> {
 impl<const N: usize, T: Real> Div for Jet<N, T> {
     type Output = Self;
     /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$: one division,
-    /// $1/b_0$, then products with it (each coefficient within an ulp or two of the quotient
-    /// rounded once); a zero $b_0$ gives non-finite coefficients (the callers check their
+    /// $1/b_0$, then products with it ($v \cdot (1/b_0)$ is within an ulp or two of $v / b_0$);
+    /// a zero or subnormal $b_0$ gives non-finite coefficients (the callers check their
     /// denominators first).
     #[inline(always)]
     fn div(self, other: Self) -> Self {

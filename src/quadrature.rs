@@ -571,7 +571,7 @@ mod tests {
     }
 
     /// The TwoSum error of `neumaier` is, bit for bit, the error of Neumaier's branch form
-    /// (Fast2Sum on the larger magnitude), over pairs of every sign and of magnitudes 2^±60 apart,
+    /// (Fast2Sum on the larger magnitude), over pairs of every sign and of magnitudes up to 2^127 apart,
     /// equal, opposite and zero: both are the exact rounding error of the sum.
     #[test]
     fn two_sum_is_neumaiers_branch() {
@@ -586,7 +586,7 @@ mod tests {
         };
         let mut state = 0x9e37_79b9_7f4a_7c15_u64;
         let mut next = || {
-            // xorshift64*: a mantissa in [1, 2), a sign and an exponent in [−60, 60]
+            // xorshift64*: a mantissa in [1, 2), a sign and an exponent in [−64, 63]
             state ^= state >> 12;
             state ^= state << 25;
             state ^= state >> 27;
@@ -605,9 +605,9 @@ mod tests {
         ]);
         let mut differing_sides = 0;
         for (sum, x) in pairs {
-            let (mut s, mut c) = (sum, 0.25);
+            let (mut s, mut c) = (sum, 0.0);
             neumaier(&mut s, &mut c, x);
-            let (t, e) = branch(sum, 0.25, x);
+            let (t, e) = branch(sum, 0.0, x);
             assert_eq!(
                 (s.to_bits(), c.to_bits()),
                 (t.to_bits(), e.to_bits()),

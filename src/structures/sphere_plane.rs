@@ -62,8 +62,11 @@
 //!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
 //! * Sines and cosines in the planners are fdlibm's kernels, inlined and in lanes
 //!   ([`crate::trig::sin_cos_lanes`]); the verification uses the C library's.
-//! * Divisions are few (a division of eight lanes holds the divider for about 16 cycles): τ is a
-//!   product with 1/T, a jet quotient costs one division ([`Jet::recip`] for the two quotients of
+//! * Divisions are few (a division of eight lanes holds the divider for about 16 cycles): the
+//!   rest-to-rest profile forms τ and 1 − τ by products, each from its own end
+//!   ([`RestToRestProfile::profile_derivatives`]); `flat_output`'s polynomials keep one division
+//!   for τ (a product alone would miss τ = 1 at the end of some durations); a jet quotient costs
+//!   one division ([`Jet::recip`] for the two quotients of
 //!   (58)/(60) with one denominator), and `flat_output`'s test of the distance to the singular
 //!   set in the block loop compares squares, with a margin that sends a lane near the tolerance
 //!   to the exact, sample-by-sample measure.
@@ -669,10 +672,9 @@ impl FlatRows<'_> {
             // the block at once when it is regular (the common case), else sample by sample
             let reference = previous.unwrap_or(sample.determinant.lane(0)).signum();
             let mut regular = chart.regular_lanes(&sample.cos_theta);
-            let clear = sample.clear_of_singular_set();
+            let sides = sample.singular_set_sides();
             for j in 0..L::WIDTH {
-                regular &= (clear[0].lane(j) >= 0.0)
-                    & (clear[1].lane(j) >= 0.0)
+                regular &= clear_of_singular_set(&sides, j)
                     & (sample.determinant.lane(j).signum() == reference);
             }
             if regular {
@@ -704,6 +706,18 @@ impl WideLaneWork for FlatRows<'_> {
     fn run_wide(self) -> Result<()> {
         self.rows::<Lanes8>()
     }
+}
+
+/// Whether lane `j` of a block passes the fast test of [`FlatLanes::singular_set_sides`]: both
+/// left sides above their bounds, and both bounds normal numbers.
+#[inline(always)]
+fn clear_of_singular_set<L: LaneBlock>(sides: &[L; 4], j: usize) -> bool {
+    let (rows, rows_bound) = (sides[0].lane(j), sides[1].lane(j));
+    let (first, first_bound) = (sides[2].lane(j), sides[3].lane(j));
+    (rows > rows_bound)
+        & (rows_bound >= f64::MIN_POSITIVE)
+        & (first > first_bound)
+        & (first_bound >= f64::MIN_POSITIVE)
 }
 
 /// The checks of a `flat_output` block, sample by sample (a block near the chart's or the flat
@@ -1206,21 +1220,26 @@ struct FlatLanes<T> {
 
 impl<T: Real> FlatLanes<T> {
     /// The test of the block loop, without a division or a square root: both measures of
-    /// [`SingularDistance`] are at least [`FLAT_SINGULARITY_TOLERANCE`] where both entries are
-    /// ≥ 0, as $(pb - qa)^2 \ge \epsilon^2 (p^2 + q^2)(a^2 + b^2)$ and
-    /// $p^2 + q^2 \ge \epsilon^2(\dot\varphi^2 + \dot\theta^2)$, with ε² enlarged by a relative
-    /// 10⁻⁶ so that a lane that passes is clear of the tolerance whatever the rounding (a lane
-    /// that fails, or is NaN, is measured exactly by [`check_one_by_one`]).
+    /// [`SingularDistance`] are at least [`FLAT_SINGULARITY_TOLERANCE`] where
+    /// $(pb - qa)^2 > \epsilon^2 (p^2 + q^2)(a^2 + b^2)$ and
+    /// $p^2 + q^2 > \epsilon^2(\dot\varphi^2 + \dot\theta^2)$, with ε² enlarged by a relative
+    /// 10⁻⁶ so that a lane that passes is clear of the tolerance whatever the rounding — provided
+    /// both right-hand sides are normal numbers (at least `f64::MIN_POSITIVE`), where rounding is
+    /// relative. Returns the four sides `[left, right, left, right]`; a lane that fails either
+    /// test or either guard (a rest state, where both sides are 0; underflow; NaN) is measured
+    /// exactly by [`check_one_by_one`].
     #[inline(always)]
-    fn clear_of_singular_set(&self) -> [T; 2] {
+    fn singular_set_sides(&self) -> [T; 4] {
         let [p, q, a, b] = self.rows_58;
         let (df, dt) = (self.rates[0], self.rates[1]);
         let margin = FLAT_SINGULARITY_TOLERANCE * FLAT_SINGULARITY_TOLERANCE * (1.0 + 1e-6);
         let first = p * p + q * q;
         let det = self.determinant;
         [
-            det * det - first * (a * a + b * b) * margin,
-            first - (df * df + dt * dt) * margin,
+            det * det,
+            first * (a * a + b * b) * margin,
+            first,
+            (df * df + dt * dt) * margin,
         ]
     }
 }
@@ -1668,6 +1687,37 @@ mod tests {
                 same(block.determinant.0[j], one.determinant, "determinant");
             }
         }
+    }
+
+    /// The fast singular-set test of the block loop passes a regular sample of the paper's
+    /// three-input case and refuses a rest state (every side 0, where the exact measure is NaN,
+    /// hence singular), sides that underflow, a NaN, and a lane just inside the tolerance.
+    #[test]
+    fn fast_singular_set_test_is_conservative() {
+        let s = structure(include_str!("../../hands/sphere_plane_three_inputs.toml"));
+        let t = Lanes::splat(1.3);
+        let block = s.flat_lanes(t);
+        assert!(clear_of_singular_set(&block.singular_set_sides(), 0));
+        let splat = |x: [f64; 4]| x.map(Lanes::splat);
+        assert!(!clear_of_singular_set(&splat([0.0; 4]), 0), "rest state");
+        assert!(
+            !clear_of_singular_set(&splat([1e-300, 1e-310, 1.0, 0.5]), 0),
+            "underflow"
+        );
+        assert!(
+            !clear_of_singular_set(&splat([f64::NAN, 1.0, 2.0, 1.0]), 0),
+            "NaN"
+        );
+        // a measure of exactly the tolerance is refused by the margin, and measured exactly
+        let eps2 = FLAT_SINGULARITY_TOLERANCE * FLAT_SINGULARITY_TOLERANCE;
+        assert!(!clear_of_singular_set(
+            &splat([eps2, eps2 * (1.0 + 1e-6), 1.0, 0.5]),
+            0
+        ));
+        assert!(clear_of_singular_set(
+            &splat([2.0 * eps2, eps2 * (1.0 + 1e-6), 1.0, 0.5]),
+            0
+        ));
     }
 
     /// The rows of every planner on blocks of eight ([`Lanes8`], here compiled without AVX-512,
