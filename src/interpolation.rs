@@ -34,8 +34,6 @@ pub struct Polynomial {
     duration: f64,
     /// 1/T, for the time derivatives $T^{-k} d^k/d\tau^k$.
     inverse_duration: f64,
-    /// $t_I + T$.
-    end_time: f64,
     /// Coefficients $c_j$ in τ, lowest degree first.
     coefficients: Vec<f64>,
     /// Coefficients $e_j$ in τ − 1, lowest degree first.
@@ -250,7 +248,6 @@ impl Polynomial {
             start_time,
             duration,
             inverse_duration: 1.0 / duration,
-            end_time: start_time + duration,
             coefficients,
             end_coefficients,
             derivative_tables,
@@ -430,10 +427,10 @@ impl<const D: usize> RestToRestProfile<D> {
         let p = &self.profile;
         let inverse = p.inverse_duration;
         // τ and 1 − τ by products with 1/T, each from its own end: both are exactly 0 at the ends
-        // of the grid (the last sample time is t_I + T, computed as `end_time` is), where the
+        // of the grid (whose last time is t_I + T, formed as here by `sample_times`), where the
         // derivatives of (70) must vanish and the goal be met exactly
         let tau = (t - p.start_time) * inverse;
-        let back = (T::from(p.end_time) - t) * inverse;
+        let back = (T::from(p.start_time + p.duration) - t) * inverse;
         let u = tau * back;
         let du = back - tau;
         let kappa = self.kappa;

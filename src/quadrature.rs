@@ -571,8 +571,8 @@ mod tests {
     }
 
     /// The TwoSum error of `neumaier` is, bit for bit, the error of Neumaier's branch form
-    /// (Fast2Sum on the larger magnitude), over pairs of every sign and of magnitudes up to 2^127 apart,
-    /// equal, opposite and zero: both are the exact rounding error of the sum.
+    /// (Fast2Sum on the larger magnitude), over pairs of every sign and of magnitudes up to 2^127
+    /// apart, equal, opposite and zero: both are the exact rounding error of the sum.
     #[test]
     fn two_sum_is_neumaiers_branch() {
         let branch = |sum: f64, comp: f64, x: f64| {

@@ -66,10 +66,10 @@
 //!   rest-to-rest profile forms τ and 1 − τ by products, each from its own end
 //!   ([`RestToRestProfile::profile_derivatives`]); `flat_output`'s polynomials keep one division
 //!   for τ (a product alone would miss τ = 1 at the end of some durations); a jet quotient costs
-//!   one division ([`Jet::recip`] for the two quotients of
-//!   (58)/(60) with one denominator), and `flat_output`'s test of the distance to the singular
-//!   set in the block loop compares squares, with a margin that sends a lane near the tolerance
-//!   to the exact, sample-by-sample measure.
+//!   one division ([`Jet::recip`] for the two quotients of (58)/(60) with one denominator); and
+//!   `flat_output`'s test of the distance to the singular set in the block loop compares
+//!   squares, with a margin that sends a lane near the tolerance to the exact, sample-by-sample
+//!   measure.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
@@ -450,9 +450,9 @@ impl SpherePlane {
     }
 
     /// One sample, or a block of four or eight ([`LaneBlock`]), of the planners whose contact
-    /// point is an integral variable: the angles, rates, ω and cos θ at t, and the integrand of the quadrature,
-    /// $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time derivatives for
-    /// [`quadrature::hermite_increment`].
+    /// point is an integral variable: the angles, rates, ω and cos θ at t, and the integrand of
+    /// the quadrature, $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time
+    /// derivatives for [`quadrature::hermite_increment`].
     ///
     /// Both planners move along one rest-to-rest profile s(t) of (70): the angles are functions
     /// $X(s)$ — linear in s for `rest_to_rest`; for `no_pivoting` θ linear, ψ = P(θ) the cubic
@@ -542,9 +542,9 @@ impl SpherePlane {
         }
     }
 
-    /// The forward map of Proposition 3 at t — one time or a block of four or eight ([`LaneBlock`]) — (`flat_output`
-    /// only): the polynomials' derivatives of orders 0–4 in one Horner pass each, then
-    /// [`state_from_flat_output`].
+    /// The forward map of Proposition 3 at t — one time or a block of four or eight
+    /// ([`LaneBlock`]) — (`flat_output` only): the polynomials' derivatives of orders 0–4 in one
+    /// Horner pass each, then [`state_from_flat_output`].
     #[inline(always)]
     fn flat_lanes<T: Real>(&self, t: T) -> FlatLanes<T> {
         let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
@@ -556,7 +556,8 @@ impl SpherePlane {
 
     /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
     /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
-    /// ζ (NaN where the planner has none), for one time or a block of four or eight ([`LaneBlock`]).
+    /// ζ (NaN where the planner has none), for one time or a block of four or eight
+    /// ([`LaneBlock`]).
     #[inline(always)]
     fn row<T: Real>(&self, t: T, k: &RowValues<T>) -> [T; ROW] {
         let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
