@@ -31,13 +31,14 @@
 //! ([`rate_along_profile`]). The quadrature is the two-point Hermite rule of order six on the
 //! sample grid ([`quadrature::HermiteIntegral`]): one pass over the samples, no evaluation between
 //! them on grids of 1001 samples or more (while the angles travel at most 10 rad;
-//! [`quadrature::hermite_substeps`]). The pass takes four samples at a time ([`crate::lanes`];
-//! the same bits as one at a time, [`SphereThreePlanes::kinematics`]).
+//! [`quadrature::hermite_substeps`]). The pass takes eight samples at a time where the processor
+//! has AVX-512, else four ([`crate::lanes::dispatch_wide`]; the same bits as one at a time,
+//! [`SphereThreePlanes::kinematics`]).
 
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
 use crate::jet::Jet;
-use crate::lanes::{self, LaneWork, Real};
+use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
@@ -259,8 +260,11 @@ pub struct ThreePlanesKinematics {
 #[derive(Debug, Clone)]
 pub struct SphereThreePlanes {
     hand: SphereThreePlanesHand,
-    /// $x_o, y_o, z_o, \varphi, \theta, \psi$ (70), sharing one profile.
-    pose: RestToRestProfile<6>,
+    /// $x_o, y_o, z_o$ (70).
+    centre: RestToRestProfile<3>,
+    /// $\varphi, \theta, \psi$ (70), with the same profile as the centre (the same κ and
+    /// interval): it is evaluated once per time for both.
+    angles: RestToRestProfile<3>,
 }
 
 impl SphereThreePlanes {
@@ -270,8 +274,17 @@ impl SphereThreePlanes {
         hand.validate()?;
         let m = &hand.motion;
         let (from, to) = (hand.start.pose(), hand.goal.pose());
-        let pose = RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)?;
-        Ok(SphereThreePlanes { hand, pose })
+        let part = |range: std::ops::Range<usize>| -> Result<RestToRestProfile<3>> {
+            let [from, to] =
+                [&from, &to].map(|x| [x[range.start], x[range.start + 1], x[range.start + 2]]);
+            RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)
+        };
+        let (centre, angles) = (part(0..3)?, part(3..6)?);
+        Ok(SphereThreePlanes {
+            hand,
+            centre,
+            angles,
+        })
     }
 
     /// The resolved hand description.
@@ -291,7 +304,7 @@ impl SphereThreePlanes {
         (sample.kinematics(|x| x), integrand)
     }
 
-    /// The kinematics at t — one time, or four ([`Lanes`](crate::lanes::Lanes)) — cos θ, and the
+    /// The kinematics at t — one time, or a block of four or eight ([`LaneBlock`]) — cos θ, and the
     /// integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its
     /// first two time derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
     /// one profile s of (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ
@@ -299,14 +312,16 @@ impl SphereThreePlanes {
     /// ([`rotations::angular_velocity_jet`]) and [`rate_along_profile`] gives ω, ω̇, ω̈.
     #[inline(always)]
     fn sample_lanes<T: Real>(&self, t: T) -> ThreePlanesLanes<T> {
-        let s = self.pose.profile_derivatives(t);
-        let d: [[T; 2]; 6] = self.pose.derivatives_from_profile(t, &s);
-        let travel = self.pose.travel();
+        let s = self.angles.profile_derivatives(t);
+        // (two arrays of three, not one of six: on eight lanes the compiler would store one of
+        // six with scatter instructions)
+        let c: [[T; 2]; 3] = self.centre.derivatives_from_profile(t, &s);
+        let d: [[T; 2]; 3] = self.angles.derivatives_from_profile(t, &s);
+        let slopes = self.angles.travel();
         let angle =
-            |i: usize| Jet::<3, T>::from_derivatives(&[d[i][0], travel[i].into(), 0.0.into()]);
-        let sc_theta = angle(4).sin_cos_with(d[4][0].sin_cos());
-        let slopes = [travel[3], travel[4], travel[5]];
-        let sc_phi = angle(3).sin_cos_with(d[3][0].sin_cos());
+            |i: usize| Jet::<3, T>::from_derivatives(&[d[i][0], slopes[i].into(), 0.0.into()]);
+        let sc_theta = angle(1).sin_cos_with(d[1][0].sin_cos());
+        let sc_phi = angle(0).sin_cos_with(d[0][0].sin_cos());
         let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
         // (written out: `map` over arrays is not always inlined into the vector loop)
         let omega = [
@@ -323,10 +338,10 @@ impl SphereThreePlanes {
             ]
         };
         ThreePlanesLanes {
-            centre: [d[0][0], d[1][0], d[2][0]],
-            velocity: [d[0][1], d[1][1], d[2][1]],
-            angles: [d[3][0], d[4][0], d[5][0]],
-            rates: [d[3][1], d[4][1], d[5][1]],
+            centre: [c[0][0], c[1][0], c[2][0]],
+            velocity: [c[0][1], c[1][1], c[2][1]],
+            angles: [d[0][0], d[1][0], d[2][0]],
+            rates: [d[0][1], d[1][1], d[2][1]],
             omega: [omega[0][0], omega[1][0], omega[2][0]],
             // misprint 2
             inputs: [omega[2][0], -omega[1][0], -omega[0][0]],
@@ -335,7 +350,7 @@ impl SphereThreePlanes {
         }
     }
 
-    /// The row at t — one time or four ([`Lanes`](crate::lanes::Lanes)) — from the kinematics and the integral
+    /// The row at t — one time or a block of four or eight ([`LaneBlock`]) — from the kinematics and the integral
     /// variables $(y_{C1}, z_{C1}, z_{C2})$: the other contact coordinates by (18) (misprint 1),
     /// the planes by (15) (misprint 8) and their velocities.
     #[inline(always)]
@@ -373,7 +388,7 @@ impl SphereThreePlanes {
     }
 }
 
-/// One time, or four ([`Lanes`](crate::lanes::Lanes)), of [`SphereThreePlanes::sample_lanes`].
+/// One time, or a block of four or eight ([`LaneBlock`]), of [`SphereThreePlanes::sample_lanes`].
 #[derive(Debug, Clone, Copy)]
 struct ThreePlanesLanes<T> {
     centre: [T; 3],
@@ -404,7 +419,7 @@ impl<T: Copy> ThreePlanesLanes<T> {
     }
 }
 
-/// The rows of a plan, four samples at a time, for [`lanes::dispatch`].
+/// The rows of a plan, a block of samples at a time, for [`lanes::dispatch_wide`].
 struct Rows<'a> {
     structure: &'a SphereThreePlanes,
     times: &'a [f64],
@@ -412,13 +427,12 @@ struct Rows<'a> {
     integral: &'a mut quadrature::HermiteIntegral<3>,
 }
 
-impl LaneWork for Rows<'_> {
-    type Output = Result<()>;
-
-    /// Four samples at a time ([`SphereThreePlanes::sample_lanes`]; the last block repeats the last
-    /// time): the chart check, the running quadrature of the integral variables, the rows.
+impl Rows<'_> {
+    /// Blocks of `L::WIDTH` samples ([`SphereThreePlanes::sample_lanes`]; the last block repeats
+    /// the last time): the chart check, the running quadrature of the integral variables, the
+    /// rows.
     #[inline(always)]
-    fn run(self) -> Result<()> {
+    fn rows<L: LaneBlock>(self) -> Result<()> {
         let Rows {
             structure,
             times,
@@ -426,7 +440,7 @@ impl LaneWork for Rows<'_> {
             integral,
         } = self;
         let mut chart = ChartCrossing::default();
-        for (block, t) in lanes::blocks(times) {
+        for (block, t) in lanes::blocks_of::<L>(times) {
             let sample = structure.sample_lanes(t);
             let integral =
                 integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).1);
@@ -434,6 +448,24 @@ impl LaneWork for Rows<'_> {
             table.push_lanes(&structure.row(t, &sample, integral), block.len());
         }
         Ok(())
+    }
+}
+
+impl LaneWork for Rows<'_> {
+    type Output = Result<()>;
+
+    /// [`Rows::rows`] four samples at a time.
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        self.rows::<Lanes>()
+    }
+}
+
+impl WideLaneWork for Rows<'_> {
+    /// [`Rows::rows`] eight samples at a time.
+    #[inline(always)]
+    fn run_wide(self) -> Result<()> {
+        self.rows::<Lanes8>()
     }
 }
 
@@ -450,11 +482,13 @@ impl Structure for SphereThreePlanes {
         // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
         // the integrand oscillates with the angles: size the quadrature by their travel
-        let travel = self.pose.travel()[3..]
+        let travel = self
+            .angles
+            .travel()
             .iter()
             .fold(0.0_f64, |m, d| m.max(d.abs()));
         let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
-        lanes::dispatch(Rows {
+        lanes::dispatch_wide(Rows {
             structure: self,
             times: &times,
             table: &mut table,
@@ -671,7 +705,7 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::{Lanes, LANES};
+    use crate::lanes::{LaneBlock, Lanes, Lanes8, LANES, WIDE_LANES};
 
     /// Every field of a block of four is, bit for bit, the one-sample evaluation at its lane's
     /// time, on blocks before, across and after the middle of the motion.
@@ -686,6 +720,17 @@ mod tests {
             assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} vs {b:e}");
         };
         for start in [0.0, 4.99, 9.97] {
+            // eight lanes: the same bits as one time in every lane
+            let t8 = Lanes8::from_fn(|j| start + 0.01 * j as f64);
+            let block = s.sample_lanes(t8);
+            let rows = s.row(t8, &block, [0.1, -0.2, 0.3].map(Lanes8::splat));
+            for j in 0..WIDE_LANES {
+                let one = s.sample_lanes(t8.0[j]);
+                let row = s.row(t8.0[j], &one, [0.1, -0.2, 0.3]);
+                for (c, (a, b)) in rows.iter().zip(&row).enumerate() {
+                    same(a.0[j], *b, COLUMNS.get(c.wrapping_sub(1)).unwrap_or(&"t"));
+                }
+            }
             let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
             let block = s.sample_lanes(t);
             for j in 0..LANES {
