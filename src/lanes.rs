@@ -12,12 +12,20 @@
 //! `f64`, [`Lanes`] and [`Lanes8`] have it.
 //!
 //! [`Lanes8`] holds eight samples, one AVX-512 register: [`dispatch_wide`] runs a loop written for
-//! any [`LaneBlock`] on it where the processor has AVX-512F. The three sphere-on-a-plane planners
-//! use it (their arithmetic is dense enough to gain 13–28 %); the sphere between three planes,
-//! whose 44-value rows weigh more than its arithmetic, measured no faster on eight lanes and stays
-//! on four. The bits are the same at any width.
+//! any [`LaneBlock`] on it where the processor has AVX-512F. The four sphere planners use it. The
+//! bits are the same at any width.
+//!
+//! A block's values end as rows of a row-major table ([`write_rows`],
+//! [`crate::plan::Table::push_lanes`]): a transposition. On four lanes the compiler's own code
+//! for it is good (two shuffles per value in registers); on eight it loads every value by a gather
+//! instruction, so there [`write_rows`] transposes eight columns at a time in AVX-512 registers
+//! (`avx512::write_rows`, intrinsics) and `push_lanes` writes the rows straight into the table's
+//! spare capacity, without zeros first: 9–11 % off the three sphere-on-a-plane plans (docs/spheres.md
+//! §5). Besides the two calls of the functions compiled for AVX2 and AVX-512, that transposition
+//! and the length of the table after it are the crate's only `unsafe`.
 
 use std::fmt::Debug;
+use std::mem::MaybeUninit;
 use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -116,8 +124,32 @@ pub trait LaneBlock: Real + sealed::Sealed {
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
     /// [`write_rows`]: the block's rows from its columns, four rows at a time (constant lane
     /// indices, so that nothing is checked per value).
-    fn write_rows(columns: &[Self], rows: &mut [f64]);
+    fn write_rows<S: Slot>(columns: &[Self], rows: &mut [S]);
 }
+
+/// Where [`write_rows`] puts a value: an `f64`, or room for one (`MaybeUninit<f64>`, a vector's
+/// spare capacity, which then needs no zeros written first).
+pub trait Slot: sealed::Sealed {
+    /// Stores `value`.
+    fn set(&mut self, value: f64);
+}
+
+impl Slot for f64 {
+    #[inline(always)]
+    fn set(&mut self, value: f64) {
+        *self = value;
+    }
+}
+
+impl Slot for MaybeUninit<f64> {
+    #[inline(always)]
+    fn set(&mut self, value: f64) {
+        self.write(value);
+    }
+}
+
+impl sealed::Sealed for f64 {}
+impl sealed::Sealed for MaybeUninit<f64> {}
 
 /// Keeps [`LaneBlock`] to the block types defined here (its `write_rows` relies on their
 /// layout).
@@ -213,10 +245,10 @@ macro_rules! lane_block {
                 ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
             }
             #[inline(always)]
-            fn write_rows(columns: &[Self], rows: &mut [f64]) {
+            fn write_rows<S: Slot>(columns: &[Self], rows: &mut [S]) {
                 let width = columns.len();
                 assert_eq!(rows.len(), $width * width, "a block of {} rows", $width);
-                if width == 0 {
+                if width == 0 || $name::wrote_rows_in_registers(columns, rows) {
                     return;
                 }
                 let mut groups = rows.chunks_exact_mut(LANES * width);
@@ -371,28 +403,126 @@ pub fn blocks_of<L: LaneBlock>(times: &[f64]) -> impl Iterator<Item = (&[f64], L
         .map(|block| (block, <L as LaneBlock>::padded(block)))
 }
 
+impl Lanes {
+    /// Four lanes have no faster transposition than the compiler's ([`write_four_rows`]).
+    #[inline(always)]
+    fn wrote_rows_in_registers<S: Slot>(_columns: &[Lanes], _rows: &mut [S]) -> bool {
+        false
+    }
+}
+
+impl Lanes8 {
+    /// Where the processor has AVX-512F (and unless [`set_portable`]), the block's rows by
+    /// [`avx512::write_rows`] and `true`; else `false`. The compiler's own code for eight lanes
+    /// loads every value by a gather instruction (it reads a quarter of every column in turn).
+    #[inline(always)]
+    fn wrote_rows_in_registers<S: Slot>(columns: &[Lanes8], rows: &mut [S]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if uses_avx512() {
+            assert_eq!(rows.len(), WIDE_LANES * columns.len());
+            // SAFETY: the processor has AVX-512F (just detected); `rows` holds eight rows of
+            // `columns.len()` values, each an `f64` or a `MaybeUninit<f64>` (the only `Slot`s,
+            // both with the layout of an `f64`), which is all that `avx512::write_rows` requires.
+            unsafe { avx512::write_rows(columns, rows.as_mut_ptr().cast::<f64>()) };
+            return true;
+        }
+        false
+    }
+}
+
+/// The transposition of a block of eight lanes in AVX-512 registers.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Lanes8, WIDE_LANES};
+    use std::arch::x86_64::{
+        __m512d, _mm512_load_pd, _mm512_shuffle_f64x2, _mm512_storeu_pd, _mm512_unpackhi_pd,
+        _mm512_unpacklo_pd,
+    };
+
+    /// Writes row j, column c of the block at `rows + j * width + c` (width = `columns.len()`),
+    /// `columns[c].0[j]`: eight columns at a time by an 8 × 8 transposition in registers
+    /// (24 shuffles for 64 values, then one store per row), the remaining columns one by one.
+    ///
+    /// # Safety
+    /// The processor has AVX-512F, and `rows` is valid for writes of `8 * columns.len()` values.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn write_rows(columns: &[Lanes8], rows: *mut f64) {
+        let width = columns.len();
+        let groups = columns.chunks_exact(WIDE_LANES);
+        let rest = groups.remainder();
+        for (g, group) in groups.enumerate() {
+            // SAFETY: a `Lanes8` is eight `f64` aligned to 64 bytes
+            let c: [__m512d; WIDE_LANES] =
+                std::array::from_fn(|k| unsafe { _mm512_load_pd(group[k].0.as_ptr()) });
+            // pairs of columns: t[2i] holds rows 0, 2, 4, 6 of columns 2i, 2i + 1 (one per
+            // 128-bit lane), t[2i + 1] rows 1, 3, 5, 7
+            let t: [__m512d; WIDE_LANES] = std::array::from_fn(|k| {
+                let (a, b) = (c[k & !1], c[k | 1]);
+                if k % 2 == 0 {
+                    _mm512_unpacklo_pd(a, b)
+                } else {
+                    _mm512_unpackhi_pd(a, b)
+                }
+            });
+            // 128-bit lanes: [a.L0, a.L2, b.L0, b.L2] and [a.L1, a.L3, b.L1, b.L3]
+            let even = |a, b| _mm512_shuffle_f64x2::<0b10_00_10_00>(a, b);
+            let odd = |a, b| _mm512_shuffle_f64x2::<0b11_01_11_01>(a, b);
+            for (parity, first) in [(0, 0), (1, 1)] {
+                let (t0, t2, t4, t6) = (t[parity], t[2 + parity], t[4 + parity], t[6 + parity]);
+                // rows first + 4m (m = 0, 1) and first + 2 + 4m
+                let (u0, u1) = (even(t0, t2), even(t4, t6));
+                let (u2, u3) = (odd(t0, t2), odd(t4, t6));
+                let out = [
+                    (first, even(u0, u1)),
+                    (first + 4, odd(u0, u1)),
+                    (first + 2, even(u2, u3)),
+                    (first + 6, odd(u2, u3)),
+                ];
+                for (row, value) in out {
+                    // SAFETY: row < 8 and the eight columns from 8g fit in a row of `width`
+                    unsafe { _mm512_storeu_pd(rows.add(row * width + WIDE_LANES * g), value) };
+                }
+            }
+        }
+        let done = width - rest.len();
+        for (c, column) in rest.iter().enumerate() {
+            for (j, &value) in column.0.iter().enumerate() {
+                // SAFETY: j < 8 and done + c < width
+                unsafe { rows.add(j * width + done + c).write(value) };
+            }
+        }
+    }
+}
+
 /// Writes a full block given by columns as rows: `rows` holds `L::WIDTH` rows of
 /// `columns.len()` values each, and row j receives `columns[c].lane(j)` at c — the transposition
 /// of a planner's lanes into a row-major table ([`crate::plan::Table::push_lanes`]) —
-/// [`LaneBlock::write_rows`].
+/// [`LaneBlock::write_rows`]. Every element of `rows` is written.
 ///
 /// # Panics
 /// If `rows.len()` is not `L::WIDTH` times `columns.len()`.
 #[inline(always)]
-pub fn write_rows<L: LaneBlock>(columns: &[L], rows: &mut [f64]) {
+pub fn write_rows<L: LaneBlock, S: Slot>(columns: &[L], rows: &mut [S]) {
     L::write_rows(columns, rows)
 }
 
 /// Four rows from four lanes of each column (`quarters` yields them column by column): four rows
-/// side by side, one store per value.
+/// side by side, one store per value. With `width` columns every element of `rows` is written.
 #[inline(always)]
-fn write_four_rows(quarters: impl Iterator<Item = [f64; LANES]>, rows: &mut [f64], width: usize) {
+fn write_four_rows<S: Slot>(
+    quarters: impl Iterator<Item = [f64; LANES]>,
+    rows: &mut [S],
+    width: usize,
+) {
     let (r0, rest) = rows.split_at_mut(width);
     let (r1, rest) = rest.split_at_mut(width);
     let (r2, r3) = rest.split_at_mut(width);
     let rows = r0.iter_mut().zip(r1).zip(r2).zip(r3);
     for ([a, b, c, d], (((x0, x1), x2), x3)) in quarters.zip(rows) {
-        (*x0, *x1, *x2, *x3) = (a, b, c, d);
+        x0.set(a);
+        x1.set(b);
+        x2.set(c);
+        x3.set(d);
     }
 }
 
@@ -567,7 +697,7 @@ mod tests {
             blocks[0].1,
             Lanes8([0.0, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
         );
-        for width in [0, 3, 4, 9] {
+        for width in [0, 3, 4, 8, 9, 16, 21, 43] {
             let value = |c: usize, j: usize| (100 * c + j) as f64;
             let columns: Vec<Lanes8> = (0..width)
                 .map(|c| Lanes8(std::array::from_fn(|j| value(c, j))))

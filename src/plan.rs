@@ -59,11 +59,24 @@ impl Table {
         assert_eq!(columns.len(), width, "one lane column per name");
         assert!(count <= L::WIDTH, "at most {} rows from lanes", L::WIDTH);
         let start = self.data.len();
-        self.data.resize(start + count * width, 0.0);
-        let rows = &mut self.data[start..];
-        if count == L::WIDTH {
+        if count == L::WIDTH && L::WIDTH == crate::lanes::WIDE_LANES {
+            // a full block of eight straight into the spare capacity: no zeros written first
+            // (a tenth of a plan; with four lanes, whose rows are not transposed in registers,
+            // the zeros measured faster)
+            let n = count * width;
+            self.data.reserve(n);
+            let rows = &mut self.data.spare_capacity_mut()[..n];
             crate::lanes::write_rows(columns, rows);
+            // SAFETY: `write_rows` writes every element of `rows` (its contract, and it panics
+            // unless `rows` holds `L::WIDTH` rows of `columns.len()` values: `n`), so the first
+            // `start + n` elements are initialised; `n` fits in the capacity reserved above.
+            unsafe { self.data.set_len(start + n) };
+        } else if count == L::WIDTH {
+            self.data.resize(start + count * width, 0.0);
+            crate::lanes::write_rows(columns, &mut self.data[start..]);
         } else {
+            self.data.resize(start + count * width, 0.0);
+            let rows = &mut self.data[start..];
             for (c, column) in columns.iter().enumerate() {
                 for (j, &value) in column.lanes().iter().enumerate().take(count) {
                     rows[j * width + c] = value;
