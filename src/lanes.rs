@@ -251,6 +251,16 @@ macro_rules! lane_block {
                 if width == 0 || $name::wrote_rows_in_registers(columns, rows) {
                     return;
                 }
+                $name::write_rows_by_quarters(columns, rows);
+            }
+        }
+
+        impl $name {
+            /// [`write_rows`] in the compiler's code: four lanes of every column, then the next
+            /// four ([`write_four_rows`]).
+            #[inline(always)]
+            fn write_rows_by_quarters<S: Slot>(columns: &[Self], rows: &mut [S]) {
+                let width = columns.len();
                 let mut groups = rows.chunks_exact_mut(LANES * width);
                 $(
                     let quarter = columns.iter().map(|column| {
@@ -709,6 +719,29 @@ mod tests {
                     assert_eq!(rows[j * width + c], value(c, j), "width {width}, row {j}");
                 }
             }
+        }
+    }
+
+    /// The AVX-512 transposition of eight lanes writes what the compiler's code writes, into
+    /// every element, at widths around its groups of eight columns.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lanes_in_registers_are_the_compilers_rows() {
+        if !std::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512 on this processor: nothing to compare");
+            return;
+        }
+        for width in 1..=45 {
+            let columns: Vec<Lanes8> = (0..width)
+                .map(|c| Lanes8(std::array::from_fn(|j| (100 * c + j) as f64 - 0.5)))
+                .collect();
+            let mut by_quarters = vec![f64::NAN; WIDE_LANES * width];
+            Lanes8::write_rows_by_quarters(&columns, &mut by_quarters);
+            let mut in_registers = vec![f64::NAN; WIDE_LANES * width];
+            // SAFETY: AVX-512F is detected above; the rows hold 8 × width values
+            unsafe { avx512::write_rows(&columns, in_registers.as_mut_ptr()) };
+            assert_eq!(in_registers, by_quarters, "width {width}");
+            assert!(in_registers.iter().all(|x| !x.is_nan()), "width {width}");
         }
     }
 
