@@ -1,7 +1,7 @@
 //! The sphere structures: planning 1001 samples in memory with each planner (sphere on a plane: no
 //! pivoting, flat output, rest to rest; sphere between three planes), and verifying them. The
 //! `plan_1001` benchmarks run the code dispatched for the processor (AVX2; eight lanes with
-//! AVX-512 for the sphere-on-a-plane planners); the `plan_1001_portable` ones plan without either
+//! AVX-512); the `plan_1001_portable` ones plan without either
 //! (`flathand::lanes::set_portable`), for comparison. The plans are the same bit for bit.
 
 use criterion::{criterion_group, criterion_main, Criterion};
