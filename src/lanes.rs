@@ -123,7 +123,8 @@ pub trait LaneBlock: Real + sealed::Sealed {
     /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
     /// [`write_rows`]: the block's rows from its columns, four rows at a time (constant lane
-    /// indices, so that nothing is checked per value).
+    /// indices, so that nothing is checked per value), or, for [`Lanes8`] where the processor has
+    /// AVX-512, eight columns at a time in registers.
     fn write_rows<S: Slot>(columns: &[Self], rows: &mut [S]);
 }
 
@@ -152,7 +153,8 @@ impl sealed::Sealed for f64 {}
 impl sealed::Sealed for MaybeUninit<f64> {}
 
 /// Keeps [`LaneBlock`] to the block types defined here (its `write_rows` relies on their
-/// layout).
+/// layout), and [`Slot`] to `f64` and `MaybeUninit<f64>` (`Table::push_lanes` relies on their
+/// layout, and on `write_rows` writing every slot).
 mod sealed {
     pub trait Sealed {}
 }
@@ -436,6 +438,8 @@ impl Lanes8 {
             unsafe { avx512::write_rows(columns, rows.as_mut_ptr().cast::<f64>()) };
             return true;
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (columns, rows);
         false
     }
 }
@@ -454,7 +458,8 @@ mod avx512 {
     /// (24 shuffles for 64 values, then one store per row), the remaining columns one by one.
     ///
     /// # Safety
-    /// The processor has AVX-512F, and `rows` is valid for writes of `8 * columns.len()` values.
+    /// The processor has AVX-512F, and `rows` is valid for writes of `8 * columns.len()` values,
+    /// aligned for `f64`, and does not overlap `columns`.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn write_rows(columns: &[Lanes8], rows: *mut f64) {
         let width = columns.len();

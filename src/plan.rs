@@ -218,6 +218,43 @@ pub fn plan_and_verify(hand: &Hand) -> Result<VerifiedPlan> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lanes::{Lanes, Lanes8};
+
+    /// Full and partial blocks of four and eight lanes, with AVX-512 where the processor has it
+    /// and the portable code: every value lands in its row and column, and nothing else is
+    /// appended (the full eight-lane blocks go through the table's spare capacity).
+    #[test]
+    fn lanes_are_pushed_as_rows() {
+        fn check<L: LaneBlock>(width: usize) {
+            let names: Vec<String> = (0..width).map(|c| format!("c{c}")).collect();
+            let value = |block: usize, c: usize, j: usize| (1000 * block + 10 * c + j) as f64;
+            let mut table = Table::with_capacity(names, 0);
+            let counts = [L::WIDTH, L::WIDTH, 3, L::WIDTH, 1];
+            for (block, &count) in counts.iter().enumerate() {
+                let columns: Vec<L> = (0..width)
+                    .map(|c| L::from_fn(|j| value(block, c, j)))
+                    .collect();
+                table.push_lanes(&columns, count);
+            }
+            let mut row = 0;
+            for (block, &count) in counts.iter().enumerate() {
+                for j in 0..count {
+                    let expected: Vec<f64> = (0..width).map(|c| value(block, c, j)).collect();
+                    assert_eq!(table.row(row), &expected[..], "width {width}, row {row}");
+                    row += 1;
+                }
+            }
+            assert_eq!(table.data.len(), row * width);
+        }
+        for portable in [false, true] {
+            crate::lanes::set_portable(portable);
+            for width in 1..=17 {
+                check::<Lanes>(width);
+                check::<Lanes8>(width);
+            }
+        }
+        crate::lanes::set_portable(false);
+    }
 
     #[test]
     fn table_rows_and_columns() {

@@ -1,5 +1,5 @@
-//! The sphere planners evaluate four samples at once (`flathand::lanes`; the sphere-on-a-plane
-//! planners eight at once where the processor has AVX-512): the plans must be the same bit for
+//! The sphere planners evaluate four samples at once (`flathand::lanes`; eight at once where the
+//! processor has AVX-512): the plans must be the same bit for
 //! bit with AVX2 (and AVX-512) and with the portable code, and every row must be, bit for bit, the
 //! one-sample evaluation at its time (`kinematics(t)`) — including the last, partial block and the
 //! block that straddles the middle of the motion, where the polynomials change expansion. (The

@@ -1722,7 +1722,8 @@ mod tests {
     }
 
     /// The rows of every planner on blocks of eight ([`Lanes8`], here compiled without AVX-512,
-    /// so that the wide loops are tested on every machine) are bit for bit those on blocks of
+    /// so that the wide loops are tested on every machine; only their transposition into rows
+    /// takes AVX-512 where the processor has it, `lanes::write_rows`) are bit for bit those on blocks of
     /// four (portable, and as dispatched: AVX2 where the processor has it), the running
     /// quadrature of the contact point included, on a grid of 1001 samples (125 blocks of eight
     /// and one of 1; the contact point's increments in lanes) and of 14 (one of 8 and one of 6;

@@ -469,8 +469,10 @@ impl WideLaneWork for Rows<'_> {
     }
 }
 
-impl Structure for SphereThreePlanes {
-    fn plan(&self) -> Result<Plan> {
+impl SphereThreePlanes {
+    /// The plan's table, its rows made by `run` (a loop of [`Rows`]: dispatched, or at one block
+    /// width for the tests).
+    fn table(&self, run: impl FnOnce(Rows<'_>) -> Result<()>) -> Result<Table> {
         let m = &self.hand.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
         let c0 = self.hand.start.contacts();
@@ -488,12 +490,19 @@ impl Structure for SphereThreePlanes {
             .iter()
             .fold(0.0_f64, |m, d| m.max(d.abs()));
         let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
-        lanes::dispatch_wide(Rows {
+        run(Rows {
             structure: self,
             times: &times,
             table: &mut table,
             integral: &mut integral,
         })?;
+        Ok(table)
+    }
+}
+
+impl Structure for SphereThreePlanes {
+    fn plan(&self) -> Result<Plan> {
+        let table = self.table(|rows| lanes::dispatch_wide(rows))?;
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
     }
 
@@ -706,6 +715,33 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
 mod tests {
     use super::*;
     use crate::lanes::{LaneBlock, Lanes, Lanes8, LANES, WIDE_LANES};
+
+    /// The rows on blocks of eight (here compiled without AVX-512, but for the transposition
+    /// into rows) are bit for bit those on blocks of four and as dispatched, the running
+    /// quadrature included, on grids of 1001 samples (125 blocks of eight and one of 1) and 14
+    /// (one of 8 and one of 6: the coarse grid takes the quadrature sample by sample).
+    #[test]
+    fn eight_lanes_are_four_lanes() {
+        for samples in [1001, 14] {
+            let text = include_str!("../../hands/sphere_three_planes.toml")
+                .replace("samples = 1001", &format!("samples = {samples}"));
+            let Hand::SphereThreePlanes(hand) = Hand::from_toml_str(&text, "test").unwrap() else {
+                unreachable!()
+            };
+            let s = SphereThreePlanes::new(&hand).unwrap();
+            let four = s.table(|rows| rows.rows::<Lanes>()).unwrap();
+            let eight = s.table(|rows| rows.rows::<Lanes8>()).unwrap();
+            let dispatched = s.table(|rows| lanes::dispatch_wide(rows)).unwrap();
+            for other in [&eight, &dispatched] {
+                assert_eq!((four.rows(), other.rows()), (samples, samples));
+                for i in 0..samples {
+                    for (c, (a, b)) in four.row(i).iter().zip(other.row(i)).enumerate() {
+                        assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}, {c}");
+                    }
+                }
+            }
+        }
+    }
 
     /// Every field of a block of four is, bit for bit, the one-sample evaluation at its lane's
     /// time, on blocks before, across and after the middle of the motion.
