@@ -482,8 +482,9 @@ mod avx512 {
             // 128-bit lanes: [a.L0, a.L2, b.L0, b.L2] and [a.L1, a.L3, b.L1, b.L3]
             let even = |a, b| _mm512_shuffle_f64x2::<0b10_00_10_00>(a, b);
             let odd = |a, b| _mm512_shuffle_f64x2::<0b11_01_11_01>(a, b);
-            for (parity, first) in [(0, 0), (1, 1)] {
-                let (t0, t2, t4, t6) = (t[parity], t[2 + parity], t[4 + parity], t[6 + parity]);
+            // even rows from t[0], t[2], …, odd rows from t[1], t[3], …
+            for first in [0, 1] {
+                let (t0, t2, t4, t6) = (t[first], t[2 + first], t[4 + first], t[6 + first]);
                 // rows first + 4m (m = 0, 1) and first + 2 + 4m
                 let (u0, u1) = (even(t0, t2), even(t4, t6));
                 let (u2, u3) = (odd(t0, t2), odd(t4, t6));

@@ -58,12 +58,11 @@ impl Table {
         let width = self.names.len();
         assert_eq!(columns.len(), width, "one lane column per name");
         assert!(count <= L::WIDTH, "at most {} rows from lanes", L::WIDTH);
-        let start = self.data.len();
+        let (start, n) = (self.data.len(), count * width);
         if count == L::WIDTH && L::WIDTH == crate::lanes::WIDE_LANES {
             // a full block of eight straight into the spare capacity: no zeros written first
             // (a tenth of a plan; with four lanes, whose rows are not transposed in registers,
             // the zeros measured faster)
-            let n = count * width;
             self.data.reserve(n);
             let rows = &mut self.data.spare_capacity_mut()[..n];
             crate::lanes::write_rows(columns, rows);
@@ -71,12 +70,13 @@ impl Table {
             // unless `rows` holds `L::WIDTH` rows of `columns.len()` values: `n`), so the first
             // `start + n` elements are initialised; `n` fits in the capacity reserved above.
             unsafe { self.data.set_len(start + n) };
-        } else if count == L::WIDTH {
-            self.data.resize(start + count * width, 0.0);
-            crate::lanes::write_rows(columns, &mut self.data[start..]);
+            return;
+        }
+        self.data.resize(start + n, 0.0);
+        let rows = &mut self.data[start..];
+        if count == L::WIDTH {
+            crate::lanes::write_rows(columns, rows);
         } else {
-            self.data.resize(start + count * width, 0.0);
-            let rows = &mut self.data[start..];
             for (c, column) in columns.iter().enumerate() {
                 for (j, &value) in column.lanes().iter().enumerate().take(count) {
                     rows[j * width + c] = value;

@@ -274,12 +274,14 @@ impl SphereThreePlanes {
         hand.validate()?;
         let m = &hand.motion;
         let (from, to) = (hand.start.pose(), hand.goal.pose());
-        let part = |range: std::ops::Range<usize>| -> Result<RestToRestProfile<3>> {
-            let [from, to] =
-                [&from, &to].map(|x| [x[range.start], x[range.start + 1], x[range.start + 2]]);
+        // the three components of the pose from `first` on
+        let part = |first: usize| -> Result<RestToRestProfile<3>> {
+            let [from, to] = [&from, &to].map(|x| [x[first], x[first + 1], x[first + 2]]);
             RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)
         };
-        let (centre, angles) = (part(0..3)?, part(3..6)?);
+        let (centre, angles) = (part(0)?, part(3)?);
+        // `sample_lanes` evaluates the angles' profile for both
+        debug_assert_eq!(centre.profile(), angles.profile());
         Ok(SphereThreePlanes {
             hand,
             centre,
