@@ -11,6 +11,7 @@ use crate::hand::Hand;
 use crate::lanes::LaneBlock;
 use crate::verification::Report;
 use crate::Result;
+use std::ops::Range;
 use std::sync::Arc;
 
 /// Named columns of samples, stored row-major (one row per time sample).
@@ -83,6 +84,46 @@ impl Table {
                 }
             }
         }
+    }
+
+    /// Asks the processor to bring into its cache the lines that the values `ahead` will be
+    /// written to, counted from the next value to be appended (`0..n`: the next n values), as far
+    /// as the capacity reaches: a hint, with no effect on the table.
+    ///
+    /// For a planner's loop, before it computes a block of rows: the lines then arrive while the
+    /// block is computed. A plan writes its table once, into lines not in the first-level cache;
+    /// without the hint each store of a block waits at the head of the store buffer for its line,
+    /// and the stores of the next block's arithmetic wait behind it. The three planes (the widest
+    /// rows, 43 values) ask for a block's lines in two halves and plan a fifth faster; asked for
+    /// at once, the lines saved half as much (docs/spheres.md §5).
+    #[inline(always)]
+    pub fn prefetch(&mut self, ahead: Range<usize>) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let spare = self.data.spare_capacity_mut();
+            let end = ahead.end.min(spare.len());
+            let Some(values) = spare.get(ahead.start..end) else {
+                return;
+            };
+            // SAFETY: `_mm_prefetch` needs SSE, which every x86-64 processor has; a prefetch
+            // reads nothing into the program and cannot fault (and the address is in the
+            // vector's allocation all the same).
+            let prefetch = |value: &std::mem::MaybeUninit<f64>| unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(value.as_ptr().cast())
+            };
+            // an address every 64 bytes (a line), and the last value: every line the values touch
+            let mut k = 0;
+            while k < values.len() {
+                prefetch(&values[k]);
+                k += 8;
+            }
+            if let Some(last) = values.last() {
+                prefetch(last);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = ahead;
     }
 
     /// Appends a row of zeros and returns it, for a planner that writes its row in place.
@@ -222,7 +263,8 @@ mod tests {
 
     /// Full and partial blocks of four and eight lanes, with AVX-512 where the processor has it
     /// and the portable code: every value lands in its row and column, and nothing else is
-    /// appended (the full eight-lane blocks go through the table's spare capacity).
+    /// appended (the full eight-lane blocks go through the table's spare capacity); the
+    /// [`Table::prefetch`] hints between them change nothing.
     #[test]
     fn lanes_are_pushed_as_rows() {
         fn check<L: LaneBlock>(width: usize) {
@@ -234,6 +276,12 @@ mod tests {
                 let columns: Vec<L> = (0..width)
                     .map(|c| L::from_fn(|j| value(block, c, j)))
                     .collect();
+                // hints before each block (as the three planes' loop), past the capacity, empty
+                // and reversed: none may change what is pushed, or panic
+                let values = L::WIDTH * width;
+                for ahead in [0..values / 2, values / 2..usize::MAX, 3..3, Range { start: 5, end: 2 }] {
+                    table.prefetch(ahead);
+                }
                 table.push_lanes(&columns, count);
             }
             let mut row = 0;

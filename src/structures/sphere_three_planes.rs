@@ -443,7 +443,12 @@ impl Rows<'_> {
         } = self;
         let mut chart = ChartCrossing::default();
         for (block, t) in lanes::blocks_of::<L>(times) {
+            // the block's lines, half before its kinematics and half before its quadrature:
+            // they arrive while the block is computed ([`Table::prefetch`])
+            let (values, half) = (L::WIDTH * ROW, L::WIDTH * ROW / 2);
+            table.prefetch(0..half);
             let sample = structure.sample_lanes(t);
+            table.prefetch(half..values);
             let integral =
                 integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).1);
             chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
