@@ -38,9 +38,6 @@ pub struct Polynomial {
     coefficients: Vec<f64>,
     /// Coefficients $e_j$ in τ − 1, lowest degree first.
     end_coefficients: Vec<f64>,
-    /// Horner tables of every derivative, computed once: row k holds
-    /// $c_j\,j!/(j-k)!\,/\,T^k$ for $j = k..n$ (then zeros), for each expansion.
-    derivative_tables: [Vec<f64>; 2],
 }
 
 /// The coefficients $a_0..a_\kappa$ of (70) for a given κ: the polynomial
@@ -219,38 +216,19 @@ impl Polynomial {
         ))
     }
 
-    /// Builds the derivative tables of both expansions.
+    /// The polynomial from the coefficients of both expansions.
     fn assemble(
         start_time: f64,
         duration: f64,
         coefficients: Vec<f64>,
         end_coefficients: Vec<f64>,
     ) -> Self {
-        let table = |c: &[f64]| {
-            let n = c.len();
-            let mut t = vec![0.0; n * n];
-            let mut inverse_scale = 1.0;
-            // j!/(j − k)!, updated from k − 1 to k (exact integers, as `falling_factorial`)
-            let mut falling = vec![1.0; n];
-            for k in 0..n {
-                for j in k..n {
-                    if k > 0 {
-                        falling[j] *= (j + 1 - k) as f64;
-                    }
-                    t[k * n + j] = c[j] * falling[j] * inverse_scale;
-                }
-                inverse_scale /= duration;
-            }
-            t
-        };
-        let derivative_tables = [table(&coefficients), table(&end_coefficients)];
         Polynomial {
             start_time,
             duration,
             inverse_duration: 1.0 / duration,
             coefficients,
             end_coefficients,
-            derivative_tables,
         }
     }
 
@@ -286,14 +264,19 @@ impl Polynomial {
     }
 
     /// The `order`-th time derivative $\chi^{(k)}(t)$ (units of χ per second^k); zero above the degree.
+    ///
+    /// Horner's scheme on $c_j\,j!/(j-k)!$, $j = k..n$, in the expansion used at t, then $T^{-k}$
+    /// (for one value at a time; the planners take every order at once, [`Polynomial::taylor`]).
     #[inline]
     pub fn derivative(&self, t: f64, order: usize) -> f64 {
-        let (x, table) = self.expansion(t);
-        let n = self.coefficients.len();
-        if order >= n {
+        let (x, c) = self.expansion(t);
+        if order >= c.len() {
             return 0.0;
         }
-        horner(&table[order * n + order..(order + 1) * n], x)
+        let value = (order..c.len())
+            .rev()
+            .fold(0.0, |acc, j| acc * x + c[j] * falling_factorial(j, order));
+        value * self.inverse_duration.powi(order as i32)
     }
 
     /// The normalised time $\tau = (t - t_I)/T$, by a division: a product with 1/T would make
@@ -304,15 +287,15 @@ impl Polynomial {
         (t - self.start_time) / self.duration
     }
 
-    /// The variable and the derivative table of the expansion used at time t: τ about 0 on the
-    /// first half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
+    /// The variable and the coefficients of the expansion used at time t: τ about 0 on the first
+    /// half of the interval (and before it), τ − 1 about 1 on the second half (and after it).
     #[inline]
     fn expansion(&self, t: f64) -> (f64, &[f64]) {
         let tau = self.tau(t);
         if tau <= 0.5 {
-            (tau, &self.derivative_tables[0])
+            (tau, &self.coefficients)
         } else {
-            (tau - 1.0, &self.derivative_tables[1])
+            (tau - 1.0, &self.end_coefficients)
         }
     }
 

@@ -279,7 +279,12 @@ mod tests {
                 // hints before each block (as the three planes' loop), past the capacity, empty
                 // and reversed: none may change what is pushed, or panic
                 let values = L::WIDTH * width;
-                for ahead in [0..values / 2, values / 2..usize::MAX, 3..3, Range { start: 5, end: 2 }] {
+                for ahead in [
+                    0..values / 2,
+                    values / 2..usize::MAX,
+                    3..3,
+                    Range { start: 5, end: 2 },
+                ] {
                     table.prefetch(ahead);
                 }
                 table.push_lanes(&columns, count);
