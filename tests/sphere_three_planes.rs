@@ -129,6 +129,25 @@ fn a_goal_in_gimbal_lock_is_refused() {
     assert!(e.to_string().contains("goal.theta"), "{e}");
 }
 
+/// A value that is not a number, in each of the three groups of fields, is refused by its name.
+#[test]
+fn a_field_that_is_not_finite_is_refused_by_name() {
+    for (from, to, field) in [
+        ("psi = 0.0", "psi = nan", "start.psi"),
+        ("z_c2 = 0.0", "z_c2 = inf", "start.z_c2"),
+        ("y_o = 0.02", "y_o = -inf", "goal.y_o"),
+    ] {
+        let t = text().replacen(from, to, 1);
+        let e = Hand::from_toml_str(&t, "<test>").unwrap_err();
+        assert!(matches!(e, Error::InvalidField { .. }), "{e}");
+        let message = e.to_string();
+        assert!(
+            message.contains(field) && message.contains("finite"),
+            "{message}"
+        );
+    }
+}
+
 #[test]
 fn an_unknown_field_is_refused_with_its_line() {
     let t = text().replace("radius = 0.01", "radius = 0.01\ncolour = 1");

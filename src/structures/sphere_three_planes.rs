@@ -160,14 +160,18 @@ impl SphereThreePlanesHand {
     pub fn validate(&mut self) -> Result<()> {
         self.motion.validate("motion")?;
         crate::hand::positive("object.radius", self.object.radius)?;
-        for (i, v) in self.start.pose().iter().enumerate() {
-            finite(&format!("start.{}", POSE_FIELDS[i]), *v)?;
-        }
-        for (i, v) in self.start.contacts().iter().enumerate() {
-            finite(&format!("start.{}", CONTACT_FIELDS[i]), *v)?;
-        }
-        for (i, v) in self.goal.pose().iter().enumerate() {
-            finite(&format!("goal.{}", POSE_FIELDS[i]), *v)?;
+        // (the field's name is formatted for an error only)
+        let fields = [
+            ("start", &POSE_FIELDS, self.start.pose()),
+            ("start", &CONTACT_FIELDS, self.start.contacts()),
+            ("goal", &POSE_FIELDS, self.goal.pose()),
+        ];
+        for (part, names, values) in fields {
+            for (name, value) in names.iter().zip(values) {
+                if !value.is_finite() {
+                    finite(&format!("{part}.{name}"), value)?;
+                }
+            }
         }
         for (name, theta) in [
             ("start.theta", self.start.theta.radians()),
