@@ -21,8 +21,11 @@
 //! instruction, so there [`write_rows`] transposes eight columns at a time in AVX-512 registers
 //! (`avx512::write_rows`, intrinsics) and `push_lanes` writes the rows straight into the table's
 //! spare capacity, without zeros first: 9–11 % off the three sphere-on-a-plane plans (docs/spheres.md
-//! §5). Besides the two calls of the functions compiled for AVX2 and AVX-512, that transposition
-//! and the length of the table after it are the crate's only `unsafe`.
+//! §5). The three planes also take the quadrant of their sine and cosine on eight lanes in AVX-512
+//! registers (`avx512::quadrant`, [`Real::sin_cos_in_registers`]): the compiler takes the bits of n
+//! lane by lane through the integer registers. Besides the two calls of the functions compiled for
+//! AVX2 and AVX-512, those two steps in registers, the length of the table after the transposition
+//! and its prefetch hint ([`crate::plan::Table::prefetch`]) are the crate's only `unsafe`.
 
 use std::fmt::Debug;
 use std::mem::MaybeUninit;
@@ -58,6 +61,10 @@ pub trait Real:
 {
     /// $(\sin x, \cos x)$ of every lane by [`crate::trig::sin_cos`] (within about 1 ulp).
     fn sin_cos(self) -> (Self, Self);
+    /// [`Real::sin_cos`], the same bits, with its last step in vector registers where the number
+    /// type and the processor allow it ([`crate::trig::sin_cos_lanes_in_registers`]). Which of
+    /// the two is faster depends on the loop around it: a planner measures and chooses.
+    fn sin_cos_in_registers(self) -> (Self, Self);
     /// $\sqrt x$ of every lane (correctly rounded).
     fn sqrt(self) -> Self;
     /// $|x|$ of every lane.
@@ -72,6 +79,10 @@ pub trait Real:
 impl Real for f64 {
     #[inline(always)]
     fn sin_cos(self) -> (f64, f64) {
+        crate::trig::sin_cos(self)
+    }
+    #[inline(always)]
+    fn sin_cos_in_registers(self) -> (f64, f64) {
         crate::trig::sin_cos(self)
     }
     #[inline(always)]
@@ -122,6 +133,11 @@ pub trait LaneBlock: Real + sealed::Sealed {
     /// Two blocks from a function of the lane returning a pair: lane i of the first is `f(i).0`,
     /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
+    /// Step 3 of [`crate::trig::sin_cos_lanes`] (the quadrant: n's low bits swap and negate) on
+    /// every lane at once in vector registers, where the block type and the processor allow it:
+    /// for [`Lanes8`] with AVX-512 (the compiler takes the bits of n lane by lane, through the
+    /// integer registers); `None` otherwise.
+    fn quadrant_in_registers(shifted: Self, r: Self, s: Self, c: Self) -> Option<(Self, Self)>;
     /// [`write_rows`]: the block's rows from its columns, four rows at a time (constant lane
     /// indices, so that nothing is checked per value), or, for [`Lanes8`] where the processor has
     /// AVX-512, eight columns at a time in registers.
@@ -242,6 +258,15 @@ macro_rules! lane_block {
                 $name([$(f($index)),*])
             }
             #[inline(always)]
+            fn quadrant_in_registers(
+                shifted: Self,
+                r: Self,
+                s: Self,
+                c: Self,
+            ) -> Option<(Self, Self)> {
+                $name::quadrant_in_vector_registers(shifted, r, s, c)
+            }
+            #[inline(always)]
             fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self) {
                 let pairs = [$(f($index)),*];
                 ($name([$(pairs[$index].0),*]), $name([$(pairs[$index].1),*]))
@@ -279,6 +304,10 @@ macro_rules! lane_block {
             #[inline(always)]
             fn sin_cos(self) -> ($name, $name) {
                 crate::trig::sin_cos_lanes(self)
+            }
+            #[inline(always)]
+            fn sin_cos_in_registers(self) -> ($name, $name) {
+                crate::trig::sin_cos_lanes_in_registers(self)
             }
             #[inline(always)]
             fn sqrt(self) -> $name {
@@ -421,6 +450,12 @@ impl Lanes {
     fn wrote_rows_in_registers<S: Slot>(_columns: &[Lanes], _rows: &mut [S]) -> bool {
         false
     }
+
+    /// Four lanes take the quadrant lane by lane ([`LaneBlock::quadrant_in_registers`]).
+    #[inline(always)]
+    fn quadrant_in_vector_registers(_: Self, _: Self, _: Self, _: Self) -> Option<(Self, Self)> {
+        None
+    }
 }
 
 impl Lanes8 {
@@ -442,6 +477,25 @@ impl Lanes8 {
         let _ = (columns, rows);
         false
     }
+
+    /// Where the processor has AVX-512F (and unless [`set_portable`]), the quadrant by
+    /// [`avx512::quadrant`]; else `None` ([`LaneBlock::quadrant_in_registers`]).
+    #[inline(always)]
+    fn quadrant_in_vector_registers(
+        shifted: Self,
+        r: Self,
+        s: Self,
+        c: Self,
+    ) -> Option<(Self, Self)> {
+        #[cfg(target_arch = "x86_64")]
+        if uses_avx512() {
+            // SAFETY: the processor has AVX-512F (just detected)
+            return Some(unsafe { avx512::quadrant(shifted, r, s, c) });
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (shifted, r, s, c);
+        None
+    }
 }
 
 /// The transposition of a block of eight lanes in AVX-512 registers.
@@ -449,9 +503,53 @@ impl Lanes8 {
 mod avx512 {
     use super::{Lanes8, WIDE_LANES};
     use std::arch::x86_64::{
-        __m512d, _mm512_load_pd, _mm512_shuffle_f64x2, _mm512_storeu_pd, _mm512_unpackhi_pd,
-        _mm512_unpacklo_pd,
+        __m512d, _mm512_add_epi64, _mm512_and_si512, _mm512_castpd_si512, _mm512_castsi512_pd,
+        _mm512_cmp_pd_mask, _mm512_load_pd, _mm512_mask_blend_pd, _mm512_set1_epi64,
+        _mm512_setzero_pd, _mm512_shuffle_f64x2, _mm512_slli_epi64, _mm512_store_pd,
+        _mm512_storeu_pd, _mm512_test_epi64_mask, _mm512_unpackhi_pd, _mm512_unpacklo_pd,
+        _mm512_xor_si512, _CMP_EQ_OQ,
     };
+
+    /// The quadrant step of `crate::trig`'s sine and cosine on eight lanes: with n the low bits
+    /// of `shifted`, a zero r keeps its sign and value (its sine is r), odd n swaps the sine and
+    /// cosine of r, bit 1 of n (of n + 1) negates the sine (the cosine) — the scalar step's bit
+    /// operations, as masks and blends.
+    ///
+    /// # Safety
+    /// The processor has AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub(super) unsafe fn quadrant(
+        shifted: Lanes8,
+        r: Lanes8,
+        s: Lanes8,
+        c: Lanes8,
+    ) -> (Lanes8, Lanes8) {
+        // SAFETY: a `Lanes8` is eight `f64` aligned to 64 bytes
+        let load = |x: &Lanes8| unsafe { _mm512_load_pd(x.0.as_ptr()) };
+        let n = _mm512_castpd_si512(load(&shifted));
+        let (r, s, c) = (load(&r), load(&s), load(&c));
+        let zero = _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(r, _mm512_setzero_pd());
+        let s = _mm512_mask_blend_pd(zero, s, r);
+        let odd = _mm512_test_epi64_mask(n, _mm512_set1_epi64(1));
+        let (a, b) = (
+            _mm512_mask_blend_pd(odd, s, c),
+            _mm512_mask_blend_pd(odd, c, s),
+        );
+        let sign = |bits| _mm512_slli_epi64::<62>(_mm512_and_si512(bits, _mm512_set1_epi64(2)));
+        let negate = |x, bits| _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), bits));
+        let (sin, cos) = (
+            negate(a, sign(n)),
+            negate(b, sign(_mm512_add_epi64(n, _mm512_set1_epi64(1)))),
+        );
+        let (mut out_sin, mut out_cos) = (Lanes8([0.0; WIDE_LANES]), Lanes8([0.0; WIDE_LANES]));
+        // SAFETY: as for the loads
+        unsafe {
+            _mm512_store_pd(out_sin.0.as_mut_ptr(), sin);
+            _mm512_store_pd(out_cos.0.as_mut_ptr(), cos);
+        }
+        (out_sin, out_cos)
+    }
 
     /// Writes row j, column c of the block at `rows + j * width + c` (width = `columns.len()`),
     /// `columns[c].0[j]`: eight columns at a time by an 8 × 8 transposition in registers
@@ -564,6 +662,7 @@ pub fn set_portable(portable: bool) {
 }
 
 /// Whether [`dispatch`] runs the AVX2 code: the processor has it and [`set_portable`] is off.
+#[inline]
 pub fn uses_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -606,6 +705,7 @@ pub trait WideLaneWork: LaneWork {
 
 /// Whether [`dispatch_wide`] runs the AVX-512 code on eight lanes: the processor has AVX-512F (and
 /// the AVX2 and FMA that compiling for it also enables) and [`set_portable`] is off.
+#[inline]
 pub fn uses_avx512() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -726,6 +826,49 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The sine and cosine with the quadrant in registers ([`Real::sin_cos_in_registers`]) are
+    /// [`crate::trig::sin_cos`] bit for bit, the sign of zero included, in every quadrant and at
+    /// its edges, with AVX-512 where the processor has it and portable, on eight lanes, four and
+    /// one.
+    #[test]
+    fn sin_cos_in_registers_is_sin_cos_bit_for_bit() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            0.3,
+            -2.5,
+            1e5,
+        ];
+        for k in -400i32..=400 {
+            let x = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            for step in [-2i64, -1, 0, 1, 2] {
+                values.push(f64::from_bits((x.to_bits() as i64 + step) as u64));
+            }
+        }
+        values.push(f64::NAN); // (a block with a lane beyond the reduction's range)
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        for portable in [false, true] {
+            set_portable(portable);
+            for chunk in values.chunks(WIDE_LANES) {
+                let x = Lanes8::padded(chunk);
+                let (s, c) = Real::sin_cos_in_registers(x);
+                let four = [Lanes::padded(&x.0[..LANES]), Lanes::padded(&x.0[LANES..])];
+                let four = four.map(Real::sin_cos_in_registers);
+                for i in 0..WIDE_LANES {
+                    let expected = bits(crate::trig::sin_cos(x.0[i]));
+                    assert_eq!(bits((s.0[i], c.0[i])), expected, "{:e}", x.0[i]);
+                    let (s4, c4) = four[i / LANES];
+                    assert_eq!(bits((s4.0[i % LANES], c4.0[i % LANES])), expected);
+                    assert_eq!(bits(Real::sin_cos_in_registers(x.0[i])), expected);
+                }
+            }
+        }
+        set_portable(false);
     }
 
     /// The AVX-512 transposition of eight lanes writes what the compiler's code writes, into

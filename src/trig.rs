@@ -110,6 +110,24 @@ pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
     L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
 
+/// [`sin_cos_lanes`] with the quadrant in vector registers where the block type and the
+/// processor allow it ([`LaneBlock::quadrant_in_registers`]: eight lanes with AVX-512), else
+/// lane by lane — bit for bit the same. Measured per planner (docs/spheres.md §5, session 7):
+/// 17–19 % off the sphere between three planes, but 4–9 % more for `no_pivoting` and
+/// `rest_to_rest` (and no change for `flat_output`), where the compiler's code around it changes
+/// for the worse; so only the three planes take it.
+#[inline(always)]
+pub fn sin_cos_lanes_in_registers<L: LaneBlock>(x: L) -> (L, L) {
+    if !x.all_abs_below(REDUCTION_LIMIT) {
+        return L::from_pairs(|i| sin_cos(x.lane(i)));
+    }
+    let (shifted, r, s, c) = kernels(x);
+    if let Some(pair) = L::quadrant_in_registers(shifted, r, s, c) {
+        return pair;
+    }
+    L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
+}
+
 /// Steps 1 and 2 of the method for |x| < [`REDUCTION_LIMIT`]: $n + 1.5\cdot 2^{52}$ (whose low
 /// bits are n), r, and the kernels' $\sin r$, $\cos r$.
 #[inline(always)]

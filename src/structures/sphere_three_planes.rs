@@ -326,8 +326,9 @@ impl SphereThreePlanes {
         let slopes = self.angles.travel();
         let angle =
             |i: usize| Jet::<3, T>::from_derivatives(&[d[i][0], slopes[i].into(), 0.0.into()]);
-        let sc_theta = angle(1).sin_cos_with(d[1][0].sin_cos());
-        let sc_phi = angle(0).sin_cos_with(d[0][0].sin_cos());
+        // (the quadrant of the sine and cosine in vector registers: measured faster here)
+        let sc_theta = angle(1).sin_cos_with(d[1][0].sin_cos_in_registers());
+        let sc_phi = angle(0).sin_cos_with(d[0][0].sin_cos_in_registers());
         let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
         // (written out: `map` over arrays is not always inlined into the vector loop)
         let omega = [
