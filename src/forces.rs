@@ -332,7 +332,7 @@ impl FrictionCone {
                 ));
             }
             for (j, v) in f.iter().enumerate() {
-                crate::hand::finite(&format!("{prefix}.reference[{i}][{j}]"), *v)?;
+                crate::hand::finite(format_args!("{prefix}.reference[{i}][{j}]"), *v)?;
             }
         }
         Ok(())

@@ -200,7 +200,7 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 impl Motion {
     /// Validates the timing fields; `prefix` is the table name used in error messages.
     pub fn validate(&self, prefix: &str) -> Result<()> {
-        finite(&format!("{prefix}.start_time"), self.start_time)?;
+        finite(format_args!("{prefix}.start_time"), self.start_time)?;
         positive(&format!("{prefix}.duration"), self.duration)?;
         if self.samples < 2 {
             return Err(Error::field(
@@ -361,13 +361,14 @@ impl<'de> Deserialize<'de> for Angle {
     }
 }
 
-/// Refuses a non-finite value of `field`.
-pub fn finite(field: &str, value: f64) -> Result<()> {
+/// Refuses a non-finite value of `field`. The name is formatted for the error only: pass
+/// `format_args!("start.{name}")` rather than a `format!`, which would allocate on every call.
+pub fn finite(field: impl std::fmt::Display, value: f64) -> Result<()> {
     if value.is_finite() {
         Ok(())
     } else {
         Err(Error::field(
-            field,
+            field.to_string(),
             format!("must be a finite number (got {value})"),
         ))
     }

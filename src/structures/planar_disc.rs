@@ -177,7 +177,7 @@ impl PlanarDiscHand {
             }
             (Some(given), None) => {
                 for (i, a) in given.iter().enumerate() {
-                    finite(&format!("start.contact_angles[{i}]"), a.radians())?;
+                    finite(format_args!("start.contact_angles[{i}]"), a.radians())?;
                 }
                 given.map(Angle::radians)
             }
@@ -232,7 +232,7 @@ impl PlanarDiscHand {
         let mut angles = [0.0; 2];
         for i in 0..2 {
             for (j, q) in joints[i].iter().enumerate() {
-                finite(&format!("start.joints[{i}][{j}]"), *q)?;
+                finite(format_args!("start.joints[{i}][{j}]"), *q)?;
             }
             let tip = tip_centre(i, &joints[i], self.hand.finger_spacing);
             let offset = tip - centre;

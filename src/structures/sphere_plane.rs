@@ -160,11 +160,7 @@ impl SpherePlaneHand {
         positive("object.radius", self.object.radius)?;
         let flat = self.planner == SpherePlanePlanner::FlatOutput;
         for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
-            // the field's name is formatted only for an error
-            let finite = |field: &str, value: f64| match value.is_finite() {
-                true => Ok(()),
-                false => finite(&format!("{name}.{field}"), value),
-            };
+            let finite = |field: &str, value: f64| finite(format_args!("{name}.{field}"), value);
             finite("phi", state.phi.radians())?;
             finite("theta", state.theta.radians())?;
             finite("psi", state.psi.radians())?;

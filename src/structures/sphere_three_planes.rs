@@ -160,7 +160,6 @@ impl SphereThreePlanesHand {
     pub fn validate(&mut self) -> Result<()> {
         self.motion.validate("motion")?;
         crate::hand::positive("object.radius", self.object.radius)?;
-        // (the field's name is formatted for an error only)
         let fields = [
             ("start", &POSE_FIELDS, self.start.pose()),
             ("start", &CONTACT_FIELDS, self.start.contacts()),
@@ -168,9 +167,7 @@ impl SphereThreePlanesHand {
         ];
         for (part, names, values) in fields {
             for (name, value) in names.iter().zip(values) {
-                if !value.is_finite() {
-                    finite(&format!("{part}.{name}"), value)?;
-                }
+                finite(format_args!("{part}.{name}"), value)?;
             }
         }
         for (name, theta) in [

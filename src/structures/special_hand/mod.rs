@@ -204,7 +204,7 @@ impl SpecialHand {
         }
         for (i, finger) in self.fingers.iter_mut().enumerate() {
             for (k, v) in finger.base.iter().enumerate() {
-                named(finite, *v, || format!("fingers[{i}].base[{k}]"))?;
+                finite(format_args!("fingers[{i}].base[{k}]"), *v)?;
             }
             named(positive, finger.tip_radius, || {
                 format!("fingers[{i}].tip_radius")
@@ -229,14 +229,13 @@ impl SpecialHand {
                 .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             let mut unit = [Vector3::zeros(); 2];
             for (k, axis) in axes.iter().enumerate() {
-                let field = || format!("fingers[{i}].roller_axes[{k}]");
                 for v in axis {
-                    named(finite, *v, field)?;
+                    finite(format_args!("fingers[{i}].roller_axes[{k}]"), *v)?;
                 }
                 let v = Vector3::from(*axis);
                 if v.norm() == 0.0 {
                     return Err(Error::field(
-                        field(),
+                        format!("fingers[{i}].roller_axes[{k}]"),
                         "is the zero vector; give a direction",
                     ));
                 }
@@ -256,7 +255,7 @@ impl SpecialHand {
         }
         let angles_of = |table: &str, v: &[Angle; 3]| -> Result<()> {
             for (k, a) in v.iter().enumerate() {
-                named(finite, a.radians(), || format!("{table}.orientation[{k}]"))?;
+                finite(format_args!("{table}.orientation[{k}]"), a.radians())?;
             }
             Ok(())
         };
@@ -275,7 +274,7 @@ impl SpecialHand {
             ),
         ] {
             for (k, v) in position.iter().enumerate() {
-                named(finite, *v, || format!("{table}.position[{k}]"))?;
+                finite(format_args!("{table}.position[{k}]"), *v)?;
             }
             angles_of(table, orientation)?;
             if contacts.len() != m {
@@ -289,9 +288,7 @@ impl SpecialHand {
             }
             for (i, pair) in contacts.iter().enumerate() {
                 for (k, a) in pair.iter().enumerate() {
-                    named(finite, a.radians(), || {
-                        format!("{table}.contacts[{i}][{k}]")
-                    })?;
+                    finite(format_args!("{table}.contacts[{i}][{k}]"), a.radians())?;
                 }
             }
         }
@@ -309,9 +306,7 @@ impl SpecialHand {
                 }
                 for (i, pair) in angles.iter().enumerate() {
                     for (k, a) in pair.iter().enumerate() {
-                        named(finite, a.radians(), || {
-                            format!("start.roller_angles[{i}][{k}]")
-                        })?;
+                        finite(format_args!("start.roller_angles[{i}][{k}]"), a.radians())?;
                     }
                 }
             }
@@ -376,8 +371,9 @@ impl SpecialHand {
     }
 }
 
-/// The field check `check` ([`finite`], [`positive`], [`non_negative`]) of `value`, the field's name
-/// `field` formatted only when the check fails (validation runs on every structure built).
+/// The field check `check` ([`positive`], [`non_negative`]) of `value`, the field's name `field`
+/// formatted only when the check fails (validation runs on every structure built; [`finite`]
+/// takes the name as `format_args!` for the same purpose).
 #[inline]
 fn named(
     check: fn(&str, f64) -> Result<()>,
