@@ -276,7 +276,9 @@ impl Polynomial {
         let value = (order..c.len())
             .rev()
             .fold(0.0, |acc, j| acc * x + c[j] * falling_factorial(j, order));
-        value * self.inverse_duration.powi(order as i32)
+        // T^-k by k products, as `taylor` makes it (`powi` may round differently by platform)
+        let factor = (0..order).fold(1.0, |f, _| f * self.inverse_duration);
+        value * factor
     }
 
     /// The normalised time $\tau = (t - t_I)/T$, by a division: a product with 1/T would make

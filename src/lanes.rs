@@ -62,9 +62,13 @@ pub trait Real:
     /// $(\sin x, \cos x)$ of every lane by [`crate::trig::sin_cos`] (within about 1 ulp).
     fn sin_cos(self) -> (Self, Self);
     /// [`Real::sin_cos`], the same bits, with its last step in vector registers where the number
-    /// type and the processor allow it ([`crate::trig::sin_cos_lanes_in_registers`]). Which of
-    /// the two is faster depends on the loop around it: a planner measures and chooses.
-    fn sin_cos_in_registers(self) -> (Self, Self);
+    /// type and the processor allow it ([`crate::trig::sin_cos_lanes_in_registers`]; by default,
+    /// and for `f64`, [`Real::sin_cos`] itself). Which of the two is faster depends on the loop
+    /// around it: a planner measures and chooses.
+    #[inline(always)]
+    fn sin_cos_in_registers(self) -> (Self, Self) {
+        self.sin_cos()
+    }
     /// $\sqrt x$ of every lane (correctly rounded).
     fn sqrt(self) -> Self;
     /// $|x|$ of every lane.
@@ -79,10 +83,6 @@ pub trait Real:
 impl Real for f64 {
     #[inline(always)]
     fn sin_cos(self) -> (f64, f64) {
-        crate::trig::sin_cos(self)
-    }
-    #[inline(always)]
-    fn sin_cos_in_registers(self) -> (f64, f64) {
         crate::trig::sin_cos(self)
     }
     #[inline(always)]
@@ -133,10 +133,10 @@ pub trait LaneBlock: Real + sealed::Sealed {
     /// Two blocks from a function of the lane returning a pair: lane i of the first is `f(i).0`,
     /// of the second `f(i).1`.
     fn from_pairs(f: impl Fn(usize) -> (f64, f64)) -> (Self, Self);
-    /// Step 3 of [`crate::trig::sin_cos_lanes`] (the quadrant: n's low bits swap and negate) on
-    /// every lane at once in vector registers, where the block type and the processor allow it:
-    /// for [`Lanes8`] with AVX-512 (the compiler takes the bits of n lane by lane, through the
-    /// integer registers); `None` otherwise.
+    /// The last step of [`crate::trig::sin_cos_lanes_in_registers`] (the quadrant: n's low bits
+    /// swap and negate) on every lane at once in vector registers, where the block type and the
+    /// processor allow it — for [`Lanes8`] with AVX-512 — and `None` otherwise (the caller then
+    /// takes the step lane by lane, as the compiler does it: through the integer registers).
     fn quadrant_in_registers(shifted: Self, r: Self, s: Self, c: Self) -> Option<(Self, Self)>;
     /// [`write_rows`]: the block's rows from its columns, four rows at a time (constant lane
     /// indices, so that nothing is checked per value), or, for [`Lanes8`] where the processor has
@@ -498,7 +498,8 @@ impl Lanes8 {
     }
 }
 
-/// The transposition of a block of eight lanes in AVX-512 registers.
+/// Two steps on eight lanes in AVX-512 registers: the quadrant of the sine and cosine, and the
+/// transposition of a block into rows.
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
     use super::{Lanes8, WIDE_LANES};
@@ -869,6 +870,48 @@ mod tests {
             }
         }
         set_portable(false);
+    }
+
+    /// The AVX-512 quadrant itself against the scalar step, on arbitrary bits: random n (all of
+    /// `shifted`'s bits), r zero of either sign, NaN, tiny or random, and random s and c — every
+    /// lane's two results bit for bit (the test above reaches it only through the kernels, and
+    /// only where the process-wide [`set_portable`] is off at the time).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx512_quadrant_is_the_scalar_quadrant() {
+        if !std::arch::is_x86_feature_detected!("avx512f") {
+            eprintln!("no AVX-512F here: the AVX-512 quadrant is not run");
+            return;
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            // xorshift64*
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        };
+        let special = [0.0, -0.0, f64::NAN, 1e-300, -5e-324, 0.25];
+        for block in 0..4000 {
+            let lanes = |f: &mut dyn FnMut(usize) -> f64| Lanes8(std::array::from_fn(f));
+            let shifted = lanes(&mut |_| f64::from_bits(next()));
+            let r = lanes(&mut |j| match (block + j) % 3 {
+                0 => special[(next() % 6) as usize],
+                _ => f64::from_bits(next()),
+            });
+            let s = lanes(&mut |_| f64::from_bits(next()));
+            let c = lanes(&mut |_| f64::from_bits(next()));
+            // SAFETY: the processor has AVX-512F (detected above)
+            let (sin, cos) = unsafe { avx512::quadrant(shifted, r, s, c) };
+            for j in 0..WIDE_LANES {
+                let (es, ec) = crate::trig::quadrant(shifted.0[j], r.0[j], s.0[j], c.0[j]);
+                assert_eq!(
+                    (sin.0[j].to_bits(), cos.0[j].to_bits()),
+                    (es.to_bits(), ec.to_bits()),
+                    "block {block}, lane {j}"
+                );
+            }
+        }
     }
 
     /// The AVX-512 transposition of eight lanes writes what the compiler's code writes, into

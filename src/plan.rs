@@ -94,8 +94,9 @@ impl Table {
     /// block is computed. A plan writes its table once, into lines not in the first-level cache;
     /// without the hint each store of a block waits at the head of the store buffer for its line,
     /// and the stores of the next block's arithmetic wait behind it. The three planes (the widest
-    /// rows, 43 values) ask for a block's lines in two halves and plan a fifth faster; asked for
-    /// at once, the lines saved half as much (docs/spheres.md §5).
+    /// rows, 43 values) ask for a block's lines in two halves: 21–25 % less time per plan on
+    /// eight lanes (13–20 % asked for at once); the sphere on a plane, with rows of 18–21 values,
+    /// measured no faster (docs/spheres.md §5).
     #[inline(always)]
     pub fn prefetch(&mut self, ahead: Range<usize>) {
         #[cfg(target_arch = "x86_64")]

@@ -31,7 +31,8 @@
 //!
 //! [`sin_cos_lanes`] does the same for the four or eight samples of a [`crate::lanes::Lanes`] or
 //! [`crate::lanes::Lanes8`] (the sphere planners): the reduction and the kernels are lane
-//! arithmetic, bit for bit [`sin_cos`] in every lane.
+//! arithmetic, bit for bit [`sin_cos`] in every lane. [`sin_cos_lanes_in_registers`] also takes the
+//! last step, the quadrant, in AVX-512 registers on eight lanes (the three planes).
 //!
 //! # Along a motion
 //! A planner evaluates the same angles (RPY angles, contact coordinates) at every sample, in time
@@ -103,27 +104,33 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// range takes [`sin_cos`] lane by lane. Every lane is bit for bit [`sin_cos`] of its value.
 #[inline(always)]
 pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
-    if !x.all_abs_below(REDUCTION_LIMIT) {
-        return L::from_pairs(|i| sin_cos(x.lane(i)));
-    }
-    let (shifted, r, s, c) = kernels(x);
-    L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
+    sin_cos_lanes_by(x, false)
 }
 
 /// [`sin_cos_lanes`] with the quadrant in vector registers where the block type and the
 /// processor allow it ([`LaneBlock::quadrant_in_registers`]: eight lanes with AVX-512), else
-/// lane by lane — bit for bit the same. Measured per planner (docs/spheres.md §5, session 7):
-/// 17–19 % off the sphere between three planes, but 4–9 % more for `no_pivoting` and
-/// `rest_to_rest` (and no change for `flat_output`), where the compiler's code around it changes
-/// for the worse; so only the three planes take it.
+/// lane by lane — bit for bit the same. Measured per planner (docs/spheres.md §5, session 7),
+/// once the table's lines were prefetched: 17–19 % less time for the sphere between three planes
+/// (7–10 % in session 6, when its stores waited for the table), but 4–9 % more for
+/// `no_pivoting` and `rest_to_rest` (and no change for `flat_output`), where the compiler's code
+/// around it changes for the worse; so only the three planes take it.
 #[inline(always)]
 pub fn sin_cos_lanes_in_registers<L: LaneBlock>(x: L) -> (L, L) {
+    sin_cos_lanes_by(x, true)
+}
+
+/// [`sin_cos_lanes`] (`registers` false) or [`sin_cos_lanes_in_registers`] (true; a constant
+/// at both calls, so each compiles to its own path).
+#[inline(always)]
+fn sin_cos_lanes_by<L: LaneBlock>(x: L, registers: bool) -> (L, L) {
     if !x.all_abs_below(REDUCTION_LIMIT) {
         return L::from_pairs(|i| sin_cos(x.lane(i)));
     }
     let (shifted, r, s, c) = kernels(x);
-    if let Some(pair) = L::quadrant_in_registers(shifted, r, s, c) {
-        return pair;
+    if registers {
+        if let Some(pair) = L::quadrant_in_registers(shifted, r, s, c) {
+            return pair;
+        }
     }
     L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
@@ -152,7 +159,7 @@ fn kernels<T: Real>(x: T) -> (T, T, T, T) {
 /// odd n swaps, bit 1 of n (of n + 1) negates the sine (the cosine). A zero r (x = ±0 or tiny)
 /// keeps its sign and value: its sine is r itself.
 #[inline(always)]
-fn quadrant(shifted: f64, r: f64, s: f64, c: f64) -> (f64, f64) {
+pub(crate) fn quadrant(shifted: f64, r: f64, s: f64, c: f64) -> (f64, f64) {
     let s = if r == 0.0 { r } else { s };
     let n = shifted.to_bits();
     let (a, b) = if n & 1 == 0 { (s, c) } else { (c, s) };
