@@ -104,7 +104,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// range takes [`sin_cos`] lane by lane. Every lane is bit for bit [`sin_cos`] of its value.
 #[inline(always)]
 pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
-    sin_cos_lanes_by(x, false)
+    if !x.all_abs_below(REDUCTION_LIMIT) {
+        return L::from_pairs(|i| sin_cos(x.lane(i)));
+    }
+    let (shifted, r, s, c) = kernels(x);
+    L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
 
 /// [`sin_cos_lanes`] with the quadrant in vector registers where the block type and the
@@ -114,23 +118,18 @@ pub fn sin_cos_lanes<L: LaneBlock>(x: L) -> (L, L) {
 /// (7–10 % in session 6, when its stores waited for the table), but 4–9 % more for
 /// `no_pivoting` and `rest_to_rest` (and no change for `flat_output`), where the compiler's code
 /// around it changes for the worse; so only the three planes take it.
+///
+/// (It repeats [`sin_cos_lanes`]' two fallbacks rather than sharing one body with it: the shared
+/// body, a constant flag at both calls, changed the compiler's code for `flat_output` and
+/// `no_pivoting`, which do not call this — 7–9 % more time for the first, paired.)
 #[inline(always)]
 pub fn sin_cos_lanes_in_registers<L: LaneBlock>(x: L) -> (L, L) {
-    sin_cos_lanes_by(x, true)
-}
-
-/// [`sin_cos_lanes`] (`registers` false) or [`sin_cos_lanes_in_registers`] (true; a constant
-/// at both calls, so each compiles to its own path).
-#[inline(always)]
-fn sin_cos_lanes_by<L: LaneBlock>(x: L, registers: bool) -> (L, L) {
     if !x.all_abs_below(REDUCTION_LIMIT) {
         return L::from_pairs(|i| sin_cos(x.lane(i)));
     }
     let (shifted, r, s, c) = kernels(x);
-    if registers {
-        if let Some(pair) = L::quadrant_in_registers(shifted, r, s, c) {
-            return pair;
-        }
+    if let Some(pair) = L::quadrant_in_registers(shifted, r, s, c) {
+        return pair;
     }
     L::from_pairs(|i| quadrant(shifted.lane(i), r.lane(i), s.lane(i), c.lane(i)))
 }
