@@ -32,7 +32,9 @@ use nalgebra::{DMatrix, DVector};
 pub struct Polynomial {
     start_time: f64,
     duration: f64,
-    /// 1/T, for the time derivatives $T^{-k} d^k/d\tau^k$.
+    /// 1/T: the factors $T^{-k}$ of the time derivatives $T^{-k} d^k/d\tau^k$, and τ and 1 − τ
+    /// of the rest-to-rest profile ([`RestToRestProfile::profile_derivatives`]; the polynomial's
+    /// own τ is a quotient, [`Polynomial::tau`]).
     inverse_duration: f64,
     /// Coefficients $c_j$ in τ, lowest degree first.
     coefficients: Vec<f64>,
