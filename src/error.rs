@@ -83,6 +83,24 @@ pub enum Error {
         /// What is missing or wrong.
         reason: String,
     },
+    /// A column of a plan (in memory or read from a plan directory) is missing, duplicated or
+    /// unusable for the checks.
+    #[error("column `{column}` {reason}")]
+    Column {
+        /// The column's name as in the output contract (`docs/output-contract.md`).
+        column: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A plan directory given to `flathand verify` cannot be used: a file is missing or does not
+    /// follow the output contract.
+    #[error("{path}: {reason}")]
+    PlanDirectory {
+        /// The directory or file concerned.
+        path: PathBuf,
+        /// What is missing or wrong.
+        reason: String,
+    },
     /// The output directory could not be written.
     #[error("cannot write output {path}: {reason}")]
     Output {

@@ -4,6 +4,7 @@
 //! * `flathand plan HAND.toml [--out DIR]` — plans a hand file;
 //! * `flathand analyze SYSTEM [--param k=v]… [--at q1,q2,…]` — nonholonomy analysis of a catalogue
 //!   system;
+//! * `flathand verify DIR [--tol-scale S]` — re-verifies a plan directory from its files alone;
 //! * `flathand plot DIR [--out FIGDIR]` — draws the plan in DIR (PNG and SVG, the paper's figures);
 //! * `flathand animate DIR [--out FILE]` — writes an animation of the plan in DIR (one SVG file).
 //!
@@ -42,6 +43,18 @@ enum Command {
         /// Output directory (replaced as a whole when the plan succeeds).
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
+    },
+    /// Re-verify a plan directory from its files alone (trajectory.csv, torques.csv, plan.json), with
+    /// no access to the planner: exit 0 when every check passes, 1 naming the failed checks, 2 when
+    /// the directory or its files are unusable. Works on plans written by any tool that follows
+    /// docs/output-contract.md.
+    Verify {
+        /// A plan directory (written by `flathand plan` or by another tool).
+        dir: PathBuf,
+        /// Multiply every tolerance by this factor (for plans from tools that work to a looser
+        /// precision).
+        #[arg(long, value_name = "S", default_value_t = 1.0)]
+        tol_scale: f64,
     },
     /// Nonholonomy analysis of a catalogue system at a point: Lie brackets, ranks, growth vector,
     /// degree of nonholonomy, rank condition (see docs/nonholonomy.md).
@@ -85,6 +98,7 @@ fn main() -> ExitCode {
         Some(Command::Plan { hand, out }) => {
             plan_command(&hand.display().to_string(), Hand::from_file(&hand), &out)
         }
+        Some(Command::Verify { dir, tol_scale }) => verify_command(&dir, tol_scale),
         Some(Command::Analyze { system, params, at }) => {
             run_analyze(&system, &params, at.as_deref())
         }
@@ -117,6 +131,58 @@ fn run_analyze(system: &str, params: &[String], at: Option<&str>) -> ExitCode {
             eprintln!("flathand: error: {error}");
             ExitCode::from(error.exit_code() as u8)
         }
+    }
+}
+
+/// `flathand verify`: the checks on stdout; exit 0 when all pass, 1 (and one line on stderr naming
+/// each failed check, its worst time and column) when one fails, 2 for an unusable directory.
+fn verify_command(dir: &Path, tolerance_scale: f64) -> ExitCode {
+    let settings = flathand::verification::VerifySettings { tolerance_scale };
+    match flathand::verify_dir(dir, &settings) {
+        Ok(report) => {
+            println!(
+                "{}: {} — {} samples",
+                dir.display(),
+                report.structure,
+                report.samples
+            );
+            print_checks(&report);
+            if report.passed {
+                println!("every check passed");
+                ExitCode::SUCCESS
+            } else {
+                let failed: Vec<String> = report
+                    .checks
+                    .iter()
+                    .filter(|c| !c.passed)
+                    .map(|c| c.to_string())
+                    .collect();
+                eprintln!(
+                    "flathand: verify: {} fails: {}",
+                    dir.display(),
+                    failed.join("; ")
+                );
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("flathand: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// The checks of a report, one line each (relative figure against tolerance).
+fn print_checks(report: &flathand::Report) {
+    println!("verification (relative figure ≤ tolerance):");
+    for check in &report.checks {
+        println!(
+            "  {:<26} {:>10.3e}  ≤ {:.0e}  {}",
+            check.name,
+            check.relative,
+            check.tolerance,
+            if check.passed { "ok" } else { "FAILED" }
+        );
     }
 }
 
@@ -166,16 +232,7 @@ fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
         times[times.len() - 1],
         table.columns()
     );
-    println!("verification (relative figure ≤ tolerance):");
-    for check in &verified.report.checks {
-        println!(
-            "  {:<26} {:>10.3e}  ≤ {:.0e}  {}",
-            check.name,
-            check.relative,
-            check.tolerance,
-            if check.passed { "ok" } else { "FAILED" }
-        );
-    }
+    print_checks(&verified.report);
     if let Some(counts) = &verified.report.force_solver {
         if counts.method == "friction_cone" {
             println!(

@@ -588,16 +588,30 @@ fn every_kappa_plans_and_verifies() {
 }
 
 /// The roller angles are integrated on a subdivided grid when few samples are written, so a coarse
-/// plan is as accurate as a fine one (the rule on the 10 sample intervals alone would miss by ≈ 1e-7).
+/// plan is as accurate as a fine one (the rule on the 10 sample intervals alone would miss by ≈ 1e-7):
+/// at the coarse plan's times its roller angles are the 1001-sample plan's.
 #[test]
 fn a_coarse_plan_keeps_accurate_roller_angles() {
-    let text = example_6_text()
-        .replace("samples = 1001", "samples = 11")
-        .replace("kappa = 4 ", "kappa = 8 ");
+    let text = example_6_text().replace("kappa = 4 ", "kappa = 8 ");
+    let (_, fine, _) = plan_and_report(&hand(&text));
+    let text = text.replace("samples = 1001", "samples = 11");
     let (_, plan, report) = plan_and_report(&hand(&text));
     assert_eq!(plan.trajectory.rows(), 11);
-    let check = report.check("roller_quadrature").unwrap();
-    assert!(check.relative < 1e-12, "{:.3e}", check.relative);
+    for i in 1..=3 {
+        for j in [4, 5] {
+            let name = format!("q{i}_{j}");
+            let (coarse, reference) =
+                (plan.trajectory.expect(&name), fine.trajectory.expect(&name));
+            for k in 0..11 {
+                let (a, b) = (coarse[k], reference[100 * k]);
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "{name} at row {k}: {a} vs {b}"
+                );
+            }
+        }
+    }
+    assert!(report.check("roller_quadrature").unwrap().passed);
     // (the harness's finite-difference check of the derivatives is not meant for 11 samples)
     for name in [
         "reintegration",

@@ -35,9 +35,10 @@ use crate::forces;
 use crate::hand::{finite, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
+use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
 use crate::verification::{
-    self, planar_material_velocity, planar_newton_euler, ContactForces, Report, Residual, Standard,
-    GRAVITY,
+    self, column, columns, planar_material_velocity, planar_newton_euler, ContactForces, Report,
+    Residual, Standard, GRAVITY,
 };
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector2};
@@ -660,100 +661,143 @@ impl Structure for PlanarDisc {
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
-        let mut report = verify_planar_disc(&self.hand, plan);
-        report.push(self.reintegration(plan)?);
-        report.force_solver = plan.force_solver.clone();
-        Ok(report)
+        verification::verify_plan(plan)
     }
 }
 
-impl PlanarDisc {
-    /// Re-integrates the rolling kinematics with the planned object motion as input and compares the
-    /// fingertip centres with those of the exported joints.
-    ///
-    /// The ODE is the rolling constraint itself, written for the tip centre: the tip translates, so
-    /// its velocity is that of its material point at the contact, which equals the disc's there,
-    /// $$\dot d_i = \dot p_o + \dot\varphi_o\,(r_{iz}, -r_{ix}),\qquad
-    /// r_i = R\,\frac{d_i - p_o}{\lVert d_i - p_o\rVert},$$
-    /// integrated by the adaptive Runge–Kutta method of [`crate::integrate`] from the start
-    /// configuration. Nothing of the contact-angle integral of Example 5 is used.
-    fn reintegration(&self, plan: &Plan) -> Result<verification::Check> {
-        let h = &self.hand;
-        let table = &plan.trajectory;
-        let times = table.times();
-        let radius = h.object.radius;
-        let joints = h.start.joints.expect("validation fills the joints");
-        let d1 = tip_centre(0, &joints[0], h.hand.finger_spacing);
-        let d2 = tip_centre(1, &joints[1], h.hand.finger_spacing);
-        let initial = SVector::<f64, 4>::new(d1.x, d1.y, d2.x, d2.y);
-        let rhs = |t: f64, y: &SVector<f64, 4>| {
-            let ([p, v, _], [_, phi_dot, _]) = self.object_motion(t);
-            let mut dy = SVector::<f64, 4>::zeros();
-            for i in 0..2 {
-                let d = Vector2::new(y[2 * i], y[2 * i + 1]);
-                let offset = d - p;
-                let r = radius * offset / offset.norm();
-                let velocity = planar_material_velocity(&v, phi_dot, &r);
-                dy[2 * i] = velocity.x;
-                dy[2 * i + 1] = velocity.y;
-            }
-            dy
-        };
-        let mut states = Vec::with_capacity(times.len());
-        crate::integrate::integrate(
-            rhs,
-            &times,
-            initial,
-            &crate::integrate::OdeSettings::default(),
-            &mut states,
-        )?;
-        let mut residual = Residual::standard(
-            Standard::Reintegration,
-            "fingertip centres re-integrated from the rolling constraint (adaptive Runge–Kutta, \
-             DOP853) against those of the exported joints, relative to R",
-        );
-        let q = [1, 2].map(|i| {
-            [
-                table.expect(&format!("q{i}_1")),
-                table.expect(&format!("q{i}_2")),
-            ]
-        });
-        for (k, state) in states.iter().enumerate() {
-            for i in 0..2 {
-                let planned = tip_centre(i, &[q[i][0][k], q[i][1][k]], h.hand.finger_spacing);
-                let integrated = Vector2::new(state[2 * i], state[2 * i + 1]);
-                residual.record(times[k], (planned - integrated).norm());
-            }
+/// Every check of a planar-disc plan, from its columns and the hand description alone (the
+/// planner is not used: a plan read back from disk is checked the same way).
+///
+/// # Errors
+/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
+/// when the re-integration fails.
+pub fn verify_table(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
+    let grid = LocalTimes::of(table)?;
+    let mut report = verify_planar_disc(hand, table)?;
+    report.push(reintegration(hand, table, &grid)?);
+    Ok(report)
+}
+
+/// Re-integrates the rolling kinematics with the *exported* object motion as input (interpolated
+/// between samples from its values, rates and accelerations, [`crate::verification::sampled`])
+/// and compares the fingertip centres with those of the exported joints.
+///
+/// The ODE is the rolling constraint itself, written for the tip centre: the tip translates, so
+/// its velocity is that of its material point at the contact, which equals the disc's there,
+/// $$\dot d_i = \dot p_o + \dot\varphi_o\,(r_{iz}, -r_{ix}),\qquad
+/// r_i = R\,\frac{d_i - p_o}{\lVert d_i - p_o\rVert},$$
+/// integrated by the adaptive Runge–Kutta method of [`crate::integrate`] over every sample interval
+/// from the exported tip centres. Nothing of the contact-angle integral of Example 5 is used.
+fn reintegration(
+    hand: &PlanarDiscHand,
+    table: &Table,
+    grid: &LocalTimes,
+) -> Result<verification::Check> {
+    let radius = hand.object.radius;
+    let q = [
+        columns(table, ["q1_1", "q1_2"])?,
+        columns(table, ["q2_1", "q2_2"])?,
+    ];
+    let tip =
+        |i: usize, k: usize| tip_centre(i, &[q[i][0][k], q[i][1][k]], hand.hand.finger_spacing);
+    let exported: Vec<SVector<f64, 4>> = (0..grid.tau.len())
+        .map(|k| {
+            let (d1, d2) = (tip(0, k), tip(1, k));
+            SVector::<f64, 4>::new(d1.x, d1.y, d2.x, d2.y)
+        })
+        .collect();
+    let motion = [
+        Signal::of(table, "x_o")?,
+        Signal::of(table, "z_o")?,
+        Signal::of(table, "phi_o")?,
+    ];
+    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, y| {
+        let [[x, x_dot], [z, z_dot], [_, phi_dot]] =
+            [0, 1, 2].map(|i| motion[i].at(grid, interpolant, tau));
+        let (p, v) = (Vector2::new(x, z), Vector2::new(x_dot, z_dot));
+        let mut dy = SVector::<f64, 4>::zeros();
+        for i in 0..2 {
+            let d = Vector2::new(y[2 * i], y[2 * i + 1]);
+            let offset = d - p;
+            let r = radius * offset / offset.norm();
+            let velocity = planar_material_velocity(&v, phi_dot, &r);
+            dy[2 * i] = velocity.x;
+            dy[2 * i + 1] = velocity.y;
         }
-        residual.scale_by(radius);
-        Ok(residual.finish())
+        dy
+    })?;
+    let mut residual = Residual::standard(
+        Standard::Reintegration,
+        "fingertip centres re-integrated from the rolling constraint (DOP853) over each sample \
+         interval from the exported joints, with the exported object motion interpolated between \
+         samples, against those of the exported joints at the interval's end, relative to R \
+         (allowing the interpolation error estimated from two interpolants)",
+    );
+    residual.scale_by(radius);
+    for (k, (state, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
+        let t = grid.start + grid.tau[k];
+        for i in 0..2 {
+            let planned = tip(i, k);
+            let integrated = Vector2::new(state[2 * i], state[2 * i + 1]);
+            let allowance = Vector2::new(spread[2 * i], spread[2 * i + 1]).norm();
+            residual.record_allowed(
+                t,
+                (planned - integrated).norm(),
+                allowance,
+                ["finger 1 (q1_1, q1_2)", "finger 2 (q2_1, q2_2)"][i],
+            );
+        }
     }
+    Ok(residual.finish())
 }
 
 /// The planar disc's checks, computed from the exported columns alone (and the hand description).
-fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
-    let table = &plan.trajectory;
-    let col = |name: &str| table.expect(name);
-    let times = table.times();
-    let [x, z, phi] = ["x_o", "z_o", "phi_o"].map(col);
-    let [x_dot, z_dot, phi_dot] = ["x_o_dot", "z_o_dot", "phi_o_dot"].map(col);
-    let [x_ddot, z_ddot, phi_ddot] = ["x_o_ddot", "z_o_ddot", "phi_o_ddot"].map(col);
-    let per_finger = |pattern: &str| -> [[Vec<f64>; 2]; 2] {
-        [1, 2].map(|i| {
-            [1, 2].map(|j| {
-                col(&pattern
-                    .replace('I', &i.to_string())
-                    .replace('J', &j.to_string()))
-            })
-        })
+///
+/// The contact points `c{i}_x c{i}_z` are derived columns: where the table lacks them they are
+/// recomputed from the object pose and the contact angles, $c_i = p_o + R\,(\cos(\xi_i - \varphi_o),
+/// \sin(\xi_i - \varphi_o))$, and the checks run on those.
+fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
+    let times = column(table, "t")?;
+    let [x, z, phi] = columns(table, ["x_o", "z_o", "phi_o"])?;
+    let [x_dot, z_dot, phi_dot] = columns(table, ["x_o_dot", "z_o_dot", "phi_o_dot"])?;
+    let [x_ddot, z_ddot, phi_ddot] = columns(table, ["x_o_ddot", "z_o_ddot", "phi_o_ddot"])?;
+    let per_finger = |suffix: &str| -> Result<[[Vec<f64>; 2]; 2]> {
+        Ok([
+            columns(table, [1, 2].map(|j| format!("q1_{j}{suffix}")))?,
+            columns(table, [1, 2].map(|j| format!("q2_{j}{suffix}")))?,
+        ])
     };
-    let q = per_finger("qI_J");
-    let q_dot = per_finger("qI_J_dot");
-    let q_ddot = per_finger("qI_J_ddot");
-    let tau = per_finger("tauI_J");
-    let contact = [1, 2].map(|i| [col(&format!("c{i}_x")), col(&format!("c{i}_z"))]);
-    let contact_angle = [col("xi_1"), col("xi_2")];
-    let force = [1, 2].map(|i| [col(&format!("f{i}_x")), col(&format!("f{i}_z"))]);
+    let q = per_finger("")?;
+    let q_dot = per_finger("_dot")?;
+    let q_ddot = per_finger("_ddot")?;
+    let tau = [
+        columns(table, ["tau1_1", "tau1_2"])?,
+        columns(table, ["tau2_1", "tau2_2"])?,
+    ];
+    let contact_angle = columns(table, ["xi_1", "xi_2"])?;
+    let contact = match (
+        columns(table, ["c1_x", "c1_z"]),
+        columns(table, ["c2_x", "c2_z"]),
+    ) {
+        (Ok(c1), Ok(c2)) => [c1, c2],
+        _ => [0, 1].map(|i| {
+            let at = |k: usize| {
+                let alpha = contact_angle[i][k] - phi[k];
+                [
+                    x[k] + hand.object.radius * alpha.cos(),
+                    z[k] + hand.object.radius * alpha.sin(),
+                ]
+            };
+            [
+                (0..times.len()).map(|k| at(k)[0]).collect(),
+                (0..times.len()).map(|k| at(k)[1]).collect(),
+            ]
+        }),
+    };
+    let force = [
+        columns(table, ["f1_x", "f1_z"])?,
+        columns(table, ["f2_x", "f2_z"])?,
+    ];
 
     let radius = hand.object.radius;
     let mass = hand.object.mass;
@@ -912,8 +956,8 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
         .collect();
     expected_start.extend(rest.iter().copied());
     expected_goal.extend(rest.iter().copied());
-    verification::boundary(table, 0, &expected_start, &mut boundary);
-    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary);
+    verification::boundary(table, 0, &expected_start, &mut boundary)?;
+    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary)?;
 
     let mut checks = vec![
         force_balance.finish(),
@@ -927,5 +971,10 @@ fn verify_planar_disc(hand: &PlanarDiscHand, plan: &Plan) -> Report {
         verification::derivative_consistency(table),
     ];
     checks.extend(constraints.finish());
-    Report::new("planar_disc", times.len(), checks, summaries.to_vec())
+    Ok(Report::new(
+        "planar_disc",
+        times.len(),
+        checks,
+        summaries.to_vec(),
+    ))
 }

@@ -78,7 +78,10 @@ use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork}
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
-use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
+use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::verification::{
+    self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
+};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -1375,13 +1378,7 @@ impl Structure for SpherePlane {
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
-        let mut report = verify_columns(&self.hand, plan);
-        let (reintegration, quadrature) = self.reintegration(plan)?;
-        report.push(reintegration);
-        if let Some(q) = quadrature {
-            report.push(q);
-        }
-        Ok(report)
+        verification::verify_plan(plan)
     }
 }
 
@@ -1398,75 +1395,106 @@ impl SpherePlane {
         let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
         quadrature::HermiteIntegral::new(start, samples, travel)
     }
+}
 
-    /// Re-integrates (64) (two inputs) or (63) (three inputs) with the planned inputs by DOP853 from
-    /// the start state and compares with the exported states; also returns the `quadrature` check
-    /// (exported integral variables against the re-integrated ones) when they are quadratures.
-    fn reintegration(&self, plan: &Plan) -> Result<(Check, Option<Check>)> {
-        let h = &self.hand;
-        let radius = h.object.radius;
-        let table = &plan.trajectory;
-        let times = table.times();
-        let columns = ["phi", "theta", "psi", "x_c", "y_c"].map(|c| table.expect(c));
-        let start = h.start.angles();
-        let initial = SVector::<f64, 5>::new(
-            start[0],
-            start[1],
-            start[2],
-            h.start.x_c.unwrap_or(0.0),
-            h.start.y_c.unwrap_or(0.0),
-        );
-        let rhs =
-            |t: f64, x: &SVector<f64, 5>| kinematics_rhs(x, &self.kinematics(t).inputs, radius);
-        let settings = crate::integrate::OdeSettings {
-            rtol: 1e-13,
-            atol: 1e-15 * radius.max(1.0),
-            ..Default::default()
-        };
-        let mut states = Vec::with_capacity(times.len());
-        crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
-        let mut residual = Residual::standard(
-            Standard::Reintegration,
-            "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated from the planned inputs by (64) or (63) \
-             (adaptive Runge–Kutta, DOP853) against the exported columns",
-        );
-        let mut quadrature = Residual::new(
-            "quadrature",
-            "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the \
-             re-integrated ones, relative to max(R, |x_C|, |y_C|)",
-            1e-12,
-        );
-        quadrature.scale_by(radius);
-        for (k, x) in states.iter().enumerate() {
-            let t = times[k];
-            for i in 0..3 {
-                residual.record(t, x[i] - columns[i][k]);
-            }
-            for i in 3..5 {
-                residual.record(t, (x[i] - columns[i][k]) / radius);
-                quadrature.record(t, x[i] - columns[i][k]);
-                quadrature.scale_by(columns[i][k]);
-            }
-        }
-        residual.scale_by(1.0);
-        let quadrature = (h.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
-        Ok((residual.finish(), quadrature))
+/// Every check of a sphere-plane plan, from its columns and the hand description alone (the
+/// planner is not used: a plan read back from disk is checked the same way).
+///
+/// # Errors
+/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
+/// when the re-integration fails.
+pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
+    LocalTimes::of(table)?;
+    let mut report = verify_columns(hand, table)?;
+    let (reintegration, quadrature) = reintegration(hand, table)?;
+    report.push(reintegration);
+    if let Some(q) = quadrature {
+        report.push(q);
     }
+    Ok(report)
+}
+
+/// Re-integrates (64) (two inputs) or (63) (three inputs) by DOP853 over every sample interval
+/// from the exported state, with the *exported* inputs $u$ interpolated between samples
+/// ([`crate::verification::sampled::reintegrate`]), and compares with the exported states; also returns the
+/// `quadrature` check (exported integral variables against the re-integrated ones) when they are
+/// quadratures. Both allow the interpolation error estimated from two interpolants.
+fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option<Check>)> {
+    let radius = hand.object.radius;
+    let grid = LocalTimes::of(table)?;
+    const STATE: [&str; 5] = ["phi", "theta", "psi", "x_c", "y_c"];
+    let columns = columns(table, STATE)?;
+    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
+    let u1 = Signal::of(table, "u1")?;
+    let u2 = Signal::of(table, "u2")?;
+    let u3 = if three_inputs {
+        Some(Signal::of(table, "u3")?)
+    } else {
+        None
+    };
+    let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
+        .map(|k| SVector::<f64, 5>::from(columns.each_ref().map(|c| c[k])))
+        .collect();
+    let integrated = reintegrate(&grid, &exported, radius, |interpolant, tau, x| {
+        let u = |s: &Signal| s.at(&grid, interpolant, tau)[0];
+        let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
+        kinematics_rhs(x, &inputs, radius)
+    })?;
+    let mut residual = Residual::standard(
+        Standard::Reintegration,
+        "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated by (64) or (63) (DOP853) over each sample \
+         interval from the exported state, with the exported inputs interpolated between samples, \
+         against the exported state at the interval's end (allowing the interpolation error \
+         estimated from two interpolants)",
+    );
+    residual.scale_by(1.0);
+    let mut quadrature = Residual::new(
+        "quadrature",
+        "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the re-integrated \
+         ones, relative to max(R, |x_C|, |y_C|) (allowing the interpolation error)",
+        1e-12,
+    );
+    quadrature.scale_by(radius);
+    for value in columns[3].iter().chain(&columns[4]) {
+        quadrature.scale_by(*value);
+    }
+    for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
+        let t = grid.start + grid.tau[k];
+        for i in 0..3 {
+            residual.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+        }
+        for i in 3..5 {
+            residual.record_allowed(
+                t,
+                (x[i] - columns[i][k]) / radius,
+                spread[i] / radius,
+                STATE[i],
+            );
+            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+        }
+    }
+    let quadrature = (hand.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
+    Ok((residual.finish(), quadrature))
 }
 
 /// The checks that read the exported columns only (and the hand description).
-fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
-    let table = &plan.trajectory;
-    let times = table.times();
-    let col = |name: &str| table.expect(name);
+///
+/// The angular velocity is always recomputed by (10) from the exported angles and rates; the
+/// derived columns `omega_x omega_y omega_z` are compared with it where the table has them.
+fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
+    let times = column(table, "t")?;
     let radius = hand.object.radius;
-    let [phi, theta, psi] = ["phi", "theta", "psi"].map(col);
-    let [phi_dot, theta_dot, psi_dot] = ["phi_dot", "theta_dot", "psi_dot"].map(col);
-    let [x_d_dot, y_d_dot] = ["x_d_dot", "y_d_dot"].map(col);
-    let [u1, u2] = ["u1", "u2"].map(col);
-    let omega_columns = ["omega_x", "omega_y", "omega_z"].map(col);
+    let [phi, theta, psi] = columns(table, ["phi", "theta", "psi"])?;
+    let [phi_dot, theta_dot, psi_dot] = columns(table, ["phi_dot", "theta_dot", "psi_dot"])?;
+    let [x_d_dot, y_d_dot] = columns(table, ["x_d_dot", "y_d_dot"])?;
+    let [u1, u2] = columns(table, ["u1", "u2"])?;
+    let omega_columns = columns(table, ["omega_x", "omega_y", "omega_z"]).ok();
     let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
-    let u3 = three_inputs.then(|| col("u3"));
+    let u3 = if three_inputs {
+        Some(column(table, "u3")?)
+    } else {
+        None
+    };
 
     let mut rolling = Residual::standard(
         Standard::RollingTangential,
@@ -1507,13 +1535,11 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
         }
         rolling.scale_by(radius * omega.norm());
         normal.scale_by(radius * omega.norm());
-        let exported = Vector3::new(
-            omega_columns[0][k],
-            omega_columns[1][k],
-            omega_columns[2][k],
-        );
-        omega_check.record(t, (exported - omega).norm());
-        omega_check.scale_by(omega.norm());
+        if let Some(exported) = &omega_columns {
+            let exported = Vector3::new(exported[0][k], exported[1][k], exported[2][k]);
+            omega_check.record(t, (exported - omega).norm());
+            omega_check.scale_by(omega.norm());
+        }
         let pivot_input = u3.as_ref().map_or(0.0, |u| u[k]);
         pivoting.record(t, omega.z - pivot_input);
         pivoting.scale_by(omega.norm());
@@ -1553,21 +1579,22 @@ fn verify_columns(hand: &SpherePlaneHand, plan: &Plan) -> Report {
             }
         }
         // velocities are compared in rad/s: u1, u2 are divided by R (and x_c, y_c by R)
-        boundary_scaled(table, row, &expected, radius, &mut boundary);
+        boundary_scaled(table, row, &expected, radius, &mut boundary)?;
     }
 
-    let mut checks = vec![
-        rolling.finish(),
-        normal.finish(),
-        omega_check.finish(),
+    let mut checks = vec![rolling.finish(), normal.finish()];
+    if omega_columns.is_some() {
+        checks.push(omega_check.finish());
+    }
+    checks.extend([
         pivoting.finish(),
         boundary.finish(),
         verification::derivative_consistency(table),
-    ];
+    ]);
     if hand.planner == SpherePlanePlanner::FlatOutput {
-        checks.push(flat_output_check(table, radius));
+        checks.push(flat_output_check(table, radius)?);
     }
-    Report::new("sphere_plane", times.len(), checks, Vec::new())
+    Ok(Report::new("sphere_plane", times.len(), checks, Vec::new()))
 }
 
 /// Boundary values where `u1`, `u2` (and `x_c`, `y_c`) are compared after division by R, so that
@@ -1578,11 +1605,10 @@ fn boundary_scaled(
     expected: &[(&str, f64)],
     radius: f64,
     residual: &mut Residual,
-) {
+) -> Result<()> {
     let t = table.row(row)[0];
     for (name, value) in expected {
-        let j = table.index(name).expect("own column");
-        let got = table.row(row)[j];
+        let got = column(table, name)?[row];
         let (got, value) = match *name {
             "u1" | "u2" => (got / radius, *value),
             "x_c" | "y_c" => (got / radius, value / radius),
@@ -1591,16 +1617,19 @@ fn boundary_scaled(
         residual.record(t, got - value);
         residual.scale_by(value.abs().max(1.0));
     }
+    Ok(())
 }
 
 /// The inverse map of Proposition 3 on the exported columns: (58) of the exported state and inputs
 /// against the exported ζ.
-fn flat_output_check(table: &Table, radius: f64) -> Check {
-    let times = table.times();
-    let c = [
-        "phi", "theta", "psi", "x_c", "y_c", "u1", "u2", "u3", "zeta",
-    ]
-    .map(|n| table.expect(n));
+fn flat_output_check(table: &Table, radius: f64) -> Result<Check> {
+    let times = column(table, "t")?;
+    let c = columns(
+        table,
+        [
+            "phi", "theta", "psi", "x_c", "y_c", "u1", "u2", "u3", "zeta",
+        ],
+    )?;
     let mut residual = Residual::new(
         "flat_output",
         "ζ of (58) from the exported state and inputs (rates by (63)) against the exported ζ, \
@@ -1616,7 +1645,7 @@ fn flat_output_check(table: &Table, radius: f64) -> Check {
         }
         residual.scale_by(c[8][k]);
     }
-    residual.finish()
+    Ok(residual.finish())
 }
 
 #[cfg(test)]

@@ -43,7 +43,10 @@ use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
 use crate::structures::sphere_plane::{ChartCrossing, Sphere};
-use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
+use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::verification::{
+    self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
+};
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -516,112 +519,135 @@ impl Structure for SphereThreePlanes {
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
-        let mut report = verify_columns(&self.hand, plan);
-        let (reintegration, quadrature) = self.reintegration(plan)?;
-        report.push(reintegration);
-        report.push(quadrature);
-        Ok(report)
+        verification::verify_plan(plan)
     }
 }
 
-impl SphereThreePlanes {
-    /// Re-integrates the three-plane kinematics with the planned inputs: the RPY rates by (65)
-    /// corrected by misprint 2, $\dot\varphi = u_1 - \tan\theta(u_2\sin\varphi + u_3\cos\varphi)$,
-    /// $\dot\theta = -u_2\cos\varphi + u_3\sin\varphi$, $\dot\psi = -(u_2\sin\varphi + u_3\cos\varphi)/\cos\theta$,
-    /// and all six contact coordinates by rolling, $\dot p^d_{Ci} = -R\,\omega\times e_i$ with ω from
-    /// (10) of the integrated angles and rates (so neither (18) nor the input definition is
-    /// assumed), by DOP853; compares with the exported columns. Returns `reintegration` (angles in
-    /// rad, contacts relative to R) and `quadrature` (the three integral variables).
-    fn reintegration(&self, plan: &Plan) -> Result<(Check, Check)> {
-        let radius = self.hand.object.radius;
-        let table = &plan.trajectory;
-        let times = table.times();
-        let names = [
-            "phi", "theta", "psi", "y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3",
-        ];
-        let columns = names.map(|n| table.expect(n));
-        let start = self.hand.start.pose();
-        let c = self.hand.start.contacts();
-        let initial = SVector::<f64, 9>::from([
-            start[3], start[4], start[5], c[0], c[1], c[2], c[3], c[4], c[5],
-        ]);
-        let e = CONTACT_DIRECTIONS.map(Vector3::from);
-        let rhs = |t: f64, x: &SVector<f64, 9>| {
-            let u = self.kinematics(t).inputs;
-            let (sf, cf) = x[0].sin_cos();
-            let (st, ct) = x[1].sin_cos();
-            let lateral = u[1] * sf + u[2] * cf;
-            let rates = Vector3::new(
-                u[0] - st / ct * lateral,
-                -u[1] * cf + u[2] * sf,
-                -lateral / ct,
-            );
-            let omega = angular_velocity(&Vector3::new(x[0], x[1], x[2]), &rates);
-            let v = e.map(|ei| -radius * omega.cross(&ei));
-            SVector::<f64, 9>::from([
-                rates[0], rates[1], rates[2], v[0].y, v[0].z, v[1].x, v[1].z, v[2].x, v[2].y,
-            ])
-        };
-        let settings = crate::integrate::OdeSettings {
-            rtol: 1e-13,
-            atol: 1e-15 * radius.max(1.0),
-            ..Default::default()
-        };
-        let mut states = Vec::with_capacity(times.len());
-        crate::integrate::integrate(rhs, &times, initial, &settings, &mut states)?;
-        let mut residual = Residual::standard(
-            Standard::Reintegration,
-            "orientation and the six contact coordinates (relative to R) re-integrated from the \
-             planned inputs by (65) with misprint 2 and rolling at each plane (DOP853) against the \
-             exported columns",
+/// Every check of a plan of the sphere between three planes, from its columns and the hand
+/// description alone (the planner is not used: a plan read back from disk is checked the same
+/// way).
+///
+/// # Errors
+/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
+/// when the re-integration fails.
+pub fn verify_table(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report> {
+    let grid = LocalTimes::of(table)?;
+    let mut report = verify_columns(hand, table)?;
+    let (reintegration, quadrature) = reintegration(hand, table, &grid)?;
+    report.push(reintegration);
+    report.push(quadrature);
+    Ok(report)
+}
+
+/// Re-integrates the three-plane kinematics with the *exported* inputs $u$ interpolated between
+/// samples ([`crate::verification::sampled`]): the RPY rates by (65) corrected by misprint 2,
+/// $\dot\varphi = u_1 - \tan\theta(u_2\sin\varphi + u_3\cos\varphi)$,
+/// $\dot\theta = -u_2\cos\varphi + u_3\sin\varphi$, $\dot\psi = -(u_2\sin\varphi + u_3\cos\varphi)/\cos\theta$,
+/// and all six contact coordinates by rolling, $\dot p^d_{Ci} = -R\,\omega\times e_i$ with ω from
+/// (10) of the integrated angles and rates (so neither (18) nor the input definition is
+/// assumed), by DOP853 over every sample interval from the exported state; compares with the
+/// exported state at the interval's end.
+/// Returns `reintegration` (angles in rad, contacts relative to R) and `quadrature` (the three
+/// integral variables), both allowing the interpolation error estimated from two interpolants.
+fn reintegration(
+    hand: &SphereThreePlanesHand,
+    table: &Table,
+    grid: &LocalTimes,
+) -> Result<(Check, Check)> {
+    let radius = hand.object.radius;
+    let names = [
+        "phi", "theta", "psi", "y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3",
+    ];
+    let columns = columns(table, names)?;
+    let inputs = [
+        Signal::of(table, "u1")?,
+        Signal::of(table, "u2")?,
+        Signal::of(table, "u3")?,
+    ];
+    let exported: Vec<SVector<f64, 9>> = (0..grid.tau.len())
+        .map(|k| SVector::<f64, 9>::from(columns.each_ref().map(|c| c[k])))
+        .collect();
+    let e = CONTACT_DIRECTIONS.map(Vector3::from);
+    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, x| {
+        let u = [0, 1, 2].map(|i| inputs[i].at(grid, interpolant, tau)[0]);
+        let (sf, cf) = x[0].sin_cos();
+        let (st, ct) = x[1].sin_cos();
+        let lateral = u[1] * sf + u[2] * cf;
+        let rates = Vector3::new(
+            u[0] - st / ct * lateral,
+            -u[1] * cf + u[2] * sf,
+            -lateral / ct,
         );
-        let mut quadrature = Residual::new(
-            "quadrature",
-            "integral variables y_C1, z_C1, z_C2 (Hermite quadrature of R u) against the \
-             re-integrated ones, relative to max(R, their largest value)",
-            1e-12,
-        );
-        quadrature.scale_by(radius);
-        for (k, x) in states.iter().enumerate() {
-            let t = times[k];
-            for i in 0..3 {
-                residual.record(t, x[i] - columns[i][k]);
-            }
-            for i in 3..9 {
-                residual.record(t, (x[i] - columns[i][k]) / radius);
-            }
-            for i in [3, 4, 6] {
-                quadrature.record(t, x[i] - columns[i][k]);
-                quadrature.scale_by(columns[i][k]);
-            }
+        let omega = angular_velocity(&Vector3::new(x[0], x[1], x[2]), &rates);
+        let v = e.map(|ei| -radius * omega.cross(&ei));
+        SVector::<f64, 9>::from([
+            rates[0], rates[1], rates[2], v[0].y, v[0].z, v[1].x, v[1].z, v[2].x, v[2].y,
+        ])
+    })?;
+    let mut residual = Residual::standard(
+        Standard::Reintegration,
+        "orientation and the six contact coordinates (relative to R) re-integrated by (65) with \
+         misprint 2 and rolling at each plane (DOP853) over each sample interval from the exported \
+         state, with the exported inputs interpolated between samples, against the exported state \
+         at the interval's end (allowing the interpolation error estimated from two interpolants)",
+    );
+    residual.scale_by(1.0);
+    let mut quadrature = Residual::new(
+        "quadrature",
+        "integral variables y_C1, z_C1, z_C2 (Hermite quadrature of R u) against the \
+         re-integrated ones, relative to max(R, their largest value) (allowing the interpolation \
+         error)",
+        1e-12,
+    );
+    quadrature.scale_by(radius);
+    for i in [3, 4, 6] {
+        for value in &columns[i] {
+            quadrature.scale_by(*value);
         }
-        residual.scale_by(1.0);
-        Ok((residual.finish(), quadrature.finish()))
     }
+    for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
+        let t = grid.start + grid.tau[k];
+        for i in 0..3 {
+            residual.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
+        }
+        for i in 3..9 {
+            residual.record_allowed(
+                t,
+                (x[i] - columns[i][k]) / radius,
+                spread[i] / radius,
+                names[i],
+            );
+        }
+        for i in [3, 4, 6] {
+            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
+        }
+    }
+    Ok((residual.finish(), quadrature.finish()))
 }
 
 /// The checks that read the exported columns only (and the hand description).
-fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
-    let table = &plan.trajectory;
-    let times = table.times();
-    let col = |name: &str| table.expect(name);
+fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report> {
+    let times = column(table, "t")?;
     let radius = hand.object.radius;
-    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"].map(col);
-    let rate = [
-        "x_o_dot",
-        "y_o_dot",
-        "z_o_dot",
-        "phi_dot",
-        "theta_dot",
-        "psi_dot",
-    ]
-    .map(col);
-    let inputs = ["u1", "u2", "u3"].map(col);
-    let contact = CONTACT_FIELDS.map(col);
-    let planes: [[Vec<f64>; 3]; 3] =
-        [1, 2, 3].map(|i| ["x", "y", "z"].map(|a| col(&format!("{a}_d{i}"))));
-    let plane_velocities: [[Vec<f64>; 3]; 3] =
-        [1, 2, 3].map(|i| ["x", "y", "z"].map(|a| col(&format!("{a}_d{i}_dot"))));
+    let pose = columns(table, ["x_o", "y_o", "z_o", "phi", "theta", "psi"])?;
+    let rate = columns(
+        table,
+        [
+            "x_o_dot",
+            "y_o_dot",
+            "z_o_dot",
+            "phi_dot",
+            "theta_dot",
+            "psi_dot",
+        ],
+    )?;
+    let inputs = columns(table, ["u1", "u2", "u3"])?;
+    let contact = columns(table, CONTACT_FIELDS)?;
+    let plane = |i: usize, suffix: &str| {
+        columns(table, ["x", "y", "z"].map(|a| format!("{a}_d{i}{suffix}")))
+    };
+    let planes = [plane(1, "")?, plane(2, "")?, plane(3, "")?];
+    let plane_velocities = [plane(1, "_dot")?, plane(2, "_dot")?, plane(3, "_dot")?];
 
     let mut rolling = Residual::standard(
         Standard::RollingTangential,
@@ -706,8 +732,8 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
         expected_start.extend(rest.iter().copied());
         expected_goal.extend(rest.iter().copied());
     }
-    verification::boundary(table, 0, &expected_start, &mut boundary);
-    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary);
+    verification::boundary(table, 0, &expected_start, &mut boundary)?;
+    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary)?;
 
     let checks = vec![
         rolling.finish(),
@@ -717,7 +743,12 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
         boundary.finish(),
         verification::derivative_consistency(table),
     ];
-    Report::new("sphere_three_planes", times.len(), checks, Vec::new())
+    Ok(Report::new(
+        "sphere_three_planes",
+        times.len(),
+        checks,
+        Vec::new(),
+    ))
 }
 
 #[cfg(test)]

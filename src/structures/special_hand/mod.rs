@@ -68,6 +68,15 @@ pub mod surface;
 
 mod verify;
 
+/// Every check of a special-hand plan from its columns and the hand description alone (the model —
+/// surface, inertia — is built from the description; the planner is never evaluated).
+///
+/// # Errors
+/// As [`crate::verification::verify`].
+pub fn verify_table(hand: &SpecialHand, table: &crate::plan::Table) -> Result<Report> {
+    verify::verify_table(&SpecialHandStructure::new(hand)?, table)
+}
+
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
@@ -1423,7 +1432,7 @@ impl Structure for SpecialHandStructure {
     }
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
-        verify::verify(self, plan)
+        crate::verification::verify_plan(plan)
     }
 }
 

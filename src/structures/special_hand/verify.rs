@@ -4,18 +4,25 @@
 //! angular velocity and acceleration come from the exported RPY columns through
 //! [`crate::rotations`], the tip centres from the exported joints through (44), the tip's angular
 //! velocity from the exported roller rates, the torques from the finger dynamics written out again
-//! below. The one exception is the re-integration, whose *inputs* are the planned object motion and
-//! the planned roller rates (as the planar disc's re-integration takes the planned object motion),
-//! and whose output — the tip centres and roller angles obtained by integrating the rolling
-//! constraint with an adaptive Runge–Kutta method — is compared with the exported columns.
+//! below. The re-integration takes as *inputs* the exported object motion and roller rates,
+//! interpolated between samples ([`crate::verification::sampled`]), and its output — the tip
+//! centres and roller angles obtained by integrating the rolling constraint with an adaptive
+//! Runge–Kutta method — is compared with the exported columns. The structure passed in is the
+//! model built from the hand description (surface, inertia); its planner is never evaluated, so a
+//! plan read back from disk is checked the same way.
+//!
+//! The derived columns `c{i}_*`, `cos_{i}`, `d{i}_*` and `n{i}_*` are recomputed from the pose,
+//! the contact coordinates and the joints; where the table has them they are checked against
+//! those values.
 
 use super::surface::Surface;
 use super::{tangent_basis, SpecialHandStructure};
-use crate::plan::Plan;
+use crate::plan::Table;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
+use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
 use crate::verification::{
-    self, spatial_material_velocity, spatial_newton_euler, Check, ContactForces, Report, Residual,
-    Standard, GRAVITY,
+    self, column, columns, spatial_material_velocity, spatial_newton_euler, Check, ContactForces,
+    Report, Residual, Standard, GRAVITY,
 };
 use crate::Result;
 use nalgebra::{SVector, Vector2, Vector3};
@@ -23,13 +30,18 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// Tolerance of the cosine columns against the exported forces and normals (dimensionless).
 pub const COSINE_TOLERANCE: f64 = 1e-12;
 
-/// Every check of a special-hand plan.
-pub fn verify(structure: &SpecialHandStructure, plan: &Plan) -> Result<Report> {
-    let mut report = verify_columns(structure, plan);
-    for check in reintegration(structure, plan)? {
+/// Every check of a special-hand plan from its columns alone (`structure` is the model of the hand
+/// description; its planner is not used).
+///
+/// # Errors
+/// [`crate::Error::Column`] for a column the checks need that the table lacks;
+/// [`crate::Error::Integration`] when the re-integration fails.
+pub fn verify_table(structure: &SpecialHandStructure, table: &Table) -> Result<Report> {
+    let grid = LocalTimes::of(table)?;
+    let mut report = verify_columns(structure, table)?;
+    for check in reintegration(structure, table, &grid)? {
         report.push(check);
     }
-    report.force_solver = plan.force_solver.clone();
     Ok(report)
 }
 
@@ -39,29 +51,31 @@ struct FingerColumns {
     q: [Vec<f64>; 5],
     q_dot: [Vec<f64>; 5],
     q_ddot: [Vec<f64>; 5],
-    contact: [Vec<f64>; 3],
     force: [Vec<f64>; 3],
     tau: [Vec<f64>; 5],
-    cosine: Vec<f64>,
-    tip: [Vec<f64>; 3],
-    normal: [Vec<f64>; 3],
+    /// Derived columns, where the table has them.
+    contact: Option<[Vec<f64>; 3]>,
+    cosine: Option<Vec<f64>>,
+    tip: Option<[Vec<f64>; 3]>,
+    normal: Option<[Vec<f64>; 3]>,
 }
 
-fn finger_columns(plan: &Plan, i: usize) -> FingerColumns {
-    let col = |name: String| plan.trajectory.expect(&name);
+fn finger_columns(table: &Table, i: usize) -> Result<FingerColumns> {
     let axes = ["x", "y", "z"];
-    FingerColumns {
-        sigma: [1, 2].map(|j| col(format!("sigma{i}_{j}"))),
-        q: [1, 2, 3, 4, 5].map(|j| col(format!("q{i}_{j}"))),
-        q_dot: [1, 2, 3, 4, 5].map(|j| col(format!("q{i}_{j}_dot"))),
-        q_ddot: [1, 2, 3, 4, 5].map(|j| col(format!("q{i}_{j}_ddot"))),
-        contact: axes.map(|a| col(format!("c{i}_{a}"))),
-        force: axes.map(|a| col(format!("f{i}_{a}"))),
-        tau: [1, 2, 3, 4, 5].map(|j| col(format!("tau{i}_{j}"))),
-        cosine: col(format!("cos_{i}")),
-        tip: axes.map(|a| col(format!("d{i}_{a}"))),
-        normal: axes.map(|a| col(format!("n{i}_{a}"))),
-    }
+    let joints =
+        |suffix: &str| columns(table, [1, 2, 3, 4, 5].map(|j| format!("q{i}_{j}{suffix}")));
+    Ok(FingerColumns {
+        sigma: columns(table, [1, 2].map(|j| format!("sigma{i}_{j}")))?,
+        q: joints("")?,
+        q_dot: joints("_dot")?,
+        q_ddot: joints("_ddot")?,
+        force: columns(table, axes.map(|a| format!("f{i}_{a}")))?,
+        tau: columns(table, [1, 2, 3, 4, 5].map(|j| format!("tau{i}_{j}")))?,
+        contact: columns(table, axes.map(|a| format!("c{i}_{a}"))).ok(),
+        cosine: table.column(&format!("cos_{i}")),
+        tip: columns(table, axes.map(|a| format!("d{i}_{a}"))).ok(),
+        normal: columns(table, axes.map(|a| format!("n{i}_{a}"))).ok(),
+    })
 }
 
 fn vector(columns: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
@@ -69,20 +83,20 @@ fn vector(columns: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
 }
 
 /// The checks computed from the exported columns.
-fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
+fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Report> {
     let hand = structure.hand();
     let surface = structure.surface();
-    let table = &plan.trajectory;
-    let times = table.times();
-    let col = |name: &str| table.expect(name);
-    let position = [col("x_o"), col("y_o"), col("z_o")];
-    let velocity = [col("x_o_dot"), col("y_o_dot"), col("z_o_dot")];
-    let acceleration = [col("x_o_ddot"), col("y_o_ddot"), col("z_o_ddot")];
-    let angles = [col("phi"), col("theta"), col("psi")];
-    let rates = [col("phi_dot"), col("theta_dot"), col("psi_dot")];
-    let accels = [col("phi_ddot"), col("theta_ddot"), col("psi_ddot")];
+    let times = column(table, "t")?;
+    let position = columns(table, ["x_o", "y_o", "z_o"])?;
+    let velocity = columns(table, ["x_o_dot", "y_o_dot", "z_o_dot"])?;
+    let acceleration = columns(table, ["x_o_ddot", "y_o_ddot", "z_o_ddot"])?;
+    let angles = columns(table, ["phi", "theta", "psi"])?;
+    let rates = columns(table, ["phi_dot", "theta_dot", "psi_dot"])?;
+    let accels = columns(table, ["phi_ddot", "theta_ddot", "psi_ddot"])?;
     let m = hand.fingers.len();
-    let fingers: Vec<FingerColumns> = (1..=m).map(|i| finger_columns(plan, i)).collect();
+    let fingers = (1..=m)
+        .map(|i| finger_columns(table, i))
+        .collect::<Result<Vec<FingerColumns>>>()?;
 
     let mass = hand.object.mass;
     let inertia = structure.inertia();
@@ -190,7 +204,11 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
         force_balance.scale_by(mass * GRAVITY);
         force_balance.scale_by(mass * a.norm());
         for (i, (fc, model)) in fingers.iter().zip(&models).enumerate() {
-            let c = vector(&fc.contact, k);
+            let sigma = Vector2::new(fc.sigma[0][k], fc.sigma[1][k]);
+            let c = match &fc.contact {
+                Some(contact) => vector(contact, k),
+                None => p + rotation * surface.point(&sigma).value,
+            };
             let f = vector(&fc.force, k);
             let r = c - p;
             contacts[i] = (r, f);
@@ -198,7 +216,6 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
             moment_balance.scale_by(size * f.norm().max(mass * GRAVITY));
 
             // geometry
-            let sigma = Vector2::new(fc.sigma[0][k], fc.sigma[1][k]);
             let n = rotation * surface.inward_normal(&sigma).value;
             let q: [f64; 5] = std::array::from_fn(|j| fc.q[j][k]);
             let q_dot: [f64; 5] = std::array::from_fn(|j| fc.q_dot[j][k]);
@@ -209,8 +226,12 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
                 (rotation.transpose() * r - surface.point(&sigma).value).norm(),
             );
             geometry.record(t, (d - (c - model.radius * n)).norm());
-            geometry.record(t, (d - vector(&fc.tip, k)).norm());
-            geometry.record(t, (n - vector(&fc.normal, k)).norm() * size);
+            if let Some(tip) = &fc.tip {
+                geometry.record(t, (d - vector(tip, k)).norm());
+            }
+            if let Some(normal) = &fc.normal {
+                geometry.record(t, (n - vector(normal, k)).norm() * size);
+            }
             let nearest = surface.closest_point(&(rotation.transpose() * (d - p)));
             geometry.record(t, (rotation * nearest - r).norm());
             geometry.scale_by(size);
@@ -262,7 +283,9 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
             constraints.record(t, normal_force, tangential);
             let norm = f.norm();
             let cosine = if norm > 0.0 { normal_force / norm } else { 0.0 };
-            cosines.record(t, fc.cosine[k] - cosine);
+            if let Some(exported) = &fc.cosine {
+                cosines.record(t, exported[k] - cosine);
+            }
         }
         let (force_residual, moment_residual) =
             spatial_newton_euler(mass, &inertia_base, &a, &omega, &omega_dot, &contacts);
@@ -281,20 +304,19 @@ fn verify_columns(structure: &SpecialHandStructure, plan: &Plan) -> Report {
         torques.finish(),
         power.finish(),
         cosines.finish(),
-        boundary(structure, plan),
+        boundary(structure, table)?,
         verification::derivative_consistency(table),
     ];
     let mut checks = checks;
     checks.extend(constraints.finish());
-    Report::new("special_hand", times.len(), checks, summaries)
+    Ok(Report::new("special_hand", times.len(), checks, summaries))
 }
 
 /// Start and goal against the hand description, and the vanishing derivatives of a rest-to-rest
 /// plan at both ends.
-fn boundary(structure: &SpecialHandStructure, plan: &Plan) -> Check {
+fn boundary(structure: &SpecialHandStructure, table: &Table) -> Result<Check> {
     let hand = structure.hand();
     let surface = structure.surface();
-    let table = &plan.trajectory;
     let mut residual = Residual::standard(
         Standard::Boundary,
         "first and last samples against the start and goal of the hand file (pose, contact \
@@ -345,77 +367,112 @@ fn boundary(structure: &SpecialHandStructure, plan: &Plan) -> Check {
     fn borrow(list: &[(String, f64)]) -> Vec<(&str, f64)> {
         list.iter().map(|(n, v)| (n.as_str(), *v)).collect()
     }
-    verification::boundary(table, 0, &borrow(&start), &mut residual);
-    verification::boundary(table, table.rows() - 1, &borrow(&goal), &mut residual);
-    residual.finish()
+    verification::boundary(table, 0, &borrow(&start), &mut residual)?;
+    verification::boundary(table, table.rows() - 1, &borrow(&goal), &mut residual)?;
+    Ok(residual.finish())
 }
 
 /// Re-integrates the rolling kinematics of every finger with an adaptive Runge–Kutta method
-/// (DOP853) and compares with the exported tip centres (joints through (44)) and roller angles.
+/// (DOP853) over every sample interval from the exported state, and compares with the exported tip
+/// centres (joints through (44)) and roller angles at the interval's end.
 ///
 /// State of finger i: the tip centre $d_i$ and the roller angles $(q_{i4}, q_{i5})$. Inputs: the
-/// planned object motion (its polynomials) and the planned roller rates. The contact is the surface
-/// point closest to the tip centre, and rolling gives
+/// exported object motion (pose with its rates and accelerations) and the exported roller rates
+/// $\dot q_{i4}, \dot q_{i5}$ (with $\ddot q_{i4}, \ddot q_{i5}$), interpolated between samples.
+/// The contact is the surface point closest to the tip centre, and rolling gives
 /// $$\dot d_i = \dot p_o + \omega_o\times(c_i - p_o) - \omega_{\mathrm{tip},i}\times(c_i - d_i),
 /// \qquad \omega_{\mathrm{tip},i} = \dot q_{i4} a_i + \dot q_{i5} b_i .$$
 /// Neither the surface coordinates σ nor the tip-centre formula (44) of the planner is used: if the
 /// roller rates of (69) were wrong, the integrated tip would leave the planned path.
-fn reintegration(structure: &SpecialHandStructure, plan: &Plan) -> Result<[Check; 2]> {
+fn reintegration(
+    structure: &SpecialHandStructure,
+    table: &Table,
+    grid: &LocalTimes,
+) -> Result<[Check; 2]> {
     let hand = structure.hand();
     let surface = *structure.surface();
-    let table = &plan.trajectory;
-    let times = table.times();
     let size = surface.size();
     let mut tips = Residual::standard(
         Standard::Reintegration,
-        "fingertip centres re-integrated from the rolling constraint with the planned object motion \
-         and roller rates (adaptive Runge–Kutta, DOP853) against those of the exported joints (44), \
-         relative to R",
+        "fingertip centres re-integrated from the rolling constraint (DOP853) over each sample \
+         interval from the exported joints (44), with the exported object motion and roller rates \
+         interpolated between samples, against those of the exported joints at the interval's \
+         end, relative to R (allowing the interpolation error estimated from two interpolants)",
     );
+    tips.scale_by(size);
     let mut rollers = Residual::new(
         "roller_quadrature",
         "exported roller angles q_i4, q_i5 (Hermite–Lobatto quadrature of the rates of (69)) against \
          the same re-integration, relative to the largest roller angle (at least 1 rad)",
         verification::REINTEGRATION_TOLERANCE,
     );
-    let mut states = Vec::with_capacity(times.len());
-    for (i, finger) in hand.fingers.iter().enumerate() {
+    let position = ["x_o", "y_o", "z_o"]
+        .map(|name| Signal::of(table, name))
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
+    let angles = ["phi", "theta", "psi"]
+        .map(|name| Signal::of(table, name))
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
+    let mut fingers = Vec::with_capacity(hand.fingers.len());
+    for i in 1..=hand.fingers.len() {
+        let q = columns(table, [1, 2, 3, 4, 5].map(|j| format!("q{i}_{j}")))?;
+        let roller_rates = [4, 5]
+            .map(|j| -> Result<Signal> {
+                Ok(Signal::from_samples(
+                    column(table, &format!("q{i}_{j}_dot"))?,
+                    table.column(&format!("q{i}_{j}_ddot")),
+                    None,
+                ))
+            })
+            .into_iter()
+            .collect::<Result<Vec<_>>>()?;
+        fingers.push((q, roller_rates));
+    }
+    for (q, _) in &fingers {
+        for (a, b) in q[3].iter().zip(&q[4]) {
+            rollers.scale_by(a.abs().max(b.abs()).max(1.0));
+        }
+    }
+    for (i, (finger, (q, roller_rates))) in hand.fingers.iter().zip(&fingers).enumerate() {
         let n = i + 1;
-        let q: [Vec<f64>; 5] = std::array::from_fn(|j| table.expect(&format!("q{n}_{}", j + 1)));
+        let joints = format!("tip of finger {n} (q{n}_1, q{n}_2, q{n}_3)");
+        let roller = [4, 5].map(|j| format!("q{n}_{j}"));
         let base = Vector3::from(finger.base);
         let axes = finger.roller_axes.expect("validated").map(Vector3::from);
         let tip_at = |k: usize| base + Vector3::new(q[2][k], q[1][k], q[0][k]);
-        let d0 = tip_at(0);
-        let initial = SVector::<f64, 5>::new(d0.x, d0.y, d0.z, q[3][0], q[4][0]);
-        let rhs = |t: f64, y: &SVector<f64, 5>| {
-            let (Ok(object), Ok(rates)) = (structure.object_state(t), structure.roller_rates(i, t))
-            else {
-                return SVector::<f64, 5>::repeat(f64::NAN);
-            };
-            let p = object.position[0];
+        let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
+            .map(|k| {
+                let d = tip_at(k);
+                SVector::<f64, 5>::new(d.x, d.y, d.z, q[3][k], q[4][k])
+            })
+            .collect();
+        let integrated = reintegrate(grid, &exported, size, |interpolant, tau, y| {
+            let [[px, vx], [py, vy], [pz, vz]] =
+                [0, 1, 2].map(|j| position[j].at(grid, interpolant, tau));
+            let [[phi, phi_dot], [theta, theta_dot], [psi, psi_dot]] =
+                [0, 1, 2].map(|j| angles[j].at(grid, interpolant, tau));
+            let x = Vector3::new(phi, theta, psi);
+            let rotation = rpy_matrix(&x);
+            let omega = angular_velocity(&x, &Vector3::new(phi_dot, theta_dot, psi_dot));
+            let rates = [0, 1].map(|j| roller_rates[j].at(grid, interpolant, tau)[0]);
+            let p = Vector3::new(px, py, pz);
             let d = Vector3::new(y[0], y[1], y[2]);
-            let local = object.rotation.transpose() * (d - p);
-            let r = object.rotation * surface.closest_point(&local);
+            let local = rotation.transpose() * (d - p);
+            let r = rotation * surface.closest_point(&local);
             let c = p + r;
             let tip_omega = rates[0] * axes[0] + rates[1] * axes[1];
-            let d_dot = object.position[1] + object.omega.cross(&r) - tip_omega.cross(&(c - d));
+            let d_dot = Vector3::new(vx, vy, vz) + omega.cross(&r) - tip_omega.cross(&(c - d));
             SVector::<f64, 5>::new(d_dot.x, d_dot.y, d_dot.z, rates[0], rates[1])
-        };
-        crate::integrate::integrate(
-            rhs,
-            &times,
-            initial,
-            &crate::integrate::OdeSettings::default(),
-            &mut states,
-        )?;
-        for (k, state) in states.iter().enumerate() {
-            let integrated = Vector3::new(state[0], state[1], state[2]);
-            tips.record(times[k], (tip_at(k) - integrated).norm());
-            rollers.record(times[k], q[3][k] - state[3]);
-            rollers.record(times[k], q[4][k] - state[4]);
-            rollers.scale_by(q[3][k].abs().max(q[4][k].abs()).max(1.0));
+        })?;
+        for (k, (state, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
+            let t = grid.start + grid.tau[k];
+            let tip = Vector3::new(state[0], state[1], state[2]);
+            let allowance = Vector3::new(spread[0], spread[1], spread[2]).norm();
+            tips.record_allowed(t, (tip_at(k) - tip).norm(), allowance, &joints);
+            rollers.record_allowed(t, q[3][k] - state[3], spread[3], &roller[0]);
+            rollers.record_allowed(t, q[4][k] - state[4], spread[4], &roller[1]);
         }
     }
-    tips.scale_by(size);
     Ok([tips.finish(), rollers.finish()])
 }

@@ -20,9 +20,16 @@
 //! tolerance. A report whose check exceeds its tolerance fails [`Report::ensure_passed`]; the CLI
 //! then writes nothing.
 
+pub mod directory;
+pub mod sampled;
+
+pub use directory::{verify_dir, PlanDirectory, VerifySettings};
+
 use crate::forces::SolverCounts;
-use crate::hand::ForceMethod;
+use crate::hand::{ForceMethod, Hand, Motion};
+use crate::plan::Plan;
 use crate::plan::Table;
+use crate::structures::{planar_disc, special_hand, sphere_plane, sphere_three_planes};
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
@@ -117,8 +124,37 @@ pub struct Check {
     pub tolerance: f64,
     /// Time at which the largest residual occurs, seconds.
     pub at_time: f64,
+    /// The column (or contact, or state component) of the largest residual, where the check can
+    /// single one out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_column: Option<String>,
     /// Whether `relative ≤ tolerance`.
     pub passed: bool,
+}
+
+impl Check {
+    /// The check with its tolerance multiplied by `factor` (`flathand verify --tol-scale`), and
+    /// `passed` decided again.
+    pub fn with_tolerance_scaled(mut self, factor: f64) -> Self {
+        self.tolerance *= factor;
+        self.passed = self.relative <= self.tolerance;
+        self
+    }
+}
+
+impl std::fmt::Display for Check {
+    /// One line: name, figure against tolerance, and where the worst residual is.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} = {:.3e} (tolerance {:.1e}) at t = {} s",
+            self.name, self.relative, self.tolerance, self.at_time
+        )?;
+        if let Some(column) = &self.at_column {
+            write!(f, ", {column}")?;
+        }
+        Ok(())
+    }
 }
 
 /// Accumulates the largest residual of one check over the samples of a plan.
@@ -129,7 +165,11 @@ pub struct Residual {
     tolerance: f64,
     max_abs: f64,
     at_time: f64,
+    at_column: Option<String>,
     scale: f64,
+    /// Samples recorded with an allowance ([`Residual::record_allowed`]), and how many of them the
+    /// grid does not resolve.
+    allowed: (usize, usize),
 }
 
 impl Residual {
@@ -141,7 +181,9 @@ impl Residual {
             tolerance,
             max_abs: 0.0,
             at_time: f64::NAN,
+            at_column: None,
             scale: 0.0,
+            allowed: (0, 0),
         }
     }
 
@@ -152,15 +194,62 @@ impl Residual {
 
     /// Records the size of the residual at time `t` (a NaN counts as infinitely large).
     pub fn record(&mut self, t: f64, value: f64) {
+        if self.update(t, value) {
+            self.at_column = None;
+        }
+    }
+
+    /// [`Residual::record`] of a residual that belongs to one column (or contact, or component):
+    /// the check then names it where its largest residual is.
+    pub fn record_in(&mut self, t: f64, value: f64, column: &str) {
+        if self.update(t, value) {
+            self.at_column = Some(column.to_string());
+        }
+    }
+
+    /// Keeps the largest residual; whether `value` is the new largest.
+    fn update(&mut self, t: f64, value: f64) -> bool {
         let value = if value.is_nan() {
             f64::INFINITY
         } else {
             value.abs()
         };
-        if value > self.max_abs || self.at_time.is_nan() {
+        let larger = value > self.max_abs || self.at_time.is_nan();
+        if larger {
             self.max_abs = value;
             self.at_time = t;
         }
+        larger
+    }
+
+    /// Records the residual `value` at time `t` of a check that interpolates between samples,
+    /// allowing three times the estimated interpolation error `allowance` (same unit) on top of
+    /// the tolerance (the estimate comes from a lower-order interpolant, which on the coarsest grids
+    /// the tests plan — 9 to 21 samples — can fall short of the error by up to that factor): the
+    /// recorded figure is $|v|\,s/(s + 3a/\mathrm{tol})$, which is within the tolerance exactly
+    /// when $|v| \le \mathrm{tol}\cdot s + 3a$. Where the allowance exceeds [`UNRESOLVED`] of the
+    /// scale, the grid does not resolve the motion there (the exported samples cannot say what
+    /// happens between them): the sample is not checked, and the check's description counts it.
+    /// The scale $s$ must be recorded before ([`Residual::scale_by`]); `column` names the state
+    /// component (as [`Residual::record_in`]).
+    pub fn record_allowed(&mut self, t: f64, value: f64, allowance: f64, column: &str) {
+        let scale = if self.scale > 0.0 { self.scale } else { 1.0 };
+        let allowance = 3.0
+            * if allowance.is_finite() {
+                allowance.abs()
+            } else {
+                f64::INFINITY
+            };
+        self.allowed.0 += 1;
+        if allowance > UNRESOLVED * scale {
+            self.allowed.1 += 1;
+            return;
+        }
+        self.record_in(
+            t,
+            value.abs() * scale / (scale + allowance / self.tolerance),
+            column,
+        );
     }
 
     /// Records a candidate for the scale (the scale is the largest recorded value).
@@ -174,17 +263,116 @@ impl Residual {
     pub fn finish(self) -> Check {
         let scale = if self.scale > 0.0 { self.scale } else { 1.0 };
         let relative = self.max_abs / scale;
+        let mut description = self.description.to_string();
+        if self.allowed.1 > 0 {
+            description.push_str(&format!(
+                "; {} of {} samples not resolved by the grid (interpolation allowance above \
+                 {UNRESOLVED:e} of the scale), not checked",
+                self.allowed.1, self.allowed.0
+            ));
+        }
         Check {
             name: self.name.to_string(),
-            description: self.description.to_string(),
+            description,
             max_abs: self.max_abs,
             scale,
             relative,
             tolerance: self.tolerance,
             at_time: self.at_time,
+            at_column: self.at_column,
             passed: relative <= self.tolerance,
         }
     }
+}
+
+/// Every check of a plan of the structure of `hand`, from the plan's columns and the hand
+/// description alone: the one verification harness that `flathand plan`, `flathand verify` and
+/// [`crate::plan::Structure::verify`] run. The planner is never called; the checks and their
+/// tolerances are those of the structure's `verify_table` plus the sample times against the
+/// motion of the hand description ([`sample_times`]).
+///
+/// # Errors
+/// [`Error::Column`] for a column the checks need that the table lacks (or a `t` column that is
+/// not strictly increasing); [`Error::Integration`] when the kinematics cannot be re-integrated
+/// from the exported inputs; the errors of resolving the hand's model.
+pub fn verify(hand: &Hand, table: &Table) -> Result<Report> {
+    let mut report = match hand {
+        Hand::PlanarDisc(h) => planar_disc::verify_table(h, table)?,
+        Hand::SpherePlane(h) => sphere_plane::verify_table(h, table)?,
+        Hand::SphereThreePlanes(h) => sphere_three_planes::verify_table(h, table)?,
+        Hand::SpecialHand(h) => special_hand::verify_table(h, table)?,
+    };
+    let motion = match hand {
+        Hand::PlanarDisc(h) => &h.motion,
+        Hand::SpherePlane(h) => &h.motion,
+        Hand::SphereThreePlanes(h) => &h.motion,
+        Hand::SpecialHand(h) => &h.motion,
+    };
+    report.push(sample_times(motion, table)?);
+    Ok(report)
+}
+
+/// [`verify`] of a plan in memory, with the outcomes of its force distribution in the report.
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_plan(plan: &Plan) -> Result<Report> {
+    let mut report = verify(&plan.hand, &plan.trajectory)?;
+    report.force_solver = plan.force_solver.clone();
+    Ok(report)
+}
+
+/// Tolerance of the first and last sample times against the motion of the hand description,
+/// relative to the duration.
+pub const SAMPLE_TIME_TOLERANCE: f64 = 1e-12;
+
+/// The `sample_times` check: the first and last values of `t` against the start and end of the
+/// hand description's motion, relative to its duration. (Whether the samples in between are
+/// spaced evenly is not required: every check interpolates and differentiates on the exported
+/// times.)
+///
+/// # Errors
+/// [`Error::Column`] when the table has no `t` column.
+pub fn sample_times(motion: &Motion, table: &Table) -> Result<Check> {
+    let times = column(table, "t")?;
+    let mut residual = Residual::new(
+        "sample_times",
+        "first and last sample times against motion.start_time and motion.start_time + \
+         motion.duration of plan.json, relative to the duration",
+        SAMPLE_TIME_TOLERANCE,
+    );
+    residual.scale_by(motion.duration);
+    if let (Some(&first), Some(&last)) = (times.first(), times.last()) {
+        residual.record_in(first, first - motion.start_time, "t");
+        residual.record_in(last, last - motion.end_time(), "t");
+    }
+    Ok(residual.finish())
+}
+
+/// The column `name` of a table as a vector of samples.
+///
+/// # Errors
+/// [`Error::Column`] naming it when the table has no such column.
+pub fn column(table: &Table, name: &str) -> Result<Vec<f64>> {
+    table.column(name).ok_or_else(|| Error::Column {
+        column: name.to_string(),
+        reason: "is missing: the checks of this structure need it (docs/output-contract.md)".into(),
+    })
+}
+
+/// Several columns of a table at once ([`column`] for each name, in order).
+///
+/// # Errors
+/// [`Error::Column`] naming the first missing column.
+pub fn columns<const N: usize, S: AsRef<str>>(
+    table: &Table,
+    names: [S; N],
+) -> Result<[Vec<f64>; N]> {
+    let mut out: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
+    for (slot, name) in out.iter_mut().zip(names) {
+        *slot = column(table, name.as_ref())?;
+    }
+    Ok(out)
 }
 
 /// The normal force of one contact along the plan: whether the fingers push (constraint (25),
@@ -285,7 +473,10 @@ impl Report {
         match self.checks.iter().find(|c| !c.passed) {
             None => Ok(()),
             Some(c) => Err(Error::Verification {
-                check: format!("{} (at t = {:.6} s)", c.name, c.at_time),
+                check: match &c.at_column {
+                    Some(column) => format!("{} (at t = {:.6} s, {column})", c.name, c.at_time),
+                    None => format!("{} (at t = {:.6} s)", c.name, c.at_time),
+                },
                 value: c.relative,
                 tolerance: c.tolerance,
             }),
@@ -414,15 +605,25 @@ pub fn spatial_newton_euler(
 
 /// Largest deviation between the table's first (`row = 0`) or last row and expected values:
 /// `expected` pairs a column name with its value. Records into `residual` and scales it by the values.
-pub fn boundary(table: &Table, row: usize, expected: &[(&str, f64)], residual: &mut Residual) {
+///
+/// # Errors
+/// [`Error::Column`] naming a column the table lacks.
+pub fn boundary(
+    table: &Table,
+    row: usize,
+    expected: &[(&str, f64)],
+    residual: &mut Residual,
+) -> Result<()> {
     let t = table.row(row)[0];
     for (name, value) in expected {
-        let j = table
-            .index(name)
-            .unwrap_or_else(|| panic!("the plan has no column `{name}`"));
+        let j = table.index(name).ok_or_else(|| Error::Column {
+            column: name.to_string(),
+            reason: "is missing: the boundary check needs it".into(),
+        })?;
         residual.record(t, table.row(row)[j] - value);
         residual.scale_by(value.abs().max(1.0));
     }
+    Ok(())
 }
 
 /// Derivative consistency of a table: for every pair of columns `X` / `X_dot` and `X_dot` / `X_ddot`,
@@ -437,42 +638,54 @@ pub fn boundary(table: &Table, row: usize, expected: &[(&str, f64)], residual: &
 pub fn derivative_consistency(table: &Table) -> Check {
     let mut residual = Residual::new(
         "derivatives",
-        "every _dot/_ddot column against a fourth-order finite difference of the column it derives",
+        "every _dot/_ddot column against a fourth-order finite difference of the column it derives \
+         (on the exported times, measured from the first), relative to the larger of the \
+         derivative's largest value and the largest value of what it derives divided by the \
+         duration",
         DERIVATIVE_TOLERANCE,
     );
-    let times = table.times();
+    let times = table.column("t").unwrap_or_default();
     let n = times.len();
-    let mut worst_ratio = 0.0_f64;
-    let mut worst_time = f64::NAN;
+    // local times: exact differences of the exported times, so that the stencils see the times
+    // the values belong to whatever the start time
+    let tau: Vec<f64> = times.iter().map(|t| t - times[0]).collect();
+    let duration = tau.last().copied().unwrap_or(0.0);
+    let mut worst: Option<(f64, f64, &str)> = None;
     let (mut checked, mut unresolved) = (0usize, 0usize);
-    if n >= 9 {
-        let h = times[1] - times[0];
+    let largest = |column: &[f64]| column.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if n >= 9 && duration > 0.0 {
         for name in table.names() {
-            let Some(base) = name
-                .strip_suffix("_ddot")
-                .map(|b| format!("{b}_dot"))
-                .or_else(|| name.strip_suffix("_dot").map(str::to_string))
-            else {
-                continue;
+            let (base, second_order) = match name.strip_suffix("_ddot") {
+                Some(b) => (format!("{b}_dot"), Some(b.to_string())),
+                None => match name.strip_suffix("_dot") {
+                    Some(b) => (b.to_string(), None),
+                    None => continue,
+                },
             };
             let (Some(values), Some(derivative)) = (table.column(&base), table.column(name)) else {
                 continue;
             };
-            let scale = derivative
-                .iter()
-                .fold(0.0_f64, |m, v| m.max(v.abs()))
-                .max(1e-300);
-            // d1: step h, d2: step 2h; their difference is 15 times d1's truncation error
-            // asymptotically, and the allowance is twice it, taken as the largest over the
-            // sample and its neighbours (so that a sign change of the estimate at one sample does
-            // not hide the error there). Where that spread exceeds UNRESOLVED of the column's
-            // largest value the grid does not resolve the column and the sample is not checked:
-            // there a finite difference cannot tell a wrong derivative from a right one.
+            // The scale: the derivative's own largest value, but at least the rate at which the
+            // magnitude of what it derives could change over the plan (for a second derivative,
+            // also that of the quantity itself over the duration squared): a column that stays
+            // constant has derivatives of rounding size, which must not be judged against
+            // themselves.
+            let mut floor = largest(&values) / duration;
+            if let Some(quantity) = second_order.and_then(|b| table.column(&b)) {
+                floor = floor.max(largest(&quantity) / (duration * duration));
+            }
+            let scale = largest(&derivative).max(floor).max(1e-300);
+            // d1: nodes k ± 1, k ± 2; d2: nodes k ± 2, k ± 4 (the slope of the interpolating
+            // quartic at τ_k, which on an even grid is the classic central difference); their
+            // difference is 15 times d1's truncation error asymptotically, and the allowance is
+            // twice it, taken as the largest over the sample and its neighbours (so that a sign
+            // change of the estimate at one sample does not hide the error there). Where that
+            // spread exceeds UNRESOLVED of the scale the grid does not resolve the column and the
+            // sample is not checked: there a finite difference cannot tell a wrong derivative
+            // from a right one.
             let estimate = |k: usize| {
-                let d1 = (8.0 * (values[k + 1] - values[k - 1]) - (values[k + 2] - values[k - 2]))
-                    / (12.0 * h);
-                let d2 = (8.0 * (values[k + 2] - values[k - 2]) - (values[k + 4] - values[k - 4]))
-                    / (24.0 * h);
+                let d1 = quartic_slope(&tau, &values, k, [k - 2, k - 1, k, k + 1, k + 2]);
+                let d2 = quartic_slope(&tau, &values, k, [k - 4, k - 2, k, k + 2, k + 4]);
                 (d1, (d1 - d2).abs())
             };
             for k in 4..n - 4 {
@@ -489,14 +702,17 @@ pub fn derivative_consistency(table: &Table) -> Check {
                 let allowed = DERIVATIVE_TOLERANCE * scale + 2.0 * neighbours;
                 let error = (derivative[k] - d1).abs();
                 let ratio = error / allowed * DERIVATIVE_TOLERANCE;
-                if ratio > worst_ratio || ratio.is_nan() {
-                    worst_ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
-                    worst_time = times[k];
+                let ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
+                if worst.is_none_or(|(r, _, _)| ratio > r) {
+                    worst = Some((ratio, times[k], name.as_str()));
                 }
             }
         }
     }
-    residual.record(worst_time, worst_ratio);
+    match worst {
+        Some((ratio, t, name)) => residual.record_in(t, ratio, name),
+        None => residual.record(f64::NAN, 0.0),
+    }
     residual.scale_by(1.0);
     let mut check = residual.finish();
     check
@@ -505,14 +721,36 @@ pub fn derivative_consistency(table: &Table) -> Check {
     if unresolved > 0 {
         check.description.push_str(&format!(
             "; {unresolved} of {checked} column samples not resolved by the grid (finite \
-             differences disagree by more than {UNRESOLVED:e} of the column), not checked"
+             differences disagree by more than {UNRESOLVED:e} of the scale), not checked"
         ));
     }
     check
 }
 
+/// The slope at $\tau_k$ of the quartic through the samples `nodes` (five indices): a
+/// fourth-order finite difference on any grid, computed relative to $\tau_k$.
+fn quartic_slope(tau: &[f64], values: &[f64], k: usize, nodes: [usize; 5]) -> f64 {
+    let x = nodes.map(|i| tau[i] - tau[k]);
+    let mut slope = 0.0;
+    for j in 0..5 {
+        // L_j'(0) = Σ_{l≠j} 1/(x_j − x_l) Π_{i≠j,l} (0 − x_i)/(x_j − x_i)
+        let mut weight = 0.0;
+        for l in (0..5).filter(|&l| l != j) {
+            let mut term = 1.0 / (x[j] - x[l]);
+            for i in (0..5).filter(|&i| i != j && i != l) {
+                term *= -x[i] / (x[j] - x[i]);
+            }
+            weight += term;
+        }
+        slope += weight * values[nodes[j]];
+    }
+    slope
+}
+
 /// Largest spread between the step-h and step-2h finite differences, relative to the largest value
-/// of the derivative column, at which [`derivative_consistency`] still checks a sample.
+/// of the derivative column, at which [`derivative_consistency`] still checks a sample; likewise the
+/// largest interpolation allowance, relative to the check's scale, at which
+/// [`Residual::record_allowed`] still checks one.
 pub const UNRESOLVED: f64 = 1e-3;
 
 #[cfg(test)]
