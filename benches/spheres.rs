@@ -1,8 +1,6 @@
 //! The sphere structures: planning 1001 samples in memory with each planner (sphere on a plane: no
-//! pivoting, flat output, rest to rest; sphere between three planes), and verifying them. The
-//! `plan_1001` benchmarks run the code dispatched for the processor (AVX2; eight lanes with
-//! AVX-512); the `plan_1001_portable` ones plan without either
-//! (`flathand::lanes::set_portable`), for comparison. The plans are the same bit for bit.
+//! pivoting, flat output, rest to rest; sphere between three planes), and verifying them
+//! (`benches/README.md`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flathand::structures::sphere_plane::SpherePlane;
@@ -35,14 +33,6 @@ fn spheres(c: &mut Criterion) {
                 black_box(structure.plan().unwrap())
             })
         });
-        c.bench_function(&format!("sphere_plane/{name}/plan_1001_portable"), |b| {
-            flathand::lanes::set_portable(true);
-            b.iter(|| {
-                let structure = SpherePlane::new(black_box(&hand)).unwrap();
-                black_box(structure.plan().unwrap())
-            });
-            flathand::lanes::set_portable(false);
-        });
         let structure = SpherePlane::new(&hand).unwrap();
         let plan = structure.plan().unwrap();
         c.bench_function(&format!("sphere_plane/{name}/verify_1001"), |b| {
@@ -57,14 +47,6 @@ fn spheres(c: &mut Criterion) {
             let structure = SphereThreePlanes::new(black_box(&hand)).unwrap();
             black_box(structure.plan().unwrap())
         })
-    });
-    c.bench_function("sphere_three_planes/plan_1001_portable", |b| {
-        flathand::lanes::set_portable(true);
-        b.iter(|| {
-            let structure = SphereThreePlanes::new(black_box(&hand)).unwrap();
-            black_box(structure.plan().unwrap())
-        });
-        flathand::lanes::set_portable(false);
     });
     let structure = SphereThreePlanes::new(&hand).unwrap();
     let plan = structure.plan().unwrap();

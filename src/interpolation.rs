@@ -17,7 +17,6 @@
 //! Evaluation allocates nothing.
 
 use crate::jet::Jet;
-use crate::lanes::Real;
 use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
@@ -287,7 +286,7 @@ impl Polynomial {
     /// τ = 1 − 2⁻⁵³ at the end of some durations, where the rest-to-rest derivatives must vanish
     /// exactly and the goal be met to rounding.
     #[inline(always)]
-    fn tau<T: Real>(&self, t: T) -> T {
+    fn tau(&self, t: f64) -> f64 {
         (t - self.start_time) / self.duration
     }
 
@@ -306,8 +305,8 @@ impl Polynomial {
     /// Value and first `N − 1` derivatives at once: `[χ, χ̇, χ̈, …]` ([`Polynomial::taylor`] times
     /// the factorials).
     #[inline(always)]
-    pub fn derivatives<const N: usize, T: Real>(&self, t: T) -> [T; N] {
-        self.taylor::<N, T>(t).derivatives()
+    pub fn derivatives<const N: usize>(&self, t: f64) -> [f64; N] {
+        self.taylor::<N>(t).derivatives()
     }
 
     /// The Taylor coefficients $\chi^{(k)}(t)/k!$, $k < N$, as a [`Jet`] about t.
@@ -315,32 +314,19 @@ impl Polynomial {
     /// One pass of Horner's scheme carries the Taylor coefficients of every order together
     /// (`acc[k]` accumulates $p^{(k)}/k!$ in τ), so that the cost is N multiply-adds per
     /// coefficient, with no allocation; coefficient k is then divided by $T^k$.
-    ///
-    /// Generic over [`Real`]: for four times ([`crate::lanes::Lanes`]) on one side of the middle
-    /// the pass is the same as for each; a block that straddles it takes both expansions and picks
-    /// lane by lane.
     #[inline(always)]
-    pub fn taylor<const N: usize, T: Real>(&self, t: T) -> Jet<N, T> {
+    pub fn taylor<const N: usize>(&self, t: f64) -> Jet<N> {
         let tau = self.tau(t);
-        let start = || taylor_pass::<N, T>(tau, &self.coefficients);
-        let end = || taylor_pass::<N, T>(tau - 1.0, &self.end_coefficients);
-        let mut acc = match tau.all_above(0.5) {
-            Some(false) => start(),
-            Some(true) => end(),
-            None => {
-                let (head, tail) = (start(), end());
-                let mut acc = head;
-                for k in 0..N {
-                    acc[k] = tau.select_above(0.5, tail[k], head[k]);
-                }
-                acc
-            }
+        let mut acc = if tau > 0.5 {
+            taylor_pass::<N>(tau - 1.0, &self.end_coefficients)
+        } else {
+            taylor_pass::<N>(tau, &self.coefficients)
         };
         // d^k/dt^k = T^-k d^k/dτ^k
         let mut factor = 1.0;
         for a in acc.iter_mut().skip(1) {
             factor *= self.inverse_duration;
-            *a = *a * factor;
+            *a *= factor;
         }
         Jet { coefficients: acc }
     }
@@ -403,30 +389,29 @@ impl<const D: usize> RestToRestProfile<D> {
     /// divided by $T^k$ for the k-th time derivative — a handful of products instead of a Horner
     /// pass per order (the tests compare both).
     ///
-    /// Generic over [`Real`]: one sample (`f64`) or a block ([`crate::lanes::LaneBlock`]). The
-    /// value is taken on the second half of the motion from the symmetry
+    /// The value is taken on the second half of the motion from the symmetry
     /// $s(\tau) = 1 - s(1 - \tau)$ of (70) — Horner on the expansion about τ = 1, whose
-    /// coefficients are those of s about 0 with alternating signs — so that both halves are one
-    /// Horner pass and the lanes need no branch. τ and 1 − τ are formed without a division, each
-    /// from its own end of the motion, so that both vanish exactly at the ends of the grid.
+    /// coefficients are those of s about 0 with alternating signs. τ and 1 − τ are formed without
+    /// a division, each from its own end of the motion, so that both vanish exactly at the ends of
+    /// the grid.
     #[inline(always)]
-    pub fn profile_derivatives<T: Real>(&self, t: T) -> [T; 4] {
+    pub fn profile_derivatives(&self, t: f64) -> [f64; 4] {
         let p = &self.profile;
         let inverse = p.inverse_duration;
         // τ and 1 − τ by products with 1/T, each from its own end: both are exactly 0 at the ends
         // of the grid (whose last time is t_I + T, formed as here by `sample_times`), where the
         // derivatives of (70) must vanish and the goal be met exactly
         let tau = (t - p.start_time) * inverse;
-        let back = (T::from(p.start_time + p.duration) - t) * inverse;
+        let back = (p.start_time + p.duration - t) * inverse;
         let u = tau * back;
         let du = back - tau;
         let kappa = self.kappa;
         // u^κ, u^(κ−1), u^(κ−2), with 0 for negative powers (their factors vanish)
         let (u0, u1, u2) = match kappa {
-            0 => (T::from(1.0), T::from(0.0), T::from(0.0)),
-            1 => (u, T::from(1.0), T::from(0.0)),
+            0 => (1.0, 0.0, 0.0),
+            1 => (u, 1.0, 0.0),
             _ => {
-                let mut power = T::from(1.0);
+                let mut power = 1.0;
                 for _ in 2..kappa {
                     power *= u;
                 }
@@ -436,9 +421,11 @@ impl<const D: usize> RestToRestProfile<D> {
         let k = kappa as f64;
         let c = self.slope_scale;
         // the value: Horner on the nearer end (the profile has no constant term)
-        let near = tau.select_above(0.5, back, tau);
-        let h = horner(&p.coefficients, near);
-        let value = tau.select_above(0.5, T::from(1.0) - h, h);
+        let value = if tau > 0.5 {
+            1.0 - horner(&p.coefficients, back)
+        } else {
+            horner(&p.coefficients, tau)
+        };
         [
             value,
             u0 * c * inverse,
@@ -473,17 +460,16 @@ impl<const D: usize> RestToRestProfile<D> {
     /// [`RestToRestProfile::derivatives`] from the profile's derivatives at t, already evaluated
     /// (`s[k]` $= s^{(k)}(t)$, at least N of them).
     #[inline(always)]
-    pub fn derivatives_from_profile<const N: usize, T: Real>(&self, t: T, s: &[T]) -> [[T; N]; D] {
-        // loops, not `array::from_fn`, which is not always inlined into a vector loop
-        let mut out = [[T::from(0.0); N]; D];
+    pub fn derivatives_from_profile<const N: usize>(&self, t: f64, s: &[f64]) -> [[f64; N]; D] {
+        let mut out = [[0.0; N]; D];
         for (i, component) in out.iter_mut().enumerate() {
             for (k, value) in component.iter_mut().enumerate() {
                 *value = if k > 0 {
                     s[k] * self.travel[i]
+                } else if t > self.midpoint {
+                    (1.0 - s[0]) * -self.travel[i] + self.goal[i]
                 } else {
-                    let tail = (T::from(1.0) - s[0]) * -self.travel[i] + self.goal[i];
-                    let head = s[0] * self.travel[i] + self.start[i];
-                    t.select_above(self.midpoint, tail, head)
+                    s[0] * self.travel[i] + self.start[i]
                 };
             }
         }
@@ -509,7 +495,7 @@ impl<const D: usize> RestToRestProfile<D> {
 /// the angular velocity (10), the rolling rates — is such an h, so its derivatives cost a jet in
 /// the one variable s, not in time.
 #[inline(always)]
-pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
+pub fn rate_along_profile(g: &Jet<3>, s: &[f64; 4]) -> [f64; 3] {
     let [g0, g1, g2_half] = g.coefficients;
     let [_, s1, s2, s3] = *s;
     [
@@ -523,8 +509,8 @@ pub fn rate_along_profile<T: Real>(g: &Jet<3, T>, s: &[T; 4]) -> [T; 3] {
 /// Horner's scheme that carries every order (`acc[k]` accumulates $p^{(k)}/k!$; the zero
 /// accumulators of the first steps cost a few products, but a branch-free loop is faster).
 #[inline(always)]
-fn taylor_pass<const N: usize, T: Real>(x: T, c: &[f64]) -> [T; N] {
-    let mut acc = [T::from(0.0); N];
+fn taylor_pass<const N: usize>(x: f64, c: &[f64]) -> [f64; N] {
+    let mut acc = [0.0; N];
     for &cj in c.iter().rev() {
         for k in (1..N).rev() {
             acc[k] = acc[k] * x + acc[k - 1];
@@ -538,13 +524,10 @@ fn taylor_pass<const N: usize, T: Real>(x: T, c: &[f64]) -> [T; N] {
 
 /// $\sum_i c_i x^i$ by Horner's scheme.
 #[inline(always)]
-fn horner<T: Real>(c: &[f64], x: T) -> T {
+fn horner(c: &[f64], x: f64) -> f64 {
     match c.split_last() {
-        Some((&last, rest)) => rest
-            .iter()
-            .rev()
-            .fold(T::from(last), |acc, &ci| acc * x + ci),
-        None => T::from(0.0),
+        Some((&last, rest)) => rest.iter().rev().fold(last, |acc, &ci| acc * x + ci),
+        None => 0.0,
     }
 }
 
@@ -672,7 +655,7 @@ mod tests {
                     "T = {duration}, κ = {kappa}"
                 );
                 let polynomial = Polynomial::rest_to_rest(0.0, duration, 0.3, 1.7, kappa).unwrap();
-                let jet = polynomial.taylor::<4, f64>(last);
+                let jet = polynomial.taylor::<4>(last);
                 assert_eq!(jet.coefficients[0], 1.7, "T = {duration}, κ = {kappa}");
                 for k in 1..=kappa.min(3) {
                     assert_eq!(

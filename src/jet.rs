@@ -11,23 +11,20 @@
 //! that. This is forward-mode automatic differentiation, not finite differences: the result is
 //! exact up to rounding. A [`Jet`] is `Copy` and fixed-size; nothing allocates.
 
-use crate::lanes::Real;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// A truncated Taylor series: `coefficients[k]` $= f^{(k)}(t)/k!$ for $k < N$. The coefficients
-/// are `f64` by default, or [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`] — the jets of four
-/// or eight samples at once.
+/// A truncated Taylor series: `coefficients[k]` $= f^{(k)}(t)/k!$ for $k < N$.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Jet<const N: usize, T = f64> {
+pub struct Jet<const N: usize> {
     /// The Taylor coefficients $c_k = f^{(k)}(t)/k!$.
-    pub coefficients: [T; N],
+    pub coefficients: [f64; N],
 }
 
-impl<const N: usize, T: Real> Jet<N, T> {
+impl<const N: usize> Jet<N> {
     /// The jet of a constant.
     #[inline(always)]
-    pub fn constant(value: T) -> Self {
-        let mut coefficients = [T::from(0.0); N];
+    pub fn constant(value: f64) -> Self {
+        let mut coefficients = [0.0; N];
         if N > 0 {
             coefficients[0] = value;
         }
@@ -36,8 +33,8 @@ impl<const N: usize, T: Real> Jet<N, T> {
 
     /// The jet of a function from its value and derivatives $(f, \dot f, \ddot f, \dots)$.
     #[inline(always)]
-    pub fn from_derivatives(derivatives: &[T; N]) -> Self {
-        let mut coefficients = [T::from(0.0); N];
+    pub fn from_derivatives(derivatives: &[f64; N]) -> Self {
+        let mut coefficients = [0.0; N];
         let mut factorial = 1.0;
         for (k, (c, d)) in coefficients.iter_mut().zip(derivatives).enumerate() {
             if k > 0 {
@@ -50,8 +47,8 @@ impl<const N: usize, T: Real> Jet<N, T> {
 
     /// The value and derivatives $(f, \dot f, \ddot f, \dots)$ of the jet.
     #[inline(always)]
-    pub fn derivatives(&self) -> [T; N] {
-        let mut out = [T::from(0.0); N];
+    pub fn derivatives(&self) -> [f64; N] {
+        let mut out = [0.0; N];
         let mut factorial = 1.0;
         for (k, (o, c)) in out.iter_mut().zip(&self.coefficients).enumerate() {
             if k > 0 {
@@ -70,7 +67,7 @@ impl<const N: usize, T: Real> Jet<N, T> {
     /// # Panics
     /// If M > N.
     #[inline(always)]
-    pub fn truncate<const M: usize>(&self) -> Jet<M, T> {
+    pub fn truncate<const M: usize>(&self) -> Jet<M> {
         assert!(M <= N, "cannot truncate a jet of {N} coefficients to {M}");
         Jet {
             coefficients: std::array::from_fn(|k| self.coefficients[k]),
@@ -79,14 +76,14 @@ impl<const N: usize, T: Real> Jet<N, T> {
 
     /// The value $f(t)$.
     #[inline(always)]
-    pub fn value(&self) -> T {
+    pub fn value(&self) -> f64 {
         self.coefficients[0]
     }
 
     /// The time derivative: $c'_k = (k + 1) c_{k+1}$; the last coefficient becomes 0 (it is unknown).
     #[inline(always)]
     pub fn derivative(&self) -> Self {
-        let mut coefficients = [T::from(0.0); N];
+        let mut coefficients = [0.0; N];
         for (k, c) in coefficients
             .iter_mut()
             .enumerate()
@@ -102,14 +99,14 @@ impl<const N: usize, T: Real> Jet<N, T> {
     /// coefficients.
     #[inline(always)]
     pub fn recip(&self) -> Self {
-        let mut r = [T::from(0.0); N];
+        let mut r = [0.0; N];
         if N == 0 {
             return Jet { coefficients: r };
         }
-        let inverse = T::from(1.0) / self.coefficients[0];
+        let inverse = 1.0 / self.coefficients[0];
         r[0] = inverse;
         for k in 1..N {
-            let mut v = T::from(0.0);
+            let mut v = 0.0;
             for j in 1..=k {
                 v -= self.coefficients[j] * r[k - j];
             }
@@ -121,8 +118,8 @@ impl<const N: usize, T: Real> Jet<N, T> {
     /// The jet of $F(t) = F_0 + \int f\,dt$ truncated at order N − 1, from this jet of f:
     /// $C_0 = F_0$, $C_{k+1} = c_k / (k + 1)$ (the last coefficient of f is dropped).
     #[inline(always)]
-    pub fn antiderivative(&self, value: T) -> Self {
-        let mut coefficients = [T::from(0.0); N];
+    pub fn antiderivative(&self, value: f64) -> Self {
+        let mut coefficients = [0.0; N];
         if N > 0 {
             coefficients[0] = value;
         }
@@ -132,20 +129,19 @@ impl<const N: usize, T: Real> Jet<N, T> {
         Jet { coefficients }
     }
 
-    /// [`Jet::sin_cos`] with the sine and cosine of the value given — the planners' path, with
-    /// [`crate::trig::sin_cos`] or a [`crate::trig::SinCosAnchor`] that follows the value along a
-    /// plan (or [`Real::sin_cos`] of four lanes).
+    /// [`Jet::sin_cos`] with the sine and cosine of the value given (already evaluated, e.g. by
+    /// [`f64::sin_cos`] or from an anchor that follows the value along a plan).
     #[inline(always)]
-    pub fn sin_cos_with(&self, (sin, cos): (T, T)) -> (Self, Self) {
-        let mut s = [T::from(0.0); N];
-        let mut c = [T::from(0.0); N];
+    pub fn sin_cos_with(&self, (sin, cos): (f64, f64)) -> (Self, Self) {
+        let mut s = [0.0; N];
+        let mut c = [0.0; N];
         if N == 0 {
             return (Jet { coefficients: s }, Jet { coefficients: c });
         }
         (s[0], c[0]) = (sin, cos);
         for k in 1..N {
-            let mut sk = T::from(0.0);
-            let mut ck = T::from(0.0);
+            let mut sk = 0.0;
+            let mut ck = 0.0;
             for j in 1..=k {
                 let w = self.coefficients[j] * j as f64;
                 sk += w * c[k - j];
@@ -157,27 +153,25 @@ impl<const N: usize, T: Real> Jet<N, T> {
         }
         (Jet { coefficients: s }, Jet { coefficients: c })
     }
-}
 
-impl<const N: usize> Jet<N> {
     /// $(\sin f, \cos f)$ by the recurrences
     /// $s_k = \frac1k\sum_{j=1}^k j f_j c_{k-j}$, $c_k = -\frac1k\sum_{j=1}^k j f_j s_{k-j}$, from
-    /// the value's sine and cosine by the C library ([`f64::sin_cos`]; the verification's path).
+    /// the value's sine and cosine by [`f64::sin_cos`].
     #[inline(always)]
     pub fn sin_cos(&self) -> (Self, Self) {
         self.sin_cos_with(self.coefficients[0].sin_cos())
     }
 }
 
-impl<const N: usize, T: Real> From<f64> for Jet<N, T> {
+impl<const N: usize> From<f64> for Jet<N> {
     /// The jet of a constant ([`Jet::constant`]).
     #[inline(always)]
     fn from(value: f64) -> Self {
-        Jet::constant(T::from(value))
+        Jet::constant(value)
     }
 }
 
-impl<const N: usize, T: Real> Add for Jet<N, T> {
+impl<const N: usize> Add for Jet<N> {
     type Output = Self;
     #[inline(always)]
     fn add(mut self, other: Self) -> Self {
@@ -188,7 +182,7 @@ impl<const N: usize, T: Real> Add for Jet<N, T> {
     }
 }
 
-impl<const N: usize, T: Real> Sub for Jet<N, T> {
+impl<const N: usize> Sub for Jet<N> {
     type Output = Self;
     #[inline(always)]
     fn sub(mut self, other: Self) -> Self {
@@ -199,7 +193,7 @@ impl<const N: usize, T: Real> Sub for Jet<N, T> {
     }
 }
 
-impl<const N: usize, T: Real> Neg for Jet<N, T> {
+impl<const N: usize> Neg for Jet<N> {
     type Output = Self;
     #[inline(always)]
     fn neg(mut self) -> Self {
@@ -210,12 +204,12 @@ impl<const N: usize, T: Real> Neg for Jet<N, T> {
     }
 }
 
-impl<const N: usize, T: Real> Mul for Jet<N, T> {
+impl<const N: usize> Mul for Jet<N> {
     type Output = Self;
     /// The Cauchy product, truncated at order N − 1.
     #[inline(always)]
     fn mul(self, other: Self) -> Self {
-        let mut coefficients = [T::from(0.0); N];
+        let mut coefficients = [0.0; N];
         for (k, c) in coefficients.iter_mut().enumerate() {
             for j in 0..=k {
                 *c += self.coefficients[j] * other.coefficients[k - j];
@@ -225,18 +219,18 @@ impl<const N: usize, T: Real> Mul for Jet<N, T> {
     }
 }
 
-impl<const N: usize, T: Real> Mul<f64> for Jet<N, T> {
+impl<const N: usize> Mul<f64> for Jet<N> {
     type Output = Self;
     #[inline(always)]
     fn mul(mut self, factor: f64) -> Self {
         for a in self.coefficients.iter_mut() {
-            *a = *a * factor;
+            *a *= factor;
         }
         self
     }
 }
 
-impl<const N: usize, T: Real> Div for Jet<N, T> {
+impl<const N: usize> Div for Jet<N> {
     type Output = Self;
     /// The quotient $q = a / b$ by $q_k = (a_k - \sum_{j=1}^k b_j q_{k-j}) / b_0$: one division,
     /// $1/b_0$, then products with it ($v \cdot (1/b_0)$ is within an ulp or two of $v / b_0$);
@@ -244,8 +238,8 @@ impl<const N: usize, T: Real> Div for Jet<N, T> {
     /// denominators first).
     #[inline(always)]
     fn div(self, other: Self) -> Self {
-        let mut q = [T::from(0.0); N];
-        let inverse = T::from(1.0) / other.coefficients[0];
+        let mut q = [0.0; N];
+        let inverse = 1.0 / other.coefficients[0];
         for k in 0..N {
             let mut v = self.coefficients[k];
             for j in 1..=k {

@@ -68,6 +68,7 @@
 //! # Ok::<(), flathand::Error>(())
 //! ```
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod error;
 pub mod figures;
@@ -76,14 +77,12 @@ pub mod hand;
 pub mod integrate;
 pub mod interpolation;
 pub mod jet;
-pub mod lanes;
 pub mod nonholonomy;
 pub mod output;
 pub mod plan;
 pub mod quadrature;
 pub mod rotations;
 pub mod structures;
-pub mod trig;
 pub mod verification;
 
 pub use error::{Error, Result};

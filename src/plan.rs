@@ -8,10 +8,8 @@
 
 use crate::forces::SolverCounts;
 use crate::hand::Hand;
-use crate::lanes::LaneBlock;
 use crate::verification::Report;
 use crate::Result;
-use std::ops::Range;
 use std::sync::Arc;
 
 /// Named columns of samples, stored row-major (one row per time sample).
@@ -45,86 +43,6 @@ impl Table {
             "row length must match the columns"
         );
         self.data.extend_from_slice(row);
-    }
-
-    /// Appends the first `count` rows of a block of samples given by columns:
-    /// `columns[c].lane(j)` is column c of row j (what a planner that evaluates four or eight
-    /// samples at once holds, [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]). A full block
-    /// is transposed by [`crate::lanes::write_rows`].
-    ///
-    /// # Panics
-    /// If there are not as many columns as names, or `count` exceeds the block's width.
-    #[inline(always)]
-    pub fn push_lanes<L: LaneBlock>(&mut self, columns: &[L], count: usize) {
-        let width = self.names.len();
-        assert_eq!(columns.len(), width, "one lane column per name");
-        assert!(count <= L::WIDTH, "at most {} rows from lanes", L::WIDTH);
-        let (start, n) = (self.data.len(), count * width);
-        if count == L::WIDTH && L::WIDTH == crate::lanes::WIDE_LANES {
-            // a full block of eight straight into the spare capacity: no zeros written first
-            // (a tenth of a plan; with four lanes, whose rows are not transposed in registers,
-            // the zeros measured faster)
-            self.data.reserve(n);
-            let rows = &mut self.data.spare_capacity_mut()[..n];
-            crate::lanes::write_rows(columns, rows);
-            // SAFETY: `write_rows` writes every element of `rows` (its contract, and it panics
-            // unless `rows` holds `L::WIDTH` rows of `columns.len()` values: `n`), so the first
-            // `start + n` elements are initialised; `n` fits in the capacity reserved above.
-            unsafe { self.data.set_len(start + n) };
-            return;
-        }
-        self.data.resize(start + n, 0.0);
-        let rows = &mut self.data[start..];
-        if count == L::WIDTH {
-            crate::lanes::write_rows(columns, rows);
-        } else {
-            for (c, column) in columns.iter().enumerate() {
-                for (j, &value) in column.lanes().iter().enumerate().take(count) {
-                    rows[j * width + c] = value;
-                }
-            }
-        }
-    }
-
-    /// Asks the processor to bring into its cache the lines that the values `ahead` will be
-    /// written to, counted from the next value to be appended (`0..n`: the next n values), as far
-    /// as the capacity reaches: a hint, with no effect on the table.
-    ///
-    /// For a planner's loop, before it computes a block of rows: the lines then arrive while the
-    /// block is computed. A plan writes its table once, into lines not in the first-level cache;
-    /// without the hint each store of a block waits at the head of the store buffer for its line,
-    /// and the stores of the next block's arithmetic wait behind it. The three planes (the widest
-    /// rows, 43 values) ask for a block's lines in two halves: 21–25 % less time per plan on
-    /// eight lanes (13–20 % asked for at once); the sphere on a plane, with rows of 18–21 values,
-    /// measured no faster (docs/spheres.md §5).
-    #[inline(always)]
-    pub fn prefetch(&mut self, ahead: Range<usize>) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let spare = self.data.spare_capacity_mut();
-            let end = ahead.end.min(spare.len());
-            let Some(values) = spare.get(ahead.start..end) else {
-                return;
-            };
-            // SAFETY: `_mm_prefetch` needs SSE, which every x86-64 processor has; a prefetch
-            // reads nothing into the program and cannot fault (and the address is in the
-            // vector's allocation all the same).
-            let prefetch = |value: &std::mem::MaybeUninit<f64>| unsafe {
-                _mm_prefetch::<_MM_HINT_T0>(value.as_ptr().cast())
-            };
-            // an address every 64 bytes (a line), and the last value: every line the values touch
-            let mut k = 0;
-            while k < values.len() {
-                prefetch(&values[k]);
-                k += 8;
-            }
-            if let Some(last) = values.last() {
-                prefetch(last);
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = ahead;
     }
 
     /// Appends a row of zeros and returns it, for a planner that writes its row in place.
@@ -260,55 +178,6 @@ pub fn plan_and_verify(hand: &Hand) -> Result<VerifiedPlan> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lanes::{Lanes, Lanes8};
-
-    /// Full and partial blocks of four and eight lanes, with AVX-512 where the processor has it
-    /// and the portable code: every value lands in its row and column, and nothing else is
-    /// appended (the full eight-lane blocks go through the table's spare capacity); the
-    /// [`Table::prefetch`] hints between them change nothing.
-    #[test]
-    fn lanes_are_pushed_as_rows() {
-        fn check<L: LaneBlock>(width: usize) {
-            let names: Vec<String> = (0..width).map(|c| format!("c{c}")).collect();
-            let value = |block: usize, c: usize, j: usize| (1000 * block + 10 * c + j) as f64;
-            let mut table = Table::with_capacity(names, 0);
-            let counts = [L::WIDTH, L::WIDTH, 3, L::WIDTH, 1];
-            for (block, &count) in counts.iter().enumerate() {
-                let columns: Vec<L> = (0..width)
-                    .map(|c| L::from_fn(|j| value(block, c, j)))
-                    .collect();
-                // hints before each block (as the three planes' loop), past the capacity, empty
-                // and reversed: none may change what is pushed, or panic
-                let values = L::WIDTH * width;
-                for ahead in [
-                    0..values / 2,
-                    values / 2..usize::MAX,
-                    3..3,
-                    Range { start: 5, end: 2 },
-                ] {
-                    table.prefetch(ahead);
-                }
-                table.push_lanes(&columns, count);
-            }
-            let mut row = 0;
-            for (block, &count) in counts.iter().enumerate() {
-                for j in 0..count {
-                    let expected: Vec<f64> = (0..width).map(|c| value(block, c, j)).collect();
-                    assert_eq!(table.row(row), &expected[..], "width {width}, row {row}");
-                    row += 1;
-                }
-            }
-            assert_eq!(table.data.len(), row * width);
-        }
-        for portable in [false, true] {
-            crate::lanes::set_portable(portable);
-            for width in 1..=17 {
-                check::<Lanes>(width);
-                check::<Lanes8>(width);
-            }
-        }
-        crate::lanes::set_portable(false);
-    }
 
     #[test]
     fn table_rows_and_columns() {

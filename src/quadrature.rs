@@ -29,7 +29,6 @@
 //! exp/sin/cos compositions; the documented guarantee is ≤ 1e-12 relative. The running sum over the intervals is compensated (Neumaier), so
 //! rounding does not grow with the number of samples.
 
-use crate::lanes::{LaneBlock, Real, WIDE_LANES};
 use nalgebra::SVector;
 
 use crate::{Error, Result};
@@ -379,10 +378,9 @@ pub fn hermite_increment<const N: usize>(
     })
 }
 
-/// The rule of [`hermite_increment`] for one component, of one interval or of a block
-/// ([`LaneBlock`]: four or eight intervals side by side).
+/// The rule of [`hermite_increment`] for one component.
 #[inline(always)]
-fn hermite_rule<T: Real>(h: T, a: [T; 3], b: [T; 3]) -> T {
+fn hermite_rule(h: f64, a: [f64; 3], b: [f64; 3]) -> f64 {
     // (the weights by products with the constants 1/10 and 1/120: no division per interval)
     let (w0, w1, w2) = (h * 0.5, h * h * (1.0 / 10.0), h * h * h * (1.0 / 120.0));
     w0 * (a[0] + b[0]) + w1 * (a[1] - b[1]) + w2 * (a[2] + b[2])
@@ -469,93 +467,6 @@ impl<const N: usize> HermiteIntegral<N> {
         }
         self.previous = Some((t, at_t));
         self.sum.value()
-    }
-
-    /// [`HermiteIntegral::advance`] over a block of up to `L::WIDTH` consecutive sample times
-    /// `times` (s; `L` is [`crate::lanes::Lanes`] or [`crate::lanes::Lanes8`]), with the integrand
-    /// at them as lanes (`at[k][i]`: time derivative k of component i; lanes beyond `times.len()`
-    /// are ignored). On a grid without sub-intervals the increments of the block are formed at
-    /// once, by the same operations as [`hermite_increment`] (the same numbers); the sum stays
-    /// sequential. On a coarse grid, and for the first sample, the block goes sample by sample
-    /// through [`HermiteIntegral::advance`], which alone calls `integrand`. Returns the integral
-    /// variables at each time, as lanes (lanes beyond `times.len()` repeat the last; an empty
-    /// block returns the current value).
-    ///
-    /// # Panics
-    /// If there are more than `L::WIDTH` times.
-    #[inline(always)]
-    pub fn advance_lanes<L: LaneBlock, F: FnMut(f64) -> HermiteSample<N>>(
-        &mut self,
-        times: &[f64],
-        at: &[[L; N]; 3],
-        mut integrand: F,
-    ) -> [L; N] {
-        let lane = |j: usize| -> HermiteSample<N> {
-            let mut sample = [SVector::<f64, N>::zeros(); 3];
-            for (k, derivative) in sample.iter_mut().enumerate() {
-                for i in 0..N {
-                    derivative[i] = at[k][i].lane(j);
-                }
-            }
-            sample
-        };
-        const {
-            assert!(
-                L::WIDTH <= WIDE_LANES,
-                "a block type of at most WIDE_LANES lanes"
-            )
-        };
-        assert!(
-            times.len() <= L::WIDTH,
-            "a block has at most {} samples",
-            L::WIDTH
-        );
-        let count = times.len();
-        // out[i][j]: component i at time j of the block (the current value for an empty block)
-        let mut out = [[0.0; WIDE_LANES]; N];
-        let mut store = |j: usize, value: &SVector<f64, N>| {
-            for i in 0..N {
-                out[i][j] = value[i];
-            }
-        };
-        store(0, &self.sum.value());
-        match self.previous {
-            Some((previous_time, previous)) if self.substeps == 1 && count > 0 => {
-                // each lane's interval: from the previous lane (the previous block's last sample
-                // for lane 0) to its own
-                let shift =
-                    |first: f64, x: &L| L::from_fn(|j| if j == 0 { first } else { x.lane(j - 1) });
-                let t = L::padded(times);
-                let h = t - shift(previous_time, &t);
-                let mut increments = [L::from(0.0); N];
-                for (i, increment) in increments.iter_mut().enumerate() {
-                    let b = [at[0][i], at[1][i], at[2][i]];
-                    let a = [
-                        shift(previous[0][i], &b[0]),
-                        shift(previous[1][i], &b[1]),
-                        shift(previous[2][i], &b[2]),
-                    ];
-                    *increment = hermite_rule(h, a, b);
-                }
-                for j in 0..count {
-                    let mut piece = SVector::<f64, N>::zeros();
-                    for i in 0..N {
-                        piece[i] = increments[i].lane(j);
-                    }
-                    self.sum.add(&piece);
-                    store(j, &self.sum.value());
-                }
-                self.previous = Some((times[count - 1], lane(count - 1)));
-            }
-            _ => {
-                for (j, &t) in times.iter().enumerate() {
-                    let value = self.advance(t, lane(j), &mut integrand);
-                    store(j, &value);
-                }
-            }
-        }
-        let last = count.max(1) - 1;
-        std::array::from_fn(|i| L::from_fn(|j| out[i][j.min(last)]))
     }
 }
 
@@ -802,66 +713,6 @@ mod tests {
                 rel(err, predicted) < 1e-12,
                 "h = {h}: {err:e} vs {predicted:e}"
             );
-        }
-    }
-
-    /// `advance_lanes` over blocks of four and of eight gives the same bits as `advance` sample by
-    /// sample: on the first block, on a grid without sub-intervals (the increments in lanes), on a
-    /// coarse one (sub-intervals, sample by sample), on a partial last block and on an empty block.
-    #[test]
-    fn advance_lanes_is_advance_bit_for_bit() {
-        advance_lanes_of::<crate::lanes::Lanes>();
-        advance_lanes_of::<crate::lanes::Lanes8>();
-    }
-
-    fn advance_lanes_of<L: LaneBlock>() {
-        // f = (sin 3t, cos t²) with its first two derivatives
-        let at = |t: f64| -> HermiteSample<2> {
-            let (s, c) = (3.0 * t).sin_cos();
-            let (s2, c2) = (t * t).sin_cos();
-            [
-                SVector::<f64, 2>::new(s, c2),
-                SVector::<f64, 2>::new(3.0 * c, -2.0 * t * s2),
-                SVector::<f64, 2>::new(-9.0 * s, -2.0 * s2 - 4.0 * t * t * c2),
-            ]
-        };
-        for samples in [1001, 1002, 14, 3] {
-            let times = linspace(0.5, 2.5, samples);
-            let initial = SVector::<f64, 2>::new(0.25, -1.0);
-            let mut one_by_one = HermiteIntegral::new(initial, samples, 3.0);
-            let mut by_blocks = HermiteIntegral::new(initial, samples, 3.0);
-            let mut expected = Vec::new();
-            for &t in &times {
-                expected.push(one_by_one.advance(t, at(t), at));
-            }
-            let mut got = Vec::new();
-            for (block, t) in crate::lanes::blocks_of::<L>(&times) {
-                let samples: Vec<HermiteSample<2>> = (0..L::WIDTH).map(|j| at(t.lane(j))).collect();
-                let lanes: [[L; 2]; 3] = std::array::from_fn(|k| {
-                    std::array::from_fn(|i| L::from_fn(|j| samples[j][k][i]))
-                });
-                let values = by_blocks.advance_lanes(block, &lanes, at);
-                for j in 0..block.len() {
-                    got.push(SVector::<f64, 2>::new(values[0].lane(j), values[1].lane(j)));
-                }
-                // padding lanes repeat the last value
-                for j in block.len()..L::WIDTH {
-                    assert_eq!(values[0].lane(j), values[0].lane(block.len() - 1));
-                }
-            }
-            assert_eq!(got.len(), expected.len());
-            for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
-                for c in 0..2 {
-                    assert_eq!(
-                        g[c].to_bits(),
-                        e[c].to_bits(),
-                        "{} lanes, {samples} samples, row {i}",
-                        L::WIDTH
-                    );
-                }
-            }
-            let empty = by_blocks.advance_lanes(&[], &[[L::from(f64::NAN); 2]; 3], at);
-            assert_eq!(empty[0], L::from(expected[samples - 1][0]));
         }
     }
 

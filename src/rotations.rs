@@ -155,13 +155,13 @@ pub fn angular_velocity_from(
     ))
 }
 
-/// [`angular_velocity_from`] for one time or four ([`crate::lanes::Lanes`]).
+/// [`angular_velocity_from`] on arrays.
 #[inline(always)]
-pub fn angular_velocity_of<T: crate::lanes::Real>(
-    (sf, cf): (T, T),
-    (st, ct): (T, T),
-    [df, dt, dp]: [T; 3],
-) -> [T; 3] {
+pub fn angular_velocity_of(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    [df, dt, dp]: [f64; 3],
+) -> [f64; 3] {
     [
         -dt * sf + dp * cf * ct,
         dt * cf + dp * sf * ct,
@@ -176,14 +176,14 @@ pub fn angular_velocity_of<T: crate::lanes::Real>(
 /// (e.g. the travels of angles linear in the variable of the jets), which saves the products
 /// with their zero coefficients.
 #[inline(always)]
-pub fn angular_velocity_jet<const N: usize, T: crate::lanes::Real, R>(
-    (sf, cf): (Jet<N, T>, Jet<N, T>),
-    (st, ct): (Jet<N, T>, Jet<N, T>),
+pub fn angular_velocity_jet<const N: usize, R>(
+    (sf, cf): (Jet<N>, Jet<N>),
+    (st, ct): (Jet<N>, Jet<N>),
     [df, dt, dp]: [R; 3],
-) -> [Jet<N, T>; 3]
+) -> [Jet<N>; 3]
 where
-    R: Copy + Into<Jet<N, T>>,
-    Jet<N, T>: std::ops::Mul<R, Output = Jet<N, T>> + std::ops::Mul<Jet<N, T>, Output = Jet<N, T>>,
+    R: Copy + Into<Jet<N>>,
+    Jet<N>: std::ops::Mul<R, Output = Jet<N>> + std::ops::Mul<Jet<N>, Output = Jet<N>>,
 {
     let dp_ct = ct * dp;
     [

@@ -42,11 +42,9 @@
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
 //! ([`crate::jet`]), never by finite differences.
 //!
-//! # Cost (1001 samples)
-//! Every planner makes one pass over the samples, four at a time, or eight where the processor has
-//! AVX-512 ([`crate::lanes`]: each sample's arithmetic in its own lane, one AVX2 instruction for
-//! four or one AVX-512 instruction for eight, the same bits as one sample alone —
-//! [`SpherePlane::kinematics`] at a sample time gives its row exactly).
+//! # One pass over the samples (1001 samples)
+//! Every planner makes one pass over the samples, one sample at a time; a row is the planner's
+//! evaluation at its time ([`SpherePlane::kinematics`] at a sample time gives it exactly).
 //! * `flat_output`: at each time, one fused Horner pass per polynomial straight to its Taylor
 //!   coefficients (`Polynomial::taylor`, orders 0–4), the sines and cosines of φ and θ expanded
 //!   once as jets, and every quantity carried only to the order its consumers need
@@ -60,21 +58,10 @@
 //!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
 //!   samples only: no evaluation between samples on grids of 1001 samples or more (while the
 //!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
-//! * Sines and cosines in the planners are fdlibm's kernels, inlined and in lanes
-//!   ([`crate::trig::sin_cos_lanes`]); the verification uses the C library's.
-//! * Divisions are few (a division of eight lanes holds the divider for about 16 cycles): the
-//!   rest-to-rest profile forms τ and 1 − τ by products, each from its own end
-//!   ([`RestToRestProfile::profile_derivatives`]); `flat_output`'s polynomials keep one division
-//!   for τ (a product alone would miss τ = 1 at the end of some durations); a jet quotient costs
-//!   one division ([`Jet::recip`] for the two quotients of (58)/(60) with one denominator); and
-//!   `flat_output`'s test of the distance to the singular set in the block loop compares
-//!   squares, with a margin that sends a lane near the tolerance to the exact, sample-by-sample
-//!   measure.
 
 use crate::hand::{finite, positive, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
 use crate::jet::Jet;
-use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
@@ -420,7 +407,7 @@ impl SpherePlane {
     #[inline]
     fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
         if let Planned::FlatOutput { .. } = &self.planned {
-            let sample = self.flat_lanes(t).sample(|x| x);
+            let sample = self.flat_values(t).sample();
             return (sample.kinematics, sample.omega);
         }
         let sample = self.integral_sample(t);
@@ -428,26 +415,8 @@ impl SpherePlane {
     }
 
     /// One sample of the planners whose contact point is an integral variable (`no_pivoting`,
-    /// `rest_to_rest`) at one time: [`SpherePlane::integral_lanes`] of one lane.
-    fn integral_sample(&self, t: f64) -> IntegralSample {
-        let lanes = self.integral_lanes(t);
-        let omega = Vector3::from(lanes.omega);
-        IntegralSample {
-            kinematics: SphereKinematics {
-                angles: Vector3::from(lanes.angles),
-                rates: Vector3::from(lanes.rates),
-                inputs: Vector3::new(lanes.integrand[0][0], lanes.integrand[0][1], lanes.u3),
-                contact: Vector2::new(f64::NAN, f64::NAN),
-                zeta: [f64::NAN; 2],
-            },
-            omega,
-            integrand: lanes.integrand.map(SVector::<f64, 2>::from),
-        }
-    }
-
-    /// One sample, or a block of four or eight ([`LaneBlock`]), of the planners whose contact
-    /// point is an integral variable: the angles, rates, ω and cos θ at t, and the integrand of
-    /// the quadrature, $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time
+    /// `rest_to_rest`): the angles, rates, inputs, ω and cos θ at t, and the integrand of the
+    /// quadrature, $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time
     /// derivatives for [`quadrature::hermite_increment`].
     ///
     /// Both planners move along one rest-to-rest profile s(t) of (70): the angles are functions
@@ -455,8 +424,7 @@ impl SpherePlane {
     /// (75) and φ the closed form of Section 4.2 with $d\varphi/ds = \sin\theta\, d\psi/ds$ (76) —
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
-    #[inline(always)]
-    fn integral_lanes<T: Real>(&self, t: T) -> IntegralLanes<T> {
+    fn integral_sample(&self, t: f64) -> IntegralSample {
         let radius = self.hand.object.radius;
         // the angles and their s-derivatives X′(s), as jets in s
         let (s, angles, rates, cos_theta, g) = match &self.planned {
@@ -467,7 +435,7 @@ impl SpherePlane {
                 antiderivative_start,
             } => {
                 let s = theta.profile_derivatives(t);
-                let [[th]] = theta.derivatives_from_profile::<1, T>(t, &s);
+                let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
                 let travel = theta.travel()[0];
                 let [a0, a1, a2, a3] = *psi;
                 // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
@@ -475,12 +443,12 @@ impl SpherePlane {
                 let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
                 let p2 = th * 6.0 * a3 + 2.0 * a2;
                 let p3 = 6.0 * a3;
-                let theta_jet = Jet::<3, T>::from_derivatives(&[th, travel.into(), 0.0.into()]);
-                let (st, ct) = theta_jet.sin_cos_with(th.sin_cos());
+                let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
+                let (st, ct) = theta_jet.sin_cos();
                 let psi_slope = Jet::from_derivatives(&[
                     p1 * travel,
                     p2 * travel * travel,
-                    T::from(p3 * travel * travel * travel),
+                    p3 * travel * travel * travel,
                 ]);
                 let phi_slope = st * psi_slope; // (76)
                 let phi_value = (phi_antiderivative(psi, th, st.value(), ct.value())
@@ -488,9 +456,7 @@ impl SpherePlane {
                     + *phi_start;
                 let phi = phi_slope.antiderivative(phi_value);
                 let slopes = [phi_slope, Jet::from(travel), psi_slope];
-                let sc_theta = (st, ct);
-                let sc_phi = phi.sin_cos_with(phi_value.sin_cos());
-                let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
+                let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
                 let rates = [
                     s[1] * slopes[0].value(),
                     s[1] * slopes[1].value(),
@@ -500,51 +466,45 @@ impl SpherePlane {
             }
             Planned::RestToRest { angles } => {
                 let s = angles.profile_derivatives(t);
-                let values: [[T; 1]; 3] = angles.derivatives_from_profile(t, &s);
+                let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
                 let travel = angles.travel();
-                let jet = |i: usize| {
-                    Jet::<3, T>::from_derivatives(&[values[i][0], travel[i].into(), 0.0.into()])
-                };
-                let (phi, theta) = (jet(0), jet(1));
-                let sc_theta = theta.sin_cos_with(values[1][0].sin_cos());
-                let sc_phi = phi.sin_cos_with(values[0][0].sin_cos());
-                let g = rotations::angular_velocity_jet(sc_phi, sc_theta, travel);
+                let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
+                let sc_theta = jet(1).sin_cos();
+                let g = rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel);
                 let rates = [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]];
                 let angles = [values[0][0], values[1][0], values[2][0]];
                 (s, angles, rates, sc_theta.1.value(), g)
             }
             Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
         };
-        // (written out: `map` over arrays is not always inlined into the vector loop)
-        let omega = [
-            rate_along_profile(&g[0], &s),
-            rate_along_profile(&g[1], &s),
-            rate_along_profile(&g[2], &s),
-        ];
+        let omega = g.map(|component| rate_along_profile(&component, &s));
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
-        let rolling = |k: usize| [omega[1][k] * radius, -(omega[0][k] * radius)];
+        let rolling =
+            |k: usize| SVector::<f64, 2>::new(omega[1][k] * radius, -(omega[0][k] * radius));
         let integrand = [rolling(0), rolling(1), rolling(2)];
         let u3 = match &self.planned {
-            Planned::NoPivoting { .. } => T::from(0.0), // u3 = ω_z = 0 by (12)
+            Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
             _ => omega[2][0],
         };
-        IntegralLanes {
-            angles,
-            rates,
-            omega: [omega[0][0], omega[1][0], omega[2][0]],
-            u3,
+        IntegralSample {
+            kinematics: SphereKinematics {
+                angles: Vector3::from(angles),
+                rates: Vector3::from(rates),
+                inputs: Vector3::new(integrand[0][0], integrand[0][1], u3),
+                contact: Vector2::new(f64::NAN, f64::NAN),
+                zeta: [f64::NAN; 2],
+            },
+            omega: Vector3::new(omega[0][0], omega[1][0], omega[2][0]),
             cos_theta,
             integrand,
         }
     }
 
-    /// The forward map of Proposition 3 at t — one time or a block of four or eight
-    /// ([`LaneBlock`]) — (`flat_output` only): the polynomials' derivatives of orders 0–4 in one
-    /// Horner pass each, then [`state_from_flat_output`].
-    #[inline(always)]
-    fn flat_lanes<T: Real>(&self, t: T) -> FlatLanes<T> {
+    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives
+    /// of orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
+    fn flat_values(&self, t: f64) -> FlatValues {
         let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
-            unreachable!("flat_lanes of a flat_output plan only")
+            unreachable!("flat_values of a flat_output plan only")
         };
         let jets = (phi.taylor(t), theta.taylor(t), zeta.taylor(t));
         flat_output_jets(jets, self.hand.object.radius)
@@ -552,12 +512,10 @@ impl SpherePlane {
 
     /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
     /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
-    /// ζ (NaN where the planner has none), for one time or a block of four or eight
-    /// ([`LaneBlock`]).
-    #[inline(always)]
-    fn row<T: Real>(&self, t: T, k: &RowValues<T>) -> [T; ROW] {
+    /// ζ (NaN where the planner has none).
+    fn row(&self, t: f64, k: &RowValues) -> [f64; ROW] {
         let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
-        let mut row = [T::from(0.0); ROW];
+        let mut row = [0.0; ROW];
         let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
         row[..11].copy_from_slice(&head);
         let tail = [w[0], w[1], w[2], -x_c, -y_c, -u[0], -u[1]];
@@ -572,168 +530,45 @@ impl SpherePlane {
         row
     }
 
-    /// The column names of this planner (after `t`).
-    pub fn columns(&self) -> &'static [&'static str] {
-        match self.hand.planner {
-            SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
-            SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
-            SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
-        }
-    }
-}
-
-/// The rows of a plan with integral variables ([`SpherePlane::integral_lanes`]) for
-/// [`lanes::dispatch_wide`].
-struct IntegralRows<'a> {
-    structure: &'a SpherePlane,
-    times: &'a [f64],
-    table: &'a mut Table,
-    contact: &'a mut quadrature::HermiteIntegral<2>,
-}
-
-impl IntegralRows<'_> {
-    /// Blocks of `L::WIDTH` samples ([`SpherePlane::integral_lanes`]; the last block repeats
-    /// the last time): the chart check, the running quadrature of the contact point, the row.
-    #[inline(always)]
-    fn rows<L: LaneBlock>(self) -> Result<()> {
-        let IntegralRows {
-            structure,
-            times,
-            table,
-            contact,
-        } = self;
+    /// The rows of a plan with integral variables (`no_pivoting`, `rest_to_rest`), sample by
+    /// sample ([`SpherePlane::integral_sample`]): the chart check, the running quadrature of the
+    /// contact point, the row.
+    fn integral_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
+        let mut contact = self.contact_integral(times.len());
         let mut chart = ChartCrossing::default();
-        let width = structure.columns().len() + 1;
-        for (block, t) in lanes::blocks_of::<L>(times) {
-            let sample = structure.integral_lanes(t);
-            let [x_c, y_c] = contact.advance_lanes(block, &sample.integrand, |t| {
-                structure.integral_sample(t).integrand
-            });
-            chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
-            let [u1, u2] = sample.integrand[0];
+        let width = self.columns().len() + 1;
+        for &t in times {
+            let sample = self.integral_sample(t);
+            let x_c = contact.advance(t, sample.integrand, |t| self.integral_sample(t).integrand);
+            let k = &sample.kinematics;
+            chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
             let values = RowValues {
-                angles: sample.angles,
-                rates: sample.rates,
-                inputs: [u1, u2, sample.u3],
-                omega: sample.omega,
-                contact: [x_c, y_c],
-                zeta: [L::from(f64::NAN); 2],
+                angles: k.angles.into(),
+                rates: k.rates.into(),
+                inputs: k.inputs.into(),
+                omega: sample.omega.into(),
+                contact: x_c.into(),
+                zeta: [f64::NAN; 2],
             };
-            table.push_lanes(&structure.row(t, &values)[..width], block.len());
+            table.push_row(&self.row(t, &values)[..width]);
         }
         Ok(())
     }
-}
 
-impl LaneWork for IntegralRows<'_> {
-    type Output = Result<()>;
-
-    /// [`IntegralRows::rows`] four samples at a time.
-    #[inline(always)]
-    fn run(self) -> Result<()> {
-        self.rows::<Lanes>()
-    }
-}
-
-impl WideLaneWork for IntegralRows<'_> {
-    /// [`IntegralRows::rows`] eight samples at a time.
-    #[inline(always)]
-    fn run_wide(self) -> Result<()> {
-        self.rows::<Lanes8>()
-    }
-}
-
-/// The rows of a `flat_output` plan ([`SpherePlane::flat_lanes`]) for [`lanes::dispatch_wide`].
-struct FlatRows<'a> {
-    structure: &'a SpherePlane,
-    times: &'a [f64],
-    table: &'a mut Table,
-}
-
-impl FlatRows<'_> {
-    /// Blocks of `L::WIDTH` samples (the last block repeats the last time): the chart check, the
-    /// distance to the flat output's singular set and the sign of its determinant (a plan across
-    /// the singular set is refused), the rows.
-    #[inline(always)]
-    fn rows<L: LaneBlock>(self) -> Result<()> {
-        let FlatRows {
-            structure,
-            times,
-            table,
-        } = self;
+    /// The rows of a `flat_output` plan, sample by sample ([`SpherePlane::flat_values`]): the
+    /// chart check, the distance to the flat output's singular set and the sign of its
+    /// determinant against the previous sample's (a plan across the singular set is refused),
+    /// the row.
+    fn flat_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
         let mut chart = ChartCrossing::default();
         let mut previous: Option<f64> = None;
-        let width = structure.columns().len() + 1;
-        for (block, t) in lanes::blocks_of::<L>(times) {
-            let sample = structure.flat_lanes(t);
-            // the block at once when it is regular (the common case), else sample by sample
-            let reference = previous.unwrap_or(sample.determinant.lane(0)).signum();
-            let mut regular = chart.regular_lanes(&sample.cos_theta);
-            let sides = sample.singular_set_sides();
-            for j in 0..L::WIDTH {
-                regular &= clear_of_singular_set(&sides, j)
-                    & (sample.determinant.lane(j).signum() == reference);
-            }
-            if regular {
-                chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
-                previous = Some(sample.determinant.lane(block.len() - 1));
-            } else {
-                check_one_by_one(&sample, block, &mut chart, &mut previous)?;
-            }
-            let row = structure.row(t, &sample.row_values());
-            table.push_lanes(&row[..width], block.len());
-        }
-        Ok(())
-    }
-}
-
-impl LaneWork for FlatRows<'_> {
-    type Output = Result<()>;
-
-    /// [`FlatRows::rows`] four samples at a time.
-    #[inline(always)]
-    fn run(self) -> Result<()> {
-        self.rows::<Lanes>()
-    }
-}
-
-impl WideLaneWork for FlatRows<'_> {
-    /// [`FlatRows::rows`] eight samples at a time.
-    #[inline(always)]
-    fn run_wide(self) -> Result<()> {
-        self.rows::<Lanes8>()
-    }
-}
-
-/// Whether lane `j` of a block passes the fast test of [`FlatLanes::singular_set_sides`]: both
-/// left sides above their bounds, and both bounds normal numbers.
-#[inline(always)]
-fn clear_of_singular_set<L: LaneBlock>(sides: &[L; 4], j: usize) -> bool {
-    let (rows, rows_bound) = (sides[0].lane(j), sides[1].lane(j));
-    let (first, first_bound) = (sides[2].lane(j), sides[3].lane(j));
-    (rows > rows_bound)
-        & (rows_bound >= f64::MIN_POSITIVE)
-        & (first > first_bound)
-        & (first_bound >= f64::MIN_POSITIVE)
-}
-
-/// The checks of a `flat_output` block, sample by sample (a block near the chart's or the flat
-/// output's singular set): the chart, the distance to the singular set, the sign of the
-/// determinant of (58)/(60) against the previous sample's.
-#[inline(never)]
-#[cold]
-fn check_one_by_one<L: LaneBlock>(
-    lanes: &FlatLanes<L>,
-    block: &[f64],
-    chart: &mut ChartCrossing,
-    previous: &mut Option<f64>,
-) -> Result<()> {
-    for (j, &t) in block.iter().enumerate() {
-        chart.check_with_cos(lanes.angles[1].lane(j), lanes.cos_theta.lane(j), t)?;
-        lanes.sample(|x| x.lane(j)).check_regular(t)?;
-        let determinant = lanes.determinant.lane(j);
-        if let Some(d) = *previous {
-            if d.signum() != determinant.signum() {
+        let width = self.columns().len() + 1;
+        for &t in times {
+            let values = self.flat_values(t);
+            chart.check_with_cos(values.angles[1], values.cos_theta, t)?;
+            values.sample().check_regular(t)?;
+            let determinant = values.determinant;
+            if previous.is_some_and(|d| d.signum() != determinant.signum()) {
                 return Err(Error::Singular {
                     time: t,
                     reason: "the plan crosses the singular set of the flat output (58): the \
@@ -742,10 +577,20 @@ fn check_one_by_one<L: LaneBlock>(
                         .into(),
                 });
             }
+            previous = Some(determinant);
+            table.push_row(&self.row(t, &values.row_values())[..width]);
         }
-        *previous = Some(determinant);
+        Ok(())
     }
-    Ok(())
+
+    /// The column names of this planner (after `t`).
+    pub fn columns(&self) -> &'static [&'static str] {
+        match self.hand.planner {
+            SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
+            SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
+            SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
+        }
+    }
 }
 
 /// Detects a plan that crosses the RPY singularity cos θ = 0 between two samples (where
@@ -780,62 +625,6 @@ impl ChartCrossing {
         } else {
             self.check(theta, time)
         }
-    }
-
-    /// [`ChartCrossing::check_with_cos`] for a block of samples at `times` (the lanes beyond
-    /// `times.len()` repeat the last sample): one comparison for the block when every |cos θ| is
-    /// at least twice the tolerance and of the previous sample's sign, the samples one by one
-    /// otherwise (the same outcome, and the same error at the same time).
-    ///
-    /// # Errors
-    /// As [`ChartCrossing::check`].
-    ///
-    /// # Panics
-    /// If there are more times than lanes.
-    #[inline(always)]
-    pub fn check_lanes<L: LaneBlock>(
-        &mut self,
-        theta: &L,
-        cos_theta: &L,
-        times: &[f64],
-    ) -> Result<()> {
-        assert!(
-            times.len() <= L::WIDTH,
-            "a block has at most {} samples",
-            L::WIDTH
-        );
-        if self.regular_lanes(cos_theta) && !times.is_empty() {
-            self.previous = Some(cos_theta.lane(times.len() - 1));
-            return Ok(());
-        }
-        self.check_one_by_one(theta, cos_theta, times)
-    }
-
-    #[inline(never)]
-    #[cold]
-    fn check_one_by_one<L: LaneBlock>(
-        &mut self,
-        theta: &L,
-        cos_theta: &L,
-        times: &[f64],
-    ) -> Result<()> {
-        for (j, &t) in times.iter().enumerate() {
-            self.check_with_cos(theta.lane(j), cos_theta.lane(j), t)?;
-        }
-        Ok(())
-    }
-
-    /// Whether every lane of `cos_theta` is at least twice the tolerance from 0 and of the
-    /// previous sample's sign (then [`ChartCrossing::check_with_cos`] passes for each).
-    #[inline(always)]
-    fn regular_lanes<L: LaneBlock>(&self, cos_theta: &L) -> bool {
-        let reference = self.previous.unwrap_or(cos_theta.lane(0)).signum();
-        let far = 2.0 * rotations::CHART_TOLERANCE;
-        let mut regular = true;
-        for &c in cos_theta.lanes() {
-            regular &= (c.abs() >= far) & (c.signum() == reference);
-        }
-        regular
     }
 
     #[inline(always)]
@@ -904,7 +693,7 @@ fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
 
 /// An antiderivative of $\sin s\,\psi'(s)$ for the cubic (75), at $s$ with $(\sin s, \cos s)$ given.
 #[inline(always)]
-fn phi_antiderivative<T: Real>(a: &[f64; 4], s: T, ss: T, cs: T) -> T {
+fn phi_antiderivative(a: &[f64; 4], s: f64, ss: f64, cs: f64) -> f64 {
     -cs * a[1]
         + (ss - s * cs) * (2.0 * a[2])
         + (-(s * s * cs) + s * ss * 2.0 + cs * 2.0) * (3.0 * a[3])
@@ -973,12 +762,12 @@ fn row_58<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> (Jet<N>, Jet<N>) {
 
 /// [`row_58`] from the jets of $\dot\varphi$, $\dot\theta$ and of the sines and cosines of φ, θ.
 #[inline(always)]
-fn row_58_of<const N: usize, T: Real>(
-    df: &Jet<N, T>,
-    dt: &Jet<N, T>,
-    (sf, cf): (&Jet<N, T>, &Jet<N, T>),
-    (st, ct): (&Jet<N, T>, &Jet<N, T>),
-) -> (Jet<N, T>, Jet<N, T>) {
+fn row_58_of<const N: usize>(
+    df: &Jet<N>,
+    dt: &Jet<N>,
+    (sf, cf): (&Jet<N>, &Jet<N>),
+    (st, ct): (&Jet<N>, &Jet<N>),
+) -> (Jet<N>, Jet<N>) {
     let (df, dt, sf, cf, st, ct) = (*df, *dt, *sf, *cf, *st, *ct);
     (df * sf * ct + dt * cf * st, dt * sf * st - df * cf * ct)
 }
@@ -1124,24 +913,6 @@ impl SingularDistance {
     }
 }
 
-/// One sample, or a block of four or eight ([`LaneBlock`]), of the planners with integral
-/// variables ([`SpherePlane::integral_lanes`]).
-#[derive(Debug, Clone, Copy)]
-struct IntegralLanes<T> {
-    /// (φ, θ, ψ), rad.
-    angles: [T; 3],
-    /// Their rates, rad/s.
-    rates: [T; 3],
-    /// ω of (10), rad/s.
-    omega: [T; 3],
-    /// $u_3$, rad/s.
-    u3: T,
-    /// cos θ, for the chart check.
-    cos_theta: T,
-    /// $(\dot x_C, \dot y_C)$ (m/s) and their first two time derivatives.
-    integrand: [[T; 2]; 3],
-}
-
 /// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
 /// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
 #[derive(Debug, Clone, Copy)]
@@ -1150,7 +921,9 @@ struct IntegralSample {
     kinematics: SphereKinematics,
     /// ω of (10), rad/s.
     omega: Vector3<f64>,
-    /// $(\dot x_C, \dot y_C)$ and their first two derivatives.
+    /// cos θ, for the chart check.
+    cos_theta: f64,
+    /// $(\dot x_C, \dot y_C)$ (m/s) and their first two time derivatives.
     integrand: quadrature::HermiteSample<2>,
 }
 
@@ -1183,68 +956,39 @@ impl FlatSample {
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     let [phi, theta, zeta] = y.map(|d| Jet::<5>::from_derivatives(&d));
-    flat_output_jets((phi, theta, zeta.truncate()), radius).sample(|x| x)
+    flat_output_jets((phi, theta, zeta.truncate()), radius).sample()
 }
 
-/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]), for one
-/// time or a block of four or eight ([`LaneBlock`]).
+/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]).
 #[derive(Debug, Clone, Copy)]
-struct RowValues<T> {
-    angles: [T; 3],
-    rates: [T; 3],
-    inputs: [T; 3],
-    omega: [T; 3],
-    contact: [T; 2],
-    zeta: [T; 2],
+struct RowValues {
+    angles: [f64; 3],
+    rates: [f64; 3],
+    inputs: [f64; 3],
+    omega: [f64; 3],
+    contact: [f64; 2],
+    zeta: [f64; 2],
 }
 
-/// One time, or a block of four or eight ([`LaneBlock`]), of the forward map of Proposition 3
-/// ([`flat_output_jets`]).
+/// The forward map of Proposition 3 at one time ([`flat_output_jets`]).
 #[derive(Debug, Clone, Copy)]
-struct FlatLanes<T> {
-    angles: [T; 3],
-    rates: [T; 3],
-    inputs: [T; 3],
-    contact: [T; 2],
-    zeta: [T; 2],
+struct FlatValues {
+    angles: [f64; 3],
+    rates: [f64; 3],
+    inputs: [f64; 3],
+    contact: [f64; 2],
+    zeta: [f64; 2],
     /// The values of p, q, a, b of (58)/(60), from which [`SingularDistance`] is measured.
-    rows_58: [T; 4],
+    rows_58: [f64; 4],
     /// $pb - qa$.
-    determinant: T,
-    omega: [T; 3],
-    cos_theta: T,
+    determinant: f64,
+    omega: [f64; 3],
+    cos_theta: f64,
 }
 
-impl<T: Real> FlatLanes<T> {
-    /// The test of the block loop, without a division or a square root: both measures of
-    /// [`SingularDistance`] are at least [`FLAT_SINGULARITY_TOLERANCE`] where
-    /// $(pb - qa)^2 > \epsilon^2 (p^2 + q^2)(a^2 + b^2)$ and
-    /// $p^2 + q^2 > \epsilon^2(\dot\varphi^2 + \dot\theta^2)$, with ε² enlarged by a relative
-    /// 10⁻⁶ so that a lane that passes is clear of the tolerance whatever the rounding — provided
-    /// both right-hand sides are normal numbers (at least `f64::MIN_POSITIVE`), where rounding is
-    /// relative. Returns the four sides `[left, right, left, right]`; a lane that fails either
-    /// test or either guard (a rest state, where both sides are 0; underflow; NaN) is measured
-    /// exactly by [`check_one_by_one`].
-    #[inline(always)]
-    fn singular_set_sides(&self) -> [T; 4] {
-        let [p, q, a, b] = self.rows_58;
-        let (df, dt) = (self.rates[0], self.rates[1]);
-        let margin = FLAT_SINGULARITY_TOLERANCE * FLAT_SINGULARITY_TOLERANCE * (1.0 + 1e-6);
-        let first = p * p + q * q;
-        let det = self.determinant;
-        [
-            det * det,
-            first * (a * a + b * b) * margin,
-            first,
-            (df * df + dt * dt) * margin,
-        ]
-    }
-}
-
-impl<T: Copy> FlatLanes<T> {
+impl FlatValues {
     /// The values of the row.
-    #[inline(always)]
-    fn row_values(&self) -> RowValues<T> {
+    fn row_values(&self) -> RowValues {
         RowValues {
             angles: self.angles,
             rates: self.rates,
@@ -1255,36 +999,25 @@ impl<T: Copy> FlatLanes<T> {
         }
     }
 
-    /// The sample of one lane (`lane` picks it from a `T`).
-    #[inline(always)]
-    fn sample(&self, lane: impl Fn(T) -> f64) -> FlatSample {
-        let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
-        let rates = vector(&self.rates);
+    /// The sample: kinematics, determinant, distance to the singular set and ω.
+    fn sample(&self) -> FlatSample {
         FlatSample {
             kinematics: SphereKinematics {
-                angles: vector(&self.angles),
-                rates,
-                inputs: vector(&self.inputs),
-                contact: Vector2::new(lane(self.contact[0]), lane(self.contact[1])),
-                zeta: [lane(self.zeta[0]), lane(self.zeta[1])],
+                angles: Vector3::from(self.angles),
+                rates: Vector3::from(self.rates),
+                inputs: Vector3::from(self.inputs),
+                contact: Vector2::from(self.contact),
+                zeta: self.zeta,
             },
-            determinant: lane(self.determinant),
-            distance: singular_distance_of(
-                self.rows_58.map(&lane),
-                [lane(self.rates[0]), lane(self.rates[1])],
-            ),
-            omega: vector(&self.omega),
+            determinant: self.determinant,
+            distance: singular_distance_of(self.rows_58, [self.rates[0], self.rates[1]]),
+            omega: Vector3::from(self.omega),
         }
     }
 }
 
-/// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4), of one time or a
-/// block of four or eight ([`LaneBlock`]).
-#[inline(always)]
-fn flat_output_jets<T: Real>(
-    (phi, theta, zeta): (Jet<5, T>, Jet<5, T>, Jet<4, T>),
-    radius: f64,
-) -> FlatLanes<T> {
+/// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4).
+fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -> FlatValues {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
@@ -1327,7 +1060,7 @@ fn flat_output_jets<T: Real>(
     let u3 = rates[0] - rates[2] * st.value();
     let omega =
         rotations::angular_velocity_of((sf.value(), cf.value()), (st.value(), ct.value()), rates);
-    FlatLanes {
+    FlatValues {
         angles: [phi.value(), theta.value(), psi.value()],
         rates,
         inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
@@ -1356,20 +1089,10 @@ impl Structure for SpherePlane {
         let mut table = Table::with_capacity(names, times.len());
         if let Planned::FlatOutput { .. } = &self.planned {
             // the contact point is algebraic: one pass; refuse a plan near or across the singular set
-            lanes::dispatch_wide(FlatRows {
-                structure: self,
-                times: &times,
-                table: &mut table,
-            })?;
+            self.flat_rows(&times, &mut table)?;
         } else {
             // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
-            let mut contact = self.contact_integral(times.len());
-            lanes::dispatch_wide(IntegralRows {
-                structure: self,
-                times: &times,
-                table: &mut table,
-                contact: &mut contact,
-            })?;
+            self.integral_rows(&times, &mut table)?;
         }
         Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
     }
@@ -1617,166 +1340,4 @@ fn flat_output_check(table: &Table, radius: f64) -> Check {
         residual.scale_by(c[8][k]);
     }
     residual.finish()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::lanes::LANES;
-
-    fn structure(text: &str) -> SpherePlane {
-        let Hand::SpherePlane(hand) = Hand::from_toml_str(text, "test").unwrap() else {
-            unreachable!()
-        };
-        SpherePlane::new(&hand).unwrap()
-    }
-
-    /// Every field of a block of four — the integrand's derivatives included — is, bit for bit,
-    /// the one-sample evaluation at its lane's time, on blocks before, across and after the middle
-    /// of the motion.
-    #[test]
-    fn lanes_are_the_one_sample_evaluation() {
-        let no_pivoting = include_str!("../../hands/sphere_plane.toml");
-        let rest_to_rest = no_pivoting.replace("\"no_pivoting\"", "\"rest_to_rest\"");
-        let flat = include_str!("../../hands/sphere_plane_three_inputs.toml");
-        let same = |a: f64, b: f64, what: &str| {
-            assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} vs {b:e}");
-        };
-        for text in [no_pivoting, rest_to_rest.as_str()] {
-            let s = structure(text);
-            for start in [0.0, 4.99, 9.97] {
-                let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
-                let block = s.integral_lanes(t);
-                for j in 0..LANES {
-                    let one = s.integral_lanes(t.0[j]);
-                    for i in 0..3 {
-                        same(block.angles[i].0[j], one.angles[i], "angle");
-                        same(block.rates[i].0[j], one.rates[i], "rate");
-                        same(block.omega[i].0[j], one.omega[i], "omega");
-                        for c in 0..2 {
-                            same(block.integrand[i][c].0[j], one.integrand[i][c], "integrand");
-                        }
-                    }
-                    same(block.u3.0[j], one.u3, "u3");
-                    same(block.cos_theta.0[j], one.cos_theta, "cos θ");
-                }
-            }
-        }
-        let s = structure(flat);
-        for start in [0.0, 1.99, 3.97] {
-            let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
-            let block = s.flat_lanes(t);
-            for j in 0..LANES {
-                let one = s.flat_lanes(t.0[j]);
-                for i in 0..3 {
-                    same(block.angles[i].0[j], one.angles[i], "angle");
-                    same(block.rates[i].0[j], one.rates[i], "rate");
-                    same(block.inputs[i].0[j], one.inputs[i], "input");
-                    same(block.omega[i].0[j], one.omega[i], "omega");
-                }
-                for i in 0..2 {
-                    same(block.contact[i].0[j], one.contact[i], "contact");
-                    same(block.zeta[i].0[j], one.zeta[i], "ζ");
-                }
-                for i in 0..4 {
-                    same(block.rows_58[i].0[j], one.rows_58[i], "rows of (58)/(60)");
-                }
-                same(block.determinant.0[j], one.determinant, "determinant");
-            }
-        }
-    }
-
-    /// The fast singular-set test of the block loop passes a regular sample of the paper's
-    /// three-input case and refuses a rest state (every side 0, where the exact measure is NaN,
-    /// hence singular), sides that underflow, a NaN, and a lane just inside the tolerance.
-    #[test]
-    fn fast_singular_set_test_is_conservative() {
-        let s = structure(include_str!("../../hands/sphere_plane_three_inputs.toml"));
-        let t = Lanes::splat(1.3);
-        let block = s.flat_lanes(t);
-        assert!(clear_of_singular_set(&block.singular_set_sides(), 0));
-        let splat = |x: [f64; 4]| x.map(Lanes::splat);
-        assert!(!clear_of_singular_set(&splat([0.0; 4]), 0), "rest state");
-        assert!(
-            !clear_of_singular_set(&splat([1e-300, 1e-310, 1.0, 0.5]), 0),
-            "underflow"
-        );
-        assert!(
-            !clear_of_singular_set(&splat([f64::NAN, 1.0, 2.0, 1.0]), 0),
-            "NaN"
-        );
-        // a measure of exactly the tolerance is refused by the margin, and measured exactly
-        let eps2 = FLAT_SINGULARITY_TOLERANCE * FLAT_SINGULARITY_TOLERANCE;
-        assert!(!clear_of_singular_set(
-            &splat([eps2, eps2 * (1.0 + 1e-6), 1.0, 0.5]),
-            0
-        ));
-        assert!(clear_of_singular_set(
-            &splat([2.0 * eps2, eps2 * (1.0 + 1e-6), 1.0, 0.5]),
-            0
-        ));
-    }
-
-    /// The rows of every planner on blocks of eight ([`Lanes8`], here compiled without AVX-512,
-    /// so that the wide loops are tested on every machine; only their transposition into rows
-    /// takes AVX-512 where the processor has it, `lanes::write_rows`) are bit for bit those on blocks of
-    /// four (portable, and as dispatched: AVX2 where the processor has it), the running
-    /// quadrature of the contact point included, on a grid of 1001 samples (125 blocks of eight
-    /// and one of 1; the contact point's increments in lanes) and of 14 (one of 8 and one of 6;
-    /// the coarse grid takes the quadrature sample by sample). The lane increments themselves are
-    /// compared with the sample-by-sample quadrature in `quadrature`'s unit tests.
-    #[test]
-    fn eight_lanes_are_four_lanes() {
-        let no_pivoting = include_str!("../../hands/sphere_plane.toml");
-        let rest_to_rest = no_pivoting.replace("\"no_pivoting\"", "\"rest_to_rest\"");
-        let flat = include_str!("../../hands/sphere_plane_three_inputs.toml");
-        for text in [no_pivoting, rest_to_rest.as_str(), flat] {
-            let s = structure(text);
-            let m = &s.hand.motion;
-            for samples in [1001, 14] {
-                let times = sample_times(m.start_time, m.duration, samples);
-                let names: Vec<String> = std::iter::once("t")
-                    .chain(s.columns().iter().copied())
-                    .map(String::from)
-                    .collect();
-                let table = || Table::with_capacity(names.clone(), samples);
-                let (mut four, mut eight, mut dispatched) = (table(), table(), table());
-                if let Planned::FlatOutput { .. } = &s.planned {
-                    let rows = |table| FlatRows {
-                        structure: &s,
-                        times: &times,
-                        table,
-                    };
-                    rows(&mut four).rows::<Lanes>().unwrap();
-                    rows(&mut eight).rows::<Lanes8>().unwrap();
-                    lanes::dispatch(rows(&mut dispatched)).unwrap();
-                } else {
-                    let mut contact = [s.contact_integral(samples); 3];
-                    let [c4, c8, cd] = &mut contact;
-                    let rows = |table, contact| IntegralRows {
-                        structure: &s,
-                        times: &times,
-                        table,
-                        contact,
-                    };
-                    rows(&mut four, c4).rows::<Lanes>().unwrap();
-                    rows(&mut eight, c8).rows::<Lanes8>().unwrap();
-                    lanes::dispatch(rows(&mut dispatched, cd)).unwrap();
-                }
-                let planner = s.hand.planner;
-                for other in [&eight, &dispatched] {
-                    assert_eq!((four.rows(), other.rows()), (samples, samples));
-                    for i in 0..samples {
-                        for (a, b) in four.row(i).iter().zip(other.row(i)) {
-                            assert_eq!(
-                                a.to_bits(),
-                                b.to_bits(),
-                                "{planner:?}, {samples} samples, row {i}"
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
 }

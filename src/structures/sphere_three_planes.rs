@@ -31,14 +31,12 @@
 //! ([`rate_along_profile`]). The quadrature is the two-point Hermite rule of order six on the
 //! sample grid ([`quadrature::HermiteIntegral`]): one pass over the samples, no evaluation between
 //! them on grids of 1001 samples or more (while the angles travel at most 10 rad;
-//! [`quadrature::hermite_substeps`]). The pass takes eight samples at a time where the processor
-//! has AVX-512, else four ([`crate::lanes::dispatch_wide`]; the same bits as one at a time,
-//! [`SphereThreePlanes::kinematics`]).
+//! [`quadrature::hermite_substeps`]), one sample at a time: a row is
+//! [`SphereThreePlanes::kinematics`] at its time.
 
 use crate::hand::{finite, Angle, Hand, Motion};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
 use crate::jet::Jet;
-use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
@@ -281,7 +279,7 @@ impl SphereThreePlanes {
             RestToRestProfile::new(m.start_time, m.duration, from, to, m.kappa)
         };
         let (centre, angles) = (part(0)?, part(3)?);
-        // `sample_lanes` evaluates the angles' profile for both
+        // `sample` evaluates the angles' profile for both
         debug_assert_eq!(centre.profile(), angles.profile());
         Ok(SphereThreePlanes {
             hand,
@@ -297,68 +295,52 @@ impl SphereThreePlanes {
 
     /// The planned kinematics at any time t (s).
     pub fn kinematics(&self, t: f64) -> ThreePlanesKinematics {
-        self.sample(t).0
+        self.sample(t).kinematics
     }
 
-    /// [`SphereThreePlanes::sample_lanes`] at one time: the kinematics and the integrand.
-    fn sample(&self, t: f64) -> (ThreePlanesKinematics, HermiteSample<3>) {
-        let sample = self.sample_lanes(t);
-        let integrand = sample.integrand.map(SVector::<f64, 3>::from);
-        (sample.kinematics(|x| x), integrand)
-    }
-
-    /// The kinematics at t — one time, or a block of four or eight ([`LaneBlock`]) — cos θ, and the
-    /// integrand of the quadrature, $R u$ with $u = (\omega_z, -\omega_y, -\omega_x)$, with its
-    /// first two time derivatives (for [`quadrature::hermite_increment`]). The six components of the pose share
-    /// one profile s of (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ
-    /// the angles' travels: $E(x)\Delta$ is carried as a jet in s
-    /// ([`rotations::angular_velocity_jet`]) and [`rate_along_profile`] gives ω, ω̇, ω̈.
-    #[inline(always)]
-    fn sample_lanes<T: Real>(&self, t: T) -> ThreePlanesLanes<T> {
+    /// The kinematics at t, cos θ, and the integrand of the quadrature, $R u$ with
+    /// $u = (\omega_z, -\omega_y, -\omega_x)$, with its first two time derivatives (for
+    /// [`quadrature::hermite_increment`]). The six components of the pose share one profile s of
+    /// (70), evaluated once; the angles are linear in s, so ω = ṡ E(x) Δ with Δ the angles'
+    /// travels: $E(x)\Delta$ is carried as a jet in s ([`rotations::angular_velocity_jet`]) and
+    /// [`rate_along_profile`] gives ω, ω̇, ω̈.
+    fn sample(&self, t: f64) -> ThreePlanesSample {
         let s = self.angles.profile_derivatives(t);
-        // (two arrays of three, not one of six: on eight lanes the compiler would store one of
-        // six with scatter instructions)
-        let c: [[T; 2]; 3] = self.centre.derivatives_from_profile(t, &s);
-        let d: [[T; 2]; 3] = self.angles.derivatives_from_profile(t, &s);
+        let c: [[f64; 2]; 3] = self.centre.derivatives_from_profile(t, &s);
+        let d: [[f64; 2]; 3] = self.angles.derivatives_from_profile(t, &s);
         let slopes = self.angles.travel();
-        let angle =
-            |i: usize| Jet::<3, T>::from_derivatives(&[d[i][0], slopes[i].into(), 0.0.into()]);
-        // (the quadrant of the sine and cosine in vector registers: measured faster here)
-        let sc_theta = angle(1).sin_cos_with(d[1][0].sin_cos_in_registers());
-        let sc_phi = angle(0).sin_cos_with(d[0][0].sin_cos_in_registers());
-        let g = rotations::angular_velocity_jet(sc_phi, sc_theta, slopes);
-        // (written out: `map` over arrays is not always inlined into the vector loop)
-        let omega = [
-            rate_along_profile(&g[0], &s),
-            rate_along_profile(&g[1], &s),
-            rate_along_profile(&g[2], &s),
-        ];
+        let angle = |i: usize| Jet::<3>::from_derivatives(&[d[i][0], slopes[i], 0.0]);
+        let sc_theta = angle(1).sin_cos();
+        let g = rotations::angular_velocity_jet(angle(0).sin_cos(), sc_theta, slopes);
+        let omega = g.map(|component| rate_along_profile(&component, &s));
         let radius = self.hand.object.radius;
         let rolling = |k: usize| {
-            [
+            SVector::<f64, 3>::new(
                 omega[2][k] * radius,
                 -(omega[1][k] * radius),
                 -(omega[0][k] * radius),
-            ]
+            )
         };
-        ThreePlanesLanes {
-            centre: [c[0][0], c[1][0], c[2][0]],
-            velocity: [c[0][1], c[1][1], c[2][1]],
-            angles: [d[0][0], d[1][0], d[2][0]],
-            rates: [d[0][1], d[1][1], d[2][1]],
-            omega: [omega[0][0], omega[1][0], omega[2][0]],
-            // misprint 2
-            inputs: [omega[2][0], -omega[1][0], -omega[0][0]],
+        let vector = |x: [f64; 3]| Vector3::from(x);
+        ThreePlanesSample {
+            kinematics: ThreePlanesKinematics {
+                centre: vector([c[0][0], c[1][0], c[2][0]]),
+                velocity: vector([c[0][1], c[1][1], c[2][1]]),
+                angles: vector([d[0][0], d[1][0], d[2][0]]),
+                rates: vector([d[0][1], d[1][1], d[2][1]]),
+                omega: vector([omega[0][0], omega[1][0], omega[2][0]]),
+                // misprint 2
+                inputs: vector([omega[2][0], -omega[1][0], -omega[0][0]]),
+            },
             cos_theta: sc_theta.1.value(),
             integrand: [rolling(0), rolling(1), rolling(2)],
         }
     }
 
-    /// The row at t — one time or a block of four or eight ([`LaneBlock`]) — from the kinematics and the integral
-    /// variables $(y_{C1}, z_{C1}, z_{C2})$: the other contact coordinates by (18) (misprint 1),
-    /// the planes by (15) (misprint 8) and their velocities.
-    #[inline(always)]
-    fn row<T: Real>(&self, t: T, k: &ThreePlanesLanes<T>, [y_c1, z_c1, z_c2]: [T; 3]) -> [T; ROW] {
+    /// The row at t from the kinematics and the integral variables $(y_{C1}, z_{C1}, z_{C2})$:
+    /// the other contact coordinates by (18) (misprint 1), the planes by (15) (misprint 8) and
+    /// their velocities.
+    fn row(&self, t: f64, k: &ThreePlanesKinematics, [y_c1, z_c1, z_c2]: [f64; 3]) -> [f64; ROW] {
         let radius = self.hand.object.radius;
         let c0 = self.hand.start.contacts();
         // (18), misprint 1
@@ -392,96 +374,17 @@ impl SphereThreePlanes {
     }
 }
 
-/// One time, or a block of four or eight ([`LaneBlock`]), of [`SphereThreePlanes::sample_lanes`].
+/// One sample of [`SphereThreePlanes::sample`].
 #[derive(Debug, Clone, Copy)]
-struct ThreePlanesLanes<T> {
-    centre: [T; 3],
-    velocity: [T; 3],
-    angles: [T; 3],
-    rates: [T; 3],
-    omega: [T; 3],
-    /// $u = (\omega_z, -\omega_y, -\omega_x)$, rad/s.
-    inputs: [T; 3],
-    cos_theta: T,
+struct ThreePlanesSample {
+    kinematics: ThreePlanesKinematics,
+    cos_theta: f64,
     /// $R u$ (m/s) and its first two time derivatives.
-    integrand: [[T; 3]; 3],
+    integrand: HermiteSample<3>,
 }
 
-impl<T: Copy> ThreePlanesLanes<T> {
-    /// The kinematics of one lane (`lane` picks it from a `T`).
-    #[inline(always)]
-    fn kinematics(&self, lane: impl Fn(T) -> f64) -> ThreePlanesKinematics {
-        let vector = |x: &[T; 3]| Vector3::new(lane(x[0]), lane(x[1]), lane(x[2]));
-        ThreePlanesKinematics {
-            centre: vector(&self.centre),
-            velocity: vector(&self.velocity),
-            angles: vector(&self.angles),
-            rates: vector(&self.rates),
-            omega: vector(&self.omega),
-            inputs: vector(&self.inputs),
-        }
-    }
-}
-
-/// The rows of a plan, a block of samples at a time, for [`lanes::dispatch_wide`].
-struct Rows<'a> {
-    structure: &'a SphereThreePlanes,
-    times: &'a [f64],
-    table: &'a mut Table,
-    integral: &'a mut quadrature::HermiteIntegral<3>,
-}
-
-impl Rows<'_> {
-    /// Blocks of `L::WIDTH` samples ([`SphereThreePlanes::sample_lanes`]; the last block repeats
-    /// the last time): the chart check, the running quadrature of the integral variables, the
-    /// rows.
-    #[inline(always)]
-    fn rows<L: LaneBlock>(self) -> Result<()> {
-        let Rows {
-            structure,
-            times,
-            table,
-            integral,
-        } = self;
-        let mut chart = ChartCrossing::default();
-        for (block, t) in lanes::blocks_of::<L>(times) {
-            // the block's lines, half before its kinematics and half before its quadrature:
-            // they arrive while the block is computed ([`Table::prefetch`])
-            let (values, half) = (L::WIDTH * ROW, L::WIDTH * ROW / 2);
-            table.prefetch(0..half);
-            let sample = structure.sample_lanes(t);
-            table.prefetch(half..values);
-            let integral =
-                integral.advance_lanes(block, &sample.integrand, |t| structure.sample(t).1);
-            chart.check_lanes(&sample.angles[1], &sample.cos_theta, block)?;
-            table.push_lanes(&structure.row(t, &sample, integral), block.len());
-        }
-        Ok(())
-    }
-}
-
-impl LaneWork for Rows<'_> {
-    type Output = Result<()>;
-
-    /// [`Rows::rows`] four samples at a time.
-    #[inline(always)]
-    fn run(self) -> Result<()> {
-        self.rows::<Lanes>()
-    }
-}
-
-impl WideLaneWork for Rows<'_> {
-    /// [`Rows::rows`] eight samples at a time.
-    #[inline(always)]
-    fn run_wide(self) -> Result<()> {
-        self.rows::<Lanes8>()
-    }
-}
-
-impl SphereThreePlanes {
-    /// The plan's table, its rows made by `run` (a loop of [`Rows`]: dispatched, or at one block
-    /// width for the tests).
-    fn table(&self, run: impl FnOnce(Rows<'_>) -> Result<()>) -> Result<Table> {
+impl Structure for SphereThreePlanes {
+    fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
         let c0 = self.hand.start.contacts();
@@ -499,19 +402,14 @@ impl SphereThreePlanes {
             .iter()
             .fold(0.0_f64, |m, d| m.max(d.abs()));
         let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
-        run(Rows {
-            structure: self,
-            times: &times,
-            table: &mut table,
-            integral: &mut integral,
-        })?;
-        Ok(table)
-    }
-}
-
-impl Structure for SphereThreePlanes {
-    fn plan(&self) -> Result<Plan> {
-        let table = self.table(|rows| lanes::dispatch_wide(rows))?;
+        let mut chart = ChartCrossing::default();
+        for &t in &times {
+            let sample = self.sample(t);
+            let integral = integral.advance(t, sample.integrand, |t| self.sample(t).integrand);
+            let k = &sample.kinematics;
+            chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
+            table.push_row(&self.row(t, k, integral.into()));
+        }
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
     }
 
@@ -718,88 +616,4 @@ fn verify_columns(hand: &SphereThreePlanesHand, plan: &Plan) -> Report {
         verification::derivative_consistency(table),
     ];
     Report::new("sphere_three_planes", times.len(), checks, Vec::new())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::lanes::{LaneBlock, Lanes, Lanes8, LANES, WIDE_LANES};
-
-    /// The rows on blocks of eight (here compiled without AVX-512, but for the transposition
-    /// into rows) are bit for bit those on blocks of four and as dispatched, the running
-    /// quadrature included, on grids of 1001 samples (125 blocks of eight and one of 1) and 14
-    /// (one of 8 and one of 6: the coarse grid takes the quadrature sample by sample).
-    #[test]
-    fn eight_lanes_are_four_lanes() {
-        for samples in [1001, 14] {
-            let text = include_str!("../../hands/sphere_three_planes.toml")
-                .replace("samples = 1001", &format!("samples = {samples}"));
-            let Hand::SphereThreePlanes(hand) = Hand::from_toml_str(&text, "test").unwrap() else {
-                unreachable!()
-            };
-            let s = SphereThreePlanes::new(&hand).unwrap();
-            let four = s.table(|rows| rows.rows::<Lanes>()).unwrap();
-            let eight = s.table(|rows| rows.rows::<Lanes8>()).unwrap();
-            let dispatched = s.table(|rows| lanes::dispatch_wide(rows)).unwrap();
-            for other in [&eight, &dispatched] {
-                assert_eq!((four.rows(), other.rows()), (samples, samples));
-                for i in 0..samples {
-                    for (c, (a, b)) in four.row(i).iter().zip(other.row(i)).enumerate() {
-                        assert_eq!(a.to_bits(), b.to_bits(), "{samples} samples, row {i}, {c}");
-                    }
-                }
-            }
-        }
-    }
-
-    /// Every field of a block of four is, bit for bit, the one-sample evaluation at its lane's
-    /// time, on blocks before, across and after the middle of the motion.
-    #[test]
-    fn lanes_are_the_one_sample_evaluation() {
-        let text = include_str!("../../hands/sphere_three_planes.toml");
-        let Hand::SphereThreePlanes(hand) = Hand::from_toml_str(text, "test").unwrap() else {
-            unreachable!()
-        };
-        let s = SphereThreePlanes::new(&hand).unwrap();
-        let same = |a: f64, b: f64, what: &str| {
-            assert_eq!(a.to_bits(), b.to_bits(), "{what}: {a:e} vs {b:e}");
-        };
-        for start in [0.0, 4.99, 9.97] {
-            // eight lanes: the same bits as one time in every lane
-            let t8 = Lanes8::from_fn(|j| start + 0.01 * j as f64);
-            let block = s.sample_lanes(t8);
-            let rows = s.row(t8, &block, [0.1, -0.2, 0.3].map(Lanes8::splat));
-            for j in 0..WIDE_LANES {
-                let one = s.sample_lanes(t8.0[j]);
-                let row = s.row(t8.0[j], &one, [0.1, -0.2, 0.3]);
-                for (c, (a, b)) in rows.iter().zip(&row).enumerate() {
-                    same(a.0[j], *b, COLUMNS.get(c.wrapping_sub(1)).unwrap_or(&"t"));
-                }
-            }
-            let t = Lanes([start, start + 0.01, start + 0.02, start + 0.03]);
-            let block = s.sample_lanes(t);
-            for j in 0..LANES {
-                let one = s.sample_lanes(t.0[j]);
-                for i in 0..3 {
-                    same(block.centre[i].0[j], one.centre[i], "centre");
-                    same(block.velocity[i].0[j], one.velocity[i], "velocity");
-                    same(block.angles[i].0[j], one.angles[i], "angle");
-                    same(block.rates[i].0[j], one.rates[i], "rate");
-                    same(block.omega[i].0[j], one.omega[i], "omega");
-                    for c in 0..3 {
-                        same(block.integrand[i][c].0[j], one.integrand[i][c], "integrand");
-                    }
-                }
-                same(block.cos_theta.0[j], one.cos_theta, "cos θ");
-                let integral = [0.1, -0.2, 0.3];
-                let rows = (
-                    s.row(t, &block, integral.map(Lanes::splat)),
-                    s.row(t.0[j], &one, integral),
-                );
-                for (c, (a, b)) in rows.0.iter().zip(&rows.1).enumerate() {
-                    same(a.0[j], *b, COLUMNS.get(c.wrapping_sub(1)).unwrap_or(&"t"));
-                }
-            }
-        }
-    }
 }

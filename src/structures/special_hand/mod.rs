@@ -73,12 +73,12 @@ use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
-use crate::trig::SinCosAnchor;
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, PoisonError};
+use surface::SinCosAnchor;
 use surface::{Sphere, Surface};
 
 /// Smallest $|n_i\cdot(a_i\times b_i)|$ at which the rolling system (69) is solved
@@ -877,8 +877,7 @@ impl RpyKinematics {
 
 /// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
 /// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` ([`RpyKinematics::exact`]) to
-/// rounding, without a `sin_cos` per evaluation (module [`crate::trig`]). Fresh anchors give `sin_cos`
-/// itself.
+/// rounding, without a `sin_cos` per evaluation. Fresh anchors give `sin_cos` itself.
 #[derive(Debug, Clone, Copy, Default)]
 struct RpyAnchors {
     /// φ, θ, ψ.
@@ -901,7 +900,7 @@ impl RpyAnchors {
 type SurfaceTrack = <Sphere as Surface>::Track;
 
 /// The trigonometry a plan carries from one evaluation to the next, in time order (samples and
-/// quadrature nodes, module [`crate::trig`]): the RPY anchors and each contact's surface track.
+/// quadrature nodes, [`SinCosAnchor`]): the RPY anchors and each contact's surface track.
 #[derive(Debug, Clone)]
 struct Tracks {
     rpy: RpyAnchors,
@@ -1016,7 +1015,7 @@ impl SpecialHandStructure {
         kinematics: impl FnOnce(&Vector3<f64>) -> Result<RpyKinematics>,
     ) -> Result<ObjectState> {
         let profile = ProfileValue {
-            s: self.profile.derivatives::<3, f64>(t),
+            s: self.profile.derivatives::<3>(t),
             tail: t > self.midpoint,
         };
         let d: [[f64; 3]; 6] = std::array::from_fn(|k| profile.component(&self.pose[k]));
@@ -1044,7 +1043,7 @@ impl SpecialHandStructure {
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
     fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
-        let [s, s_dot] = self.profile.derivatives::<2, f64>(t);
+        let [s, s_dot] = self.profile.derivatives::<2>(t);
         let profile = ProfileValue {
             s: [s, s_dot, 0.0],
             tail: t > self.midpoint,
@@ -1510,7 +1509,7 @@ mod tests {
     use crate::rotations::{angular_acceleration, angular_velocity};
 
     /// The shared-sin_cos kinematics are those of `rotations`, bit for bit, and fresh anchors are
-    /// `sin_cos` to 2 ulps.
+    /// `sin_cos`.
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1521,7 +1520,7 @@ mod tests {
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
             let rpy = RpyKinematics::exact(&angles, 0.0).unwrap();
             let fresh = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
-            // fresh anchors are the inlined kernel, within 2 ulps of the C library's sin_cos
+            // fresh anchors are sin_cos itself
             let exact = [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp];
             let anchored = [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp];
             for (a, b) in exact.iter().zip(&anchored) {

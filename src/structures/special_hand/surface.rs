@@ -10,7 +10,6 @@
 //! All quantities here are in the **object frame** (the frame of $p^o_{C_i}$ in (44)); the planner
 //! rotates them into $K_b$ with $\Omega(\varphi_o)$.
 
-use crate::trig::SinCosAnchor;
 use nalgebra::{Vector2, Vector3};
 
 /// A vector field on the surface with its first and second derivatives with respect to the surface
@@ -115,6 +114,68 @@ pub trait Surface {
 
     /// A length that sets the scale of the object (m): residuals of positions are relative to it.
     fn size(&self) -> f64;
+}
+
+/// One angle's sine and cosine along a motion: an evaluation in time order (samples and
+/// quadrature nodes) moves the angle little from the previous one, so the anchor keeps an angle
+/// $x_0$ with its [`f64::sin_cos`] and turns it by angle addition to every angle within
+/// [`SinCosAnchor::REACH`] of it ([`SinCosAnchor::turned`]); a farther angle gets
+/// [`f64::sin_cos`] and becomes the new anchor. Every value is one turn from an anchor computed
+/// afresh, so it equals [`f64::sin_cos`] to a few units in the last place (test
+/// `turned_is_sin_cos`: 4e-16) and the rounding does not accumulate along a plan; a plan needs
+/// about 64 anchors per radian an angle travels. The default has no anchor: its first
+/// evaluation is [`f64::sin_cos`] itself.
+#[derive(Debug, Clone, Copy)]
+pub struct SinCosAnchor {
+    /// $(x_0, \sin x_0, \cos x_0)$; NaN before the first evaluation.
+    anchor: (f64, f64, f64),
+}
+
+impl Default for SinCosAnchor {
+    fn default() -> Self {
+        SinCosAnchor {
+            anchor: (f64::NAN, f64::NAN, f64::NAN),
+        }
+    }
+}
+
+impl SinCosAnchor {
+    /// Largest step $|x - x_0|$ from the anchor that is taken by [`SinCosAnchor::turned`] (rad).
+    pub const REACH: f64 = 1.0 / 64.0;
+
+    /// $(\sin x, \cos x)$: turned from the anchor when `x` is within [`SinCosAnchor::REACH`] of
+    /// it, otherwise [`f64::sin_cos`], which becomes the anchor (so also for NaN).
+    #[inline]
+    pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
+        let (x0, s0, c0) = self.anchor;
+        let delta = x - x0;
+        if delta.abs() <= Self::REACH {
+            Self::turned(delta, s0, c0)
+        } else {
+            let (s, c) = x.sin_cos();
+            self.anchor = (x, s, c);
+            (s, c)
+        }
+    }
+
+    /// The anchor angle $x_0$ (NaN before the first evaluation).
+    pub fn anchor(&self) -> f64 {
+        self.anchor.0
+    }
+
+    /// $(\sin x, \cos x)$ for $x = x_0 + \delta$ from the sine `s0` and cosine `c0` of $x_0$ by
+    /// angle addition, $\sin x = s_0\cos\delta + c_0\sin\delta$,
+    /// $\cos x = c_0\cos\delta - s_0\sin\delta$, with $\sin\delta$ and $\cos\delta$ from their
+    /// Taylor series to the terms in $\delta^7$ and $\delta^6$: for $|\delta| \le$
+    /// [`SinCosAnchor::REACH`] the first omitted terms are below 1e-19.
+    #[inline]
+    pub fn turned(delta: f64, s0: f64, c0: f64) -> (f64, f64) {
+        let d2 = delta * delta;
+        let sin_d = delta
+            * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+        let cos_d = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+        (s0 * cos_d + c0 * sin_d, c0 * cos_d - s0 * sin_d)
+    }
 }
 
 /// The sphere of radius $R$ centred on the object frame's origin in the polar coordinates of (77):
@@ -224,6 +285,41 @@ impl Surface for Sphere {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Angle addition gives `sin_cos` to rounding up to `REACH`; an anchor follows an angle
+    /// without accumulating rounding and renews when the angle moves away.
+    #[test]
+    fn turned_is_sin_cos() {
+        for k in 0..400 {
+            let x0 = -7.0 + 0.037 * k as f64;
+            let (s0, c0) = x0.sin_cos();
+            for j in -8..=8 {
+                let x = x0 + SinCosAnchor::REACH * j as f64 / 8.0;
+                let (s, c) = SinCosAnchor::turned(x - x0, s0, c0);
+                let (es, ec) = x.sin_cos();
+                assert!(
+                    (s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16,
+                    "{x0} {x}"
+                );
+            }
+        }
+        let mut anchor = SinCosAnchor::default();
+        let mut renewed = 0;
+        for k in 0..=10_000 {
+            // 1.63 rad forth, then 0.13 rad back
+            let x = 0.3 + 2.0 * (k as f64 * 1e-4).powi(2) - 0.5 * (k as f64 * 1e-4).powi(20);
+            let before = anchor.anchor();
+            let (s, c) = anchor.sin_cos(x);
+            renewed += usize::from(before.to_bits() != anchor.anchor().to_bits());
+            let (es, ec) = x.sin_cos();
+            assert!((s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16, "{k}");
+        }
+        // 1.75 rad travelled: an anchor per REACH (64 per radian), the first included
+        assert!((108..=116).contains(&renewed), "{renewed}");
+        // a fresh anchor is sin_cos itself; NaN passes through
+        assert_eq!(SinCosAnchor::default().sin_cos(0.7), 0.7f64.sin_cos());
+        assert!(SinCosAnchor::default().sin_cos(f64::NAN).0.is_nan());
+    }
 
     /// The analytic σ-derivatives of the sphere against central differences.
     #[test]
