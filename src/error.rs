@@ -91,15 +91,38 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// The output directory is refused before anything was written: a protected directory (`/`,
+    /// `$HOME`, the current directory or a parent of it, the hand file's directory or a parent of it),
+    /// or a non-empty directory that flathand did not write (without `--force`).
+    #[error("refusing to write {path}: it {reason}")]
+    OutputRefused {
+        /// The output directory as given.
+        path: PathBuf,
+        /// Why, and what to do instead.
+        reason: String,
+    },
+    /// Writing the output failed after the directory had started to change (a rename failed between
+    /// two files): every file there is whole, some are of the new plan and some of the old one, and
+    /// the marker lists them all; running the command again completes it.
+    #[error("output {path} left incomplete: {reason} (every file is whole; run again)")]
+    OutputIncomplete {
+        /// The file whose rename failed.
+        path: PathBuf,
+        /// What the operating system said.
+        reason: String,
+    },
 }
 
 impl Error {
     /// Exit code of the command-line tool for this error: 2 for bad input (hand file, configuration,
     /// forces, output path), 1 when a computed plan failed its own verification (a verification
-    /// figure above tolerance, or a re-integration of the plan that failed).
+    /// figure above tolerance, or a re-integration of the plan that failed), and 1 when an output was
+    /// left incomplete ([`Error::OutputIncomplete`]: never 2 once the output has started to change).
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Verification { .. } | Error::Integration { .. } => 1,
+            Error::Verification { .. }
+            | Error::Integration { .. }
+            | Error::OutputIncomplete { .. } => 1,
             _ => 2,
         }
     }

@@ -8,12 +8,23 @@
 //! * `flathand animate DIR [--out FILE]` — writes an animation of the plan in DIR (one SVG file).
 //!
 //! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
-//! exits with code 1. Nothing is written unless the plan is complete and verified.
+//! exits with code 1. Nothing is written unless the plan is complete and verified, and nothing that
+//! flathand did not write is replaced (see [`flathand::output::write_directory_with`]).
+//!
+//! Standard output that is closed (`flathand plan … | head -n 1`) ends the command quietly with exit
+//! code 141 (128 + SIGPIPE, as a shell reports a process killed by a broken pipe); standard output
+//! that cannot be written otherwise (`> /dev/full`) prints one line on stderr and exits with code 1.
+//! Either way the plan files are already written: the summary is printed after them.
 
 use clap::{Parser, Subcommand};
 use flathand::{figures, output, plan_and_verify, Error, Hand, VerifiedPlan};
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Exit code when standard output is closed before the summary is printed (128 + SIGPIPE).
+const EXIT_CLOSED_STDOUT: u8 = 141;
 
 /// The default hand, planned by `flathand` without arguments.
 const DEFAULT_HAND: &str = include_str!("../hands/special_hand.toml");
@@ -39,9 +50,16 @@ enum Command {
     Plan {
         /// The hand description (TOML; see docs/hand-format.md).
         hand: PathBuf,
-        /// Output directory (replaced as a whole when the plan succeeds).
+        /// Output directory, created with its missing parents. An existing one is written only if
+        /// it is empty or flathand wrote it (it holds `.flathand-plan.json`); only the plan's files
+        /// are replaced there, everything else (figures, notes) is kept.
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
+        /// Write into an existing non-empty directory that flathand did not write: the plan's files
+        /// are overwritten there, nothing else is touched. Never `/`, `$HOME`, the current directory
+        /// or a parent of it, the hand file's directory or a parent of it.
+        #[arg(long)]
+        force: bool,
     },
     /// Nonholonomy analysis of a catalogue system at a point: Lie brackets, ranks, growth vector,
     /// degree of nonholonomy, rank condition (see docs/nonholonomy.md).
@@ -79,11 +97,21 @@ fn main() -> ExitCode {
     match cli.command {
         None => plan_command(
             DEFAULT_HAND_NAME,
-            Hand::from_toml_str(DEFAULT_HAND, DEFAULT_HAND_NAME),
+            || Hand::from_toml_str(DEFAULT_HAND, DEFAULT_HAND_NAME),
             Path::new("out"),
+            &output::WriteOptions::default(),
         ),
-        Some(Command::Plan { hand, out }) => {
-            plan_command(&hand.display().to_string(), Hand::from_file(&hand), &out)
+        Some(Command::Plan { hand, out, force }) => {
+            let options = output::WriteOptions {
+                force,
+                hand: Some(hand.clone()),
+            };
+            plan_command(
+                &hand.display().to_string(),
+                || Hand::from_file(&hand),
+                &out,
+                &options,
+            )
         }
         Some(Command::Analyze { system, params, at }) => {
             run_analyze(&system, &params, at.as_deref())
@@ -91,74 +119,124 @@ fn main() -> ExitCode {
         Some(Command::Plot { dir, out }) => {
             let out = out.unwrap_or_else(|| dir.join("figures"));
             report(figures::plot_directory(&dir, &out).map(|files| {
+                let mut text = String::new();
                 for file in files {
-                    println!("wrote {}", file.display());
+                    let _ = writeln!(text, "wrote {}", file.display());
                 }
+                text
             }))
         }
         Some(Command::Animate { dir, out }) => {
             let out = out.unwrap_or_else(|| dir.join("animation.svg"));
             report(
                 figures::animate_directory(&dir, &out)
-                    .map(|file| println!("wrote {}", file.display())),
+                    .map(|file| format!("wrote {}\n", file.display())),
             )
         }
+    }
+}
+
+/// Prints `text` on standard output: `Ok` when it was written; a closed standard output is exit code
+/// [`EXIT_CLOSED_STDOUT`] without a message, any other failure one line on stderr and exit code 1.
+fn print_stdout(text: &str) -> Result<(), ExitCode> {
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            Err(ExitCode::from(EXIT_CLOSED_STDOUT))
+        }
+        Err(e) => {
+            print_error(&format!("cannot write to standard output: {e}"));
+            Err(ExitCode::from(1))
+        }
+    }
+}
+
+/// Prints `flathand: error: {message}` on one line on stderr (a failing stderr is ignored: there is
+/// nowhere left to report it).
+fn print_error(message: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "flathand: error: {message}");
+}
+
+/// Exit code of a finished command whose standard output is `text`.
+fn finish(text: &str) -> ExitCode {
+    match print_stdout(text) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
     }
 }
 
 /// `flathand analyze`: prints the report on stdout, or the error on one line on stderr (exit 2).
 fn run_analyze(system: &str, params: &[String], at: Option<&str>) -> ExitCode {
     match flathand::nonholonomy::cli::analyze(system, params, at) {
-        Ok(report) => {
-            print!("{report}");
-            ExitCode::SUCCESS
-        }
+        Ok(report) => finish(&report.to_string()),
         Err(error) => {
-            eprintln!("flathand: error: {error}");
+            print_error(&error.to_string());
             ExitCode::from(error.exit_code() as u8)
         }
     }
 }
 
-/// Exit status of a drawing command: an error is one line on stderr.
-fn report(result: Result<(), Error>) -> ExitCode {
+/// Exit status of a drawing command: its standard output, or an error on one line on stderr.
+fn report(result: Result<String, Error>) -> ExitCode {
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(text) => finish(&text),
         Err(e) => {
-            eprintln!("flathand: error: {e}");
+            print_error(&e.to_string());
             ExitCode::from(e.exit_code() as u8)
         }
     }
 }
 
-/// Plans a loaded hand into `out`; an error is one line on stderr (naming the hand file) and its
-/// exit code.
-fn plan_command(name: &str, hand: Result<Hand, Error>, out: &Path) -> ExitCode {
-    match hand.and_then(|hand| run_plan(&hand, name, out)) {
-        Ok(()) => ExitCode::SUCCESS,
+/// Plans the hand that `load` reads into `out`; an error is one line on stderr (naming the hand file)
+/// and its exit code. The output directory is checked before planning, so a refused `--out` costs no
+/// planning time.
+fn plan_command(
+    name: &str,
+    load: impl FnOnce() -> Result<Hand, Error>,
+    out: &Path,
+    options: &output::WriteOptions,
+) -> ExitCode {
+    let result = output::check_plan_directory(out, options)
+        .and_then(|()| load())
+        .and_then(|hand| run_plan(&hand, out, options));
+    match result {
+        Ok(verified) => finish(&summary(name, out, &verified)),
         Err(e) => {
             match e {
-                Error::Parse { .. } | Error::Read { .. } | Error::Output { .. } => {
-                    eprintln!("flathand: error: {e}")
-                }
-                _ => eprintln!("flathand: error: {name}: {e}"),
+                Error::Parse { .. }
+                | Error::Read { .. }
+                | Error::Output { .. }
+                | Error::OutputRefused { .. }
+                | Error::OutputIncomplete { .. } => print_error(&e.to_string()),
+                _ => print_error(&format!("{name}: {e}")),
             }
             ExitCode::from(e.exit_code() as u8)
         }
     }
 }
 
-fn run_plan(hand: &Hand, name: &str, out: &Path) -> Result<(), Error> {
+fn run_plan(
+    hand: &Hand,
+    out: &Path,
+    options: &output::WriteOptions,
+) -> Result<VerifiedPlan, Error> {
     let verified = plan_and_verify(hand)?;
-    output::write_plan(out, &verified)?;
-    print_summary(name, out, &verified);
-    Ok(())
+    output::write_plan_with(out, &verified, options)?;
+    Ok(verified)
 }
 
-fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
+/// The summary printed after a plan was written: structure, samples, every verification figure, the
+/// contact forces and the peak joint torque.
+fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
+    let mut text = String::new();
     let table = &verified.plan.trajectory;
     let times = table.times();
-    println!(
+    let _ = writeln!(
+        text,
         "{name}: {} — {} samples over [{}, {}] s, {} columns",
         verified.plan.hand.structure_name(),
         table.rows(),
@@ -166,9 +244,10 @@ fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
         times[times.len() - 1],
         table.columns()
     );
-    println!("verification (relative figure ≤ tolerance):");
+    let _ = writeln!(text, "verification (relative figure ≤ tolerance):");
     for check in &verified.report.checks {
-        println!(
+        let _ = writeln!(
+            text,
             "  {:<26} {:>10.3e}  ≤ {:.0e}  {}",
             check.name,
             check.relative,
@@ -178,19 +257,24 @@ fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
     }
     if let Some(counts) = &verified.report.force_solver {
         if counts.method == "friction_cone" {
-            println!(
+            let _ = writeln!(
+                text,
                 "forces: friction cones (Clarabel) — {} samples solved, {} to reduced accuracy, at \
                  most {} iterations",
                 counts.solved, counts.almost_solved, counts.max_iterations
             );
         } else {
-            println!("forces: minimum norm (73)–(74)");
+            let _ = writeln!(text, "forces: minimum norm (73)–(74)");
         }
     }
     if !verified.report.contact_forces.is_empty() {
-        println!("contact forces (normal force f_i·n_i > 0 means the finger pushes, (25)):");
+        let _ = writeln!(
+            text,
+            "contact forces (normal force f_i·n_i > 0 means the finger pushes, (25)):"
+        );
         for c in &verified.report.contact_forces {
-            println!(
+            let _ = writeln!(
+                text,
                 "  contact {}: min f·n = {:.6} N at t = {:.3} s; max |f_t|/f_n = {:.4}{}",
                 c.contact,
                 c.min_normal_force,
@@ -212,10 +296,12 @@ fn print_summary(name: &str, out: &Path, verified: &VerifiedPlan) {
                 peak = peak.max(v.abs());
             }
         }
-        println!(
+        let _ = writeln!(
+            text,
             "joint torques: {} columns, peak |τ| = {peak:.6}",
             torques.len()
         );
     }
-    println!("wrote {}/", out.display());
+    let _ = writeln!(text, "wrote {}/", out.display());
+    text
 }

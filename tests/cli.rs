@@ -141,15 +141,17 @@ fn bad_input_exits_with_2_and_writes_nothing() {
 fn a_missing_file_and_a_bad_output_path_exit_with_2() {
     let result = flathand().args(["plan", "no/such.toml"]).output().unwrap();
     assert_eq!(result.status.code(), Some(2));
+    // an output path under a regular file (missing parents are created, but not through a file)
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("missing-parent").join("out");
+    std::fs::write(dir.path().join("file"), "x").unwrap();
+    let out = dir.path().join("file").join("out");
     let result = flathand()
         .args(["plan", &hands("planar_disc.toml"), "--out"])
         .arg(&out)
         .output()
         .unwrap();
     assert_eq!(result.status.code(), Some(2));
-    assert!(!dir.path().join("missing-parent").exists());
+    assert_eq!(std::fs::read(dir.path().join("file")).unwrap(), b"x");
 }
 
 #[test]

@@ -95,14 +95,12 @@ const PLANE_MARK: &str = r##"stroke="#505040" stroke-width="2" fill="none""##;
 ///
 /// # Errors
 /// See [`PlanFiles::read`] and [`animation_svg`]; [`Error::Output`] when the file cannot be written.
+/// The file is written through [`crate::output::replace_file`] (staged, flushed, renamed; missing
+/// parents created, a symbolic link followed), so a failed write leaves the previous file intact.
 pub fn animate_directory(dir: &Path, out: &Path) -> Result<PathBuf> {
     let plan = PlanFiles::read(dir)?;
     let svg = animation_svg(&plan)?;
-    std::fs::write(out, svg).map_err(|e| Error::Output {
-        path: out.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    Ok(out.to_path_buf())
+    crate::output::replace_file(out, svg.into_bytes())
 }
 
 /// The animation of a plan as SVG text ([`WIDTH`] × [`HEIGHT`] pixels, SMIL, self-contained).

@@ -458,32 +458,18 @@ fn encode_png(pixels: &[u8], width: u32, height: u32) -> std::result::Result<Vec
 /// # Errors
 /// See [`PlanFiles::read`], [`figures`] and [`render`]; [`Error::Output`] when a file cannot be
 /// written. Every figure is rendered before the first file is written, so a plan that cannot be
-/// drawn leaves `out` untouched.
+/// drawn leaves `out` untouched; the files are written through [`crate::output::replace_files`]
+/// (staged, flushed, renamed), so a failed write (a full disk) leaves every previous figure intact.
 pub fn plot_directory(dir: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let plan = PlanFiles::read(dir)?;
     let mut rendered = Vec::new();
     for figure in figures(&plan)? {
         for format in [Format::Png, Format::Svg] {
             let bytes = render(&plan, &figure, format)?;
-            rendered.push((
-                out.join(format!("{}.{}", figure.name, format.extension())),
-                bytes,
-            ));
+            rendered.push((format!("{}.{}", figure.name, format.extension()), bytes));
         }
     }
-    std::fs::create_dir_all(out).map_err(|e| Error::Output {
-        path: out.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    let mut written = Vec::with_capacity(rendered.len());
-    for (path, bytes) in rendered {
-        std::fs::write(&path, bytes).map_err(|e| Error::Output {
-            path: path.clone(),
-            reason: e.to_string(),
-        })?;
-        written.push(path);
-    }
-    Ok(written)
+    crate::output::replace_files(out, &rendered)
 }
 
 #[cfg(test)]
