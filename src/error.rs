@@ -13,7 +13,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {}: {}", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(&.source.to_string(), MAX_MESSAGE_CHARS))]
     Read {
         /// The file.
         path: PathBuf,
@@ -21,7 +21,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The hand file is not valid TOML for its structure (unknown field, wrong type, missing key).
-    #[error("{path}: {message}")]
+    #[error("{}: {}", one_line(.path, MAX_PATH_CHARS), one_line(.message, MAX_MESSAGE_CHARS))]
     Parse {
         /// The hand file (or `<string>` when parsed from memory).
         path: String,
@@ -29,7 +29,7 @@ pub enum Error {
         message: String,
     },
     /// A field of the hand description has a value the physics cannot accept.
-    #[error("invalid `{field}`: {reason}")]
+    #[error("invalid `{}`: {}", one_line(.field, MAX_VALUE_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     InvalidField {
         /// Dotted path of the field in the hand file, e.g. `object.radius` or `fingers[1].tip_radius`.
         field: String,
@@ -37,7 +37,7 @@ pub enum Error {
         reason: String,
     },
     /// The planner's formulas are singular at some time of the plan.
-    #[error("singular configuration at t = {time:.6} s: {reason}")]
+    #[error("singular configuration at t = {} s: {}", Time(*.time, 6), one_line(.reason, MAX_MESSAGE_CHARS))]
     Singular {
         /// Time of the first singular sample, seconds.
         time: f64,
@@ -45,7 +45,7 @@ pub enum Error {
         reason: String,
     },
     /// No admissible contact force exists at some time of the plan.
-    #[error("infeasible contact forces at t = {time:.4} s: {reason}")]
+    #[error("infeasible contact forces at t = {} s: {}", Time(*.time, 4), one_line(.reason, MAX_MESSAGE_CHARS))]
     Infeasible {
         /// Time of the first infeasible sample, seconds.
         time: f64,
@@ -55,7 +55,7 @@ pub enum Error {
         reason: String,
     },
     /// A verification figure exceeds its tolerance: the plan is not trusted and is not written.
-    #[error("verification failed: {check} = {value:.3e} exceeds its tolerance {tolerance:.1e}")]
+    #[error("verification failed: {} = {value:.3e} exceeds its tolerance {tolerance:.1e}", one_line(.check, MAX_MESSAGE_CHARS))]
     Verification {
         /// Name of the check as in `report.json`.
         check: String,
@@ -67,7 +67,7 @@ pub enum Error {
     /// The independent integrator of the verification ([`crate::integrate::integrate`]) could not
     /// re-integrate the planned kinematics: step-size underflow, too many steps or a non-finite
     /// state, typically because the planned inputs drive the state into a singularity.
-    #[error("integration failed at t = {time:.6} s: {reason}")]
+    #[error("integration failed at t = {} s: {}", Time(*.time, 6), one_line(.reason, MAX_MESSAGE_CHARS))]
     Integration {
         /// Time reached by the integrator, seconds.
         time: f64,
@@ -76,7 +76,7 @@ pub enum Error {
     },
     /// A plan directory (or one of its files) cannot be drawn: a missing file, a column or parameter
     /// that a picture needs, a structure the pictures do not know.
-    #[error("cannot draw {path}: {reason}")]
+    #[error("cannot draw {}: {}", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     Figure {
         /// The plan directory or the file concerned.
         path: PathBuf,
@@ -84,7 +84,7 @@ pub enum Error {
         reason: String,
     },
     /// The output directory could not be written.
-    #[error("cannot write output {path}: {reason}")]
+    #[error("cannot write output {}: {}", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     Output {
         /// The file or directory.
         path: PathBuf,
@@ -115,3 +115,94 @@ impl Error {
 
 /// Result with flathand's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Largest number of characters of a value (a path, a field name) quoted in an error message; a
+/// longer one is cut and ends with `…`.
+pub const MAX_VALUE_CHARS: usize = 60;
+
+/// Largest number of characters of a path in an error message; a longer one is cut and ends with
+/// `…`.
+pub const MAX_PATH_CHARS: usize = 200;
+
+/// Largest number of characters of a reason or parser message in an error message; a longer one is
+/// cut and ends with `…`. With the fixed words around them, an error line stays below about 600
+/// characters whatever the input (a 50 MB string in a hand file included).
+pub const MAX_MESSAGE_CHARS: usize = 400;
+
+/// `text` as one line of at most `limit` characters: control characters (newlines, tabs, escape
+/// sequences) are written as Rust escapes (`\n`, `\t`, `\u{1b}`), and a text longer than `limit`
+/// characters is cut and ends with `…`. Error messages pass every value through it, so that a
+/// message is always one line of bounded length.
+pub fn one_line(text: &str, limit: usize) -> String {
+    let mut out = String::with_capacity(text.len().min(4 * limit + 8));
+    for (count, c) in text.chars().enumerate() {
+        if count >= limit {
+            out.push('…');
+            return out;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// A time in seconds for an error message: fixed-point with the given number of decimals below
+/// 10⁹ s, scientific notation above (so that `start_time = 1e300` prints 13 characters, not 300
+/// digits).
+#[derive(Debug, Clone, Copy)]
+pub struct Time(pub f64, pub usize);
+
+impl std::fmt::Display for Time {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Time(t, decimals) = *self;
+        if t.is_finite() && t.abs() < 1e9 {
+            write!(f, "{t:.decimals$}")
+        } else {
+            write!(f, "{t:.decimals$e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_one_bounded_line() {
+        let huge = "x".repeat(50_000_000);
+        let error = Error::field("motion.samples", format!("is \"{huge}\"\nsecond line"));
+        let line = error.to_string();
+        assert!(line.chars().count() < 600, "{} characters", line.len());
+        assert!(!line.contains('\n'));
+        assert!(line.ends_with('…'));
+        let error = Error::field("fingers[0]\nname", "has a\tnewline\r\u{1b}[31m");
+        let line = error.to_string();
+        assert_eq!(
+            line,
+            "invalid `fingers[0]\\nname`: has a\\tnewline\\r\\u{1b}[31m"
+        );
+    }
+
+    #[test]
+    fn large_times_are_printed_in_scientific_notation() {
+        let error = Error::Integration {
+            time: 1e300,
+            reason: "x".into(),
+        };
+        assert_eq!(
+            error.to_string(),
+            "integration failed at t = 1.000000e300 s: x"
+        );
+        let error = Error::Singular {
+            time: 0.25,
+            reason: "y".into(),
+        };
+        assert_eq!(
+            error.to_string(),
+            "singular configuration at t = 0.250000 s: y"
+        );
+    }
+}

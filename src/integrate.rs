@@ -60,7 +60,9 @@ pub struct OdeSettings {
     pub rtol: f64,
     /// Absolute tolerance, in the units of the state (≥ 0; rtol and atol not both 0).
     pub atol: f64,
-    /// Maximum number of attempted steps (accepted + rejected) over the whole grid, ≥ 1.
+    /// Maximum number of attempted steps (accepted + rejected) over the whole grid, ≥ 1, beyond the
+    /// one step per grid interval that landing on the grid points may need: [`integrate`] stops
+    /// after `max_steps + grid.len() - 1` attempts, so that the bound scales with the grid.
     pub max_steps: usize,
     /// First trial step (s); `None` chooses it by Hairer's heuristic (Solving ODE I, §II.4).
     pub initial_step: Option<f64>,
@@ -520,10 +522,11 @@ where
     let mut last_rejected = false;
     let mut last_nonfinite = false;
     let mut attempts = 0usize;
+    let step_limit = settings.max_steps.saturating_add(grid.len() - 1);
 
     for &target in &grid[1..] {
         while t < target {
-            if attempts >= settings.max_steps {
+            if attempts >= step_limit {
                 return Err(OdeError::MaxSteps {
                     time: t,
                     max_steps: settings.max_steps,

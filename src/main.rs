@@ -75,7 +75,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => return usage_error(error),
+    };
     match cli.command {
         None => plan_command(
             DEFAULT_HAND_NAME,
@@ -104,6 +107,42 @@ fn main() -> ExitCode {
             )
         }
     }
+}
+
+/// A command line clap refuses: `--help` and `--version` print as usual (exit 0); any other error is
+/// one line on stderr, `flathand: error: …` with clap's first line and a pointer to `--help`
+/// (exit 2).
+fn usage_error(error: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        error.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        // Help is what the user asked for: print it whole, on stdout (or stderr as clap chooses).
+        let _ = error.print();
+        return if error.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+            ExitCode::from(2)
+        } else {
+            ExitCode::SUCCESS
+        };
+    }
+    // clap's message: the lines before its usage block, joined into one.
+    let rendered = error.render().to_string();
+    let message: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|line| !line.starts_with("Usage:"))
+        .filter(|line| !line.is_empty())
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error:").unwrap_or(&message).trim();
+    eprintln!(
+        "flathand: error: {} (see `flathand --help`)",
+        flathand::error::one_line(message, flathand::error::MAX_MESSAGE_CHARS)
+    );
+    ExitCode::from(2)
 }
 
 /// `flathand analyze`: prints the report on stdout, or the error on one line on stderr (exit 2).

@@ -133,7 +133,75 @@ impl PlanFiles {
                 plan.trajectory.rows()
             )));
         }
+        plan.check_values()?;
         Ok(plan)
+    }
+
+    /// Refuses what no plan flathand writes and no picture can draw: a non-finite value in the
+    /// trajectory (naming the column and the row, 1-based after the header), and an object radius,
+    /// fingertip radius or finger spacing in `plan.json` that is not a positive number.
+    fn check_values(&self) -> Result<()> {
+        let names = self.trajectory.names();
+        for row in 0..self.trajectory.rows() {
+            let values = self.trajectory.row(row);
+            if let Some(j) = values.iter().position(|v| !v.is_finite()) {
+                return Err(self.trajectory_error(format!(
+                    "has the non-finite value {} in column `{}`, row {}; a plan's values are \
+                     finite numbers",
+                    values[j],
+                    names[j],
+                    row + 1
+                )));
+            }
+        }
+        let fingers = self
+            .parameters
+            .get("fingers")
+            .and_then(serde_json::Value::as_array)
+            .map_or(0, Vec::len);
+        let sizes = [
+            "object.radius".to_string(),
+            "hand.finger_spacing".to_string(),
+        ]
+        .into_iter()
+        .chain((0..fingers).map(|i| format!("fingers[{i}].tip_radius")));
+        for path in sizes {
+            let Some(value) = self.lookup(&path) else {
+                continue;
+            };
+            match value.as_f64() {
+                Some(v) if v.is_finite() && v > 0.0 => {}
+                _ => {
+                    return Err(Error::Figure {
+                        path: self.dir.join("plan.json"),
+                        reason: format!(
+                            "has `{path}` = {}, which must be a positive number of metres",
+                            crate::error::one_line(
+                                &value.to_string(),
+                                crate::error::MAX_VALUE_CHARS
+                            )
+                        ),
+                    })
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The JSON value at the dotted `path` of `plan.json`, if present.
+    fn lookup(&self, path: &str) -> Option<&serde_json::Value> {
+        let mut value = &self.parameters;
+        for part in path.split('.') {
+            let (key, index) = match part.split_once('[') {
+                Some((key, rest)) => (key, rest.trim_end_matches(']').parse::<usize>().ok()),
+                None => (part, None),
+            };
+            value = value.get(key)?;
+            if let Some(i) = index {
+                value = value.get(i)?;
+            }
+        }
+        Some(value)
     }
 
     /// The column `name` of the trajectory.
@@ -157,18 +225,7 @@ impl PlanFiles {
     /// The numeric parameter at the dotted `path` of `plan.json` (`object.radius`,
     /// `fingers[1].tip_radius`), or `None` when absent or not a number.
     pub fn parameter(&self, path: &str) -> Option<f64> {
-        let mut value = &self.parameters;
-        for part in path.split('.') {
-            let (key, index) = match part.split_once('[') {
-                Some((key, rest)) => (key, rest.trim_end_matches(']').parse::<usize>().ok()),
-                None => (part, None),
-            };
-            value = value.get(key)?;
-            if let Some(i) = index {
-                value = value.get(i)?;
-            }
-        }
-        value.as_f64()
+        self.lookup(path)?.as_f64()
     }
 
     /// The numeric parameter at `path`, required.

@@ -324,12 +324,18 @@ pub fn frobenius(form: &dyn DynPfaffian, q: &[f64], tolerance: f64) -> Result<Fo
 /// Number of Gauss–Legendre nodes per unit of path length used by [`integral`].
 pub const QUADRATURE_NODES: usize = 40;
 
+/// Largest number of unit pieces [`integral`] integrates: a segment longer than this many units
+/// (|q − base| > 10⁴) is refused rather than integrated, which bounds the work to
+/// 4·10⁵ evaluations of the form (about 0.1 s).
+pub const MAX_QUADRATURE_PIECES: usize = 10_000;
+
 /// The integral $h(q) - h(q_0) = \int_0^1 a(q_0 + t(q - q_0)) \cdot (q - q_0)\, dt$ of a closed form
 /// $a = dh$ along the segment from `base` to `q` (Bona, Example 1: $h = x^2 + x\sin y + y e^{-x} +
 /// \sin y$). The segment is cut into pieces of length ≤ 1, each integrated by 40-node Gauss–Legendre
 /// quadrature, which is exact to rounding for the smooth (analytic) forms of the catalogue.
 /// Errors if the form is not closed (to `tolerance`) at `base`, at `q` or at the midpoint: only an
-/// exact form has a path-independent integral.
+/// exact form has a path-independent integral; and, naming `q`, if the segment is longer than
+/// [`MAX_QUADRATURE_PIECES`] (a bound on the work).
 pub fn integral(form: &dyn DynPfaffian, base: &[f64], q: &[f64], tolerance: f64) -> Result<f64> {
     check_point(base, form.dim(), "base")?;
     check_point(q, form.dim(), "q")?;
@@ -344,6 +350,17 @@ pub fn integral(form: &dyn DynPfaffian, base: &[f64], q: &[f64], tolerance: f64)
     }
     let delta: Vec<f64> = q.iter().zip(base).map(|(a, b)| a - b).collect();
     let length = delta.iter().map(|x| x * x).sum::<f64>().sqrt();
+    // (the length is infinite when the squares of far-away coordinates overflow)
+    if length.is_nan() || length > MAX_QUADRATURE_PIECES as f64 {
+        return Err(Error::field(
+            "q",
+            format!(
+                "is {length:.3e} from the base point of the integral; the integral h is computed \
+                 in pieces of length ≤ 1, at most {MAX_QUADRATURE_PIECES} of them, so |q − base| ≤ \
+                 {MAX_QUADRATURE_PIECES:e} (Euclidean norm) is supported"
+            ),
+        ));
+    }
     let pieces = length.ceil().max(1.0) as usize;
     let rule = crate::quadrature::GaussLegendre::new(QUADRATURE_NODES);
     let mut sum = 0.0;

@@ -32,7 +32,10 @@
 //! $\tau_{22} = m_{22}\ddot q_{22} - f_{2x}$.
 
 use crate::forces;
-use crate::hand::{finite, positive, Angle, ForceMethod, Hand, Motion};
+use crate::hand::{
+    finite, in_range, positive, Angle, ForceMethod, Hand, Motion, COORDINATE_RANGE, INERTIA_RANGE,
+    LENGTH_RANGE, MASS_RANGE,
+};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::verification::{
@@ -93,6 +96,7 @@ pub struct PlanarFinger {
     pub tip_radius: f64,
     /// Segment masses $(m_{i1}, m_{i2})$, kg: the vertical joint carries both, the horizontal joint
     /// the second segment with the tip.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub segment_masses: [f64; 2],
 }
 
@@ -120,9 +124,11 @@ pub struct PlanarStart {
     pub phi_o: Angle,
     /// Contact angles $(\xi_1, \xi_2)$ on the disc in object coordinates (Example 5): the contact
     /// point is $R(\cos\xi_i, \sin\xi_i)$ in the object frame. Give these or `joints`.
+    #[serde(default, deserialize_with = "crate::hand::exact")]
     pub contact_angles: Option<[Angle; 2]>,
     /// Joint coordinates $[[q_{11}, q_{12}], [q_{21}, q_{22}]]$, m. Give these or `contact_angles`;
     /// they must put each tip on the disc's boundary (distance $R + r_i$ from the centre, to 1e-9 m).
+    #[serde(default, deserialize_with = "crate::hand::exact")]
     pub joints: Option<[[f64; 2]; 2]>,
 }
 
@@ -133,13 +139,24 @@ impl PlanarDiscHand {
     /// Validates the description and fills in the defaults (inertia, both forms of the start).
     pub fn validate(&mut self) -> Result<()> {
         self.motion.validate("motion")?;
+        self.motion.check_memory("motion", ROW)?;
         positive("object.mass", self.object.mass)?;
+        in_range("object.mass", self.object.mass, &MASS_RANGE)?;
         positive("object.radius", self.object.radius)?;
+        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
         match self.object.inertia {
-            Some(inertia) => positive("object.inertia", inertia)?,
+            Some(inertia) => {
+                positive("object.inertia", inertia)?;
+                in_range("object.inertia", inertia, &INERTIA_RANGE)?;
+            }
             None => self.object.inertia = Some(0.5 * self.object.mass * self.object.radius.powi(2)),
         }
         positive("hand.finger_spacing", self.hand.finger_spacing)?;
+        in_range(
+            "hand.finger_spacing",
+            self.hand.finger_spacing,
+            &LENGTH_RANGE,
+        )?;
         if let ForceMethod::FrictionCone(cone) = &mut self.forces {
             cone.validate("forces", 2, 2)?;
         }
@@ -154,15 +171,30 @@ impl PlanarDiscHand {
         }
         for (i, finger) in self.fingers.iter().enumerate() {
             positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
+            in_range(
+                format_args!("fingers[{i}].tip_radius"),
+                finger.tip_radius,
+                &LENGTH_RANGE,
+            )?;
             for (j, m) in finger.segment_masses.iter().enumerate() {
                 positive(&format!("fingers[{i}].segment_masses[{j}]"), *m)?;
+                in_range(
+                    format_args!("fingers[{i}].segment_masses[{j}]"),
+                    *m,
+                    &MASS_RANGE,
+                )?;
             }
         }
-        finite("start.x_o", self.start.x_o)?;
-        finite("start.z_o", self.start.z_o)?;
+        for (field, value) in [
+            ("start.x_o", self.start.x_o),
+            ("start.z_o", self.start.z_o),
+            ("goal.x_o", self.goal.x_o),
+            ("goal.z_o", self.goal.z_o),
+        ] {
+            finite(field, value)?;
+            in_range(field, value, &COORDINATE_RANGE)?;
+        }
         finite("start.phi_o", self.start.phi_o.radians())?;
-        finite("goal.x_o", self.goal.x_o)?;
-        finite("goal.z_o", self.goal.z_o)?;
         finite("goal.phi_o", self.goal.phi_o.radians())?;
         let from_joints = match self.start.joints {
             Some(joints) => Some(self.contact_angles_from_joints(&joints)?),
@@ -233,6 +265,11 @@ impl PlanarDiscHand {
         for i in 0..2 {
             for (j, q) in joints[i].iter().enumerate() {
                 finite(format_args!("start.joints[{i}][{j}]"), *q)?;
+                in_range(
+                    format_args!("start.joints[{i}][{j}]"),
+                    *q,
+                    &COORDINATE_RANGE,
+                )?;
             }
             let tip = tip_centre(i, &joints[i], self.hand.finger_spacing);
             let offset = tip - centre;

@@ -71,7 +71,9 @@
 //!   squares, with a margin that sends a lane near the tolerance to the exact, sample-by-sample
 //!   measure.
 
-use crate::hand::{finite, positive, Angle, Hand, Motion};
+use crate::hand::{
+    finite, in_range, positive, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE, RATE_RANGE,
+};
 use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToRestProfile};
 use crate::jet::Jet;
 use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
@@ -143,7 +145,11 @@ pub struct SpherePlaneState {
     /// RPY rates $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s: required by `flat_output` at both
     /// ends (they must not vanish together: rest is singular for the flat output (58)); refused
     /// otherwise (the other planners go from rest to rest).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::hand::exact"
+    )]
     pub rates: Option<[f64; 3]>,
 }
 
@@ -157,7 +163,14 @@ impl SpherePlaneHand {
     /// Validates the description and fills in the defaults (start contact point 0).
     pub fn validate(&mut self) -> Result<()> {
         self.motion.validate("motion")?;
+        let columns = match self.planner {
+            SpherePlanePlanner::NoPivoting => COLUMNS_TWO_INPUTS.len(),
+            SpherePlanePlanner::RestToRest => COLUMNS_THREE_INPUTS.len() - 2,
+            SpherePlanePlanner::FlatOutput => COLUMNS_THREE_INPUTS.len(),
+        };
+        self.motion.check_memory("motion", columns + 1)?;
         positive("object.radius", self.object.radius)?;
+        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
         let flat = self.planner == SpherePlanePlanner::FlatOutput;
         for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
             let finite = |field: &str, value: f64| finite(format_args!("{name}.{field}"), value);
@@ -176,7 +189,10 @@ impl SpherePlaneHand {
             }
             for (field, value) in [("x_c", &mut state.x_c), ("y_c", &mut state.y_c)] {
                 match value {
-                    Some(v) => finite(field, *v)?,
+                    Some(v) => {
+                        finite(field, *v)?;
+                        in_range(format_args!("{name}.{field}"), *v, &COORDINATE_RANGE)?;
+                    }
                     None if name == "start" || !flat => {
                         if name == "start" {
                             *value = Some(0.0);
@@ -200,7 +216,10 @@ impl SpherePlaneHand {
             match (&state.rates, flat) {
                 (Some(rates), true) => {
                     if let Some(i) = rates.iter().position(|r| !r.is_finite()) {
-                        finite(&format!("rates[{i}]"), rates[i])?;
+                        crate::hand::finite(format_args!("{name}.rates[{i}]"), rates[i])?;
+                    }
+                    for (i, rate) in rates.iter().enumerate() {
+                        in_range(format_args!("{name}.rates[{i}]"), *rate, &RATE_RANGE)?;
                     }
                 }
                 (None, true) => {

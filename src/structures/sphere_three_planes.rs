@@ -35,7 +35,7 @@
 //! has AVX-512, else four ([`crate::lanes::dispatch_wide`]; the same bits as one at a time,
 //! [`SphereThreePlanes::kinematics`]).
 
-use crate::hand::{finite, Angle, Hand, Motion};
+use crate::hand::{finite, in_range, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
 use crate::jet::Jet;
 use crate::lanes::{self, LaneBlock, LaneWork, Lanes, Lanes8, Real, WideLaneWork};
@@ -159,7 +159,9 @@ impl SphereThreePlanesHand {
     /// Validates the description (defaults are filled by serde: contact points 0).
     pub fn validate(&mut self) -> Result<()> {
         self.motion.validate("motion")?;
+        self.motion.check_memory("motion", ROW)?;
         crate::hand::positive("object.radius", self.object.radius)?;
+        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
         let fields = [
             ("start", &POSE_FIELDS, self.start.pose()),
             ("start", &CONTACT_FIELDS, self.start.contacts()),
@@ -168,6 +170,21 @@ impl SphereThreePlanesHand {
         for (part, names, values) in fields {
             for (name, value) in names.iter().zip(values) {
                 finite(format_args!("{part}.{name}"), value)?;
+            }
+        }
+        // The positions and contact coordinates (the angles are bounded when they are read).
+        for (part, values) in [
+            ("start", &self.start.pose()[..3]),
+            ("start", &self.start.contacts()[..]),
+            ("goal", &self.goal.pose()[..3]),
+        ] {
+            let names: &[&str] = if values.len() == 3 {
+                &POSE_FIELDS[..3]
+            } else {
+                &CONTACT_FIELDS
+            };
+            for (name, value) in names.iter().zip(values) {
+                in_range(format_args!("{part}.{name}"), *value, &COORDINATE_RANGE)?;
             }
         }
         for (name, theta) in [

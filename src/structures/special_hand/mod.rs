@@ -68,7 +68,11 @@ pub mod surface;
 
 mod verify;
 
-use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
+use crate::hand::{
+    finite, in_range, non_negative, positive, Angle, ForceMethod, Hand, Motion, COORDINATE_RANGE,
+    INERTIA_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_FINGERS, NON_NEGATIVE_INERTIA_RANGE,
+    NON_NEGATIVE_MASS_RANGE,
+};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
@@ -127,6 +131,7 @@ pub struct SphereObject {
     pub radius: f64,
     /// Principal moments of inertia about the object frame's axes through the centre, kg m²;
     /// default $(2/5) m R^2$ each (a uniform ball, conventions.md).
+    #[serde(default, deserialize_with = "crate::hand::exact")]
     pub inertia: Option<[f64; 3]>,
 }
 
@@ -135,11 +140,13 @@ pub struct SphereObject {
 #[serde(deny_unknown_fields)]
 pub struct SpecialFinger {
     /// $(d_{xi}, d_{yi}, d_{zi})$ of (44), m: the tip centre is base + $(q_{i3}, q_{i2}, q_{i1})$.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub base: [f64; 3],
     /// Fingertip radius r, m.
     pub tip_radius: f64,
     /// Masses of the three gantry segments, kg: segment 1 moves along z with joint 1, segment 2
     /// along z and y, segment 3 along z, y and x (it holds the rollers and the tip).
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub segment_masses: [f64; 3],
     /// Mass of the spherical tip, kg (carried by all three prismatic joints).
     pub tip_mass: f64,
@@ -148,6 +155,7 @@ pub struct SpecialFinger {
     pub tip_inertia: Option<f64>,
     /// The roller axes $[a_i, b_i]$ in $K_b$ (normalised on reading; they must be orthogonal);
     /// default $[e_x, e_y]$.
+    #[serde(default, deserialize_with = "crate::hand::exact")]
     pub roller_axes: Option<[[f64; 3]; 2]>,
 }
 
@@ -156,10 +164,13 @@ pub struct SpecialFinger {
 #[serde(deny_unknown_fields)]
 pub struct SpecialPose {
     /// Centre $(x_o, y_o, z_o)$, m.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub position: [f64; 3],
     /// RPY angles $(\varphi, \theta, \psi)$ of (79), rad.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub orientation: [Angle; 3],
     /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub contacts: Vec<[Angle; 2]>,
 }
 
@@ -168,12 +179,16 @@ pub struct SpecialPose {
 #[serde(deny_unknown_fields)]
 pub struct SpecialStart {
     /// Centre $(x_o, y_o, z_o)$, m.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub position: [f64; 3],
     /// RPY angles $(\varphi, \theta, \psi)$, rad.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub orientation: [Angle; 3],
     /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
+    #[serde(deserialize_with = "crate::hand::exact")]
     pub contacts: Vec<[Angle; 2]>,
     /// Initial roller angles $(q_{i4}, q_{i5})$, one pair per finger, rad; default 0.
+    #[serde(default, deserialize_with = "crate::hand::exact")]
     pub roller_angles: Option<Vec<[Angle; 2]>>,
 }
 
@@ -183,11 +198,14 @@ impl SpecialHand {
         self.motion.validate("motion")?;
         let o = &mut self.object;
         positive("object.mass", o.mass)?;
+        in_range("object.mass", o.mass, &MASS_RANGE)?;
         positive("object.radius", o.radius)?;
+        in_range("object.radius", o.radius, &LENGTH_RANGE)?;
         match o.inertia {
             Some(inertia) => {
                 for (k, v) in inertia.iter().enumerate() {
                     named(positive, *v, || format!("object.inertia[{k}]"))?;
+                    in_range(format_args!("object.inertia[{k}]"), *v, &INERTIA_RANGE)?;
                 }
             }
             None => o.inertia = Some([0.4 * o.mass * o.radius * o.radius; 3]),
@@ -202,23 +220,58 @@ impl SpecialHand {
                 format!("has {m} entries; the special-morphology hand needs at least two fingers"),
             ));
         }
+        if m > MAX_FINGERS {
+            return Err(Error::field(
+                "fingers",
+                format!("has {m} entries; at most {MAX_FINGERS} fingers are supported"),
+            ));
+        }
+        self.motion.check_memory("motion", columns(m).len())?;
+
         for (i, finger) in self.fingers.iter_mut().enumerate() {
             for (k, v) in finger.base.iter().enumerate() {
                 finite(format_args!("fingers[{i}].base[{k}]"), *v)?;
+                in_range(
+                    format_args!("fingers[{i}].base[{k}]"),
+                    *v,
+                    &COORDINATE_RANGE,
+                )?;
             }
             named(positive, finger.tip_radius, || {
                 format!("fingers[{i}].tip_radius")
             })?;
+            in_range(
+                format_args!("fingers[{i}].tip_radius"),
+                finger.tip_radius,
+                &LENGTH_RANGE,
+            )?;
             for (j, v) in finger.segment_masses.iter().enumerate() {
                 named(non_negative, *v, || {
                     format!("fingers[{i}].segment_masses[{j}]")
                 })?;
+                in_range(
+                    format_args!("fingers[{i}].segment_masses[{j}]"),
+                    *v,
+                    &NON_NEGATIVE_MASS_RANGE,
+                )?;
             }
             named(non_negative, finger.tip_mass, || {
                 format!("fingers[{i}].tip_mass")
             })?;
+            in_range(
+                format_args!("fingers[{i}].tip_mass"),
+                finger.tip_mass,
+                &NON_NEGATIVE_MASS_RANGE,
+            )?;
             match finger.tip_inertia {
-                Some(v) => named(non_negative, v, || format!("fingers[{i}].tip_inertia"))?,
+                Some(v) => {
+                    named(non_negative, v, || format!("fingers[{i}].tip_inertia"))?;
+                    in_range(
+                        format_args!("fingers[{i}].tip_inertia"),
+                        v,
+                        &NON_NEGATIVE_INERTIA_RANGE,
+                    )?;
+                }
                 None => {
                     finger.tip_inertia =
                         Some(0.4 * finger.tip_mass * finger.tip_radius * finger.tip_radius)
@@ -237,6 +290,17 @@ impl SpecialHand {
                     return Err(Error::field(
                         format!("fingers[{i}].roller_axes[{k}]"),
                         "is the zero vector; give a direction",
+                    ));
+                }
+                // A direction whose length overflows or nearly underflows in f64 cannot be
+                // normalised accurately.
+                if !(1e-100..=1e100).contains(&v.norm()) {
+                    return Err(Error::field(
+                        format!("fingers[{i}].roller_axes[{k}]"),
+                        format!(
+                            "has length {:e}; give a direction of length between 1e-100 and 1e100",
+                            v.norm()
+                        ),
                     ));
                 }
                 unit[k] = v.normalize();
@@ -275,6 +339,7 @@ impl SpecialHand {
         ] {
             for (k, v) in position.iter().enumerate() {
                 finite(format_args!("{table}.position[{k}]"), *v)?;
+                in_range(format_args!("{table}.position[{k}]"), *v, &COORDINATE_RANGE)?;
             }
             angles_of(table, orientation)?;
             if contacts.len() != m {
