@@ -44,6 +44,25 @@ pub enum Error {
         /// Which formula degenerates and why.
         reason: String,
     },
+    /// A singular set of the planner's formulas is met *between* two samples: a continuous singular
+    /// function of time (the roller-plane condition $n_i\cdot(a_i\times b_i)$ of a finger's rolling
+    /// system (69), cos θ of the RPY chart) changes sign, or comes within its tolerance of zero,
+    /// although it is above the tolerance at every sample. Found by bounding the function along the
+    /// whole interval (`docs/special-hand.md`, "Singular sets between samples").
+    #[error("singular configuration at t = {time:.9} s: {reason}")]
+    SingularSet {
+        /// Where the function vanishes (the crossing, to the resolution of f64) or is below its
+        /// tolerance, seconds.
+        time: f64,
+        /// The finger concerned, 1-based as in the output columns; 0 for the object.
+        finger: usize,
+        /// The singular function, as in the message: `n·(a×b)` or `cos θ`.
+        quantity: String,
+        /// The function's value at `time` (dimensionless).
+        value: f64,
+        /// Which formula degenerates, between which samples, and how to avoid it.
+        reason: String,
+    },
     /// No admissible contact force exists at some time of the plan.
     #[error("infeasible contact forces at t = {time:.4} s: {reason}")]
     Infeasible {

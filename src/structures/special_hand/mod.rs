@@ -66,6 +66,7 @@
 pub mod distribution;
 pub mod surface;
 
+mod singular;
 mod verify;
 
 use crate::hand::{finite, non_negative, positive, Angle, ForceMethod, Hand, Motion};
@@ -1259,6 +1260,35 @@ impl SpecialHandStructure {
         SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
     }
 
+    /// The profile's value (without its derivatives) at time t.
+    #[inline]
+    fn profile_value(&self, t: f64) -> ProfileValue {
+        let [s, s_dot] = self.profile.derivatives::<2, f64>(t);
+        ProfileValue {
+            s: [s, s_dot, 0.0],
+            tail: t > self.midpoint,
+        }
+    }
+
+    /// The roller-plane condition $n_i\cdot(a_i\times b_i)$ of finger `i` (0-based) at time `t`
+    /// (dimensionless; (69) has $\det A_i = r^2\,n_i\cdot(a_i\times b_i)$), from the flat output
+    /// at t, at any pitch (the forward RPY map (79) has no singularity).
+    pub fn roller_plane_value(&self, i: usize, t: f64) -> f64 {
+        let profile = self.profile_value(t);
+        let angles = Vector3::from_fn(|k, _| profile.component(&self.pose[3 + k])[0]);
+        let inward = match &self.fixed_contacts[i] {
+            Some(fixed) => fixed.normal,
+            None => {
+                let sigma = Vector2::new(
+                    profile.component(&self.contacts[i][0])[0],
+                    profile.component(&self.contacts[i][1])[0],
+                );
+                self.surface.inward_normal(&sigma).value
+            }
+        };
+        (rpy_matrix(&angles) * inward).dot(&self.fingers[i].roller_normal)
+    }
+
     /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
     pub fn inertia(&self) -> Matrix3<f64> {
         self.inertia
@@ -1407,9 +1437,11 @@ impl Structure for SpecialHandStructure {
             ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
         );
         let mut tracks = Tracks::new(m);
+        let mut watch = SingularWatch::new(self);
         for (k, &t) in times.iter().enumerate() {
             let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
             self.finger_states(t, &object, &mut scratch.states, &mut tracks.contacts)?;
+            watch.sample(self, t, object.profile.s[1], &scratch.states)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
             } else {
@@ -1424,6 +1456,252 @@ impl Structure for SpecialHandStructure {
 
     fn verify(&self, plan: &Plan) -> Result<Report> {
         verify::verify(self, plan)
+    }
+}
+
+/// The singular sets of the plan watched *between* the samples (the samples themselves are checked
+/// where they are computed): the roller-plane condition $f_i(t) = n_i(t)\cdot(a_i\times b_i)$ of
+/// every finger and cos θ of the RPY chart (docs/special-hand.md, "Singular sets between samples").
+///
+/// **Roller plane.** $n_i = \Omega\,n^o(\sigma_i)$ gives $\dot f_i = (\omega_o\times n_i +
+/// \Omega\dot n^o)\cdot(a_i\times b_i)$ with $|a_i\times b_i| = 1$, $|\omega_o| \le |\dot\varphi| +
+/// |\dot\theta| + |\dot\psi|$ ((10): ω is a sum of the three rates times unit axes) and, for the
+/// sphere (77), $|\dot n^o|^2 = \dot\sigma_1^2 + \cos^2\sigma_1\,\dot\sigma_2^2$. Every flat
+/// output component is start + Δ·s(t), so $|\dot f_i| \le W_i\,\dot s(t)$ with
+/// $W_i = |\Delta\varphi| + |\Delta\theta| + |\Delta\psi| + |\Delta\sigma_{i1}| +
+/// |\Delta\sigma_{i2}|$ (no σ terms for a contact fixed on the object). The rest-to-rest profile has
+/// $\dot s = C\tau^\kappa(1-\tau)^\kappa \ge 0$ ([`rest_to_rest_coefficients`]), largest at the
+/// midpoint and monotone on each side of it, so $\max_{[a,b]}\dot s$ is $\dot s$ at an end of
+/// $[a, b]$ or at the midpoint. With that bound `singular::search` certifies or refuses each
+/// interval.
+///
+/// **cos θ.** θ(t) = θ_I + Δθ s(t) with s increasing from 0 to 1, so θ passes every value between
+/// θ_I and θ_F exactly once: cos θ vanishes inside the plan exactly when some π/2 + kπ lies strictly
+/// between them, at the time where θ(t) equals it (found once, by bisection on the planner's own
+/// θ(t)); a θ that only approaches π/2 is closest at an end, which is a sample.
+struct SingularWatch {
+    /// $W_i$ per finger.
+    weights: Vec<f64>,
+    /// $\dot s$ at the midpoint of the motion (its maximum).
+    peak_rate: f64,
+    /// Where θ(t) crosses π/2 + kπ (the first such time), with the crossed value.
+    chart_crossing: Option<(f64, f64)>,
+    /// The previous sample: time, $\dot s$, $f_i$ per finger.
+    previous_time: f64,
+    previous_rate: f64,
+    previous: Vec<f64>,
+}
+
+impl SingularWatch {
+    /// The bounds of `structure`'s plan, and its chart crossing if any.
+    fn new(structure: &SpecialHandStructure) -> Self {
+        let pose = &structure.pose;
+        let turn: f64 = pose[3..6].iter().map(|[a, b]| (b - a).abs()).sum();
+        let weights = structure
+            .contacts
+            .iter()
+            .zip(&structure.fixed_contacts)
+            .map(|([s1, s2], fixed)| {
+                turn + if fixed.is_some() {
+                    0.0
+                } else {
+                    (s1[1] - s1[0]).abs() + (s2[1] - s2[0]).abs()
+                }
+            })
+            .collect();
+        let peak_rate = structure.profile.derivatives::<2, f64>(structure.midpoint)[1];
+        let [theta_start, theta_goal] = pose[4];
+        let motion = &structure.hand.motion;
+        let chart_crossing = chart_crossing_value(theta_start, theta_goal).map(|crossed| {
+            let theta = |t: f64| structure.profile_value(t).component(&pose[4])[0];
+            let end = motion.start_time + motion.duration;
+            let mut g = |t: f64| (theta(t) - crossed) * (theta_goal - theta_start).signum();
+            let ends = ((motion.start_time, g(motion.start_time)), (end, g(end)));
+            let found = singular::root(&mut g, ends.0, ends.1);
+            (found.time, crossed)
+        });
+        SingularWatch {
+            weights,
+            peak_rate,
+            chart_crossing,
+            previous_time: f64::NAN,
+            previous_rate: 0.0,
+            previous: vec![0.0; structure.fingers.len()],
+        }
+    }
+
+    /// The sample at time `t` (profile rate `rate`, finger states `states`, already checked at
+    /// `t`): checks the interval from the previous sample.
+    ///
+    /// # Errors
+    /// [`Error::SingularSet`] at the first time of the interval where a finger's $|f_i|$ is below
+    /// [`ROLLER_RANK_TOLERANCE`] or θ crosses π/2 + kπ, whichever comes first.
+    #[inline]
+    fn sample(
+        &mut self,
+        structure: &SpecialHandStructure,
+        t: f64,
+        rate: f64,
+        states: &[FingerState],
+    ) -> Result<()> {
+        let (a, previous_rate) = (self.previous_time, self.previous_rate);
+        (self.previous_time, self.previous_rate) = (t, rate);
+        if a.is_nan() {
+            for ((value, state), finger) in
+                self.previous.iter_mut().zip(states).zip(&structure.fingers)
+            {
+                *value = state.normal[0].dot(&finger.roller_normal);
+            }
+            return Ok(());
+        }
+        let (peak_rate, midpoint) = (self.peak_rate, structure.midpoint);
+        let speed = profile_rate_bound(peak_rate, midpoint, (a, t), (previous_rate, rate));
+        let mut first: Option<(usize, f64, f64, singular::Found)> = None;
+        for (i, ((value, state), finger)) in self
+            .previous
+            .iter_mut()
+            .zip(states)
+            .zip(&structure.fingers)
+            .enumerate()
+        {
+            let (fa, fb) = (*value, state.normal[0].dot(&finger.roller_normal));
+            *value = fb;
+            let weight = self.weights[i];
+            if singular::certified(fa, fb, t - a, weight * speed, ROLLER_RANK_TOLERANCE) {
+                continue;
+            }
+            let bound = |x: f64, y: f64| {
+                let rates = (
+                    structure.profile.derivatives::<2, f64>(x)[1],
+                    structure.profile.derivatives::<2, f64>(y)[1],
+                );
+                weight * profile_rate_bound(peak_rate, midpoint, (x, y), rates)
+            };
+            let mut f = |x: f64| structure.roller_plane_value(i, x);
+            if let Some(found) =
+                singular::search(&mut f, &bound, (a, fa), (t, fb), ROLLER_RANK_TOLERANCE)
+            {
+                if first.is_none_or(|(_, _, _, earlier)| found.time < earlier.time) {
+                    first = Some((i, fa, fb, found));
+                }
+            }
+        }
+        let chart = self
+            .chart_crossing
+            .filter(|&(time, _)| a < time && time <= t)
+            .filter(|&(time, _)| first.is_none_or(|(_, _, _, f)| time < f.time));
+        if let Some((time, crossed)) = chart {
+            return Err(chart_crossing_error(a, t, time, crossed));
+        }
+        match first {
+            Some((i, fa, fb, found)) => {
+                Err(roller_plane_crossing_error(i, (a, fa), (t, fb), &found))
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+/// The bound of $\dot s$ on $[a, b]$ from $\dot s$ at the ends (`rates`): the peak `peak_rate` when
+/// the interval contains the `midpoint` of the motion, else the larger end value ([`SingularWatch`]).
+#[inline]
+fn profile_rate_bound(peak_rate: f64, midpoint: f64, (a, b): (f64, f64), rates: (f64, f64)) -> f64 {
+    if a <= midpoint && midpoint <= b {
+        peak_rate
+    } else {
+        rates.0.max(rates.1)
+    }
+}
+
+/// The value π/2 + kπ that θ passes strictly between `start` and `goal` first (going from `start`
+/// to `goal`), if any.
+fn chart_crossing_value(start: f64, goal: f64) -> Option<f64> {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    if !(start.is_finite() && goal.is_finite()) || start == goal {
+        return None;
+    }
+    // the first value π/2 + kπ beyond `start` in the direction of `goal`
+    let k = if goal > start {
+        ((start - FRAC_PI_2) / PI).floor() + 1.0
+    } else {
+        ((start - FRAC_PI_2) / PI).ceil() - 1.0
+    };
+    let crossed = FRAC_PI_2 + k * PI;
+    let inside = if goal > start {
+        start < crossed && crossed < goal
+    } else {
+        goal < crossed && crossed < start
+    };
+    inside.then_some(crossed)
+}
+
+/// The refusal of a chart crossing: θ passes `crossed` (π/2 + kπ) at `time`, between the samples
+/// at `a` and `b`.
+#[cold]
+#[inline(never)]
+fn chart_crossing_error(a: f64, b: f64, time: f64, crossed: f64) -> Error {
+    Error::SingularSet {
+        time,
+        finger: 0,
+        quantity: "cos θ".into(),
+        value: crossed.cos(),
+        reason: format!(
+            "object: cos θ of the RPY chart Ω = R_z(φ) R_y(θ) R_x(ψ) changes sign between the \
+             samples at t = {a} s and t = {b} s: the pitch θ passes {crossed:.12} rad (π/2 + kπ, \
+             gimbal lock) at t = {time} s, where |cos θ| < CHART_TOLERANCE = {:.0e} and the RPY \
+             rates cannot be recovered from ω; keep |θ| below π/2 along the whole plan (change \
+             the boundary orientations so the pitch stays away from ±90°)",
+            crate::rotations::CHART_TOLERANCE
+        ),
+    }
+}
+
+/// The refusal of a roller-plane crossing of finger `i` (0-based) found between the samples
+/// `(a, f(a))` and `(b, f(b))`.
+#[cold]
+#[inline(never)]
+fn roller_plane_crossing_error(
+    i: usize,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    found: &singular::Found,
+) -> Error {
+    let event = if found.crossing {
+        format!(
+            "changes sign between the samples at t = {a} s and t = {b} s (n·(a×b) = {fa:.3e} \
+             and {fb:.3e} there): at t = {} s the inward normal crosses the plane of the roller \
+             axes",
+            found.time
+        )
+    } else if found.certified {
+        format!(
+            "comes within {ROLLER_RANK_TOLERANCE:.0e} of zero between the samples at t = {a} s \
+             and t = {b} s (n·(a×b) = {fa:.3e} and {fb:.3e} there, {:.3e} at t = {} s): the \
+             inward normal touches the plane of the roller axes",
+            found.value, found.time
+        )
+    } else {
+        format!(
+            "cannot be bounded away from {ROLLER_RANK_TOLERANCE:.0e} between the samples at \
+             t = {a} s and t = {b} s within {} evaluations (smallest |n·(a×b)| = {:.3e}, at \
+             t = {} s)",
+            singular::EVALUATION_BUDGET,
+            found.value.abs(),
+            found.time
+        )
+    };
+    Error::SingularSet {
+        time: found.time,
+        finger: i + 1,
+        quantity: "n·(a×b)".into(),
+        value: found.value,
+        reason: format!(
+            "finger {}: the roller-plane condition n·(a×b) of the rolling system (69) {event}, \
+             so (69) loses rank (|n·(a×b)| < {ROLLER_RANK_TOLERANCE:.0e}) and the rollers \
+             cannot roll the tip in every tangent direction; choose roller axes whose normal a×b \
+             stays away from the contact's tangent plane along the motion",
+            i + 1
+        ),
     }
 }
 

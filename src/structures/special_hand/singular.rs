@@ -1,0 +1,212 @@
+//! A singular function of time bounded along a whole sample interval, not only at its ends.
+//!
+//! The planner's formulas degenerate where a continuous function of time $f(t)$ vanishes (for the
+//! special hand the roller-plane condition $n_i\cdot(a_i\times b_i)$ of each finger, (69)). The
+//! samples give $f$ at the grid times; between two of them $f$ can change sign (a crossing) or dip
+//! to zero and back (a touch) without any sample seeing it. [`search`] decides, for one interval
+//! $[a, b]$ whose end values are at least the tolerance in magnitude, whether $|f| <$ tolerance
+//! somewhere inside:
+//!
+//! - opposite signs at the ends: $f$ is continuous, so it has a root in $(a, b)$, found by
+//!   bisection on $f$ itself to the resolution of f64 (the crossing time);
+//! - same signs: with $L \ge |f'|$ on $[a, b]$, $|f(t)| \ge \max(|f_a| - L(t-a), |f_b| - L(b-t))$,
+//!   whose minimum over the interval is $(|f_a| + |f_b| - L h)/2$. When that is at least the
+//!   tolerance the interval is certified; otherwise it is halved at its midpoint, where $f$ is
+//!   evaluated (refused at once below the tolerance), and both halves are searched the same way,
+//!   the earlier first, with the bound $L$ of each half.
+//!
+//! The refinement runs only where the sample values are near zero relative to $L h$ (for the
+//! shipped hands, never): the cost elsewhere is the screen, a few flops per interval and finger.
+
+/// What [`search`] found in an interval: a time where the singular function is below its tolerance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Found {
+    /// The time, s: the crossing (a root, to the resolution of f64) when `crossing`, otherwise the
+    /// first evaluated time with $|f| <$ tolerance.
+    pub time: f64,
+    /// $f$ at `time`.
+    pub value: f64,
+    /// Whether the ends have opposite signs (a crossing) rather than a touch.
+    pub crossing: bool,
+    /// False when the evaluation budget ran out before the interval was certified: `time` and
+    /// `value` are then the smallest $|f|$ evaluated, which is not below the tolerance.
+    pub certified: bool,
+}
+
+/// Largest number of evaluations of $f$ in one interval ([`search`]); reached only when $f$ stays
+/// within a few rounding errors of the tolerance over a long stretch.
+pub(super) const EVALUATION_BUDGET: usize = 4096;
+
+/// Whether $|f| \ge$ `tolerance` on $[a, b]$ follows from the end values `fa`, `fb` (same sign) and
+/// `rate_bound` $\ge |f'|$ on the interval: $(|f_a| + |f_b| - L(b-a))/2 \ge$ tolerance.
+#[inline]
+pub(super) fn certified(fa: f64, fb: f64, interval: f64, rate_bound: f64, tolerance: f64) -> bool {
+    fa.signum() == fb.signum() && fa.abs() + fb.abs() - rate_bound * interval >= 2.0 * tolerance
+}
+
+/// The first time in $(a, b)$ where $|f| <$ `tolerance`, or `None` when $|f| \ge$ `tolerance` on
+/// the whole interval (see the module documentation for the method).
+///
+/// `f` evaluates the singular function at any time of the interval; `rate_bound(a, b)` bounds
+/// $|f'|$ on $[a, b]$; `fa`, `fb` are $f(a)$, $f(b)$, both at least `tolerance` in magnitude (the
+/// samples are checked first). A NaN value of $f$ counts as singular.
+pub(super) fn search(
+    f: &mut impl FnMut(f64) -> f64,
+    rate_bound: &impl Fn(f64, f64) -> f64,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    tolerance: f64,
+) -> Option<Found> {
+    if fa.signum() != fb.signum() {
+        return Some(root(f, (a, fa), (b, fb)));
+    }
+    let mut budget = EVALUATION_BUDGET;
+    let mut smallest = if fa.abs() <= fb.abs() {
+        (a, fa)
+    } else {
+        (b, fb)
+    };
+    // depth first, earlier half first: a stack of intervals still to certify
+    let mut stack = vec![((a, fa), (b, fb))];
+    while let Some(((a, fa), (b, fb))) = stack.pop() {
+        if fa.signum() != fb.signum() {
+            return Some(root(f, (a, fa), (b, fb)));
+        }
+        if certified(fa, fb, b - a, rate_bound(a, b), tolerance) {
+            continue;
+        }
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            // the interval is two adjacent floats, both ends at least the tolerance
+            continue;
+        }
+        if budget == 0 {
+            return Some(Found {
+                time: smallest.0,
+                value: smallest.1,
+                crossing: false,
+                certified: false,
+            });
+        }
+        budget -= 1;
+        let fm = f(m);
+        if fm.is_nan() || fm.abs() < tolerance {
+            return Some(Found {
+                time: m,
+                value: fm,
+                crossing: false,
+                certified: true,
+            });
+        }
+        if fm.abs() < smallest.1.abs() {
+            smallest = (m, fm);
+        }
+        stack.push(((m, fm), (b, fb)));
+        stack.push(((a, fa), (m, fm)));
+    }
+    None
+}
+
+/// The root of the continuous `f` between `a` and `b`, where it has opposite signs `fa`, `fb`, by
+/// bisection down to adjacent floats (at most about 64 halvings of a finite interval).
+pub(super) fn root(
+    f: &mut impl FnMut(f64) -> f64,
+    (mut a, fa): (f64, f64),
+    (mut b, fb): (f64, f64),
+) -> Found {
+    let (mut best, mut best_value) = if fa.abs() <= fb.abs() {
+        (a, fa)
+    } else {
+        (b, fb)
+    };
+    let sign_a = fa.signum();
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        let fm = f(m);
+        if fm.is_nan() || fm == 0.0 {
+            return Found {
+                time: m,
+                value: fm,
+                crossing: true,
+                certified: true,
+            };
+        }
+        if fm.abs() < best_value.abs() {
+            (best, best_value) = (m, fm);
+        }
+        if fm.signum() == sign_a {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    Found {
+        time: best,
+        value: best_value,
+        crossing: true,
+        certified: true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A crossing between two samples is found at the root, to rounding.
+    #[test]
+    fn a_sign_change_is_found_at_its_root() {
+        let root_time = 0.3141592653589793;
+        let mut f = |t: f64| (t - root_time) * 2.0;
+        let found = search(&mut f, &|_, _| 2.0, (0.3, -0.028), (0.32, 0.0117), 1e-6).unwrap();
+        assert!(found.crossing && found.certified);
+        assert!((found.time - root_time).abs() < 1e-15, "{found:?}");
+        // the same crossing, reversed in sign
+        let mut g = |t: f64| (root_time - t) * 2.0;
+        let found = search(&mut g, &|_, _| 2.0, (0.3, 0.028), (0.32, -0.0117), 1e-6).unwrap();
+        assert!((found.time - root_time).abs() < 1e-15, "{found:?}");
+    }
+
+    /// A touch without a sign change (a double root between the samples) is found; the same
+    /// function lifted by twice the tolerance is certified, and so is one lifted by 1.5 times the
+    /// tolerance (a near miss is not refused).
+    #[test]
+    fn a_touch_between_samples_is_found_and_a_near_miss_is_not() {
+        let (a, b) = (0.0, 0.1);
+        let touch = 0.0437;
+        for (lift, refused) in [(0.0, true), (0.5e-6, true), (1.5e-6, false), (2e-6, false)] {
+            let mut evaluations = 0;
+            let mut f = |t: f64| {
+                evaluations += 1;
+                (t - touch).powi(2) + lift
+            };
+            let (fa, fb) = (f(a), f(b));
+            // |f'| = 2|t − touch| ≤ 2 max(|a − touch|, |b − touch|) on [a, b]
+            let rate = |a: f64, b: f64| 2.0 * (a - touch).abs().max((b - touch).abs());
+            let found = search(&mut f, &rate, (a, fa), (b, fb), 1e-6);
+            assert_eq!(found.is_some(), refused, "lift {lift}: {found:?}");
+            if let Some(found) = found {
+                assert!(!found.crossing && found.certified);
+                assert!(found.value.abs() < 1e-6);
+                assert!((found.time - touch).abs() < 1e-3, "{found:?}");
+            }
+            assert!(evaluations < EVALUATION_BUDGET, "{evaluations}");
+        }
+    }
+
+    /// A function far from zero relative to L h is certified by the screen alone.
+    #[test]
+    fn a_function_far_from_zero_costs_no_evaluation() {
+        let mut evaluations = 0;
+        let mut f = |t: f64| {
+            evaluations += 1;
+            0.5 + t.sin()
+        };
+        assert!(search(&mut f, &|_, _| 1.0, (0.0, 0.5), (0.01, 0.51), 1e-6).is_none());
+        assert_eq!(evaluations, 0);
+        assert!(!certified(0.5, -0.5, 0.01, 1.0, 1e-6));
+        assert!(!certified(0.1, 0.1, 0.3, 1.0, 1e-6));
+    }
+}
