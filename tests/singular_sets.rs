@@ -306,3 +306,72 @@ fn the_shipped_special_hands_plan() {
         assert!(structure.plan().is_ok(), "{name}");
     }
 }
+
+/// Generic 3-finger hand rolled by 1 rad about x with finger 1's rollers chosen so that its
+/// n·(a×b) touches zero without changing sign at the pitch ψ* (a double zero): with n(ψ) = R_x(ψ) n₀
+/// and a×b ∥ e_x − (n*·e_x) n*, n*= n(ψ*), f(ψ) = n₀ₓ(1 − n₀ₓ²)(1 − cos(ψ − ψ*)) up to the norm.
+/// ψ* is ψ at t* = 0.305 s, midway between the samples at 0.30 and 0.31 (101 samples), where
+/// |f| ≈ 4e-6 > 1e-6: no sample sees the touch. Fingers 2 and 3 roll about y and z, so their
+/// n·(a×b) = n_x is constant. Refused naming finger 1 at a time where |ψ − ψ*| < 5e-3; with
+/// a×b tilted by 1e-4 along ±n* (minimum about 1e-4, no sign change) the plan is not refused.
+fn touching_hand(lift: f64) -> String {
+    let (text, contacts) = generic_hand(3, 101);
+    // ψ at t* from the planner's profile, read through a regular structure
+    let psi_star = structure(&text).object_state(0.305).unwrap().angles[0][2];
+    let (s1, s2) = contacts[0];
+    let n0 = -Vector3::new(s1.cos() * s2.cos(), s1.cos() * s2.sin(), s1.sin());
+    let rotation = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), psi_star);
+    let n_star = rotation * n0;
+    // lifted towards the side f already has away from the touch (the sign of n₀ₓ), so that the
+    // lifted f keeps its sign
+    let c = (Vector3::x() - n_star * n_star.x).normalize() + lift * n0.x.signum() * n_star;
+    let c = c.normalize();
+    let a = c.cross(&Vector3::z()).normalize();
+    let b = c.cross(&a);
+    assert!((a.cross(&b) - c).norm() < 1e-15);
+    let axes = |a: Vector3<f64>, b: Vector3<f64>| {
+        format!(
+            "roller_axes = [[{:?}, {:?}, {:?}], [{:?}, {:?}, {:?}]]\n",
+            a.x, a.y, a.z, b.x, b.y, b.z
+        )
+    };
+    let mut fingers = 0;
+    text.lines()
+        .map(|line| {
+            let mut line = format!("{line}\n");
+            if line.starts_with("tip_mass") {
+                fingers += 1;
+                line += &if fingers == 1 {
+                    axes(a, b)
+                } else {
+                    axes(Vector3::y(), Vector3::z())
+                };
+            }
+            line
+        })
+        .collect::<String>()
+}
+
+#[test]
+fn a_touch_of_the_roller_plane_between_samples_is_refused_and_a_near_miss_is_not() {
+    let s = structure(&touching_hand(0.0));
+    let psi = |t: f64| s.object_state(t).unwrap().angles[0][2];
+    let psi_star = psi(0.305);
+    // the samples around the touch are regular
+    for t in [0.30, 0.31] {
+        assert!(s.roller_plane_value(0, t).abs() > 1e-6, "{t}");
+    }
+    let (time, finger, quantity, value, reason) = refusal(&s);
+    assert_eq!((finger, quantity.as_str()), (1, "n·(a×b)"));
+    assert!(value.abs() < 1e-6, "{value}");
+    assert!(time > 0.30 && time < 0.31, "{time}");
+    assert!((psi(time) - psi_star).abs() < 5e-3, "{time}");
+    assert!(reason.contains("comes within"), "{reason}");
+    // tilted away: the minimum of |n·(a×b)| is about 1e-4, above the tolerance
+    let near_miss = structure(&touching_hand(1e-4));
+    let smallest = (0..=1000)
+        .map(|k| near_miss.roller_plane_value(0, k as f64 / 1000.0).abs())
+        .fold(f64::INFINITY, f64::min);
+    assert!(smallest > 1e-5 && smallest < 1e-3, "{smallest}");
+    assert!(flathand::Structure::plan(&near_miss).is_ok());
+}
