@@ -1486,10 +1486,16 @@ struct SingularWatch {
     peak_rate: f64,
     /// Where θ(t) crosses π/2 + kπ (the first such time), with the crossed value.
     chart_crossing: Option<(f64, f64)>,
-    /// The previous sample: time, $\dot s$, $f_i$ per finger.
-    previous_time: f64,
-    previous_rate: f64,
-    previous: Vec<f64>,
+    /// The anchor, the last sample screened: time, $\dot s$, $f_i$ per finger (NaN time before the
+    /// first sample).
+    anchor_time: f64,
+    anchor_rate: f64,
+    anchor: Vec<f64>,
+    /// $f_i$ per finger at the sample being screened (a buffer swapped with `anchor`).
+    current: Vec<f64>,
+    /// No $|f_i|$ reaches the tolerance between the anchor and this time (s), and the chart is not
+    /// crossed before it: the samples up to it are not screened.
+    horizon: f64,
 }
 
 impl SingularWatch {
@@ -1524,14 +1530,18 @@ impl SingularWatch {
             weights,
             peak_rate,
             chart_crossing,
-            previous_time: f64::NAN,
-            previous_rate: 0.0,
-            previous: vec![0.0; structure.fingers.len()],
+            anchor_time: f64::NAN,
+            anchor_rate: 0.0,
+            anchor: vec![0.0; structure.fingers.len()],
+            current: vec![0.0; structure.fingers.len()],
+            horizon: f64::NEG_INFINITY,
         }
     }
 
     /// The sample at time `t` (profile rate `rate`, finger states `states`, already checked at
-    /// `t`): checks the interval from the previous sample.
+    /// `t`). Samples up to the horizon are skipped (one comparison); the first sample past it
+    /// screens the whole interval from the anchor (`singular::certified`), and the search runs out
+    /// of line only where the screen does not certify it or the chart is crossed in it.
     ///
     /// # Errors
     /// [`Error::SingularSet`] at the first time of the interval where a finger's $|f_i|$ is below
@@ -1544,30 +1554,85 @@ impl SingularWatch {
         rate: f64,
         states: &[FingerState],
     ) -> Result<()> {
-        let (a, previous_rate) = (self.previous_time, self.previous_rate);
-        (self.previous_time, self.previous_rate) = (t, rate);
-        if a.is_nan() {
-            for ((value, state), finger) in
-                self.previous.iter_mut().zip(states).zip(&structure.fingers)
-            {
-                *value = state.normal[0].dot(&finger.roller_normal);
-            }
+        if t <= self.horizon {
             return Ok(());
         }
+        self.sample_past_horizon(structure, t, rate, states)
+    }
+
+    /// [`SingularWatch::sample`] past the horizon: screens (and if need be searches) the interval
+    /// from the anchor to `t`, then moves the anchor to `t` and sets the next horizon,
+    /// $t + \min_i (|f_i(t)| - \text{tolerance})/(W_i \max\dot s)$, before which no $|f_i|$ can reach
+    /// the tolerance (and not past the chart crossing).
+    #[inline(never)]
+    fn sample_past_horizon(
+        &mut self,
+        structure: &SpecialHandStructure,
+        t: f64,
+        rate: f64,
+        states: &[FingerState],
+    ) -> Result<()> {
+        let (a, anchor_rate) = (self.anchor_time, self.anchor_rate);
+        for ((current, state), finger) in
+            self.current.iter_mut().zip(states).zip(&structure.fingers)
+        {
+            *current = state.normal[0].dot(&finger.roller_normal);
+        }
+        if !a.is_nan() {
+            let slack = (t - a)
+                * profile_rate_bound(
+                    self.peak_rate,
+                    structure.midpoint,
+                    (a, t),
+                    (anchor_rate, rate),
+                );
+            let mut regular = self
+                .chart_crossing
+                .is_none_or(|(time, _)| !(a < time && time <= t));
+            for ((&fa, &fb), &weight) in self.anchor.iter().zip(&self.current).zip(&self.weights) {
+                regular &= singular::certified(fa, fb, weight * slack, ROLLER_RANK_TOLERANCE);
+            }
+            if !regular {
+                self.search_interval(structure, (a, t), (anchor_rate, rate))?;
+            }
+        }
+        std::mem::swap(&mut self.anchor, &mut self.current);
+        (self.anchor_time, self.anchor_rate) = (t, rate);
+        let mut reach = f64::INFINITY;
+        for (&f, &weight) in self.anchor.iter().zip(&self.weights) {
+            reach = reach.min((f.abs() - ROLLER_RANK_TOLERANCE) / (weight * self.peak_rate));
+        }
+        self.horizon = t + reach.max(0.0);
+        if let Some((time, _)) = self.chart_crossing {
+            if time > t {
+                self.horizon = self.horizon.min(time);
+            }
+        }
+        Ok(())
+    }
+
+    /// The search of the interval `(a, b)` from the anchor to the current sample (profile rates
+    /// `rates` at its ends) that the screen did not certify: the earliest of the fingers' first times with
+    /// $|f_i| <$ [`ROLLER_RANK_TOLERANCE`] (`singular::search`) and the chart crossing.
+    #[cold]
+    #[inline(never)]
+    fn search_interval(
+        &self,
+        structure: &SpecialHandStructure,
+        (a, b): (f64, f64),
+        rates: (f64, f64),
+    ) -> Result<()> {
         let (peak_rate, midpoint) = (self.peak_rate, structure.midpoint);
-        let speed = profile_rate_bound(peak_rate, midpoint, (a, t), (previous_rate, rate));
+        let speed = profile_rate_bound(peak_rate, midpoint, (a, b), rates);
         let mut first: Option<(usize, f64, f64, singular::Found)> = None;
-        for (i, ((value, state), finger)) in self
-            .previous
-            .iter_mut()
-            .zip(states)
-            .zip(&structure.fingers)
+        for (i, ((&fa, &fb), &weight)) in self
+            .anchor
+            .iter()
+            .zip(&self.current)
+            .zip(&self.weights)
             .enumerate()
         {
-            let (fa, fb) = (*value, state.normal[0].dot(&finger.roller_normal));
-            *value = fb;
-            let weight = self.weights[i];
-            if singular::certified(fa, fb, t - a, weight * speed, ROLLER_RANK_TOLERANCE) {
+            if singular::certified(fa, fb, weight * speed * (b - a), ROLLER_RANK_TOLERANCE) {
                 continue;
             }
             let bound = |x: f64, y: f64| {
@@ -1579,7 +1644,7 @@ impl SingularWatch {
             };
             let mut f = |x: f64| structure.roller_plane_value(i, x);
             if let Some(found) =
-                singular::search(&mut f, &bound, (a, fa), (t, fb), ROLLER_RANK_TOLERANCE)
+                singular::search(&mut f, &bound, (a, fa), (b, fb), ROLLER_RANK_TOLERANCE)
             {
                 if first.is_none_or(|(_, _, _, earlier)| found.time < earlier.time) {
                     first = Some((i, fa, fb, found));
@@ -1588,14 +1653,14 @@ impl SingularWatch {
         }
         let chart = self
             .chart_crossing
-            .filter(|&(time, _)| a < time && time <= t)
+            .filter(|&(time, _)| a < time && time <= b)
             .filter(|&(time, _)| first.is_none_or(|(_, _, _, f)| time < f.time));
         if let Some((time, crossed)) = chart {
-            return Err(chart_crossing_error(a, t, time, crossed));
+            return Err(chart_crossing_error(a, b, time, crossed));
         }
         match first {
             Some((i, fa, fb, found)) => {
-                Err(roller_plane_crossing_error(i, (a, fa), (t, fb), &found))
+                Err(roller_plane_crossing_error(i, (a, fa), (b, fb), &found))
             }
             None => Ok(()),
         }
@@ -1669,7 +1734,7 @@ fn roller_plane_crossing_error(
     let event = if found.crossing {
         format!(
             "changes sign between the samples at t = {a} s and t = {b} s (n·(a×b) = {fa:.3e} \
-             and {fb:.3e} there): at t = {} s the inward normal crosses the plane of the roller \
+             and {fb:.3e} there, no sample between them within the tolerance): at t = {} s the inward normal crosses the plane of the roller \
              axes",
             found.time
         )

@@ -37,11 +37,13 @@ pub(super) struct Found {
 /// within a few rounding errors of the tolerance over a long stretch.
 pub(super) const EVALUATION_BUDGET: usize = 4096;
 
-/// Whether $|f| \ge$ `tolerance` on $[a, b]$ follows from the end values `fa`, `fb` (same sign) and
-/// `rate_bound` $\ge |f'|$ on the interval: $(|f_a| + |f_b| - L(b-a))/2 \ge$ tolerance.
+/// Whether $|f| \ge$ `tolerance` on $[a, b]$ follows from the end values `fa`, `fb` (same sign,
+/// $f_a f_b > 0$) and `slack` $= L(b - a)$, $L \ge |f'|$ on the interval:
+/// $(|f_a| + |f_b| - L(b-a))/2 \ge$ tolerance. False for NaN (and for a product that underflows,
+/// which [`search`] then decides).
 #[inline]
-pub(super) fn certified(fa: f64, fb: f64, interval: f64, rate_bound: f64, tolerance: f64) -> bool {
-    fa.signum() == fb.signum() && fa.abs() + fb.abs() - rate_bound * interval >= 2.0 * tolerance
+pub(super) fn certified(fa: f64, fb: f64, slack: f64, tolerance: f64) -> bool {
+    (fa * fb > 0.0) & (fa.abs() + fb.abs() - slack >= 2.0 * tolerance)
 }
 
 /// The first time in $(a, b)$ where $|f| <$ `tolerance`, or `None` when $|f| \ge$ `tolerance` on
@@ -72,7 +74,7 @@ pub(super) fn search(
         if fa.signum() != fb.signum() {
             return Some(root(f, (a, fa), (b, fb)));
         }
-        if certified(fa, fb, b - a, rate_bound(a, b), tolerance) {
+        if certified(fa, fb, rate_bound(a, b) * (b - a), tolerance) {
             continue;
         }
         let m = 0.5 * (a + b);
@@ -206,7 +208,9 @@ mod tests {
         };
         assert!(search(&mut f, &|_, _| 1.0, (0.0, 0.5), (0.01, 0.51), 1e-6).is_none());
         assert_eq!(evaluations, 0);
-        assert!(!certified(0.5, -0.5, 0.01, 1.0, 1e-6));
-        assert!(!certified(0.1, 0.1, 0.3, 1.0, 1e-6));
+        assert!(certified(0.5, 0.51, 0.01, 1e-6));
+        assert!(!certified(0.5, -0.5, 0.01, 1e-6));
+        assert!(!certified(0.1, 0.1, 0.3, 1e-6));
+        assert!(!certified(f64::NAN, 0.1, 0.0, 1e-6));
     }
 }
