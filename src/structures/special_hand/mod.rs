@@ -1471,9 +1471,11 @@ impl Structure for SpecialHandStructure {
 /// $W_i = |\Delta\varphi| + |\Delta\theta| + |\Delta\psi| + |\Delta\sigma_{i1}| +
 /// |\Delta\sigma_{i2}|$ (no σ terms for a contact fixed on the object). The rest-to-rest profile has
 /// $\dot s = C\tau^\kappa(1-\tau)^\kappa \ge 0$ ([`rest_to_rest_coefficients`]), largest at the
-/// midpoint and monotone on each side of it, so $\max_{[a,b]}\dot s$ is $\dot s$ at an end of
-/// $[a, b]$ or at the midpoint. With that bound `singular::search` certifies or refuses each
-/// interval.
+/// midpoint and monotone on each side of it, so the maximum of $\dot s$ on $[a, b]$ is $\dot s$ at
+/// an end of $[a, b]$ or at the midpoint. With that bound `singular::search` certifies or refuses
+/// each interval, from an anchor sample to the first sample past its horizon
+/// ([`SingularWatch::sample_past_horizon`]), so that a plan far from the singular sets screens one
+/// interval per many samples.
 ///
 /// **cos θ.** θ(t) = θ_I + Δθ s(t) with s increasing from 0 to 1, so θ passes every value between
 /// θ_I and θ_F exactly once: cos θ vanishes inside the plan exactly when some π/2 + kπ lies strictly
