@@ -1,5 +1,5 @@
 //! The three-finger hand of Example 6 (seed 003, Figures 12–13) through the library: minimum-norm
-//! forces — every finger carries m g/3 at rest and finger 3 pulls (conventions.md, misprint 9) — and
+//! forces — every finger carries m g/3 at rest and finger 3 pulls (docs/output-contract.md, misprint 9) — and
 //! the same motion with forces inside friction cones, where every finger pushes.
 //!
 //! Run: `cargo run --release --example special_hand`.

@@ -3,7 +3,7 @@
 //! The object's Newton–Euler equations (33)–(34) of seed 003 are linear in the contact forces,
 //! $$B f = w,\qquad B = \begin{bmatrix} B_1 & \cdots & B_m \end{bmatrix},$$
 //! with one block $B_i$ per contact — the identity for the force rows and $[r_i\times]$ for the moment
-//! rows, $r_i$ the contact vector in the base frame (conventions.md, misprint 5) — and the wrench
+//! rows, $r_i$ the contact vector in the base frame (docs/output-contract.md, misprint 5) — and the wrench
 //! $w$ that the planned motion requires (mass times acceleration plus gravity, inertia times angular
 //! acceleration). Planar structures have 3 rows and 2 columns per contact ((73)); spatial ones 6 rows
 //! and 3 columns per contact (Example 6).

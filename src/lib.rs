@@ -12,7 +12,7 @@
 //!
 //! * [`Hand`] reads a hand file (TOML, `docs/hand-format.md`); [`plan_and_verify`] plans and checks it;
 //!   [`output::write_plan`] writes the output contract (`trajectory.csv`, `torques.csv`, `plan.json`,
-//!   `report.json`; `docs/conventions.md`).
+//!   `report.json`; `docs/output-contract.md`).
 //! * [`figures`] draws a plan directory: the paper's Figures 8–13, the joint torques, an animation.
 //!
 //! # Example: lift and turn a disc with two fingers (Examples 3 and 5, Figure 8)

@@ -1,4 +1,4 @@
-//! Output files of a plan (the output contract of `conventions.md`).
+//! Output files of a plan (the output contract of `docs/output-contract.md`).
 //!
 //! `trajectory.csv` holds every column of the plan, `torques.csv` the time and the joint torques
 //! (`tau…` columns; absent for purely kinematic structures), `plan.json` the resolved hand description
@@ -399,26 +399,10 @@ fn classify(out: &Path, dir: &Path, options: &WriteOptions) -> Result<Existing> 
     };
     match read_marker(dir) {
         Ok(Some(files)) => Ok(Existing::Flathand(files)),
-        Ok(None) => {
-            // a plan directory of a flathand from before the marker: only plan files and pictures
-            let legacy = ["figures", "animation.svg"];
-            let plan_only = names
-                .iter()
-                .all(|n| PLAN_FILES.contains(&n.as_str()) || legacy.contains(&n.as_str()));
-            let has_plan = ["trajectory.csv", "plan.json"]
-                .iter()
-                .all(|f| names.iter().any(|n| n == f));
-            if plan_only && has_plan {
-                Ok(Existing::Flathand(
-                    names
-                        .into_iter()
-                        .filter(|n| PLAN_FILES.contains(&n.as_str()))
-                        .collect(),
-                ))
-            } else {
-                not_ours(format!("is not empty and has no `{MARKER}`"))
-            }
-        }
+        // Without a marker nothing in the directory is known to be flathand's — not even files
+        // named like a plan's, which another tool following the output contract writes too (a
+        // plan directory of a flathand from before the marker needs --force once).
+        Ok(None) => not_ours(format!("is not empty and has no `{MARKER}`")),
         Err(reason) => not_ours(format!("has a marker flathand cannot read: {reason}")),
     }
 }
@@ -559,7 +543,7 @@ impl Staging {
         }
     }
 
-    /// Writes `bytes` to a fresh staging file for `name` in `dir` and flushes it to the disk.
+    /// Writes `bytes` to a fresh staging file for `name` in `dir`.
     fn file(dir: &Path, name: &str, bytes: &[u8]) -> Result<Staging> {
         loop {
             let path = dir.join(staging_name(name));
@@ -571,7 +555,6 @@ impl Staging {
                 Ok(mut file) => {
                     let staging = Staging::register(path);
                     file.write_all(bytes)
-                        .and_then(|()| file.sync_all())
                         .map_err(|e| output_error(&dir.join(name), e))?;
                     return Ok(staging);
                 }
@@ -581,14 +564,12 @@ impl Staging {
         }
     }
 
-    /// Writes a file inside this staging directory and flushes it to the disk.
+    /// Writes a file inside this staging directory.
     fn write(&mut self, name: &str, bytes: &[u8], shown: &Path) -> Result<()> {
         self.files.push(name.to_string());
         let mut file =
             std::fs::File::create(self.path.join(name)).map_err(|e| output_error(shown, e))?;
-        file.write_all(bytes)
-            .and_then(|()| file.sync_all())
-            .map_err(|e| output_error(shown, e))
+        file.write_all(bytes).map_err(|e| output_error(shown, e))
     }
 
     fn unregister(&self) {
@@ -611,13 +592,6 @@ impl Drop for Staging {
             }
         }
         self.unregister();
-    }
-}
-
-/// Flushes a directory's entries to the disk (best effort: some file systems refuse it).
-fn sync_directory(dir: &Path) {
-    if let Ok(handle) = std::fs::File::open(dir) {
-        let _ = handle.sync_all();
     }
 }
 
@@ -665,7 +639,7 @@ fn remove_created(created: &[PathBuf]) {
 ///   parent of it, the hand file's directory or a parent of it; a non-empty directory without a
 ///   readable [`MARKER`] unless `options.force`; a directory holding a directory of a plan file's
 ///   name.
-/// * Every file is written and flushed to the disk (`fsync`) in a staging directory with a unique
+/// * Every file is written in full in a staging directory with a unique
 ///   name (`.{name}.flathand-staging-{pid}-{counter}-{random}`) before anything visible changes.
 /// * Under an exclusive lock on the parent directory (concurrent plans take turns): stale staging
 ///   entries of crashed runs are removed, the directory is checked again, then a missing directory
@@ -735,7 +709,6 @@ fn stage_and_swap(
         staging.write(file, bytes, &out.join(file))?;
     }
     staging.write(MARKER, &marker_json(&new_files, true), &out.join(MARKER))?;
-    sync_directory(&staging.path);
 
     let _lock = lock_directory(parent);
     remove_stale_staging(parent, name);
@@ -745,7 +718,6 @@ fn stage_and_swap(
     if std::fs::symlink_metadata(dir).is_err() {
         std::fs::rename(&staging.path, dir).map_err(|e| output_error(out, e))?;
         staging.consumed = true;
-        sync_directory(parent);
         return Ok(());
     }
     if !dir.is_dir() {
@@ -779,7 +751,6 @@ fn stage_and_swap(
             let _ = std::fs::remove_file(&path);
         }
     }
-    sync_directory(dir);
     staging.files.clear();
     let _ = std::fs::remove_dir(&staging.path);
     staging.consumed = true;
@@ -787,7 +758,7 @@ fn stage_and_swap(
 }
 
 /// Writes `files` (file names and contents) into the directory `dir` (created with its missing
-/// parents): each file is written and flushed to the disk as a staging file of a unique name in
+/// parents): each file is written in full as a staging file of a unique name in
 /// `dir`, and only when all are complete are they renamed over their targets, so that a failed write
 /// (a full disk) leaves every previous file intact and no truncated file. Stale staging files of
 /// crashed runs for these names are removed. Returns the paths written, in order.
@@ -828,7 +799,6 @@ pub fn replace_files(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<Path
         staging.consumed = true;
         written.push(shown);
     }
-    sync_directory(&absolute);
     Ok(written)
 }
 

@@ -2,7 +2,7 @@
 //!
 //! The flatness method computes every variable — object pose, contact points, joints, forces,
 //! torques — from the flat output and its derivatives at each sample time. A [`Plan`] holds those
-//! samples as a [`Table`]: named columns (the output contract of `conventions.md`), one row per time,
+//! samples as a [`Table`]: named columns (the output contract of `docs/output-contract.md`), one row per time,
 //! `t` first. The same table is what [`crate::output`] writes and what [`crate::verification`] reads,
 //! so that the checks see exactly what a user exports.
 
@@ -153,8 +153,12 @@ pub trait Structure {
     fn plan(&self) -> Result<Plan>;
 
     /// Checks a plan of this structure independently of the planning path (Newton–Euler, rolling
-    /// velocities from both bodies, re-integration, boundary conditions, derivative consistency).
-    fn verify(&self, plan: &Plan) -> Result<Report>;
+    /// velocities from both bodies, re-integration, boundary conditions, derivative consistency):
+    /// the one harness of [`crate::verification::verify`], which reads the plan's columns and
+    /// hand description only.
+    fn verify(&self, plan: &Plan) -> Result<Report> {
+        crate::verification::verify_plan(plan)
+    }
 }
 
 /// A plan together with its verification report, as the CLI writes it.

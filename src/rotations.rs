@@ -5,7 +5,7 @@
 //! (79), Ω = R_z(φ) R_y(θ) R_x(ψ). This module is the single place where those matrices, the
 //! *spatial* angular velocity (10) ω = E(φ, θ, ψ)·(φ̇, θ̇, ψ̇) (so that [ω×] = Ω̇ Ωᵀ, seed (80)),
 //! its time derivative and its inverse are written down, so that every planner and the
-//! verification use the same signs (see `docs/conventions.md`).
+//! verification use the same signs (see `docs/output-contract.md`).
 //!
 //! Everything here is analytic; nothing is differentiated numerically. Angles are in radians,
 //! rates in rad/s, accelerations in rad/s², angular velocities in rad/s (in the base frame K_b).

@@ -1,4 +1,4 @@
-//! The `flathand` command: the output contract of conventions.md, exit codes, and no partial output.
+//! The `flathand` command: the output contract of docs/output-contract.md, exit codes, and no partial output.
 
 use std::path::Path;
 use std::process::Command;
@@ -21,7 +21,7 @@ fn header(path: &Path) -> Vec<String> {
         .collect()
 }
 
-/// The columns conventions.md fixes for `planar_disc`, in its order.
+/// The columns docs/output-contract.md fixes for `planar_disc`, in its order.
 fn planar_disc_contract() -> Vec<String> {
     let mut columns = vec!["t".to_string()];
     let pose = ["x_o", "z_o", "phi_o"];

@@ -116,7 +116,7 @@ fn with_suffixes(names: &[&str], suffixes: &[&str]) -> Vec<String> {
     out
 }
 
-/// The contract's columns (conventions.md) of the structures not in this branch.
+/// The contract's columns (docs/output-contract.md) of the structures not in this branch.
 fn contract_columns(structure: &str) -> Vec<String> {
     let strings = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     match structure {

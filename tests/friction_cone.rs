@@ -220,7 +220,7 @@ fn example_6_inside_friction_cones() {
         }
     }
     assert!(report.contact_forces.iter().all(|c| c.pushes_everywhere));
-    // the minimum-norm plan of the same hand pulls with finger 3 (conventions.md, misprint 9)
+    // the minimum-norm plan of the same hand pulls with finger 3 (docs/output-contract.md, misprint 9)
     let (_, _, min_norm) = plan_and_report(&hand_file("special_hand.toml"));
     assert!(!min_norm.contact_forces[2].pushes_everywhere);
 }

@@ -1,7 +1,7 @@
 //! Integration tests of the nonholonomy toolkit against the seeds' published answers.
 //!
 //! Seeds: MLS = Murray, Li, Sastry ch. 7–8 (seed 002); Oriolo slides (seed 001); Bona slides
-//! (seed 000); the paper = Kiss, Lévine, Lantos 2002 (seed 003) with docs/conventions.md.
+//! (seed 000); the paper = Kiss, Lévine, Lantos 2002 (seed 003) with docs/output-contract.md.
 
 use flathand::nonholonomy::catalogue::{self, *};
 use flathand::nonholonomy::cli::analyze;
@@ -468,7 +468,7 @@ fn annihilates(rows: &[Vec<f64>], fields: &[Vec<f64>]) {
 
 #[test]
 fn sphere_kinematics_satisfy_the_paper_constraints() {
-    // (63) and (64) satisfy (11) [and (12) for (64)]; (65) corrected (conventions.md misprint 2)
+    // (63) and (64) satisfy (11) [and (12) for (64)]; (65) corrected (docs/output-contract.md misprint 2)
     // satisfies (19)/(20). Coordinates embedded into the manifolds of Lemmas 1 and 2.
     let radius = 0.3;
     for q in points(5, 0.5) {

@@ -135,6 +135,26 @@ fn a_foreign_directory_is_refused_and_force_keeps_its_files() {
     assert_eq!(entries(root.path()), ["d"], "no staging left");
 }
 
+/// Another tool's plan directory (files named as the output contract names them, no marker) is not
+/// flathand's: refused without `--force`, and nothing in it is deleted or overwritten.
+#[test]
+fn another_tools_plan_directory_is_not_taken_for_flathands() {
+    let root = tempfile::tempdir().unwrap();
+    let d = root.path().join("other");
+    std::fs::create_dir(&d).unwrap();
+    for (name, text) in [
+        ("trajectory.csv", "t,x\n0,1\n"),
+        ("plan.json", "{}"),
+        ("torques.csv", "t,tau1_1\n0,2\n"),
+    ] {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let before = snapshot(&d);
+    let refused = plan(root.path(), &d, &[]);
+    assert_refused(&refused, &["other", "--force", MARKER]);
+    assert_eq!(snapshot(&d), before, "the other tool's files are untouched");
+}
+
 #[test]
 fn the_hand_files_directory_and_its_parents_are_refused_even_with_force() {
     // `--out` pointing at the folder of the hand file deleted the hand file

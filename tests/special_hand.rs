@@ -77,7 +77,7 @@ fn example_6_plans_and_verifies() {
     assert!((value(&plan, last, "sigma1_2") + PI / 2.0).abs() < 1e-15);
 }
 
-/// conventions.md: the `special_hand` column contract, in its order, and 15 joint torques.
+/// docs/output-contract.md: the `special_hand` column contract, in its order, and 15 joint torques.
 #[test]
 fn columns_follow_the_contract_and_torques_csv_has_15_torques() {
     let (_, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
@@ -157,7 +157,7 @@ fn example_6_minimum_norm_forces_at_rest_and_the_pulling_finger() {
     assert!(third.min_normal_force < -0.5);
     let cos_3 = plan.trajectory.expect("cos_3");
     assert!(cos_3.iter().all(|c| *c < 0.0), "finger 3 pulls throughout");
-    // torques at rest (conventions.md): τ_i1 = M_i1 g + m g/3, τ_i2 = τ_i3 = 0, and the rollers hold
+    // torques at rest (docs/output-contract.md): τ_i1 = M_i1 g + m g/3, τ_i2 = τ_i3 = 0, and the rollers hold
     // the moment of the contact force about the tip centre, t × f = r (m g/3) n × e_z
     let carried = 0.3 + 0.2 + 0.1 + 0.05;
     let contacts = [(7.0 * PI / 6.0, -PI / 4.0), (11.0 * PI / 6.0, -PI / 4.0)];

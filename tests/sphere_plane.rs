@@ -44,7 +44,7 @@ fn paper_case_verifies() {
             ("angular_velocity", 1e-12),
         ],
     );
-    // the contract of conventions.md, in its order; no u3 without a pivoting input
+    // the contract of docs/output-contract.md, in its order; no u3 without a pivoting input
     let contract = [
         "t",
         "phi",

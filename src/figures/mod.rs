@@ -1,6 +1,6 @@
 //! Pictures of a plan: the layouts of the paper's figures, the joint torques, and an animation.
 //!
-//! Everything here reads a *plan directory* — the files of the output contract (`conventions.md`):
+//! Everything here reads a *plan directory* — the files of the output contract (`docs/output-contract.md`):
 //! `trajectory.csv` for the samples and `plan.json` for the structure's name and its geometry (object
 //! radius, fingertip radii, finger spacing). The drawing code knows the structures only through the
 //! contract's column names, so a plan written by any version of a structure, or a synthetic table with
@@ -295,7 +295,7 @@ impl PlanFiles {
 
 /// The unit of joint `j`'s generalised force in `structure`: N for a prismatic joint, N·m for a
 /// revolute one. Joints 4 and 5 of the special-morphology hand are the fingertip's roller angles
-/// (conventions.md); every other joint of the paper's hands is prismatic ((40), (44)).
+/// (docs/output-contract.md); every other joint of the paper's hands is prismatic ((40), (44)).
 pub fn joint_unit(structure: &str, joint: usize) -> &'static str {
     if structure == "special_hand" && joint >= 4 {
         "N·m"

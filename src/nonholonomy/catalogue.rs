@@ -4,7 +4,7 @@
 //! Sources: MLS = Murray, Li, Sastry, *A Mathematical Introduction to Robotic Manipulation*, ch. 7–8
 //! (seed 002); Oriolo = *Controllo dei robot mobili* (seed 001); Bona = *Nonholonomic constraints
 //! examples* (seed 000); the paper = Kiss, Lévine, Lantos 2002 (seed 003), with the corrections of
-//! `docs/conventions.md`.
+//! `docs/output-contract.md`.
 
 use super::dual::Scalar;
 use super::fields::{DynVectorFields, VectorFields};
@@ -489,7 +489,7 @@ impl VectorFields for ChainedForm {
 /// $\dot\varphi = \frac{u_1}{R}\sin\varphi\tan\theta - \frac{u_2}{R}\cos\varphi\tan\theta + u_3$,
 /// $\dot\theta = \frac{u_1}{R}\cos\varphi + \frac{u_2}{R}\sin\varphi$,
 /// $\dot\psi = \frac{u_1}{R}\frac{\sin\varphi}{\cos\theta} - \frac{u_2}{R}\frac{\cos\varphi}{\cos\theta}$
-/// ($u_3 = \omega^o_z$; inputs as corrected in conventions.md misprint 3). Singular at $\cos\theta = 0$.
+/// ($u_3 = \omega^o_z$; inputs as corrected in docs/output-contract.md misprint 3). Singular at $\cos\theta = 0$.
 #[derive(Clone, Debug)]
 pub struct SpherePlaneThreeInputs {
     /// Sphere radius $R$ (m).
@@ -562,7 +562,7 @@ impl VectorFields for SpherePlaneTwoInputs {
     }
 }
 
-/// Sphere of radius $R$ between three planes (paper (65) as corrected in conventions.md misprint 2):
+/// Sphere of radius $R$ between three planes (paper (65) as corrected in docs/output-contract.md misprint 2):
 /// $q = (\varphi, \theta, \psi, y^d_{C1}, z^d_{C1}, z^d_{C2})$,
 /// $\dot\varphi = u_1 - \tan\theta\,(u_2\sin\varphi + u_3\cos\varphi)$,
 /// $\dot\theta = -u_2\cos\varphi + u_3\sin\varphi$,
@@ -930,7 +930,7 @@ pub const ENTRIES: &[Entry] = &[
     },
     Entry {
         name: "sphere_three_planes",
-        summary: "sphere between three planes (paper (65), conventions.md misprint 2)",
+        summary: "sphere between three planes (paper (65), docs/output-contract.md misprint 2)",
         parameters: RADIUS,
     },
     Entry {

@@ -11,7 +11,7 @@
 //! # The holonomic integral of the contact angle (Proposition 1, Example 5)
 //! Write the contact point on the disc in object coordinates as $R(\cos\xi_i, \sin\xi_i)$; in the base
 //! frame it lies at $p_o + R u_i$ with $u_i = (\cos\alpha_i, \sin\alpha_i)$, $\alpha_i = \xi_i - \varphi_o$
-//! (Ω(φ) of conventions.md), and the tip centre at $d_i = p_o + (R + r_i) u_i$ (the tip is outside the
+//! (Ω(φ) of docs/output-contract.md), and the tip centre at $d_i = p_o + (R + r_i) u_i$ (the tip is outside the
 //! disc, (72) with $\zeta_i = \alpha_i + \pi$). Rolling without slipping equates the velocities of the two
 //! material points at the contact. The tip does not rotate, so its material velocity is $\dot d_i$; the
 //! disc's is $\dot p_o + \dot\varphi_o (r_z, -r_x) = \dot p_o - R\dot\varphi_o u_i'$ with
@@ -27,7 +27,7 @@
 //! angles, contact points, tip centres and joints (40) follow algebraically with their first and second
 //! derivatives; the forces are the minimum-norm solution (73)–(74), which fixes
 //! $y_1 = \lVert f_1\rVert^2 + \lVert f_2\rVert^2$; the joint torques come from the finger dynamics (42)
-//! as corrected in conventions.md (misprint 4):
+//! as corrected in docs/output-contract.md (misprint 4):
 //! $\tau_{i1} = (m_{i1} + m_{i2})(\ddot q_{i1} + g) + f_{iz}$, $\tau_{12} = m_{12}\ddot q_{12} + f_{1x}$,
 //! $\tau_{22} = m_{22}\ddot q_{22} - f_{2x}$.
 
@@ -379,7 +379,7 @@ pub struct PlanarDisc {
     start_directions: [Vector2<f64>; 2],
 }
 
-/// Column names of the planar disc's trajectory (conventions.md), after `t`.
+/// Column names of the planar disc's trajectory (docs/output-contract.md), after `t`.
 pub const COLUMNS: [&str; 44] = [
     "x_o",
     "z_o",
@@ -627,7 +627,7 @@ impl PlanarDisc {
 
 impl PlanarDisc {
     /// Fills the force, torque and y1 columns of a row whose kinematics are computed: the joint
-    /// torques from the finger dynamics (42) as corrected in conventions.md (misprint 4).
+    /// torques from the finger dynamics (42) as corrected in docs/output-contract.md (misprint 4).
     fn dynamics(&self, row: &mut [f64], f: &[SVector<f64, 2>]) {
         let mut tau = [[0.0; 2]; 2];
         for i in 0..2 {
@@ -695,10 +695,6 @@ impl Structure for PlanarDisc {
             }
         };
         Ok(Plan::new(Hand::PlanarDisc(self.hand.clone()), table).with_force_solver(counts))
-    }
-
-    fn verify(&self, plan: &Plan) -> Result<Report> {
-        verification::verify_plan(plan)
     }
 }
 
@@ -865,7 +861,7 @@ fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
     );
     let mut torques = Residual::standard(
         Standard::JointTorques,
-        "exported torques against the finger dynamics of conventions.md (misprint 4), relative to \
+        "exported torques against the finger dynamics of docs/output-contract.md (misprint 4), relative to \
          the largest torque",
     );
     let mut power = Residual::new(

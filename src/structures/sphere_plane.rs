@@ -3,7 +3,7 @@
 //!
 //! # The structure
 //! A sphere of radius $R$ with RPY orientation $(\varphi, \theta, \psi)$ ($\Omega = R_z(\varphi)
-//! R_y(\theta) R_x(\psi)$, conventions.md) rests on a horizontal plane (the finger) that translates in
+//! R_y(\theta) R_x(\psi)$, docs/output-contract.md) rests on a horizontal plane (the finger) that translates in
 //! x and y. Its centre stays at the origin of $K_b$ (Section 3.2 with misprint 6: the plane moves by
 //! $\dot x_d = -\dot x_C$, $\dot y_d = -\dot y_C$), so the plane sits at height $-R$ and its position is
 //! $(x_d, y_d) = -(x_C, y_C)$, where $(x_C, y_C)$ is the contact point in the plane's frame. The contact
@@ -243,7 +243,7 @@ impl SpherePlaneHand {
     }
 }
 
-/// Column names for the two-input planner (conventions.md, then the plane's position and velocity).
+/// Column names for the two-input planner (docs/output-contract.md, then the plane's position and velocity).
 pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
     "phi",
     "theta",
@@ -265,7 +265,7 @@ pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
     "y_d_dot",
 ];
 
-/// Column names for the three-input planners (conventions.md, the plane, and — for `flat_output`
+/// Column names for the three-input planners (docs/output-contract.md, the plane, and — for `flat_output`
 /// only — the flat output's ζ with its rate; `rest_to_rest` writes the first 18).
 pub const COLUMNS_THREE_INPUTS: [&str; 20] = [
     "phi",
@@ -1117,10 +1117,6 @@ impl Structure for SpherePlane {
             self.integral_rows(&times, &mut table)?;
         }
         Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
-    }
-
-    fn verify(&self, plan: &Plan) -> Result<Report> {
-        verification::verify_plan(plan)
     }
 }
 

@@ -206,7 +206,7 @@ impl SphereThreePlanesHand {
     }
 }
 
-/// Column names (conventions.md), then the planes' velocities and ω.
+/// Column names (docs/output-contract.md), then the planes' velocities and ω.
 pub const COLUMNS: [&str; 42] = [
     "x_o",
     "y_o",
@@ -431,10 +431,6 @@ impl Structure for SphereThreePlanes {
             table.push_row(&self.row(t, k, integral.into()));
         }
         Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
-    }
-
-    fn verify(&self, plan: &Plan) -> Result<Report> {
-        verification::verify_plan(plan)
     }
 }
 

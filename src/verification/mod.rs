@@ -34,7 +34,7 @@ use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
 
-/// Standard gravity, m/s², along −z of the base frame (conventions.md).
+/// Standard gravity, m/s², along −z of the base frame (docs/output-contract.md).
 pub const GRAVITY: f64 = 9.81;
 
 /// Tolerance of the dynamic residuals (Newton–Euler, torques), relative to the force scale.

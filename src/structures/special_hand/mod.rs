@@ -1,7 +1,7 @@
 //! The hand with special morphology: m ≥ 2 fingers with spherical, trackball-driven fingertips
 //! holding a sphere (Examples 4 and 6, Conditions 1–3, Proposition 6 and Section 4.4 of seed 003).
 //!
-//! # The mechanism (conventions.md, "The special-morphology hand")
+//! # The mechanism (docs/output-contract.md, "The special-morphology hand")
 //! The object is a sphere of radius $R$, mass $m$ and inertia $\Theta$ (object frame), with pose
 //! $(p_o, \varphi_o)$, $\varphi_o = (\varphi, \theta, \psi)$ the RPY angles of (79),
 //! $\Omega = R_z(\varphi) R_y(\theta) R_x(\psi)$. Finger $i$ is a Cartesian gantry: prismatic joints
@@ -50,7 +50,7 @@
 //! internal force components of the flat output (for m = 3 the paper's $y_i = \lVert f_i\rVert^2$,
 //! exported as `y1…ym`). See [`distribution`] for two fingers, where $B$ has rank 5.
 //!
-//! **Torques** (conventions.md): $\tau_{i1} = M_{i1}(\ddot q_{i1} + g) + f_{iz}$,
+//! **Torques** (docs/output-contract.md): $\tau_{i1} = M_{i1}(\ddot q_{i1} + g) + f_{iz}$,
 //! $\tau_{i2} = M_{i2}\ddot q_{i2} + f_{iy}$, $\tau_{i3} = M_{i3}\ddot q_{i3} + f_{ix}$,
 //! $\tau_{i4} = I_{\mathrm{tip}}\ddot q_{i4} + a_i\cdot(t_i\times f_i)$,
 //! $\tau_{i5} = I_{\mathrm{tip}}\ddot q_{i5} + b_i\cdot(t_i\times f_i)$, $M_{ij}$ the mass joint j
@@ -140,7 +140,7 @@ pub struct SphereObject {
     /// Radius R, m.
     pub radius: f64,
     /// Principal moments of inertia about the object frame's axes through the centre, kg m²;
-    /// default $(2/5) m R^2$ each (a uniform ball, conventions.md).
+    /// default $(2/5) m R^2$ each (a uniform ball, docs/output-contract.md).
     #[serde(default, deserialize_with = "crate::hand::exact")]
     pub inertia: Option<[f64; 3]>,
 }
@@ -503,7 +503,7 @@ impl FingerModel {
         self.base + Vector3::new(q[2], q[1], q[0])
     }
 
-    /// The joint torques (conventions.md) from the joint accelerations `q_ddot` (five joints), the
+    /// The joint torques (docs/output-contract.md) from the joint accelerations `q_ddot` (five joints), the
     /// force `force` the finger applies to the object and the lever $t_i = c_i - d_i$.
     pub fn torques(
         &self,
@@ -619,7 +619,7 @@ struct FixedContact {
     normal: Vector3<f64>,
 }
 
-/// Column names of the special hand for `fingers` fingers (conventions.md, then additional columns),
+/// Column names of the special hand for `fingers` fingers (docs/output-contract.md, then additional columns),
 /// `t` first.
 pub fn columns(fingers: usize) -> Vec<String> {
     let mut names = vec!["t".to_string()];
@@ -1525,10 +1525,6 @@ impl Structure for SpecialHandStructure {
             self.sample(t, &object, rollers.angles(), given, &mut scratch, row)?;
         }
         Ok(Plan::new(Hand::SpecialHand(self.hand.clone()), table).with_force_solver(counts))
-    }
-
-    fn verify(&self, plan: &Plan) -> Result<Report> {
-        crate::verification::verify_plan(plan)
     }
 }
 

@@ -129,7 +129,7 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
     );
     let mut torques = Residual::standard(
         Standard::JointTorques,
-        "exported torques against the finger dynamics of conventions.md (prismatic joints carrying \
+        "exported torques against the finger dynamics of docs/output-contract.md (prismatic joints carrying \
          their segments, rollers with I_tip and the moment a·(t × f) of the contact force), \
          relative to the largest torque of the finger's kind (force or moment)",
     );
@@ -250,7 +250,7 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
             rolling.scale_by(object_speed);
             separation.scale_by(object_speed);
 
-            // torques (conventions.md)
+            // torques (docs/output-contract.md)
             let [m1, m2, m3] = model.carried;
             let moment = lever.cross(&f);
             let expected = [
