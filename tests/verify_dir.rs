@@ -319,3 +319,55 @@ fn tolerance_scale_accepts_a_looser_precision_only() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("--tol-scale"), "{stderr}");
 }
+
+/// What a review found passing that must not: a plan cut to its first and last rows, a torques.csv
+/// that contradicts trajectory.csv, a NaN where only the wider stencil sees it.
+#[test]
+fn short_contradictory_or_nan_plans_do_not_pass() {
+    let root = tempfile::tempdir().unwrap();
+    let base = root.path().join("base");
+    plan("planar_disc.toml", &base);
+
+    let dir = root.path().join("two_rows");
+    copy_dir(&base, &dir);
+    for file in ["trajectory.csv", "torques.csv"] {
+        edit_csv(&dir, file, |header, rows| {
+            let last = rows.last().unwrap().clone();
+            (header, vec![rows[0].clone(), last])
+        });
+    }
+    let (code, _, stderr) = verify(&dir, &[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("`t`") && stderr.contains("2 samples"),
+        "{stderr}"
+    );
+
+    let dir = root.path().join("flipped_torques");
+    copy_dir(&base, &dir);
+    edit_csv(&dir, "torques.csv", |header, mut rows| {
+        for row in &mut rows {
+            for value in row.iter_mut().skip(1) {
+                *value = format!("{:?}", -value.parse::<f64>().unwrap());
+            }
+        }
+        (header, rows)
+    });
+    let (code, _, stderr) = verify(&dir, &[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("torques.csv") && stderr.contains("differs"),
+        "{stderr}"
+    );
+
+    let dir = root.path().join("nan");
+    plan("sphere_plane.toml", &dir);
+    edit_csv(&dir, "trajectory.csv", |header, mut rows| {
+        let j = header.iter().position(|h| h == "x_d").unwrap();
+        rows[1][j] = "NaN".into();
+        (header, rows)
+    });
+    let (code, _, stderr) = verify(&dir, &[]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("derivatives"), "{stderr}");
+}

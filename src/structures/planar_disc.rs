@@ -780,6 +780,16 @@ fn reintegration(
                 ["finger 1 (q1_1, q1_2)", "finger 2 (q2_1, q2_2)"][i],
             );
         }
+        // the defects summed over the plan: a drift too small to see on one interval
+        let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
+        for i in 0..2 {
+            residual.record_allowed(
+                t,
+                Vector2::new(drift[2 * i], drift[2 * i + 1]).norm(),
+                Vector2::new(allowance[2 * i], allowance[2 * i + 1]).norm(),
+                ["finger 1 (q1_1, q1_2)", "finger 2 (q2_1, q2_2)"][i],
+            );
+        }
     }
     Ok(residual.finish())
 }

@@ -1210,6 +1210,12 @@ fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option
             );
             quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
         }
+        // the defects summed over the plan: a drift too small to see on one interval
+        let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
+        for i in 0..5 {
+            let unit = if i < 3 { 1.0 } else { radius };
+            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, STATE[i]);
+        }
     }
     let quadrature = (hand.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
     Ok((residual.finish(), quadrature))

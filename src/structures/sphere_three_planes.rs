@@ -532,6 +532,12 @@ fn reintegration(
         for i in [3, 4, 6] {
             quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
         }
+        // the defects summed over the plan: a drift too small to see on one interval
+        let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
+        for i in 0..9 {
+            let unit = if i < 3 { 1.0 } else { radius };
+            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, names[i]);
+        }
     }
     Ok((residual.finish(), quadrature.finish()))
 }

@@ -150,6 +150,15 @@ pub fn verify_dir(dir: &Path, settings: &VerifySettings) -> Result<Report> {
 }
 
 fn read_text(path: &Path) -> Result<String> {
+    check_file(path)?;
+    std::fs::read_to_string(path).map_err(|e| Error::PlanDirectory {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// A regular file no larger than [`MAX_PLAN_FILE_BYTES`].
+fn check_file(path: &Path) -> Result<()> {
     let unusable = |reason: String| Error::PlanDirectory {
         path: path.to_path_buf(),
         reason,
@@ -164,13 +173,13 @@ fn read_text(path: &Path) -> Result<String> {
             metadata.len()
         )));
     }
-    std::fs::read_to_string(path).map_err(|e| unusable(e.to_string()))
+    Ok(())
 }
 
 /// Reads a CSV file of a plan directory: a header, then rows of numbers (`NaN`, `inf`, `-inf`
 /// allowed); every column named once.
 fn read_table(path: &Path) -> Result<Table> {
-    read_text(path)?;
+    check_file(path)?;
     let table = crate::output::read_csv(path).map_err(|e| Error::PlanDirectory {
         path: path.to_path_buf(),
         reason: match e {
@@ -206,9 +215,6 @@ fn append_missing_columns(table: Table, extra: &Table, extra_path: &Path) -> Res
     let new: Vec<usize> = (0..extra.columns())
         .filter(|&j| table.index(&extra.names()[j]).is_none())
         .collect();
-    if new.is_empty() {
-        return Ok(table);
-    }
     if extra.rows() != table.rows() {
         return Err(disagree(format!(
             "has {} samples, trajectory.csv {}",
@@ -226,6 +232,27 @@ fn append_missing_columns(table: Table, extra: &Table, extra_path: &Path) -> Res
             t_extra[k],
             t[k]
         )));
+    }
+    // a column in both files must be the same in both, to the bit
+    for (j, name) in extra.names().iter().enumerate() {
+        let Some(i) = table.index(name) else { continue };
+        if let Some(k) =
+            (0..table.rows()).find(|&k| table.row(k)[i].to_bits() != extra.row(k)[j].to_bits())
+        {
+            return Err(Error::Column {
+                column: name.clone(),
+                reason: format!(
+                    "differs between trajectory.csv ({}) and {} ({}) at row {}",
+                    table.row(k)[i],
+                    extra_path.display(),
+                    extra.row(k)[j],
+                    k + 2
+                ),
+            });
+        }
+    }
+    if new.is_empty() {
+        return Ok(table);
     }
     let mut names = table.names().to_vec();
     names.extend(new.iter().map(|&j| extra.names()[j].clone()));

@@ -296,20 +296,53 @@ impl Residual {
 /// not strictly increasing); [`Error::Integration`] when the kinematics cannot be re-integrated
 /// from the exported inputs; the errors of resolving the hand's model.
 pub fn verify(hand: &Hand, table: &Table) -> Result<Report> {
+    check_sample_count(hand_motion(hand), table)?;
     let mut report = match hand {
         Hand::PlanarDisc(h) => planar_disc::verify_table(h, table)?,
         Hand::SpherePlane(h) => sphere_plane::verify_table(h, table)?,
         Hand::SphereThreePlanes(h) => sphere_three_planes::verify_table(h, table)?,
         Hand::SpecialHand(h) => special_hand::verify_table(h, table)?,
     };
-    let motion = match hand {
+    report.push(sample_times(hand_motion(hand), table)?);
+    Ok(report)
+}
+
+/// Refuses a table whose number of samples is not the hand description's `motion.samples`, or
+/// that has too few samples for the checks between samples (9: the finite-difference stencils).
+fn check_sample_count(motion: &Motion, table: &Table) -> Result<()> {
+    let rows = table.rows();
+    if rows != motion.samples {
+        return Err(Error::Column {
+            column: "t".into(),
+            reason: format!(
+                "has {rows} samples, but the hand description's motion.samples is {}",
+                motion.samples
+            ),
+        });
+    }
+    if rows < MIN_SAMPLES {
+        return Err(Error::Column {
+            column: "t".into(),
+            reason: format!(
+                "has {rows} samples; the checks between samples need at least {MIN_SAMPLES}"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Fewest samples a plan may have to be verified: the finite-difference stencils of
+/// [`derivative_consistency`] reach four samples to each side.
+pub const MIN_SAMPLES: usize = 9;
+
+/// The motion (timing) of a hand description.
+fn hand_motion(hand: &Hand) -> &Motion {
+    match hand {
         Hand::PlanarDisc(h) => &h.motion,
         Hand::SpherePlane(h) => &h.motion,
         Hand::SphereThreePlanes(h) => &h.motion,
         Hand::SpecialHand(h) => &h.motion,
-    };
-    report.push(sample_times(motion, table)?);
-    Ok(report)
+    }
 }
 
 /// [`verify`] of a plan in memory, with the outcomes of its force distribution in the report.
@@ -360,7 +393,7 @@ pub fn column(table: &Table, name: &str) -> Result<Vec<f64>> {
     })
 }
 
-/// Several columns of a table at once ([`column`] for each name, in order).
+/// Several columns of a table at once ([`column()`] for each name, in order).
 ///
 /// # Errors
 /// [`Error::Column`] naming the first missing column.
@@ -639,9 +672,8 @@ pub fn derivative_consistency(table: &Table) -> Check {
     let mut residual = Residual::new(
         "derivatives",
         "every _dot/_ddot column against a fourth-order finite difference of the column it derives \
-         (on the exported times, measured from the first), relative to the larger of the \
-         derivative's largest value and the largest value of what it derives divided by the \
-         duration",
+         (on the exported times, measured from the first), relative to the derivative's largest \
+         value (at least the rounding noise of the finite difference)",
         DERIVATIVE_TOLERANCE,
     );
     let times = table.column("t").unwrap_or_default();
@@ -665,14 +697,21 @@ pub fn derivative_consistency(table: &Table) -> Check {
             let (Some(values), Some(derivative)) = (table.column(&base), table.column(name)) else {
                 continue;
             };
-            // The scale: the derivative's own largest value, but at least the rate at which the
-            // magnitude of what it derives could change over the plan (for a second derivative,
-            // also that of the quantity itself over the duration squared): a column that stays
+            // The scale: the derivative's own largest value, but at least the scale at which the
+            // rounding noise of the finite difference — ε |X| Σ|w| / h_min, Σ|w| the sum of the
+            // stencil's weights (3/2 for the first difference; 16/3 over h² for the second
+            // difference of the quantity itself) — is a tenth of the tolerance. A column that stays
             // constant has derivatives of rounding size, which must not be judged against
-            // themselves.
-            let mut floor = largest(&values) / duration;
+            // themselves; a moving column's scale is its own.
+            let h_min = tau
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .fold(f64::INFINITY, f64::min);
+            let noise_scale = 10.0 * f64::EPSILON / DERIVATIVE_TOLERANCE;
+            let mut floor = noise_scale * largest(&values) * 1.5 / h_min;
             if let Some(quantity) = second_order.and_then(|b| table.column(&b)) {
-                floor = floor.max(largest(&quantity) / (duration * duration));
+                floor =
+                    floor.max(noise_scale * largest(&quantity) * (16.0 / 3.0) / (h_min * h_min));
             }
             let scale = largest(&derivative).max(floor).max(1e-300);
             // d1: nodes k ± 1, k ± 2; d2: nodes k ± 2, k ± 4 (the slope of the interpolating
@@ -690,10 +729,24 @@ pub fn derivative_consistency(table: &Table) -> Check {
             };
             for k in 4..n - 4 {
                 let (d1, spread) = estimate(k);
+                // a NaN anywhere in the stencils propagates (f64::max would drop it)
                 let neighbours = [k.saturating_sub(1).max(4), (k + 1).min(n - 5)]
                     .map(|j| estimate(j).1)
                     .into_iter()
-                    .fold(spread, f64::max);
+                    .fold(spread, |a, b| {
+                        if a.is_nan() || b.is_nan() {
+                            f64::NAN
+                        } else {
+                            a.max(b)
+                        }
+                    });
+                if neighbours.is_nan() || d1.is_nan() {
+                    checked += 1;
+                    if worst.is_none_or(|(r, _, _)| r.is_finite()) {
+                        worst = Some((f64::INFINITY, times[k], name.as_str()));
+                    }
+                    continue;
+                }
                 checked += 1;
                 if neighbours > UNRESOLVED * scale {
                     unresolved += 1;

@@ -261,6 +261,12 @@ pub struct Reintegrated<const N: usize> {
     /// cancel, so it bounds the effect of the input interpolation to first order even where the
     /// grid barely resolves the inputs).
     pub spread: Vec<SVector<f64, N>>,
+    /// The running sum of the defects $x_k - x^{\text{exported}}_k$ up to sample k: the drift of
+    /// the whole plan from its kinematics to first order (a defect too small to see on one interval
+    /// adds up over the plan), with [`Reintegrated::drift_spread`] its allowance.
+    pub drift: Vec<SVector<f64, N>>,
+    /// The running sum of [`Reintegrated::spread`].
+    pub drift_spread: Vec<SVector<f64, N>>,
 }
 
 /// Integrates $\dot x = f(\text{interpolant}, \tau, x)$ over every sample interval
@@ -290,7 +296,12 @@ pub fn reintegrate<const N: usize>(
     let mut states = Vec::with_capacity(n);
     let mut spread = Vec::with_capacity(n);
     let Some(&first) = exported.first() else {
-        return Ok(Reintegrated { states, spread });
+        return Ok(Reintegrated {
+            states,
+            spread,
+            drift: Vec::new(),
+            drift_spread: Vec::new(),
+        });
     };
     states.push(first);
     spread.push(SVector::zeros());
@@ -331,7 +342,21 @@ pub fn reintegrate<const N: usize>(
         states.push(primary);
         spread.push(allowance);
     }
-    Ok(Reintegrated { states, spread })
+    let mut drift = Vec::with_capacity(n);
+    let mut drift_spread = Vec::with_capacity(n);
+    let (mut sum, mut sum_spread) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+    for k in 0..n {
+        sum += states[k] - exported[k];
+        sum_spread += spread[k];
+        drift.push(sum);
+        drift_spread.push(sum_spread);
+    }
+    Ok(Reintegrated {
+        states,
+        spread,
+        drift,
+        drift_spread,
+    })
 }
 
 #[cfg(test)]

@@ -472,6 +472,16 @@ fn reintegration(
             tips.record_allowed(t, (tip_at(k) - tip).norm(), allowance, &joints);
             rollers.record_allowed(t, q[3][k] - state[3], spread[3], &roller[0]);
             rollers.record_allowed(t, q[4][k] - state[4], spread[4], &roller[1]);
+            // the defects summed over the plan: a drift too small to see on one interval
+            let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
+            tips.record_allowed(
+                t,
+                Vector3::new(drift[0], drift[1], drift[2]).norm(),
+                Vector3::new(allowance[0], allowance[1], allowance[2]).norm(),
+                &joints,
+            );
+            rollers.record_allowed(t, drift[3], allowance[3], &roller[0]);
+            rollers.record_allowed(t, drift[4], allowance[4], &roller[1]);
         }
     }
     Ok([tips.finish(), rollers.finish()])
