@@ -686,6 +686,23 @@ pub fn derivative_consistency(table: &Table) -> Check {
     let (mut checked, mut unresolved) = (0usize, 0usize);
     let largest = |column: &[f64]| column.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     if n >= 9 && duration > 0.0 {
+        // the stencils' weights depend on the times only: once per sample, for every column
+        let weights: Vec<[[f64; 5]; 2]> = (0..n)
+            .map(|k| {
+                if (4..n - 4).contains(&k) {
+                    [
+                        quartic_slope_weights(&tau, k, [k - 2, k - 1, k, k + 1, k + 2]),
+                        quartic_slope_weights(&tau, k, [k - 4, k - 2, k, k + 2, k + 4]),
+                    ]
+                } else {
+                    [[0.0; 5]; 2]
+                }
+            })
+            .collect();
+        let h_min = tau
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
         for name in table.names() {
             let (base, second_order) = match name.strip_suffix("_ddot") {
                 Some(b) => (format!("{b}_dot"), Some(b.to_string())),
@@ -703,10 +720,6 @@ pub fn derivative_consistency(table: &Table) -> Check {
             // difference of the quantity itself) — is a tenth of the tolerance. A column that stays
             // constant has derivatives of rounding size, which must not be judged against
             // themselves; a moving column's scale is its own.
-            let h_min = tau
-                .windows(2)
-                .map(|w| w[1] - w[0])
-                .fold(f64::INFINITY, f64::min);
             let noise_scale = 10.0 * f64::EPSILON / DERIVATIVE_TOLERANCE;
             let mut floor = noise_scale * largest(&values) * 1.5 / h_min;
             if let Some(quantity) = second_order.and_then(|b| table.column(&b)) {
@@ -722,11 +735,26 @@ pub fn derivative_consistency(table: &Table) -> Check {
             // spread exceeds UNRESOLVED of the scale the grid does not resolve the column and the
             // sample is not checked: there a finite difference cannot tell a wrong derivative
             // from a right one.
-            let estimate = |k: usize| {
-                let d1 = quartic_slope(&tau, &values, k, [k - 2, k - 1, k, k + 1, k + 2]);
-                let d2 = quartic_slope(&tau, &values, k, [k - 4, k - 2, k, k + 2, k + 4]);
-                (d1, (d1 - d2).abs())
-            };
+            let estimates: Vec<(f64, f64)> = (0..n)
+                .map(|k| {
+                    if !(4..n - 4).contains(&k) {
+                        return (0.0, 0.0);
+                    }
+                    let [w1, w2] = &weights[k];
+                    let d1: f64 = [k - 2, k - 1, k, k + 1, k + 2]
+                        .iter()
+                        .zip(w1)
+                        .map(|(&i, w)| w * values[i])
+                        .sum();
+                    let d2: f64 = [k - 4, k - 2, k, k + 2, k + 4]
+                        .iter()
+                        .zip(w2)
+                        .map(|(&i, w)| w * values[i])
+                        .sum();
+                    (d1, (d1 - d2).abs())
+                })
+                .collect();
+            let estimate = |k: usize| estimates[k];
             for k in 4..n - 4 {
                 let (d1, spread) = estimate(k);
                 // a NaN anywhere in the stencils propagates (f64::max would drop it)
@@ -780,12 +808,13 @@ pub fn derivative_consistency(table: &Table) -> Check {
     check
 }
 
-/// The slope at $\tau_k$ of the quartic through the samples `nodes` (five indices): a
-/// fourth-order finite difference on any grid, computed relative to $\tau_k$.
-fn quartic_slope(tau: &[f64], values: &[f64], k: usize, nodes: [usize; 5]) -> f64 {
+/// The weights $w_j$ of the slope at $\tau_k$ of the quartic through the samples `nodes` (five
+/// indices), $\sum_j w_j x(\tau_{\text{nodes}_j})$: a fourth-order finite difference on any grid,
+/// computed relative to $\tau_k$.
+fn quartic_slope_weights(tau: &[f64], k: usize, nodes: [usize; 5]) -> [f64; 5] {
     let x = nodes.map(|i| tau[i] - tau[k]);
-    let mut slope = 0.0;
-    for j in 0..5 {
+    let mut weights = [0.0; 5];
+    for (j, slot) in weights.iter_mut().enumerate() {
         // L_j'(0) = Σ_{l≠j} 1/(x_j − x_l) Π_{i≠j,l} (0 − x_i)/(x_j − x_i)
         let mut weight = 0.0;
         for l in (0..5).filter(|&l| l != j) {
@@ -795,9 +824,9 @@ fn quartic_slope(tau: &[f64], values: &[f64], k: usize, nodes: [usize; 5]) -> f6
             }
             weight += term;
         }
-        slope += weight * values[nodes[j]];
+        *slot = weight;
     }
-    slope
+    weights
 }
 
 /// Largest spread between the step-h and step-2h finite differences, relative to the largest value

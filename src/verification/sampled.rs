@@ -221,17 +221,17 @@ fn cubic_hermite(s: f64, h: f64, p: [f64; 2], v: [f64; 2]) -> [f64; 2] {
     [dot(&basis), dot(&slope) / h]
 }
 
-/// Lagrange interpolation through `points` samples around the interval k (as centred as the grid
+/// Lagrange interpolation through `points` (at most six) samples around the interval k (as centred as the grid
 /// allows): value and derivative at `tau`. Nodes are taken relative to $\tau_k$.
 fn lagrange(grid: &[f64], values: &[f64], k: usize, points: usize, tau: f64) -> [f64; 2] {
     let n = values.len();
-    let points = points.min(n);
+    let points = points.min(n).min(6);
     let first = (k + 1).saturating_sub(points / 2).min(n - points);
     let origin = grid[k];
-    let x: Vec<f64> = grid[first..first + points]
-        .iter()
-        .map(|g| g - origin)
-        .collect();
+    let mut x = [0.0; 6];
+    for (slot, g) in x.iter_mut().zip(&grid[first..first + points]) {
+        *slot = g - origin;
+    }
     let at = tau - origin;
     let (mut value, mut slope) = (0.0, 0.0);
     for j in 0..points {
