@@ -34,6 +34,9 @@ pub struct LocalTimes {
     pub start: f64,
     /// $\tau_k = t_k - t_0$ (s), strictly increasing.
     pub tau: Vec<f64>,
+    /// The interval found last: the integrations ask for times in one interval many times over, so
+    /// the search starts there.
+    hint: std::cell::Cell<usize>,
 }
 
 impl LocalTimes {
@@ -74,7 +77,11 @@ impl LocalTimes {
                 reason: "starts at a time that is not finite".into(),
             });
         }
-        Ok(LocalTimes { start, tau })
+        Ok(LocalTimes {
+            start,
+            tau,
+            hint: std::cell::Cell::new(0),
+        })
     }
 
     /// The index k of the interval $[\tau_k, \tau_{k+1}]$ that holds `tau` (clamped to the grid).
@@ -83,7 +90,18 @@ impl LocalTimes {
         if n < 2 {
             return 0;
         }
-        self.tau.partition_point(|&s| s <= tau).clamp(1, n - 1) - 1
+        let k = self.hint.get();
+        // the hinted interval, as `partition_point` would choose it (a grid point belongs to the
+        // interval it starts, the last one to the last interval)
+        if k + 1 < n
+            && self.tau[k] <= tau
+            && (tau < self.tau[k + 1] || (k + 2 == n && tau <= self.tau[k + 1]))
+        {
+            return k;
+        }
+        let k = self.tau.partition_point(|&s| s <= tau).clamp(1, n - 1) - 1;
+        self.hint.set(k);
+        k
     }
 }
 
