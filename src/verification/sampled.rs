@@ -28,7 +28,7 @@ use crate::{Error, Result};
 use nalgebra::SVector;
 
 /// The sample times of a plan measured from its first sample, $\tau_k = t_k - t_0$ (s).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct LocalTimes {
     /// The first sample time $t_0$ (s).
     pub start: f64,
@@ -37,6 +37,20 @@ pub struct LocalTimes {
     /// The interval found last: the integrations ask for times in one interval many times over, so
     /// the search starts there.
     hint: std::cell::Cell<usize>,
+    /// The Lagrange basis evaluated last for each window size (2, 4, 6 points): the signals of a
+    /// right-hand side are evaluated at the same time, and share it.
+    basis: std::cell::RefCell<[Option<LagrangeBasis>; 3]>,
+}
+
+/// The Lagrange basis of one window at one time: the first sample of the window, and the values
+/// and slopes of the basis polynomials.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LagrangeBasis {
+    tau_bits: u64,
+    interval: usize,
+    first: usize,
+    weights: [f64; 6],
+    slopes: [f64; 6],
 }
 
 impl LocalTimes {
@@ -81,6 +95,7 @@ impl LocalTimes {
             start,
             tau,
             hint: std::cell::Cell::new(0),
+            basis: std::cell::RefCell::new([None; 3]),
         })
     }
 
@@ -178,9 +193,9 @@ impl Signal {
             | (Interpolant::Secondary, Some(d1), Some(_)) => {
                 cubic_hermite(s, h, self.ends(k), ends(d1, k))
             }
-            (Interpolant::Secondary, Some(_), None) => lagrange(&grid.tau, &self.values, k, 4, tau),
-            (Interpolant::Primary, None, _) => lagrange(&grid.tau, &self.values, k, 6, tau),
-            (Interpolant::Secondary, _, _) => lagrange(&grid.tau, &self.values, k, 2, tau),
+            (Interpolant::Secondary, Some(_), None) => lagrange(grid, &self.values, k, 4, tau),
+            (Interpolant::Primary, None, _) => lagrange(grid, &self.values, k, 6, tau),
+            (Interpolant::Secondary, _, _) => lagrange(grid, &self.values, k, 2, tau),
         }
     }
 
@@ -241,9 +256,28 @@ fn cubic_hermite(s: f64, h: f64, p: [f64; 2], v: [f64; 2]) -> [f64; 2] {
 
 /// Lagrange interpolation through `points` (at most six) samples around the interval k (as centred as the grid
 /// allows): value and derivative at `tau`. Nodes are taken relative to $\tau_k$.
-fn lagrange(grid: &[f64], values: &[f64], k: usize, points: usize, tau: f64) -> [f64; 2] {
-    let n = values.len();
+fn lagrange(grid: &LocalTimes, values: &[f64], k: usize, points: usize, tau: f64) -> [f64; 2] {
+    let n = values.len().min(grid.tau.len());
     let points = points.min(n).min(6);
+    let slot = (points / 2).saturating_sub(1).min(2);
+    let cached = grid.basis.borrow()[slot]
+        .filter(|b| b.tau_bits == tau.to_bits() && b.interval == k && points == [2, 4, 6][slot]);
+    let basis = cached.unwrap_or_else(|| {
+        let basis = lagrange_basis(&grid.tau, n, k, points, tau);
+        if points == [2, 4, 6][slot] {
+            grid.basis.borrow_mut()[slot] = Some(basis);
+        }
+        basis
+    });
+    let window = &values[basis.first..basis.first + points];
+    let value = window.iter().zip(&basis.weights).map(|(y, w)| y * w).sum();
+    let slope = window.iter().zip(&basis.slopes).map(|(y, w)| y * w).sum();
+    [value, slope]
+}
+
+/// The values and slopes at `tau` of the Lagrange basis through `points` samples around interval
+/// k of a grid of `n` samples.
+fn lagrange_basis(grid: &[f64], n: usize, k: usize, points: usize, tau: f64) -> LagrangeBasis {
     let first = (k + 1).saturating_sub(points / 2).min(n - points);
     let origin = grid[k];
     let mut x = [0.0; 6];
@@ -251,7 +285,13 @@ fn lagrange(grid: &[f64], values: &[f64], k: usize, points: usize, tau: f64) -> 
         *slot = g - origin;
     }
     let at = tau - origin;
-    let (mut value, mut slope) = (0.0, 0.0);
+    let mut basis = LagrangeBasis {
+        tau_bits: tau.to_bits(),
+        interval: k,
+        first,
+        weights: [0.0; 6],
+        slopes: [0.0; 6],
+    };
     for j in 0..points {
         let mut weight = 1.0;
         let mut weight_slope = 0.0;
@@ -260,10 +300,10 @@ fn lagrange(grid: &[f64], values: &[f64], k: usize, points: usize, tau: f64) -> 
             weight_slope = weight_slope * factor + weight / (x[j] - x[i]);
             weight *= factor;
         }
-        value += weight * values[first + j];
-        slope += weight_slope * values[first + j];
+        basis.weights[j] = weight;
+        basis.slopes[j] = weight_slope;
     }
-    [value, slope]
+    basis
 }
 
 /// The kinematics of a structure integrated over each sample interval from the exported state.
