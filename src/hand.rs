@@ -303,7 +303,8 @@ pub struct Motion {
     pub start_time: f64,
     /// Travelling duration $T = t_F - t_I$, seconds; positive.
     pub duration: f64,
-    /// Number of equally spaced samples, both ends included; at least 2 (default 1001).
+    /// Number of equally spaced samples, both ends included; at least
+    /// [`crate::verification::MIN_SAMPLES`] (9; default 1001).
     #[serde(default = "default_samples")]
     pub samples: usize,
     /// Number κ of derivatives of the flat output that vanish at both ends, (70) (default 4, as in
@@ -373,12 +374,14 @@ impl Motion {
             self.duration,
             &DURATION_RANGE,
         )?;
-        if self.samples < 2 {
+        if self.samples < crate::verification::MIN_SAMPLES {
             return Err(Error::field(
                 format!("{prefix}.samples"),
                 format!(
-                    "is {}; a plan needs at least 2 samples (both ends)",
-                    self.samples
+                    "is {}; a plan needs at least {} samples (both ends included), the fewest \
+                     its checks between samples can work with",
+                    self.samples,
+                    crate::verification::MIN_SAMPLES
                 ),
             ));
         }

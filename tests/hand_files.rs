@@ -130,11 +130,15 @@ fn infinite_goal() {
 }
 
 #[test]
-fn one_sample() {
-    refused(
-        &edit("samples", "samples = 1"),
-        &["motion.samples", "at least 2"],
-    );
+fn too_few_samples() {
+    // one sample has no motion; fewer than nine leave the finite-difference stencils of the
+    // derivative check nothing to stand on
+    for samples in [1, 2, 8] {
+        refused(
+            &edit("samples", &format!("samples = {samples}")),
+            &["motion.samples", "at least 9"],
+        );
+    }
 }
 
 #[test]
