@@ -546,18 +546,8 @@ fn reintegration(
 fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report> {
     let times = column(table, "t")?;
     let radius = hand.object.radius;
-    let pose = columns(table, ["x_o", "y_o", "z_o", "phi", "theta", "psi"])?;
-    let rate = columns(
-        table,
-        [
-            "x_o_dot",
-            "y_o_dot",
-            "z_o_dot",
-            "phi_dot",
-            "theta_dot",
-            "psi_dot",
-        ],
-    )?;
+    let pose = columns(table, POSE_FIELDS)?;
+    let rate = columns(table, POSE_FIELDS.map(|f| format!("{f}_dot")))?;
     let inputs = columns(table, ["u1", "u2", "u3"])?;
     let contact = columns(table, CONTACT_FIELDS)?;
     let plane = |i: usize, suffix: &str| {

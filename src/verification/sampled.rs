@@ -538,6 +538,33 @@ mod tests {
         assert!(results[1] < 10.0 * results[0].max(1e-15), "{results:?}");
     }
 
+    /// A state column that drifts from its input's integral by δ over the plan, too slowly to see on
+    /// one interval (δ h / T each): the summed defects show the whole drift.
+    #[test]
+    fn the_summed_defects_show_a_slow_drift() {
+        let f = |t: f64| [t.cos(), -t.sin(), -t.cos()];
+        let table = table(f, 1001, 0.0, 2);
+        let grid = LocalTimes::of(&table).unwrap();
+        let signal = Signal::of(&table, "x").unwrap();
+        let (delta, duration) = (1e-8, *grid.tau.last().unwrap());
+        // exported x = sin τ + δ τ/T while its rate is cos τ
+        let exported: Vec<_> = grid
+            .tau
+            .iter()
+            .map(|t| SVector::<f64, 1>::new(t.sin() + delta * t / duration))
+            .collect();
+        let x = reintegrate(&grid, &exported, 1.0, |i, tau, _| {
+            SVector::<f64, 1>::new(signal.at(&grid, i, tau)[0])
+        })
+        .unwrap();
+        let largest_defect = (1..exported.len())
+            .map(|k| (x.states[k][0] - exported[k][0]).abs())
+            .fold(0.0, f64::max);
+        assert!(largest_defect < delta / 100.0, "{largest_defect:e}");
+        let drift = x.drift.last().unwrap()[0];
+        assert!((drift + delta).abs() < 1e-3 * delta, "{drift:e}");
+    }
+
     #[test]
     fn a_bad_time_column_is_named() {
         let mut t = Table::with_capacity(vec!["t".into(), "x".into()], 3);
