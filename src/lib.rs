@@ -82,6 +82,7 @@ pub mod output;
 pub mod plan;
 pub mod quadrature;
 pub mod rotations;
+pub mod schema;
 pub mod structures;
 pub mod verification;
 

@@ -8,6 +8,7 @@
 
 use crate::forces::SolverCounts;
 use crate::hand::Hand;
+use crate::schema::Column;
 use crate::verification::Report;
 use crate::Result;
 use std::sync::Arc;
@@ -82,6 +83,27 @@ impl Table {
     /// Index of the column called `name`, if present.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)
+    }
+
+    /// The samples of `column` (a handle of the table's [`crate::schema::Schema`]), in row order.
+    pub fn values(&self, column: Column) -> Vec<f64> {
+        let n = self.names.len();
+        self.data
+            .iter()
+            .skip(column.index())
+            .step_by(n)
+            .copied()
+            .collect()
+    }
+
+    /// The value of `column` in row `row`.
+    pub fn value(&self, row: usize, column: Column) -> f64 {
+        self.data[row * self.names.len() + column.index()]
+    }
+
+    /// The names shared by this table (a cheap clone), to build another table with the same columns.
+    pub fn shared_names(&self) -> Arc<[String]> {
+        Arc::clone(&self.names)
     }
 
     /// The column called `name` as a vector of samples, or `None` when absent.
