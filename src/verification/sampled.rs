@@ -23,6 +23,7 @@
 //! the start time: a plan at $t_0 = 1.7\cdot 10^9$ s (a Unix time) is checked as the same plan at 0.
 
 use super::Table;
+use crate::schema::Column;
 use crate::integrate::{integrate, OdeSettings};
 use crate::{Error, Result};
 use nalgebra::SVector;
@@ -158,6 +159,22 @@ impl Signal {
             first,
             second,
         })
+    }
+
+    /// The column `value` of a table with its rate and acceleration columns where the table has
+    /// them (handles of the structure's [`crate::schema::Schema`]; an acceleration without a rate
+    /// is not used).
+    pub fn from_columns(
+        table: &Table,
+        value: Column,
+        rate: Option<Column>,
+        acceleration: Option<Column>,
+    ) -> Self {
+        Self::from_samples(
+            table.values(value),
+            rate.map(|c| table.values(c)),
+            acceleration.map(|c| table.values(c)),
+        )
     }
 
     /// A signal from its samples and, where known, those of its first and second derivatives (a
