@@ -687,11 +687,18 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
             contacts,
             friction: settings.friction,
             min_normal_force: settings.min_normal_force,
-            weights: settings.weights.clone(),
-            reference: settings
-                .reference
-                .iter()
-                .map(|f| SVector::<f64, K>::from_iterator(f.iter().copied()))
+            // an entry the settings leave out has its default (weight 1, reference force 0), so
+            // that settings not yet validated give the documented problem rather than a panic
+            weights: (0..contacts)
+                .map(|i| settings.weights.get(i).copied().unwrap_or(1.0))
+                .collect(),
+            reference: (0..contacts)
+                .map(|i| {
+                    let given = settings.reference.get(i);
+                    SVector::<f64, K>::from_fn(|j, _| {
+                        given.and_then(|f| f.get(j)).copied().unwrap_or(0.0)
+                    })
+                })
                 .collect(),
             settings: solver_settings,
             a_values: vec![0.0; a_rowval.len()],

@@ -73,6 +73,12 @@ use std::sync::Arc;
 pub struct Column(usize);
 
 impl Column {
+    /// The handle of the column at position `index` of a header, for code that walks every column
+    /// of a table (the derivative check); a structure's columns come from its [`Schema`].
+    pub fn at(index: usize) -> Column {
+        Column(index)
+    }
+
     /// The column's position in a row (0 is the first column).
     pub fn index(self) -> usize {
         self.0
@@ -101,6 +107,12 @@ pub trait Layout {
     /// A column the contract marks as derived: the planner writes it (`Some`); a reader gets `None`
     /// when the table lacks it, and the checks recompute it from other columns.
     fn derived(&mut self, name: &str) -> Result<Option<Column>>;
+
+    /// A column the planner writes for its users that no check reads (`not checked` in
+    /// docs/output-contract.md): `Some` for the writer; a reader gets `None` when it is absent.
+    fn optional(&mut self, name: &str) -> Result<Option<Column>> {
+        self.derived(name)
+    }
 
     /// [`Layout::required`] for each name, in order.
     fn all<const N: usize, S: AsRef<str>>(&mut self, names: [S; N]) -> Result<[Column; N]> {

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use flathand::Hand;
 use std::f64::consts::PI;
 
 const G: f64 = 9.81;
@@ -114,8 +115,8 @@ fn start_given_by_joints_is_the_same_plan() {
     ))
     .unwrap();
     let by_angles = hand(&text);
-    let resolved = by_angles.as_planar_disc().unwrap();
-    let q = resolved.start.joints.unwrap();
+    let resolved = by_angles.as_planar_disc().unwrap().resolve().unwrap();
+    let q = resolved.start_joints;
     let joints = format!(
         "joints = [[{:?}, {:?}], [{:?}, {:?}]]",
         q[0][0], q[0][1], q[1][0], q[1][1]
@@ -139,7 +140,15 @@ fn start_given_by_joints_is_the_same_plan() {
     for name in ["xi_1", "q2_2", "f1_x", "tau2_1"] {
         let (ca, cb) = (a.trajectory.expect(name), b.trajectory.expect(name));
         for (x, y) in ca.iter().zip(&cb) {
-            assert!((x - y).abs() < 1e-12, "{name}: {x} vs {y}");
+            // joints fix a contact angle modulo 2π only (the given angle 5π/4 is −3π/4 from them)
+            let gap = if name.starts_with("xi") {
+                (x - y)
+                    .rem_euclid(2.0 * PI)
+                    .min((y - x).rem_euclid(2.0 * PI))
+            } else {
+                (x - y).abs()
+            };
+            assert!(gap < 1e-12, "{name}: {x} vs {y}");
         }
     }
 }
@@ -186,4 +195,47 @@ fn a_flipped_joint_velocity_fails_rolling() {
         .unwrap();
     assert_fails(&report, "rolling_tangential");
     assert_fails(&report, "derivatives");
+}
+
+/// Parse, don't validate (issue 21, item 4): a hand edited in code after loading resolves its
+/// defaults from the new values. Before, loading wrote the default inertia m R²/2 of the file's mass
+/// into the description, and a doubled mass kept the old inertia.
+#[test]
+fn a_hand_edited_after_loading_resolves_its_defaults_from_the_new_values() {
+    let mut hand = hand_file("planar_disc.toml");
+    let Hand::PlanarDisc(disc) = &mut hand else {
+        panic!("a planar disc")
+    };
+    assert_eq!(
+        disc.object.inertia, None,
+        "loading leaves the default unwritten"
+    );
+    let old_inertia = disc.resolve().unwrap().inertia;
+    disc.object.mass *= 2.0;
+    let resolved = disc.resolve().unwrap();
+    let radius = disc.object.radius;
+    assert_eq!(resolved.inertia, 0.5 * disc.object.mass * radius * radius);
+    assert!((resolved.inertia - 2.0 * old_inertia).abs() < 1e-15 * old_inertia);
+
+    let (_, plan, report) = plan_and_report(&hand);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    let Hand::PlanarDisc(written) = &plan.hand else {
+        panic!("a planar disc")
+    };
+    assert_eq!(
+        written.object.inertia,
+        Some(resolved.inertia),
+        "plan.json has the new inertia"
+    );
+
+    // the same columns checked with the old inertia fail Newton–Euler's moment balance
+    let mut stale = written.clone();
+    stale.object.inertia = Some(old_inertia);
+    let report =
+        flathand::verification::verify(&Hand::PlanarDisc(stale), &plan.trajectory).unwrap();
+    let moment = report.check("newton_euler_moment").unwrap();
+    assert!(
+        moment.relative > 1e3 * moment.tolerance,
+        "the old inertia must fail: {moment}"
+    );
 }

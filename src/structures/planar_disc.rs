@@ -38,14 +38,16 @@ use crate::hand::{
 };
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
+use crate::schema::{derivative, Column, Layout, Schema};
 use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
 use crate::verification::{
-    self, column, columns, planar_material_velocity, planar_newton_euler, ContactForces, Report,
-    Residual, Standard, GRAVITY,
+    self, planar_material_velocity, planar_newton_euler, ContactForces, Report, Residual, Standard,
+    GRAVITY,
 };
 use crate::{Error, Result};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Hand description of the planar disc (`structure = "planar_disc"`); see `docs/hand-format.md`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -136,41 +138,105 @@ pub struct PlanarStart {
 /// How far from tangency (m, relative to $R + r_i$) a start given by joints may be.
 pub const CONTACT_TOLERANCE: f64 = 1e-9;
 
+/// A planar-disc hand with every default resolved ([`PlanarDiscHand::resolve`]): what the
+/// planner and the checks use. Plain data with no optional field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedPlanarDisc {
+    /// Timing: duration, samples, κ.
+    pub motion: Motion,
+    /// Mass m of the disc, kg.
+    pub mass: f64,
+    /// Radius R of the disc, m.
+    pub radius: f64,
+    /// Moment of inertia Θ about the centre, kg m² (given, or $m R^2 / 2$).
+    pub inertia: f64,
+    /// $r_x$ of (40), m: horizontal distance between the finger bases.
+    pub finger_spacing: f64,
+    /// The two fingers, finger 1 first.
+    pub fingers: [PlanarFinger; 2],
+    /// Initial pose of the disc.
+    pub start: PlanarPose,
+    /// Contact angles $\xi_i(t_I)$ in the object frame, rad (given, or from the joints).
+    pub start_contact_angles: [f64; 2],
+    /// Joints $[[q_{11}, q_{12}], [q_{21}, q_{22}]]$ at $t_I$, m (given, or from the contact angles).
+    pub start_joints: [[f64; 2]; 2],
+    /// Final pose of the disc.
+    pub goal: PlanarPose,
+    /// Force distribution, with the friction-cone defaults (weights, reference) filled in.
+    pub forces: ForceMethod,
+}
+
+impl ResolvedPlanarDisc {
+    /// The hand description with every default written out (the content of `plan.json`):
+    /// resolving it gives back `self`.
+    pub fn description(&self) -> PlanarDiscHand {
+        PlanarDiscHand {
+            motion: self.motion.clone(),
+            object: Disc {
+                mass: self.mass,
+                radius: self.radius,
+                inertia: Some(self.inertia),
+            },
+            hand: PlanarHandLayout {
+                finger_spacing: self.finger_spacing,
+            },
+            fingers: self.fingers.to_vec(),
+            start: PlanarStart {
+                x_o: self.start.x_o,
+                z_o: self.start.z_o,
+                phi_o: self.start.phi_o,
+                contact_angles: Some(self.start_contact_angles.map(Angle)),
+                joints: Some(self.start_joints),
+            },
+            goal: self.goal.clone(),
+            forces: self.forces.clone(),
+        }
+    }
+}
+
 impl PlanarDiscHand {
-    /// Validates the description and fills in the defaults (inertia, both forms of the start).
-    pub fn validate(&mut self) -> Result<()> {
+    /// Checks every value against the physics and resolves the defaults: the inertia, and the
+    /// start as both contact angles and joints. The description itself is not changed, so a hand
+    /// edited after loading resolves from its new values.
+    ///
+    /// # Errors
+    /// [`Error::InvalidField`] naming the first field the physics cannot accept.
+    pub fn resolve(&self) -> Result<ResolvedPlanarDisc> {
         self.motion.validate("motion")?;
-        self.motion.check_memory("motion", ROW)?;
+        let (_, names) = PlanarDiscColumns::declare(&())?;
+        self.motion.check_memory("motion", names.len())?;
         positive("object.mass", self.object.mass)?;
         in_range("object.mass", self.object.mass, &MASS_RANGE)?;
         positive("object.radius", self.object.radius)?;
         in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
-        match self.object.inertia {
+        let inertia = match self.object.inertia {
             Some(inertia) => {
                 positive("object.inertia", inertia)?;
                 in_range("object.inertia", inertia, &INERTIA_RANGE)?;
+                inertia
             }
-            None => self.object.inertia = Some(0.5 * self.object.mass * self.object.radius.powi(2)),
-        }
+            None => 0.5 * self.object.mass * self.object.radius.powi(2),
+        };
         positive("hand.finger_spacing", self.hand.finger_spacing)?;
         in_range(
             "hand.finger_spacing",
             self.hand.finger_spacing,
             &LENGTH_RANGE,
         )?;
-        if let ForceMethod::FrictionCone(cone) = &mut self.forces {
+        let mut forces = self.forces.clone();
+        if let ForceMethod::FrictionCone(cone) = &mut forces {
             cone.validate("forces", 2, 2)?;
         }
-        if self.fingers.len() != 2 {
-            return Err(Error::field(
+        let fingers: [PlanarFinger; 2] = self.fingers.clone().try_into().map_err(|_| {
+            Error::field(
                 "fingers",
                 format!(
                     "has {} entries; the planar disc structure has exactly two fingers",
                     self.fingers.len()
                 ),
-            ));
-        }
-        for (i, finger) in self.fingers.iter().enumerate() {
+            )
+        })?;
+        for (i, finger) in fingers.iter().enumerate() {
             positive(&format!("fingers[{i}].tip_radius"), finger.tip_radius)?;
             in_range(
                 format_args!("fingers[{i}].tip_radius"),
@@ -230,10 +296,10 @@ impl PlanarDiscHand {
                         ));
                     }
                 }
-                derived
+                // the angle as given: the joints agree with it modulo 2π
+                given.map(Angle::radians)
             }
         };
-        self.start.contact_angles = Some(angles.map(Angle));
         let start = self.configuration(angles);
         for i in 0..2 {
             let tip = start.tip_centres[i];
@@ -245,7 +311,7 @@ impl PlanarDiscHand {
             }
         }
         let gap = (start.tip_centres[0] - start.tip_centres[1]).norm();
-        let needed = self.fingers[0].tip_radius + self.fingers[1].tip_radius;
+        let needed = fingers[0].tip_radius + fingers[1].tip_radius;
         if gap < needed {
             return Err(Error::field(
                 "start.contact_angles",
@@ -255,8 +321,28 @@ impl PlanarDiscHand {
                 ),
             ));
         }
-        self.start.joints = Some(start.joints);
-        Ok(())
+        Ok(ResolvedPlanarDisc {
+            motion: self.motion.clone(),
+            mass: self.object.mass,
+            radius: self.object.radius,
+            inertia,
+            finger_spacing: self.hand.finger_spacing,
+            fingers,
+            start: PlanarPose {
+                x_o: self.start.x_o,
+                z_o: self.start.z_o,
+                phi_o: self.start.phi_o,
+            },
+            start_contact_angles: angles,
+            start_joints: start.joints,
+            goal: self.goal.clone(),
+            forces,
+        })
+    }
+
+    /// Checks the description ([`PlanarDiscHand::resolve`], result dropped).
+    pub fn validate(&self) -> Result<()> {
+        self.resolve().map(drop)
     }
 
     /// The contact angles ξ_i that joints put the tips at, refusing tips inside or off the disc.
@@ -319,13 +405,6 @@ impl PlanarDiscHand {
             joints,
         }
     }
-
-    /// The moment of inertia Θ (after validation, the given or the default value).
-    pub fn inertia(&self) -> f64 {
-        self.object
-            .inertia
-            .unwrap_or(0.5 * self.object.mass * self.object.radius.powi(2))
-    }
 }
 
 struct StartConfiguration {
@@ -367,84 +446,100 @@ fn angle_difference(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The planar disc structure, ready to plan: its hand description and the flat output's polynomials.
+/// The columns of a planar-disc trajectory, in file order (docs/output-contract.md,
+/// `planar_disc`). Indices: `[order]` of the time derivative (0, 1, 2), `[finger]` (0 is finger 1),
+/// `[joint]` or `[component]` (x, z).
 #[derive(Debug, Clone)]
-pub struct PlanarDisc {
-    hand: PlanarDiscHand,
-    /// $x_o(t)$, $z_o(t)$, $\varphi_o(t)$, rest-to-rest (70).
-    flat_output: [Polynomial; 3],
-    /// $\xi_i(t_I)$.
-    initial_contact_angles: [f64; 2],
-    /// $(\cos\alpha_i, \sin\alpha_i)$ at $t_I$, $\alpha_i = \xi_i - \varphi_o$.
-    start_directions: [Vector2<f64>; 2],
+pub struct PlanarDiscColumns {
+    /// `t`, s.
+    pub t: Column,
+    /// `x_o z_o phi_o` and their `_dot`, `_ddot`: `pose[order][component]`.
+    pub pose: [[Column; 3]; 3],
+    /// `xi_1 xi_2`: contact angles in the object frame.
+    pub contact_angles: [Column; 2],
+    /// `c{i}_x c{i}_z` (derived): contact points in the base frame.
+    pub contact_points: Option<[[Column; 2]; 2]>,
+    /// `q{i}_{j}` and their `_dot`, `_ddot`: `joints[order][finger][joint]`.
+    pub joints: [[[Column; 2]; 2]; 3],
+    /// `f{i}_x f{i}_z`: force of finger i on the disc.
+    pub contact_forces: [[Column; 2]; 2],
+    /// `tau{i}_{j}`: joint forces.
+    pub torques: [[Column; 2]; 2],
+    /// `y1` (not checked): the flat output's force component $\lVert f_1\rVert^2 + \lVert f_2\rVert^2$.
+    pub force_norm: Option<Column>,
+    /// `d{i}_x d{i}_z` (not checked): fingertip centres.
+    pub tip_centres: Option<[[Column; 2]; 2]>,
+    /// `n{i}_x n{i}_z` (not checked): inward normals of the disc at the contacts.
+    pub normals: Option<[[Column; 2]; 2]>,
 }
 
-/// Column names of the planar disc's trajectory (docs/output-contract.md), after `t`.
-pub const COLUMNS: [&str; 44] = [
-    "x_o",
-    "z_o",
-    "phi_o", //
-    "x_o_dot",
-    "z_o_dot",
-    "phi_o_dot", //
-    "x_o_ddot",
-    "z_o_ddot",
-    "phi_o_ddot", //
-    "xi_1",
-    "xi_2", //
-    "c1_x",
-    "c1_z",
-    "c2_x",
-    "c2_z", //
-    "q1_1",
-    "q1_2",
-    "q2_1",
-    "q2_2", //
-    "q1_1_dot",
-    "q1_2_dot",
-    "q2_1_dot",
-    "q2_2_dot", //
-    "q1_1_ddot",
-    "q1_2_ddot",
-    "q2_1_ddot",
-    "q2_2_ddot", //
-    "f1_x",
-    "f1_z",
-    "f2_x",
-    "f2_z", //
-    "tau1_1",
-    "tau1_2",
-    "tau2_1",
-    "tau2_2", //
-    // additional columns: the flat output's force component y1 = |f1|² + |f2|² (Example 5),
-    // the tip centres and the inward normals
-    "y1", //
-    "d1_x",
-    "d1_z",
-    "d2_x",
-    "d2_z", //
-    "n1_x",
-    "n1_z",
-    "n2_x",
-    "n2_z",
-];
+impl Schema for PlanarDiscColumns {
+    type Shape = ();
+
+    fn layout<L: Layout>(layout: &mut L, _: &()) -> Result<Self> {
+        let t = layout.required("t")?;
+        let mut pose = [[t; 3]; 3];
+        for (order, slot) in pose.iter_mut().enumerate() {
+            *slot = layout.all(["x_o", "z_o", "phi_o"].map(|n| derivative(n, order)))?;
+        }
+        let contact_angles = layout.all(["xi_1", "xi_2"])?;
+        let contact_points = per_finger_derived(layout, "c")?;
+        let mut joints = [[[t; 2]; 2]; 3];
+        for (order, slot) in joints.iter_mut().enumerate() {
+            for (i, finger) in slot.iter_mut().enumerate() {
+                *finger =
+                    layout.all([1, 2].map(|j| derivative(&format!("q{}_{j}", i + 1), order)))?;
+            }
+        }
+        let contact_forces = [layout.all(["f1_x", "f1_z"])?, layout.all(["f2_x", "f2_z"])?];
+        let torques = [
+            layout.all(["tau1_1", "tau1_2"])?,
+            layout.all(["tau2_1", "tau2_2"])?,
+        ];
+        Ok(PlanarDiscColumns {
+            t,
+            pose,
+            contact_angles,
+            contact_points,
+            joints,
+            contact_forces,
+            torques,
+            force_norm: layout.optional("y1")?,
+            tip_centres: per_finger_derived(layout, "d")?,
+            normals: per_finger_derived(layout, "n")?,
+        })
+    }
+}
+
+/// The derived (or not checked) planar vectors `{prefix}1_x {prefix}1_z {prefix}2_x {prefix}2_z`,
+/// present only when all four are.
+fn per_finger_derived<L: Layout>(layout: &mut L, prefix: &str) -> Result<Option<[[Column; 2]; 2]>> {
+    let first = layout.all_derived([format!("{prefix}1_x"), format!("{prefix}1_z")])?;
+    let second = layout.all_derived([format!("{prefix}2_x"), format!("{prefix}2_z")])?;
+    Ok(first.zip(second).map(|(a, b)| [a, b]))
+}
+
+/// The planar disc structure, ready to plan: its resolved hand and the flat output's polynomials.
+#[derive(Debug, Clone)]
+pub struct PlanarDisc {
+    hand: ResolvedPlanarDisc,
+    /// $x_o(t)$, $z_o(t)$, $\varphi_o(t)$, rest-to-rest (70).
+    flat_output: [Polynomial; 3],
+    /// $(\cos\alpha_i, \sin\alpha_i)$ at $t_I$, $\alpha_i = \xi_i - \varphi_o$.
+    start_directions: [Vector2<f64>; 2],
+    /// The columns the planner writes.
+    columns: PlanarDiscColumns,
+    names: Arc<[String]>,
+}
 
 /// The force-distribution problem of one sample: the blocks of (73), the inward normals and the
 /// wrench.
 type SampleForces = forces::SampleProblem<3, 2, 2>;
 
-/// Length of a trajectory row: `t` and the [`COLUMNS`].
-const ROW: usize = COLUMNS.len() + 1;
-/// Row index of `q1_1_ddot` (then q1_2, q2_1, q2_2).
-const Q_DDOT: usize = 24;
-/// Row index of `f1_x` (then f1_z, f2_x, f2_z, tau1_1 … tau2_2, y1).
-const FORCES: usize = 28;
-
 impl PlanarDisc {
-    /// Builds the structure from a validated hand description.
+    /// Builds the structure from a hand description (resolved here: [`PlanarDiscHand::resolve`]).
     pub fn new(hand: &PlanarDiscHand) -> Result<Self> {
-        let mut hand = hand.clone();
-        hand.validate()?;
+        let hand = hand.resolve()?;
         let m = &hand.motion;
         let a = rest_to_rest_coefficients(m.kappa)?;
         let poly = |from: f64, to: f64| {
@@ -455,26 +550,23 @@ impl PlanarDisc {
             poly(hand.start.z_o, hand.goal.z_o)?,
             poly(hand.start.phi_o.radians(), hand.goal.phi_o.radians())?,
         ];
-        let initial_contact_angles = hand
-            .start
-            .contact_angles
-            .expect("validation fills the contact angles")
-            .map(Angle::radians);
         let phi_start = hand.start.phi_o.radians();
-        let start_directions = initial_contact_angles.map(|xi| {
+        let start_directions = hand.start_contact_angles.map(|xi| {
             let (s, c) = (xi - phi_start).sin_cos();
             Vector2::new(c, s)
         });
+        let (columns, names) = PlanarDiscColumns::declare(&())?;
         Ok(PlanarDisc {
             hand,
             flat_output,
-            initial_contact_angles,
             start_directions,
+            columns,
+            names,
         })
     }
 
-    /// The resolved hand description.
-    pub fn hand(&self) -> &PlanarDiscHand {
+    /// The resolved hand.
+    pub fn hand(&self) -> &ResolvedPlanarDisc {
         &self.hand
     }
 
@@ -499,38 +591,39 @@ impl PlanarDisc {
     pub fn force_samples(&self) -> Result<forces::ForceSamples<3, 2>> {
         let m = &self.hand.motion;
         let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
-        let mut row = [0.0; ROW];
+        let mut row = vec![0.0; self.names.len()];
         for t in sample_times(m.start_time, m.duration, m.samples) {
-            problems.push(t, self.kinematics(t, &mut row)?);
+            problems.push(t, self.kinematics(t, &mut row));
         }
         Ok(problems)
     }
 
-    /// One row of the trajectory at time t (t first, then [`COLUMNS`]) with its kinematics; the
-    /// force-distribution problem of the sample is appended to `problems`.
-    fn kinematics(&self, t: f64, row: &mut [f64; ROW]) -> Result<SampleForces> {
+    /// Fills the kinematic columns of a trajectory row at time t (all but the forces, torques and
+    /// y1) and returns the sample's force-distribution problem.
+    fn kinematics(&self, t: f64, row: &mut [f64]) -> SampleForces {
         let h = &self.hand;
-        let radius = h.object.radius;
-        let mass = h.object.mass;
-        let inertia = h.inertia();
+        let c = &self.columns;
+        let radius = h.radius;
         let phi_start = h.start.phi_o.radians();
         let ([p, v, a], [phi, phi_dot, phi_ddot]) = self.object_motion(t);
+        row[c.t] = t;
+        for (order, value) in [[p.x, p.y, phi], [v.x, v.y, phi_dot], [a.x, a.y, phi_ddot]]
+            .into_iter()
+            .enumerate()
+        {
+            for (column, value) in c.pose[order].into_iter().zip(value) {
+                row[column] = value;
+            }
+        }
 
-        let mut xi = [0.0; 2];
-        let mut contact = [Vector2::zeros(); 2];
-        let mut normal = [Vector2::zeros(); 2];
-        let mut r = [Vector2::zeros(); 2];
-        let mut q = [[0.0; 2]; 2];
-        let mut q_dot = [[0.0; 2]; 2];
-        let mut q_ddot = [[0.0; 2]; 2];
-        let mut tips = [Vector2::zeros(); 2];
+        let mut normals = [Vector2::zeros(); 2];
         let mut blocks = [nalgebra::SMatrix::<f64, 3, 2>::zeros(); 2];
         let mut turn = (f64::NAN, 0.0, 0.0);
         for i in 0..2 {
             let tip_radius = h.fingers[i].tip_radius;
             let ratio = tip_radius / (tip_radius + radius);
             // Example 5: ξ_i = r_i/(r_i + R) (φ_o − φ_o(t_I)) + ξ_i(t_I)
-            xi[i] = self.initial_contact_angles[i] + ratio * (phi - phi_start);
+            row[c.contact_angles[i]] = h.start_contact_angles[i] + ratio * (phi - phi_start);
             // α_i = ξ_i − φ_o, the direction of the contact from the centre in the base frame, has
             // turned by (r_i/(r_i + R) − 1)(φ_o − φ_o(t_I)) from its start; fingers with equal tip
             // radii share that turn, and so its sine and cosine
@@ -547,123 +640,74 @@ impl PlanarDisc {
                 c_turn * start.x - s_turn * start.y,
                 s_turn * start.x + c_turn * start.y,
             );
-            let (c, s) = (u.x, u.y);
-            let u_prime = Vector2::new(-s, c);
-            r[i] = radius * u;
-            contact[i] = p + r[i];
-            normal[i] = -u;
+            let u_prime = Vector2::new(-u.y, u.x);
+            let r = radius * u;
+            normals[i] = -u;
             let arm = radius + tip_radius;
             let d = p + arm * u;
             let d_dot = v + arm * alpha_dot * u_prime;
             let d_ddot = a + arm * (alpha_ddot * u_prime - alpha_dot * alpha_dot * u);
-            tips[i] = d;
-            q[i] = joints_of_tip(i, &d, h.hand.finger_spacing);
             let sign = horizontal_sign(i);
-            q_dot[i] = [d_dot.y, sign * d_dot.x];
-            q_ddot[i] = [d_ddot.y, sign * d_ddot.x];
-            blocks[i] = forces::planar_block(&r[i]);
+            let joints = [
+                joints_of_tip(i, &d, h.finger_spacing),
+                [d_dot.y, sign * d_dot.x],
+                [d_ddot.y, sign * d_ddot.x],
+            ];
+            for (order, values) in joints.into_iter().enumerate() {
+                row[c.joints[order][i][0]] = values[0];
+                row[c.joints[order][i][1]] = values[1];
+            }
+            for (columns, vector) in [
+                (c.contact_points, p + r),
+                (c.tip_centres, d),
+                (c.normals, normals[i]),
+            ] {
+                if let Some(columns) = columns {
+                    row[columns[i][0]] = vector.x;
+                    row[columns[i][1]] = vector.y;
+                }
+            }
+            blocks[i] = forces::planar_block(&r);
         }
         // (73): B f = (m ẍ_o, m (z̈_o + g), Θ φ̈_o); the forces are distributed for all samples at
         // once (forces::distribute), then `dynamics` fills the force, torque and y1 columns.
-        let wrench = SVector::<f64, 3>::new(mass * a.x, mass * (a.y + GRAVITY), inertia * phi_ddot);
-        let problem = SampleForces {
+        let wrench =
+            SVector::<f64, 3>::new(h.mass * a.x, h.mass * (a.y + GRAVITY), h.inertia * phi_ddot);
+        SampleForces {
             blocks,
-            normals: normal,
+            normals,
             wrench,
-        };
-        let f = [SVector::<f64, 2>::zeros(); 2];
-        let tau = [[0.0; 2]; 2];
-        let y1 = 0.0;
-        *row = [
-            t,
-            p.x,
-            p.y,
-            phi,
-            v.x,
-            v.y,
-            phi_dot,
-            a.x,
-            a.y,
-            phi_ddot,
-            xi[0],
-            xi[1],
-            contact[0].x,
-            contact[0].y,
-            contact[1].x,
-            contact[1].y,
-            q[0][0],
-            q[0][1],
-            q[1][0],
-            q[1][1],
-            q_dot[0][0],
-            q_dot[0][1],
-            q_dot[1][0],
-            q_dot[1][1],
-            q_ddot[0][0],
-            q_ddot[0][1],
-            q_ddot[1][0],
-            q_ddot[1][1],
-            f[0].x,
-            f[0].y,
-            f[1].x,
-            f[1].y,
-            tau[0][0],
-            tau[0][1],
-            tau[1][0],
-            tau[1][1],
-            y1,
-            tips[0].x,
-            tips[0].y,
-            tips[1].x,
-            tips[1].y,
-            normal[0].x,
-            normal[0].y,
-            normal[1].x,
-            normal[1].y,
-        ];
-        Ok(problem)
+        }
     }
-}
 
-impl PlanarDisc {
     /// Fills the force, torque and y1 columns of a row whose kinematics are computed: the joint
     /// torques from the finger dynamics (42) as corrected in docs/output-contract.md (misprint 4).
     fn dynamics(&self, row: &mut [f64], f: &[SVector<f64, 2>]) {
-        let mut tau = [[0.0; 2]; 2];
+        let c = &self.columns;
         for i in 0..2 {
             let [m1, m2] = self.hand.fingers[i].segment_masses;
-            let q_ddot = [row[Q_DDOT + 2 * i], row[Q_DDOT + 2 * i + 1]];
-            tau[i][0] = (m1 + m2) * (q_ddot[0] + GRAVITY) + f[i].y;
-            tau[i][1] = m2 * q_ddot[1] + horizontal_sign(i) * f[i].x;
+            let q_ddot = c.joints[2][i].map(|column| row[column]);
+            row[c.contact_forces[i][0]] = f[i].x;
+            row[c.contact_forces[i][1]] = f[i].y;
+            row[c.torques[i][0]] = (m1 + m2) * (q_ddot[0] + GRAVITY) + f[i].y;
+            row[c.torques[i][1]] = m2 * q_ddot[1] + horizontal_sign(i) * f[i].x;
         }
-        row[FORCES..FORCES + 9].copy_from_slice(&[
-            f[0].x,
-            f[0].y,
-            f[1].x,
-            f[1].y,
-            tau[0][0],
-            tau[0][1],
-            tau[1][0],
-            tau[1][1],
-            f[0].norm_squared() + f[1].norm_squared(),
-        ]);
+        if let Some(column) = c.force_norm {
+            row[column] = f[0].norm_squared() + f[1].norm_squared();
+        }
     }
 }
 
 impl Structure for PlanarDisc {
     fn plan(&self) -> Result<Plan> {
         let m = &self.hand.motion;
-        let names = std::iter::once("t")
-            .chain(COLUMNS)
-            .map(String::from)
-            .collect();
-        let mut table = Table::with_capacity(names, m.samples);
-        let mut row = [0.0; ROW];
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), m.samples);
         let counts = match &self.hand.forces {
             // minimum norm: forces and torques inside the sample loop, nothing stored
             ForceMethod::MinNorm {} => {
                 for t in sample_times(m.start_time, m.duration, m.samples) {
-                    let problem = self.kinematics(t, &mut row)?;
+                    let row = table.push_zeroed_row();
+                    let problem = self.kinematics(t, row);
                     let mut f = [SVector::<f64, 2>::zeros(); 2];
                     forces::min_norm(&problem.blocks, &problem.wrench, &mut f).ok_or_else(
                         || Error::Singular {
@@ -671,8 +715,7 @@ impl Structure for PlanarDisc {
                             reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),
                         },
                     )?;
-                    self.dynamics(&mut row, &f);
-                    table.push_row(&row);
+                    self.dynamics(row, &f);
                 }
                 forces::SolverCounts {
                     method: "min_norm".into(),
@@ -684,8 +727,7 @@ impl Structure for PlanarDisc {
             method => {
                 let mut problems = forces::ForceSamples::with_capacity(2, m.samples);
                 for t in sample_times(m.start_time, m.duration, m.samples) {
-                    problems.push(t, self.kinematics(t, &mut row)?);
-                    table.push_row(&row);
+                    problems.push(t, self.kinematics(t, table.push_zeroed_row()));
                 }
                 let (contact_forces, counts) = forces::distribute(method, &problems)?;
                 for (k, f) in contact_forces.chunks_exact(2).enumerate() {
@@ -694,7 +736,7 @@ impl Structure for PlanarDisc {
                 counts
             }
         };
-        Ok(Plan::new(Hand::PlanarDisc(self.hand.clone()), table).with_force_solver(counts))
+        Ok(Plan::new(Hand::PlanarDisc(self.hand.description()), table).with_force_solver(counts))
     }
 }
 
@@ -705,9 +747,11 @@ impl Structure for PlanarDisc {
 /// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
 /// when the re-integration fails.
 pub fn verify_table(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
+    let hand = hand.resolve()?;
+    let columns = PlanarDiscColumns::resolve(table.names(), &())?;
     let grid = LocalTimes::of(table)?;
-    let mut report = verify_planar_disc(hand, table)?;
-    report.push(reintegration(hand, table, &grid)?);
+    let mut report = verify_planar_disc(&hand, &columns, table)?;
+    report.push(reintegration(&hand, &columns, table, &grid)?);
     Ok(report)
 }
 
@@ -722,28 +766,24 @@ pub fn verify_table(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
 /// integrated by the adaptive Runge–Kutta method of [`crate::integrate`] over every sample interval
 /// from the exported tip centres. Nothing of the contact-angle integral of Example 5 is used.
 fn reintegration(
-    hand: &PlanarDiscHand,
+    hand: &ResolvedPlanarDisc,
+    c: &PlanarDiscColumns,
     table: &Table,
     grid: &LocalTimes,
 ) -> Result<verification::Check> {
-    let radius = hand.object.radius;
-    let q = [
-        columns(table, ["q1_1", "q1_2"])?,
-        columns(table, ["q2_1", "q2_2"])?,
-    ];
-    let tip =
-        |i: usize, k: usize| tip_centre(i, &[q[i][0][k], q[i][1][k]], hand.hand.finger_spacing);
+    let radius = hand.radius;
+    let tip = |i: usize, k: usize| {
+        let q = c.joints[0][i].map(|column| table.value(k, column));
+        tip_centre(i, &q, hand.finger_spacing)
+    };
     let exported: Vec<SVector<f64, 4>> = (0..grid.tau.len())
         .map(|k| {
             let (d1, d2) = (tip(0, k), tip(1, k));
             SVector::<f64, 4>::new(d1.x, d1.y, d2.x, d2.y)
         })
         .collect();
-    let motion = [
-        Signal::of(table, "x_o")?,
-        Signal::of(table, "z_o")?,
-        Signal::of(table, "phi_o")?,
-    ];
+    let motion = [0, 1, 2]
+        .map(|j| Signal::from_columns(table, c.pose[0][j], Some(c.pose[1][j]), Some(c.pose[2][j])));
     let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, y| {
         let [[x, x_dot], [z, z_dot], [_, phi_dot]] =
             [0, 1, 2].map(|i| motion[i].at(grid, interpolant, tau));
@@ -799,37 +839,28 @@ fn reintegration(
 /// The contact points `c{i}_x c{i}_z` are derived columns: where the table lacks them they are
 /// recomputed from the object pose and the contact angles, $c_i = p_o + R\,(\cos(\xi_i - \varphi_o),
 /// \sin(\xi_i - \varphi_o))$, and the checks run on those.
-fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
-    let times = column(table, "t")?;
-    let [x, z, phi] = columns(table, ["x_o", "z_o", "phi_o"])?;
-    let [x_dot, z_dot, phi_dot] = columns(table, ["x_o_dot", "z_o_dot", "phi_o_dot"])?;
-    let [x_ddot, z_ddot, phi_ddot] = columns(table, ["x_o_ddot", "z_o_ddot", "phi_o_ddot"])?;
-    let per_finger = |suffix: &str| -> Result<[[Vec<f64>; 2]; 2]> {
-        Ok([
-            columns(table, [1, 2].map(|j| format!("q1_{j}{suffix}")))?,
-            columns(table, [1, 2].map(|j| format!("q2_{j}{suffix}")))?,
-        ])
-    };
-    let q = per_finger("")?;
-    let q_dot = per_finger("_dot")?;
-    let q_ddot = per_finger("_ddot")?;
-    let tau = [
-        columns(table, ["tau1_1", "tau1_2"])?,
-        columns(table, ["tau2_1", "tau2_2"])?,
-    ];
-    let contact_angle = columns(table, ["xi_1", "xi_2"])?;
-    let contact = match (
-        columns(table, ["c1_x", "c1_z"]),
-        columns(table, ["c2_x", "c2_z"]),
-    ) {
-        (Ok(c1), Ok(c2)) => [c1, c2],
-        _ => [0, 1].map(|i| {
+fn verify_planar_disc(
+    hand: &ResolvedPlanarDisc,
+    c: &PlanarDiscColumns,
+    table: &Table,
+) -> Result<Report> {
+    let radius = hand.radius;
+    let times = table.values(c.t);
+    let [[x, z, phi], [x_dot, z_dot, phi_dot], [x_ddot, z_ddot, phi_ddot]] =
+        c.pose.map(|order| order.map(|column| table.values(column)));
+    let [q, q_dot, q_ddot] = c
+        .joints
+        .map(|order| order.map(|finger| finger.map(|column| table.values(column))));
+    let tau = c
+        .torques
+        .map(|finger| finger.map(|column| table.values(column)));
+    let contact_angle = c.contact_angles.map(|column| table.values(column));
+    let contact = match c.contact_points {
+        Some(points) => points.map(|finger| finger.map(|column| table.values(column))),
+        None => [0, 1].map(|i| {
             let at = |k: usize| {
                 let alpha = contact_angle[i][k] - phi[k];
-                [
-                    x[k] + hand.object.radius * alpha.cos(),
-                    z[k] + hand.object.radius * alpha.sin(),
-                ]
+                [x[k] + radius * alpha.cos(), z[k] + radius * alpha.sin()]
             };
             [
                 (0..times.len()).map(|k| at(k)[0]).collect(),
@@ -837,15 +868,11 @@ fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
             ]
         }),
     };
-    let force = [
-        columns(table, ["f1_x", "f1_z"])?,
-        columns(table, ["f2_x", "f2_z"])?,
-    ];
+    let force = c
+        .contact_forces
+        .map(|finger| finger.map(|column| table.values(column)));
 
-    let radius = hand.object.radius;
-    let mass = hand.object.mass;
-    let inertia = hand.inertia();
-    let spacing = hand.hand.finger_spacing;
+    let (mass, inertia, spacing) = (hand.mass, hand.inertia, hand.finger_spacing);
 
     let mut force_balance = Residual::standard(
         Standard::NewtonEulerForce,
@@ -964,43 +991,27 @@ fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
          velocities and accelerations of a rest-to-rest plan",
     );
     let start = &hand.start;
-    let xi = start.contact_angles.map(|a| a.map(Angle::radians));
-    let joints = start.joints;
+    let pose = c.pose[0];
     let mut expected_start = vec![
-        ("x_o", start.x_o),
-        ("z_o", start.z_o),
-        ("phi_o", start.phi_o.radians()),
+        (pose[0], start.x_o),
+        (pose[1], start.z_o),
+        (pose[2], start.phi_o.radians()),
     ];
-    if let Some(xi) = xi {
-        expected_start.extend([("xi_1", xi[0]), ("xi_2", xi[1])]);
-    }
-    if let Some(q) = joints {
-        expected_start.extend([
-            ("q1_1", q[0][0]),
-            ("q1_2", q[0][1]),
-            ("q2_1", q[1][0]),
-            ("q2_2", q[1][1]),
-        ]);
+    expected_start.extend(c.contact_angles.into_iter().zip(hand.start_contact_angles));
+    for i in 0..2 {
+        expected_start.extend(c.joints[0][i].into_iter().zip(hand.start_joints[i]));
     }
     let goal = &hand.goal;
     let mut expected_goal = vec![
-        ("x_o", goal.x_o),
-        ("z_o", goal.z_o),
-        ("phi_o", goal.phi_o.radians()),
+        (pose[0], goal.x_o),
+        (pose[1], goal.z_o),
+        (pose[2], goal.phi_o.radians()),
     ];
-    let rest: Vec<(&str, f64)> = table
-        .names()
-        .iter()
-        .filter(|n| {
-            (hand.motion.kappa >= 1 && n.ends_with("_dot"))
-                || (hand.motion.kappa >= 2 && n.ends_with("_ddot"))
-        })
-        .map(|n| (n.as_str(), 0.0))
-        .collect();
+    let rest = verification::rest_columns(table, hand.motion.kappa);
     expected_start.extend(rest.iter().copied());
     expected_goal.extend(rest.iter().copied());
-    verification::boundary(table, 0, &expected_start, &mut boundary)?;
-    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary)?;
+    verification::boundary_columns(table, 0, &expected_start, &mut boundary);
+    verification::boundary_columns(table, table.rows() - 1, &expected_goal, &mut boundary);
 
     let mut checks = vec![
         force_balance.finish(),

@@ -29,6 +29,7 @@ use crate::forces::SolverCounts;
 use crate::hand::{ForceMethod, Hand, Motion};
 use crate::plan::Plan;
 use crate::plan::Table;
+use crate::schema::Column;
 use crate::structures::{planar_disc, special_hand, sphere_plane, sphere_three_planes};
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -657,6 +658,37 @@ pub fn boundary(
         residual.scale_by(value.abs().max(1.0));
     }
     Ok(())
+}
+
+/// [`boundary`] with the columns given by their handles: the largest deviation between row `row`
+/// (the first or the last) and `expected` values, recorded into `residual`, scaled by the values.
+pub fn boundary_columns(
+    table: &Table,
+    row: usize,
+    expected: &[(Column, f64)],
+    residual: &mut Residual,
+) {
+    let values = table.row(row);
+    let t = values[0];
+    for &(column, value) in expected {
+        residual.record(t, values[column] - value);
+        residual.scale_by(value.abs().max(1.0));
+    }
+}
+
+/// The derivative columns that vanish at both ends of a rest-to-rest plan with κ vanishing
+/// derivatives (70): every `_dot` column when κ ≥ 1, every `_ddot` column when κ ≥ 2, paired with
+/// their expected value 0 (for [`boundary_columns`]).
+pub fn rest_columns(table: &Table, kappa: usize) -> Vec<(Column, f64)> {
+    table
+        .names()
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| {
+            (kappa >= 1 && n.ends_with("_dot")) || (kappa >= 2 && n.ends_with("_ddot"))
+        })
+        .map(|(j, _)| (Column::at(j), 0.0))
+        .collect()
 }
 
 /// Derivative consistency of a table: for every pair of columns `X` / `X_dot` and `X_dot` / `X_ddot`,
