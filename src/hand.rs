@@ -65,7 +65,7 @@ impl Hand {
                 "structure",
                 format!(
                     "is missing: the hand file must start with `structure = \"…\"`, one of {}",
-                    STRUCTURES.join(", ")
+                    crate::structures::names()
                 ),
             ));
         };
@@ -78,21 +78,17 @@ impl Hand {
         body.extend(text[line_start..span.end].chars().map(|_| ' '));
         body.push_str(&text[span.end..]);
         let parse = |e: toml::de::Error| parse_error(&e, text, origin);
-        let mut hand = match name.get_ref().as_str() {
-            "planar_disc" => Hand::PlanarDisc(toml::from_str(&body).map_err(parse)?),
-            "sphere_plane" => Hand::SpherePlane(toml::from_str(&body).map_err(parse)?),
-            "sphere_three_planes" => Hand::SphereThreePlanes(toml::from_str(&body).map_err(parse)?),
-            "special_hand" => Hand::SpecialHand(toml::from_str(&body).map_err(parse)?),
-            other => {
-                return Err(Error::field(
-                    "structure",
-                    format!(
-                    "is \"{other}\", which is not a structure flathand knows; expected one of {}",
-                    STRUCTURES.join(", ")
+        let entry = crate::structures::find(name.get_ref()).ok_or_else(|| {
+            Error::field(
+                "structure",
+                format!(
+                    "is \"{}\", which is not a structure flathand knows; expected one of {}",
+                    crate::error::one_line(name.get_ref(), crate::error::MAX_VALUE_CHARS),
+                    crate::structures::names()
                 ),
-                ))
-            }
-        };
+            )
+        })?;
+        let mut hand = (entry.parse_toml)(&body).map_err(parse)?;
         hand.validate()?;
         Ok(hand)
     }
@@ -120,12 +116,23 @@ impl Hand {
 
     /// The structure's name as written in the hand file (`planar_disc`, …).
     pub fn structure_name(&self) -> &'static str {
+        self.description().name()
+    }
+
+    /// The description of whichever structure this is, behind the registry's trait (the one
+    /// `match` over the variants; every other dispatch goes through it).
+    pub fn description(&self) -> &dyn crate::structures::Description {
         match self {
-            Hand::PlanarDisc(_) => "planar_disc",
-            Hand::SpherePlane(_) => "sphere_plane",
-            Hand::SphereThreePlanes(_) => "sphere_three_planes",
-            Hand::SpecialHand(_) => "special_hand",
+            Hand::PlanarDisc(h) => h,
+            Hand::SpherePlane(h) => h,
+            Hand::SphereThreePlanes(h) => h,
+            Hand::SpecialHand(h) => h,
         }
+    }
+
+    /// The timing of the plan (the `[motion]` table).
+    pub fn motion(&self) -> &Motion {
+        self.description().motion()
     }
 
     /// The planar disc description, if this is one.
@@ -139,12 +146,7 @@ impl Hand {
 
     /// How the contact forces are chosen, for structures with dynamics.
     pub fn force_method(&self) -> Option<&ForceMethod> {
-        #[allow(unreachable_patterns)]
-        match self {
-            Hand::PlanarDisc(h) => Some(&h.forces),
-            Hand::SpecialHand(h) => Some(&h.forces),
-            _ => None,
-        }
+        self.description().force_method()
     }
 
     /// The resolved description as pretty JSON (the content of `plan.json`).
@@ -152,6 +154,23 @@ impl Hand {
         serde_json::to_string_pretty(self).expect("a hand description always serialises")
     }
 }
+
+macro_rules! from_description {
+    ($($variant:ident($description:ty)),* $(,)?) => {$(
+        impl From<$description> for Hand {
+            fn from(description: $description) -> Hand {
+                Hand::$variant(description)
+            }
+        }
+    )*};
+}
+
+from_description!(
+    PlanarDisc(PlanarDiscHand),
+    SpherePlane(SpherePlaneHand),
+    SphereThreePlanes(SphereThreePlanesHand),
+    SpecialHand(SpecialHand),
+);
 
 /// Largest hand file flathand reads, bytes (1 MiB): the shipped hand files are below 6 kB, and a
 /// hand of the largest accepted size ([`MAX_FINGERS`] fingers) is below 100 kB.
@@ -203,14 +222,6 @@ fn read_hand_file(path: &Path) -> Result<String> {
         ))
     })
 }
-
-/// The structures a hand file may name in its `structure` key.
-pub const STRUCTURES: &[&str] = &[
-    "planar_disc",
-    "sphere_plane",
-    "sphere_three_planes",
-    "special_hand",
-];
 
 /// A TOML error as one line: `file:line:column: message (in `the line`)`.
 fn parse_error(error: &toml::de::Error, text: &str, origin: &str) -> Error {

@@ -110,23 +110,57 @@ pub fn animate_directory(dir: &Path, out: &Path) -> Result<PathBuf> {
 pub fn animation_svg(plan: &PlanFiles) -> Result<String> {
     let times = plan.times()?;
     let frames = frame_rows(times.len());
-    let (scenes, legend) = match plan.structure.as_str() {
-        "planar_disc" => (planar_disc(plan, &frames)?, PLANAR_LEGEND),
-        "sphere_plane" => (sphere_plane(plan, &frames)?, SPHERE_PLANE_LEGEND),
-        "sphere_three_planes" => (sphere_three_planes(plan, &frames)?, THREE_PLANES_LEGEND),
-        "special_hand" => (special_hand(plan, &frames)?, HAND_LEGEND),
-        other => {
-            return Err(Error::Figure {
-                path: plan.dir.join("plan.json"),
-                reason: format!(
-                    "names the structure \"{other}\", which flathand cannot animate; it animates \
-                     planar_disc, sphere_plane, sphere_three_planes and special_hand"
-                ),
-            })
-        }
-    };
+    let entry = crate::structures::find(&plan.structure).ok_or_else(|| Error::Figure {
+        path: plan.dir.join("plan.json"),
+        reason: format!(
+            "names the structure \"{}\", which flathand cannot animate; it animates {}",
+            crate::error::one_line(&plan.structure, crate::error::MAX_VALUE_CHARS),
+            crate::structures::names()
+        ),
+    })?;
+    let Animation { scenes, legend } = (entry.animation)(plan, &frames)?;
     let frame_times: Vec<f64> = frames.iter().map(|&k| times[k]).collect();
     Ok(write_svg(plan, &frame_times, &scenes, legend))
+}
+
+/// The scenes of an animation, one list of drawn items per frame, and the legend under them: what
+/// a structure's [`crate::structures::Registered::animation`] returns.
+#[derive(Debug, Clone)]
+pub struct Animation {
+    scenes: Vec<Vec<Item>>,
+    legend: &'static str,
+}
+
+/// The planar disc's animation.
+pub fn planar_disc_animation(plan: &PlanFiles, frames: &[usize]) -> Result<Animation> {
+    Ok(Animation {
+        scenes: planar_disc(plan, frames)?,
+        legend: PLANAR_LEGEND,
+    })
+}
+
+/// The sphere on a plane's animation.
+pub fn sphere_plane_animation(plan: &PlanFiles, frames: &[usize]) -> Result<Animation> {
+    Ok(Animation {
+        scenes: sphere_plane(plan, frames)?,
+        legend: SPHERE_PLANE_LEGEND,
+    })
+}
+
+/// The sphere between three planes' animation.
+pub fn sphere_three_planes_animation(plan: &PlanFiles, frames: &[usize]) -> Result<Animation> {
+    Ok(Animation {
+        scenes: sphere_three_planes(plan, frames)?,
+        legend: THREE_PLANES_LEGEND,
+    })
+}
+
+/// The special hand's animation.
+pub fn special_hand_animation(plan: &PlanFiles, frames: &[usize]) -> Result<Animation> {
+    Ok(Animation {
+        scenes: special_hand(plan, frames)?,
+        legend: HAND_LEGEND,
+    })
 }
 
 const PLANAR_LEGEND: &str = "xz-plane seen from −y. Blue: the disc and a material diameter; \

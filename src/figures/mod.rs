@@ -360,80 +360,21 @@ impl Format {
 /// Height of one row of panels, pixels.
 const PANEL_HEIGHT: u32 = 440;
 
-/// The figures of a plan: those of its structure's paper figures, then the torques when the plan
-/// has `tau…` columns.
+/// The figures of a plan: those of its structure's paper figures ([`crate::structures::Registered::figures`]),
+/// then the torques when the plan has `tau…` columns.
 ///
 /// # Errors
 /// [`Error::Figure`] for a structure flathand does not know how to draw.
 pub fn figures(plan: &PlanFiles) -> Result<Vec<Figure>> {
-    let fingers = plan.indexed("f", "_x").len().max(1) as u32;
-    let mut list = match plan.structure.as_str() {
-        "planar_disc" => vec![
-            Figure {
-                kind: FigureKind::PlanarConfigurations,
-                name: "figure8_configurations",
-                caption: "Figure 8: configurations of the disc and the fingers along the plan",
-                width: 1500,
-                height: PANEL_HEIGHT,
-            },
-            Figure {
-                kind: FigureKind::ContactForces,
-                name: "figure8_forces",
-                caption: "Figure 8: contact-force components (x, z) of each finger and their sum",
-                width: 420 * (fingers + 1),
-                height: PANEL_HEIGHT,
-            },
-        ],
-        "sphere_plane" => vec![Figure {
-            kind: FigureKind::SpherePlane,
-            name: "figure9_orientation_and_contact",
-            caption: "Figure 9: RPY angles of the sphere and the contact point's path on the plane",
-            width: 1100,
-            height: PANEL_HEIGHT + 40,
-        }],
-        "sphere_three_planes" => vec![
-            Figure {
-                kind: FigureKind::Orientation,
-                name: "figure10_orientation",
-                caption: "Figure 10: RPY angles of the sphere",
-                width: 800,
-                height: PANEL_HEIGHT + 40,
-            },
-            Figure {
-                kind: FigureKind::PlaneContacts,
-                name: "figure11_contact_points",
-                caption: "Figure 11: contact points in the frames of the three planes",
-                width: 1380,
-                height: PANEL_HEIGHT + 40,
-            },
-        ],
-        "special_hand" => vec![
-            Figure {
-                kind: FigureKind::ContactForces,
-                name: "figure12_forces",
-                caption:
-                    "Figure 12: contact-force components (x, y, z) of each finger and their sum",
-                width: 420 * (fingers + 1),
-                height: PANEL_HEIGHT,
-            },
-            Figure {
-                kind: FigureKind::ForceNormalCosines,
-                name: "figure13_force_normal_cosines",
-                caption: "Figure 13: cosine between each contact force and the inward normal",
-                width: 800,
-                height: PANEL_HEIGHT + 40,
-            },
-        ],
-        other => {
-            return Err(Error::Figure {
-                path: plan.dir.join("plan.json"),
-                reason: format!(
-                    "names the structure \"{other}\", which flathand cannot draw; it draws \
-                     planar_disc, sphere_plane, sphere_three_planes and special_hand"
-                ),
-            })
-        }
-    };
+    let entry = crate::structures::find(&plan.structure).ok_or_else(|| Error::Figure {
+        path: plan.dir.join("plan.json"),
+        reason: format!(
+            "names the structure \"{}\", which flathand cannot draw; it draws {}",
+            crate::error::one_line(&plan.structure, crate::error::MAX_VALUE_CHARS),
+            crate::structures::names()
+        ),
+    })?;
+    let mut list = (entry.figures)(plan);
     let torques = plan.torque_columns();
     if !torques.is_empty() {
         let units = torque_unit_rows(plan);
@@ -446,6 +387,82 @@ pub fn figures(plan: &PlanFiles) -> Result<Vec<Figure>> {
         });
     }
     Ok(list)
+}
+
+/// The number of fingers with force columns `f{i}_x` (at least 1), for the width of a force figure.
+fn force_fingers(plan: &PlanFiles) -> u32 {
+    plan.indexed("f", "_x").len().max(1) as u32
+}
+
+/// The planar disc's figures: Figure 8.
+pub fn planar_disc_figures(plan: &PlanFiles) -> Vec<Figure> {
+    vec![
+        Figure {
+            kind: FigureKind::PlanarConfigurations,
+            name: "figure8_configurations",
+            caption: "Figure 8: configurations of the disc and the fingers along the plan",
+            width: 1500,
+            height: PANEL_HEIGHT,
+        },
+        Figure {
+            kind: FigureKind::ContactForces,
+            name: "figure8_forces",
+            caption: "Figure 8: contact-force components (x, z) of each finger and their sum",
+            width: 420 * (force_fingers(plan) + 1),
+            height: PANEL_HEIGHT,
+        },
+    ]
+}
+
+/// The sphere on a plane's figure: Figure 9.
+pub fn sphere_plane_figures(_: &PlanFiles) -> Vec<Figure> {
+    vec![Figure {
+        kind: FigureKind::SpherePlane,
+        name: "figure9_orientation_and_contact",
+        caption: "Figure 9: RPY angles of the sphere and the contact point's path on the plane",
+        width: 1100,
+        height: PANEL_HEIGHT + 40,
+    }]
+}
+
+/// The sphere between three planes' figures: Figures 10 and 11.
+pub fn sphere_three_planes_figures(_: &PlanFiles) -> Vec<Figure> {
+    vec![
+        Figure {
+            kind: FigureKind::Orientation,
+            name: "figure10_orientation",
+            caption: "Figure 10: RPY angles of the sphere",
+            width: 800,
+            height: PANEL_HEIGHT + 40,
+        },
+        Figure {
+            kind: FigureKind::PlaneContacts,
+            name: "figure11_contact_points",
+            caption: "Figure 11: contact points in the frames of the three planes",
+            width: 1380,
+            height: PANEL_HEIGHT + 40,
+        },
+    ]
+}
+
+/// The special hand's figures: Figures 12 and 13.
+pub fn special_hand_figures(plan: &PlanFiles) -> Vec<Figure> {
+    vec![
+        Figure {
+            kind: FigureKind::ContactForces,
+            name: "figure12_forces",
+            caption: "Figure 12: contact-force components (x, y, z) of each finger and their sum",
+            width: 420 * (force_fingers(plan) + 1),
+            height: PANEL_HEIGHT,
+        },
+        Figure {
+            kind: FigureKind::ForceNormalCosines,
+            name: "figure13_force_normal_cosines",
+            caption: "Figure 13: cosine between each contact force and the inward normal",
+            width: 800,
+            height: PANEL_HEIGHT + 40,
+        },
+    ]
 }
 
 /// The distinct units of the torque columns, in order of first appearance (one row of panels each).

@@ -12,7 +12,6 @@ use super::{verify, Report};
 use crate::hand::Hand;
 use crate::plan::Table;
 use crate::{Error, Result};
-use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// Settings of [`verify_dir`].
@@ -59,27 +58,13 @@ impl Hand {
         let name = structure
             .as_str()
             .ok_or_else(|| parse("`structure` is not a string".into()))?;
-        fn variant<'de, T: Deserialize<'de>>(
-            value: serde_json::Value,
-            wrap: impl FnOnce(T) -> Hand,
-            parse: impl Fn(String) -> Error,
-        ) -> Result<Hand> {
-            T::deserialize(value)
-                .map(wrap)
-                .map_err(|e| parse(e.to_string()))
-        }
-        let mut hand = match name {
-            "planar_disc" => variant(value, Hand::PlanarDisc, parse)?,
-            "sphere_plane" => variant(value, Hand::SpherePlane, parse)?,
-            "sphere_three_planes" => variant(value, Hand::SphereThreePlanes, parse)?,
-            "special_hand" => variant(value, Hand::SpecialHand, parse)?,
-            other => {
-                return Err(parse(format!(
-                    "`structure` is \"{}\", which is not a structure flathand knows",
-                    other.escape_default()
-                )))
-            }
-        };
+        let entry = crate::structures::find(name).ok_or_else(|| {
+            parse(format!(
+                "`structure` is \"{}\", which is not a structure flathand knows",
+                crate::error::one_line(name, crate::error::MAX_VALUE_CHARS)
+            ))
+        })?;
+        let mut hand = (entry.parse_json)(value).map_err(|e| parse(e.to_string()))?;
         hand.validate()?;
         Ok(hand)
     }

@@ -30,7 +30,6 @@ use crate::hand::{ForceMethod, Hand, Motion};
 use crate::plan::Plan;
 use crate::plan::Table;
 use crate::schema::Column;
-use crate::structures::{planar_disc, special_hand, sphere_plane, sphere_three_planes};
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
@@ -297,14 +296,9 @@ impl Residual {
 /// not strictly increasing); [`Error::Integration`] when the kinematics cannot be re-integrated
 /// from the exported inputs; the errors of resolving the hand's model.
 pub fn verify(hand: &Hand, table: &Table) -> Result<Report> {
-    check_sample_count(hand_motion(hand), table)?;
-    let mut report = match hand {
-        Hand::PlanarDisc(h) => planar_disc::verify_table(h, table)?,
-        Hand::SpherePlane(h) => sphere_plane::verify_table(h, table)?,
-        Hand::SphereThreePlanes(h) => sphere_three_planes::verify_table(h, table)?,
-        Hand::SpecialHand(h) => special_hand::verify_table(h, table)?,
-    };
-    report.push(sample_times(hand_motion(hand), table)?);
+    check_sample_count(hand.motion(), table)?;
+    let mut report = hand.description().verify_table(table)?;
+    report.push(sample_times(hand.motion(), table)?);
     Ok(report)
 }
 
@@ -335,16 +329,6 @@ fn check_sample_count(motion: &Motion, table: &Table) -> Result<()> {
 /// Fewest samples a plan may have to be verified: the finite-difference stencils of
 /// [`derivative_consistency`] reach four samples to each side.
 pub const MIN_SAMPLES: usize = 9;
-
-/// The motion (timing) of a hand description.
-fn hand_motion(hand: &Hand) -> &Motion {
-    match hand {
-        Hand::PlanarDisc(h) => &h.motion,
-        Hand::SpherePlane(h) => &h.motion,
-        Hand::SphereThreePlanes(h) => &h.motion,
-        Hand::SpecialHand(h) => &h.motion,
-    }
-}
 
 /// [`verify`] of a plan in memory, with the outcomes of its force distribution in the report.
 ///
