@@ -121,7 +121,7 @@ impl Hand {
 
     /// The description of whichever structure this is, behind the registry's trait (the one
     /// `match` over the variants; every other dispatch goes through it).
-    pub fn description(&self) -> &dyn crate::structures::Description {
+    pub fn description(&self) -> &dyn crate::structures::Plannable {
         match self {
             Hand::PlanarDisc(h) => h,
             Hand::SpherePlane(h) => h,

@@ -173,13 +173,32 @@ pub fn write_plan(dir: &Path, verified: &VerifiedPlan) -> Result<()> {
 /// Writes the files of a verified plan (`trajectory.csv`, `torques.csv` when the plan has torques,
 /// `plan.json`, `report.json`) into `dir`; see [`write_directory_with`].
 pub fn write_plan_with(dir: &Path, verified: &VerifiedPlan, options: &WriteOptions) -> Result<()> {
-    let mut files: Vec<(&str, Vec<u8>)> =
-        vec![("trajectory.csv", trajectory_csv(&verified.plan.trajectory))];
-    if let Some(torques) = torques_csv(&verified.plan.trajectory) {
+    write_plan_files(
+        dir,
+        &verified.plan.hand.to_json(),
+        &verified.plan.trajectory,
+        &verified.report,
+        options,
+    )
+}
+
+/// Writes the files of a plan of any structure — `trajectory.csv`, `torques.csv` when the table has
+/// `tau…` columns, `plan.json` (the description as JSON, with its `structure` key) and
+/// `report.json` — into `dir`, as [`write_directory_with`] writes them. A structure defined outside
+/// flathand writes its plans with this (`examples/custom_structure.rs`).
+pub fn write_plan_files(
+    dir: &Path,
+    plan_json: &str,
+    trajectory: &Table,
+    report: &crate::verification::Report,
+    options: &WriteOptions,
+) -> Result<()> {
+    let mut files: Vec<(&str, Vec<u8>)> = vec![("trajectory.csv", trajectory_csv(trajectory))];
+    if let Some(torques) = torques_csv(trajectory) {
         files.push(("torques.csv", torques));
     }
-    files.push(("plan.json", verified.plan.hand.to_json().into_bytes()));
-    files.push(("report.json", verified.report.to_json().into_bytes()));
+    files.push(("plan.json", plan_json.as_bytes().to_vec()));
+    files.push(("report.json", report.to_json().into_bytes()));
     write_directory_with(dir, &files, options)
 }
 

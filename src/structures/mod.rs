@@ -30,20 +30,16 @@ use special_hand::SpecialHand;
 use sphere_plane::SpherePlaneHand;
 use sphere_three_planes::SphereThreePlanesHand;
 
-/// What flathand does with the hand description of any structure.
+/// What the verification harness needs of a structure's description: its name, its timing and
+/// the checks of a table of its columns. A structure defined outside flathand implements this to
+/// get [`crate::verification::verify_description`] and [`crate::verification::directory::verify_dir_with`]
+/// (`examples/custom_structure.rs`).
 pub trait Description: std::fmt::Debug {
-    /// The structure's name, the `structure` key of a hand file (`planar_disc`, …).
+    /// The structure's name, the `structure` key of its `plan.json` (`planar_disc`, …).
     fn name(&self) -> &'static str;
 
     /// The timing of the plan: the `[motion]` table.
     fn motion(&self) -> &Motion;
-
-    /// Checks every value against the physics ([`crate::Error::InvalidField`] naming the field);
-    /// the description itself is not changed.
-    fn validate(&self) -> Result<()>;
-
-    /// The planner of this description.
-    fn build(&self) -> Result<Box<dyn Structure>>;
 
     /// Every check of the structure on a table of its columns, from the columns and this
     /// description alone (the structure's part of [`crate::verification::verify`]).
@@ -55,8 +51,18 @@ pub trait Description: std::fmt::Debug {
     }
 }
 
+/// A description flathand can check and plan.
+pub trait Plannable: Description {
+    /// Checks every value against the physics ([`crate::Error::InvalidField`] naming the field);
+    /// the description itself is not changed.
+    fn validate(&self) -> Result<()>;
+
+    /// The planner of this description.
+    fn build(&self) -> Result<Box<dyn Structure>>;
+}
+
 /// A structure of the hand-file format: its name and its pictures.
-pub trait Registered: Description + DeserializeOwned + Into<Hand> {
+pub trait Registered: Plannable + DeserializeOwned + Into<Hand> {
     /// The `structure` key of its hand files and `plan.json`.
     const NAME: &'static str;
 
@@ -140,17 +146,20 @@ impl Description for PlanarDiscHand {
     fn motion(&self) -> &Motion {
         &self.motion
     }
-    fn validate(&self) -> Result<()> {
-        PlanarDiscHand::validate(self)
-    }
-    fn build(&self) -> Result<Box<dyn Structure>> {
-        Ok(Box::new(planar_disc::PlanarDisc::new(self)?))
-    }
     fn verify_table(&self, table: &Table) -> Result<Report> {
         planar_disc::verify_table(self, table)
     }
     fn force_method(&self) -> Option<&ForceMethod> {
         Some(&self.forces)
+    }
+}
+
+impl Plannable for PlanarDiscHand {
+    fn validate(&self) -> Result<()> {
+        PlanarDiscHand::validate(self)
+    }
+    fn build(&self) -> Result<Box<dyn Structure>> {
+        Ok(Box::new(planar_disc::PlanarDisc::new(self)?))
     }
 }
 
@@ -171,14 +180,17 @@ impl Description for SpherePlaneHand {
     fn motion(&self) -> &Motion {
         &self.motion
     }
+    fn verify_table(&self, table: &Table) -> Result<Report> {
+        sphere_plane::verify_table(self, table)
+    }
+}
+
+impl Plannable for SpherePlaneHand {
     fn validate(&self) -> Result<()> {
         SpherePlaneHand::validate(&mut self.clone())
     }
     fn build(&self) -> Result<Box<dyn Structure>> {
         Ok(Box::new(sphere_plane::SpherePlane::new(self)?))
-    }
-    fn verify_table(&self, table: &Table) -> Result<Report> {
-        sphere_plane::verify_table(self, table)
     }
 }
 
@@ -199,14 +211,17 @@ impl Description for SphereThreePlanesHand {
     fn motion(&self) -> &Motion {
         &self.motion
     }
+    fn verify_table(&self, table: &Table) -> Result<Report> {
+        sphere_three_planes::verify_table(self, table)
+    }
+}
+
+impl Plannable for SphereThreePlanesHand {
     fn validate(&self) -> Result<()> {
         SphereThreePlanesHand::validate(&mut self.clone())
     }
     fn build(&self) -> Result<Box<dyn Structure>> {
         Ok(Box::new(sphere_three_planes::SphereThreePlanes::new(self)?))
-    }
-    fn verify_table(&self, table: &Table) -> Result<Report> {
-        sphere_three_planes::verify_table(self, table)
     }
 }
 
@@ -227,17 +242,20 @@ impl Description for SpecialHand {
     fn motion(&self) -> &Motion {
         &self.motion
     }
-    fn validate(&self) -> Result<()> {
-        SpecialHand::validate(&mut self.clone())
-    }
-    fn build(&self) -> Result<Box<dyn Structure>> {
-        Ok(Box::new(special_hand::SpecialHandStructure::new(self)?))
-    }
     fn verify_table(&self, table: &Table) -> Result<Report> {
         special_hand::verify_table(self, table)
     }
     fn force_method(&self) -> Option<&ForceMethod> {
         Some(&self.forces)
+    }
+}
+
+impl Plannable for SpecialHand {
+    fn validate(&self) -> Result<()> {
+        SpecialHand::validate(&mut self.clone())
+    }
+    fn build(&self) -> Result<Box<dyn Structure>> {
+        Ok(Box::new(special_hand::SpecialHandStructure::new(self)?))
     }
 }
 

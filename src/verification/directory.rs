@@ -97,14 +97,20 @@ impl PlanDirectory {
         let plan_json = dir.join("plan.json");
         let text = read_text(&plan_json)?;
         let hand = Hand::from_json_str(&text, &plan_json.display().to_string())?;
-        let mut table = read_table(&dir.join("trajectory.csv"))?;
-        let torques_path = dir.join("torques.csv");
-        if torques_path.exists() {
-            let torques = read_table(&torques_path)?;
-            table = append_missing_columns(table, &torques, &torques_path)?;
-        }
+        let table = read_tables(dir)?;
         Ok(PlanDirectory { hand, table })
     }
+}
+
+/// The columns of `trajectory.csv` with those of `torques.csv` it lacks.
+fn read_tables(dir: &Path) -> Result<Table> {
+    let mut table = read_table(&dir.join("trajectory.csv"))?;
+    let torques_path = dir.join("torques.csv");
+    if torques_path.exists() {
+        let torques = read_table(&torques_path)?;
+        table = append_missing_columns(table, &torques, &torques_path)?;
+    }
+    Ok(table)
 }
 
 /// Re-verifies the plan directory `dir` from its files alone and returns the report (whose
@@ -115,6 +121,50 @@ impl PlanDirectory {
 /// not finite and positive; [`Error::Column`] for a column the checks need that the files lack;
 /// [`Error::Integration`] when the kinematics cannot be re-integrated from the exported inputs.
 pub fn verify_dir(dir: &Path, settings: &VerifySettings) -> Result<Report> {
+    check_scale(settings)?;
+    let plan = PlanDirectory::read(dir)?;
+    let report = verify(&plan.hand, &plan.table)?;
+    Ok(scaled(report, settings))
+}
+
+/// [`verify_dir`] for a structure defined outside flathand: `plan.json` is read as a `D` (its
+/// `structure` key must be `D`'s name), the columns as [`verify_dir`] reads them, and the checks
+/// are [`crate::verification::verify_description`]'s.
+///
+/// # Errors
+/// As [`verify_dir`]; [`Error::PlanDirectory`] when `plan.json` is not a `D`.
+pub fn verify_dir_with<D>(dir: &Path, settings: &VerifySettings) -> Result<Report>
+where
+    D: crate::structures::Description + serde::de::DeserializeOwned,
+{
+    check_scale(settings)?;
+    let plan_json = dir.join("plan.json");
+    let unusable = |reason: String| Error::PlanDirectory {
+        path: plan_json.clone(),
+        reason,
+    };
+    let mut value: serde_json::Value = serde_json::from_str(&read_text(&plan_json)?)
+        .map_err(|e| unusable(format!("is not JSON: {e}")))?;
+    let name = value
+        .as_object_mut()
+        .and_then(|object| object.remove("structure"))
+        .and_then(|name| name.as_str().map(String::from))
+        .ok_or_else(|| unusable("has no `structure` string".into()))?;
+    let description =
+        D::deserialize(value).map_err(|e| unusable(crate::error::one_line(&e.to_string(), 400)))?;
+    if description.name() != name {
+        return Err(unusable(format!(
+            "describes the structure \"{}\", not {}",
+            crate::error::one_line(&name, crate::error::MAX_VALUE_CHARS),
+            description.name()
+        )));
+    }
+    let table = read_tables(dir)?;
+    let report = crate::verification::verify_description(&description, &table)?;
+    Ok(scaled(report, settings))
+}
+
+fn check_scale(settings: &VerifySettings) -> Result<()> {
     let scale = settings.tolerance_scale;
     if !(scale.is_finite() && scale > 0.0) {
         return Err(Error::field(
@@ -122,8 +172,12 @@ pub fn verify_dir(dir: &Path, settings: &VerifySettings) -> Result<Report> {
             format!("is {scale}; it must be a finite positive factor"),
         ));
     }
-    let plan = PlanDirectory::read(dir)?;
-    let mut report = verify(&plan.hand, &plan.table)?;
+    Ok(())
+}
+
+/// The report with every tolerance multiplied by the settings' scale.
+fn scaled(mut report: Report, settings: &VerifySettings) -> Report {
+    let scale = settings.tolerance_scale;
     if scale != 1.0 {
         report.checks = std::mem::take(&mut report.checks)
             .into_iter()
@@ -131,7 +185,7 @@ pub fn verify_dir(dir: &Path, settings: &VerifySettings) -> Result<Report> {
             .collect();
         report.passed = report.checks.iter().all(|c| c.passed);
     }
-    Ok(report)
+    report
 }
 
 fn read_text(path: &Path) -> Result<String> {

@@ -23,7 +23,7 @@
 pub mod directory;
 pub mod sampled;
 
-pub use directory::{verify_dir, PlanDirectory, VerifySettings};
+pub use directory::{verify_dir, verify_dir_with, PlanDirectory, VerifySettings};
 
 use crate::forces::SolverCounts;
 use crate::hand::{ForceMethod, Hand, Motion};
@@ -296,9 +296,23 @@ impl Residual {
 /// not strictly increasing); [`Error::Integration`] when the kinematics cannot be re-integrated
 /// from the exported inputs; the errors of resolving the hand's model.
 pub fn verify(hand: &Hand, table: &Table) -> Result<Report> {
-    check_sample_count(hand.motion(), table)?;
-    let mut report = hand.description().verify_table(table)?;
-    report.push(sample_times(hand.motion(), table)?);
+    verify_description(hand.description(), table)
+}
+
+/// [`verify`] for the description of any structure, one of flathand's or one defined outside it
+/// ([`crate::structures::Description`]): the sample count and the sample times against its motion,
+/// and the structure's own checks of the table.
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_description(
+    description: &dyn crate::structures::Description,
+    table: &Table,
+) -> Result<Report> {
+    let motion = description.motion();
+    check_sample_count(motion, table)?;
+    let mut report = description.verify_table(table)?;
+    report.push(sample_times(motion, table)?);
     Ok(report)
 }
 
