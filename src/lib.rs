@@ -10,15 +10,31 @@
 //! the exported forces, rolling velocities of both bodies, re-integration of the kinematics, boundary
 //! conditions).
 //!
-//! * [`Hand`] reads a hand file (TOML, `docs/hand-format.md`); [`plan_and_verify`] plans and checks it;
-//!   [`output::write_plan`] writes the output contract (`trajectory.csv`, `torques.csv`, `plan.json`,
-//!   `report.json`; `docs/output-contract.md`).
-//! * [`figures`] draws a plan directory: the paper's Figures 8–13, the joint torques, an animation.
+//! # The library flow
+//!
+//! 1. A [`Hand`] is read from a hand file (TOML, `docs/hand-format.md`): parsed and checked against
+//!    the physics, one variant per structure of the registry [`structures::REGISTRY`].
+//! 2. [`structures::build`] resolves it (every default computed, nothing optional left) into its
+//!    structure's planner, a [`Structure`]; [`Structure::plan`] computes the [`Plan`]: a [`Table`]
+//!    of named columns, one row per sample, whose columns each structure declares once as a typed
+//!    [`schema::Schema`].
+//! 3. [`verification::verify`] checks the table from its columns and the description alone — the
+//!    planner is not called — and returns a [`Report`]; [`plan_and_verify`] does 2 and 3 and fails
+//!    when a check fails.
+//! 4. [`output::write_plan`] writes the output contract (`trajectory.csv`, `torques.csv`,
+//!    `plan.json`, `report.json`; `docs/output-contract.md`) without ever replacing what flathand
+//!    did not write; [`verify_dir`] re-verifies such a directory from disk, whoever wrote it.
+//! 5. [`figures`] draws a plan directory: the paper's Figures 8–13, the joint torques, an animation.
+//!
+//! A structure defined outside the crate implements [`structures::Description`] and gets steps 3
+//! and 4 (`examples/custom_structure.rs`).
 //!
 //! # Example: lift and turn a disc with two fingers (Examples 3 and 5, Figure 8)
 //!
 //! ```
-//! use flathand::{plan_and_verify, Hand};
+//! use flathand::schema::Schema;
+//! use flathand::structures::planar_disc::PlanarDiscColumns;
+//! use flathand::{output, plan_and_verify, verify_dir, Hand};
 //!
 //! let hand = Hand::from_toml_str(
 //!     r#"
@@ -58,13 +74,18 @@
 //! assert!(newton.relative <= newton.tolerance);
 //! // …both fingers push on the disc all along (constraint (25))…
 //! assert!(report.contact_forces.iter().all(|c| c.pushes_everywhere));
-//! // …and the plan ends at the goal, at rest.
+//! // …and the plan ends at the goal, at rest: the columns are read by their typed handles.
+//! let columns = PlanarDiscColumns::resolve(plan.trajectory.names(), &())?;
+//! let [[_, z, _], [_, z_dot, _], _] = columns.pose;
 //! let last = plan.trajectory.rows() - 1;
-//! let z = plan.trajectory.expect("z_o");
-//! let z_dot = plan.trajectory.expect("z_o_dot");
-//! assert!((z[last] - 0.13).abs() < 1e-12 && z_dot[last].abs() < 1e-12);
-//! println!("peak |τ1_1| = {:.3} N", plan.trajectory.expect("tau1_1")
-//!     .iter().fold(0.0_f64, |m, v| m.max(v.abs())));
+//! assert!((plan.trajectory.value(last, z) - 0.13).abs() < 1e-12);
+//! assert!(plan.trajectory.value(last, z_dot).abs() < 1e-12);
+//!
+//! // Written in the output contract, the plan verifies again from disk alone.
+//! let dir = std::env::temp_dir().join(format!("flathand-doc-{}", std::process::id()));
+//! output::write_plan(&dir, &verified)?;
+//! assert!(verify_dir(&dir, &Default::default())?.passed);
+//! # std::fs::remove_dir_all(&dir).ok();
 //! # Ok::<(), flathand::Error>(())
 //! ```
 #![warn(missing_docs)]
