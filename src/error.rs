@@ -102,6 +102,24 @@ pub enum Error {
         /// What is missing or wrong.
         reason: String,
     },
+    /// A time asked of a plan ([`crate::Plan::at`]) outside its interval $[t_I, t_F]$.
+    #[error("t = {} s is outside the plan, which runs from {} s to {} s", Time(*.time, 6), Time(*.start, 6), Time(*.end, 6))]
+    OutsidePlan {
+        /// The time asked for, s.
+        time: f64,
+        /// $t_I$, s.
+        start: f64,
+        /// $t_F$, s.
+        end: f64,
+    },
+    /// A plan evaluated between samples by a structure that only plans on its grid.
+    #[error("{structure} plans are evaluated on their sample grid only: {reason}")]
+    NotEvaluable {
+        /// The structure's name.
+        structure: String,
+        /// Why, and what to do instead.
+        reason: String,
+    },
     /// A column of a plan (in memory or read from a plan directory) is missing, duplicated or
     /// unusable for the checks.
     #[error("column `{column}` {reason}")]

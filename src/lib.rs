@@ -109,5 +109,5 @@ pub mod verification;
 
 pub use error::{Error, Result};
 pub use hand::Hand;
-pub use plan::{plan_and_verify, Plan, Structure, Table, VerifiedPlan};
+pub use plan::{plan_and_verify, Evaluator, Plan, Structure, Table, VerifiedPlan};
 pub use verification::{verify_dir, verify_dir_with, Report};

@@ -156,6 +156,29 @@ impl Plan {
         self
     }
 
+    /// Every variable of the plan at time `t` ∈ $[t_I, t_F]$, as one row of its table (same columns,
+    /// `t` first): the flat output's polynomials evaluated at `t` and everything computed from them
+    /// as the planner computes a sample; integral variables continue from the sample before `t`
+    /// with the planner's quadrature rule. At a sample time it is that row of the table (the
+    /// kinematics exactly, friction-cone forces to the solver's tolerance). It builds the structure
+    /// from the plan's description on each call: a controller that asks often builds it once with
+    /// [`Plan::evaluator`].
+    ///
+    /// # Errors
+    /// [`crate::Error::OutsidePlan`] for a `t` outside the plan; the errors of building the
+    /// structure and of computing the sample (a singular configuration, infeasible forces at `t`).
+    pub fn at(&self, t: f64) -> Result<Vec<f64>> {
+        self.evaluator()?.at(t)
+    }
+
+    /// The plan as a function of time, with its structure built once ([`Plan::at`]).
+    pub fn evaluator(&self) -> Result<Evaluator<'_>> {
+        Ok(Evaluator {
+            structure: crate::structures::build(&self.hand)?,
+            plan: self,
+        })
+    }
+
     /// Names of the joint-torque columns (those starting with `tau`), in order.
     pub fn torque_columns(&self) -> Vec<&str> {
         self.trajectory
@@ -167,12 +190,46 @@ impl Plan {
     }
 }
 
+/// A plan as a function of time: its structure, built once from the plan's description
+/// ([`Plan::evaluator`]).
+pub struct Evaluator<'a> {
+    structure: Box<dyn Structure>,
+    plan: &'a Plan,
+}
+
+impl Evaluator<'_> {
+    /// [`Plan::at`] with the structure already built.
+    pub fn at(&self, t: f64) -> Result<Vec<f64>> {
+        let motion = self.plan.hand.motion();
+        let (start, end) = (motion.start_time, motion.end_time());
+        if !(t >= start && t <= end) {
+            return Err(crate::Error::OutsidePlan {
+                time: t,
+                start,
+                end,
+            });
+        }
+        self.structure.row_at(t, &self.plan.trajectory)
+    }
+}
+
 /// A hand-object structure: a type built from its hand description that plans by flatness and checks
 /// the plan with the shared verification harness.
 pub trait Structure {
     /// Computes the plan: every variable from the flat output and its derivatives, plus quadratures
     /// of the integral variables. No differential equation is integrated.
     fn plan(&self) -> Result<Plan>;
+
+    /// Every variable at time `t` (in the plan's interval, which the caller checks), as one row of
+    /// the table the planner writes; `plan` is that table, from which integral variables continue
+    /// (from the last sample at or before `t`). See [`Plan::at`].
+    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
+        let _ = (t, plan);
+        Err(crate::Error::NotEvaluable {
+            structure: "this structure's".into(),
+            reason: "read the rows of the plan's table".into(),
+        })
+    }
 
     /// Checks a plan of this structure independently of the planning path (Newton–Euler, rolling
     /// velocities from both bodies, re-integration, boundary conditions, derivative consistency):

@@ -45,7 +45,7 @@
 //! // the writer: handles and header
 //! let (columns, names) = RollingDisc::declare(&())?;
 //! assert_eq!(&names[..], ["t", "x", "phi", "x_dot", "phi_dot", "c_x"]);
-//! let mut row = [0.0; 6];
+//! let mut row = vec![0.0; names.len()];
 //! row[columns.position[0]] = 0.5;
 //! assert_eq!(row[1], 0.5);
 //!
@@ -68,7 +68,8 @@ use std::sync::Arc;
 
 /// A column of a trajectory table: its position in a row, resolved once by a [`Layout`].
 ///
-/// Rows are read and written through it, `row[column]`, for any `[f64]` row (a slice or an array).
+/// Rows are read and written through it, `row[column]`, for any row of `f64` (a slice, an array or
+/// a `Vec`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Column(usize);
 
@@ -93,6 +94,19 @@ impl std::ops::Index<Column> for [f64] {
 }
 
 impl std::ops::IndexMut<Column> for [f64] {
+    fn index_mut(&mut self, column: Column) -> &mut f64 {
+        &mut self[column.0]
+    }
+}
+
+impl std::ops::Index<Column> for Vec<f64> {
+    type Output = f64;
+    fn index(&self, column: Column) -> &f64 {
+        &self[column.0]
+    }
+}
+
+impl std::ops::IndexMut<Column> for Vec<f64> {
     fn index_mut(&mut self, column: Column) -> &mut f64 {
         &mut self[column.0]
     }

@@ -239,3 +239,67 @@ fn a_hand_edited_after_loading_resolves_its_defaults_from_the_new_values() {
         "the old inertia must fail: {moment}"
     );
 }
+
+/// A plan is a function of time (issue 21, item 11): `Plan::at(t_k)` is row k of the table, at
+/// any t between samples it is the planner's computation at t (checked against the polynomial's
+/// exact value and the rolling integral of Example 5), and outside [t_I, t_F] it is refused.
+#[test]
+fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
+    use flathand::schema::Schema;
+    use flathand::structures::planar_disc::PlanarDiscColumns;
+    for name in ["planar_disc.toml", "planar_disc_friction.toml"] {
+        let hand = hand_file(name);
+        let (_, plan, _) = plan_and_report(&hand);
+        let table = &plan.trajectory;
+        let evaluator = plan.evaluator().unwrap();
+        let friction = name.contains("friction");
+        for k in (0..table.rows()).step_by(97).chain([table.rows() - 1]) {
+            let row = evaluator.at(table.row(k)[0]).unwrap();
+            for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
+                let force = table.names()[j].starts_with('f')
+                    || table.names()[j].starts_with("tau")
+                    || table.names()[j] == "y1";
+                if friction && force {
+                    // one program solved alone instead of warm-started in a batch
+                    assert!(
+                        (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
+                        "{name} {} at row {k}: {a} vs {b}",
+                        table.names()[j]
+                    );
+                } else {
+                    assert_eq!(a, b, "{name} {} at row {k}", table.names()[j]);
+                }
+            }
+        }
+        // between samples: the pose is the rest-to-rest polynomial, the contact angle its integral
+        let columns = PlanarDiscColumns::resolve(table.names(), &()).unwrap();
+        let Hand::PlanarDisc(disc) = &plan.hand else {
+            unreachable!()
+        };
+        let resolved = disc.resolve().unwrap();
+        let m = &resolved.motion;
+        let t = m.start_time + 0.3137 * m.duration;
+        let row = plan.at(t).unwrap();
+        let phi = flathand::interpolation::Polynomial::rest_to_rest(
+            m.start_time,
+            m.duration,
+            resolved.start.phi_o.radians(),
+            resolved.goal.phi_o.radians(),
+            m.kappa,
+        )
+        .unwrap()
+        .value(t);
+        assert!((row[columns.pose[0][2]] - phi).abs() < 1e-15);
+        let ratio =
+            resolved.fingers[0].tip_radius / (resolved.fingers[0].tip_radius + resolved.radius);
+        let xi = resolved.start_contact_angles[0] + ratio * (phi - resolved.start.phi_o.radians());
+        assert!((row[columns.contact_angles[0]] - xi).abs() < 1e-14);
+        let error = plan.at(m.end_time() + 1e-3).unwrap_err();
+        assert!(
+            matches!(error, flathand::Error::OutsidePlan { .. }),
+            "{error}"
+        );
+        assert_eq!(error.exit_code(), 2);
+        assert!(plan.at(f64::NAN).is_err());
+    }
+}

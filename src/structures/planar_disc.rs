@@ -738,6 +738,33 @@ impl Structure for PlanarDisc {
         };
         Ok(Plan::new(Hand::PlanarDisc(self.hand.description()), table).with_force_solver(counts))
     }
+
+    /// The row at `t`: the planar disc has no integral variable (the contact angles are the
+    /// holonomic integral of Example 5), so the row is computed as a sample is, with its forces
+    /// distributed at `t` alone (minimum norm, or one friction-cone program).
+    fn row_at(&self, t: f64, _: &Table) -> Result<Vec<f64>> {
+        let mut row = vec![0.0; self.names.len()];
+        let problem = self.kinematics(t, &mut row);
+        let mut f = [SVector::<f64, 2>::zeros(); 2];
+        match &self.hand.forces {
+            ForceMethod::MinNorm {} => {
+                forces::min_norm(&problem.blocks, &problem.wrench, &mut f).ok_or_else(|| {
+                    Error::Singular {
+                        time: t,
+                        reason: "the two contacts coincide: B Bᵀ of (73) is singular".into(),
+                    }
+                })?;
+            }
+            method => {
+                let mut problems = forces::ForceSamples::with_capacity(2, 1);
+                problems.push(t, problem);
+                let (contact_forces, _) = forces::distribute(method, &problems)?;
+                f.copy_from_slice(&contact_forces);
+            }
+        }
+        self.dynamics(&mut row, &f);
+        Ok(row)
+    }
 }
 
 /// Every check of a planar-disc plan, from its columns and the hand description alone (the
