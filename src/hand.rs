@@ -361,6 +361,17 @@ pub const MEMORY_FACTOR: f64 = 5.0;
 pub const MEMORY_BUDGET_BYTES: f64 = 2.0 * 1024.0 * 1024.0 * 1024.0;
 
 impl Motion {
+    /// A motion of `duration` seconds from t = 0 with the defaults of a hand file: 1001 samples,
+    /// κ = 4.
+    pub fn new(duration: f64) -> Motion {
+        Motion {
+            start_time: 0.0,
+            duration,
+            samples: default_samples(),
+            kappa: default_kappa(),
+        }
+    }
+
     /// Validates the timing fields; `prefix` is the table name used in error messages.
     ///
     /// Refused: a duration outside [`DURATION_RANGE`], |start_time| above [`MAX_START_TIME`], fewer

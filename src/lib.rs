@@ -107,6 +107,25 @@ pub mod schema;
 pub mod structures;
 pub mod verification;
 
+/// Everything a hand built in code and its plan need, in one import: `use flathand::prelude::*;`.
+pub mod prelude {
+    pub use crate::forces::FrictionCone;
+    pub use crate::hand::{Angle, ForceMethod, Hand, Motion};
+    pub use crate::plan::{plan_and_verify, Plan, Structure, Table, VerifiedPlan};
+    pub use crate::schema::{Column, Schema};
+    pub use crate::structures::planar_disc::{
+        Disc, PlanarDiscColumns, PlanarDiscHand, PlanarFinger, PlanarHandLayout, PlanarPose,
+        PlanarStart,
+    };
+    pub use crate::structures::special_hand::{
+        SpecialFinger, SpecialHand, SpecialPose, SpecialStart, SphereObject,
+    };
+    pub use crate::structures::sphere_plane::{SpherePlaneHand, SpherePlanePlanner};
+    pub use crate::structures::sphere_three_planes::{SpherePose, SphereThreePlanesHand};
+    pub use crate::verification::{verify_dir, Report};
+    pub use crate::{Error, Result};
+}
+
 pub use error::{Error, Result};
 pub use hand::Hand;
 pub use plan::{plan_and_verify, Evaluator, Plan, Structure, Table, VerifiedPlan};

@@ -303,3 +303,73 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
         assert!(plan.at(f64::NAN).is_err());
     }
 }
+
+/// A hand built in code needs one import (issue 21, item 4): the prelude, and the same resolution
+/// as a hand file (the defaults of `Motion::new`, the inertia m R²/2, the joints from the contact
+/// angles).
+#[test]
+fn a_hand_built_in_code_with_one_import_plans_as_its_hand_file_does() {
+    use flathand::prelude::*;
+    let finger = PlanarFinger {
+        tip_radius: 0.01,
+        segment_masses: [0.3, 0.15],
+    };
+    let disc = PlanarDiscHand {
+        motion: Motion::new(1.0),
+        object: Disc {
+            mass: 0.2,
+            radius: 0.05,
+            inertia: None,
+        },
+        hand: PlanarHandLayout {
+            finger_spacing: 0.2,
+        },
+        fingers: vec![finger.clone(), finger],
+        start: PlanarStart {
+            x_o: 0.10,
+            z_o: 0.10,
+            phi_o: Angle(0.0),
+            contact_angles: Some([
+                Angle(1.25 * std::f64::consts::PI),
+                Angle(1.75 * std::f64::consts::PI),
+            ]),
+            joints: None,
+        },
+        goal: PlanarPose {
+            x_o: 0.12,
+            z_o: 0.13,
+            phi_o: Angle(std::f64::consts::PI / 6.0),
+        },
+        forces: ForceMethod::default(),
+    };
+    let verified = plan_and_verify(&Hand::PlanarDisc(disc)).unwrap();
+    assert!(verified.report.passed);
+    let text = r#"
+        structure = "planar_disc"
+        [motion]
+        duration = 1.0
+        [object]
+        mass = 0.2
+        radius = 0.05
+        [hand]
+        finger_spacing = 0.2
+        [[fingers]]
+        tip_radius = 0.01
+        segment_masses = [0.3, 0.15]
+        [[fingers]]
+        tip_radius = 0.01
+        segment_masses = [0.3, 0.15]
+        [start]
+        x_o = 0.10
+        z_o = 0.10
+        phi_o = 0.0
+        contact_angles = ["5pi/4", "7pi/4"]
+        [goal]
+        x_o = 0.12
+        z_o = 0.13
+        phi_o = "pi/6"
+    "#;
+    let from_file = plan_and_verify(&Hand::from_toml_str(text, "<test>").unwrap()).unwrap();
+    assert_eq!(verified.plan.trajectory, from_file.plan.trajectory);
+    assert_eq!(verified.plan.hand.to_json(), from_file.plan.hand.to_json());
+}
