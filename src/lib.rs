@@ -83,6 +83,7 @@ pub mod plan;
 pub mod quadrature;
 pub mod rotations;
 pub mod schema;
+mod singular;
 pub mod structures;
 pub mod verification;
 

@@ -23,8 +23,8 @@
 //! the start time: a plan at $t_0 = 1.7\cdot 10^9$ s (a Unix time) is checked as the same plan at 0.
 
 use super::Table;
-use crate::schema::Column;
 use crate::integrate::{integrate, OdeSettings};
+use crate::schema::Column;
 use crate::{Error, Result};
 use nalgebra::SVector;
 

@@ -66,7 +66,6 @@
 pub mod distribution;
 pub mod surface;
 
-mod singular;
 mod verify;
 
 /// Every check of a special-hand plan from its columns and the hand description alone (the model —
@@ -87,6 +86,7 @@ use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
+use crate::singular;
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
@@ -1589,14 +1589,12 @@ impl SingularWatch {
         let peak_rate = structure.profile.derivatives::<2>(structure.midpoint)[1];
         let [theta_start, theta_goal] = pose[4];
         let motion = &structure.hand.motion;
-        let chart_crossing = chart_crossing_value(theta_start, theta_goal).map(|crossed| {
-            let theta = |t: f64| structure.profile_value(t).component(&pose[4])[0];
-            let end = motion.start_time + motion.duration;
-            let mut g = |t: f64| (theta(t) - crossed) * (theta_goal - theta_start).signum();
-            let ends = ((motion.start_time, g(motion.start_time)), (end, g(end)));
-            let found = singular::root(&mut g, ends.0, ends.1);
-            (found.time, crossed)
-        });
+        let theta = |t: f64| structure.profile_value(t).component(&pose[4])[0];
+        let chart_crossing = singular::monotone_chart_crossing(
+            theta,
+            (motion.start_time, theta_start),
+            (motion.start_time + motion.duration, theta_goal),
+        );
         SingularWatch {
             weights,
             peak_rate,
@@ -1727,7 +1725,7 @@ impl SingularWatch {
             .filter(|&(time, _)| a < time && time <= b)
             .filter(|&(time, _)| first.is_none_or(|(_, _, _, f)| time < f.time));
         if let Some((time, crossed)) = chart {
-            return Err(chart_crossing_error(a, b, time, crossed));
+            return Err(singular::chart_crossing_error(a, b, time, crossed));
         }
         match first {
             Some((i, fa, fb, found)) => {
@@ -1746,49 +1744,6 @@ fn profile_rate_bound(peak_rate: f64, midpoint: f64, (a, b): (f64, f64), rates: 
         peak_rate
     } else {
         rates.0.max(rates.1)
-    }
-}
-
-/// The value π/2 + kπ that θ passes strictly between `start` and `goal` first (going from `start`
-/// to `goal`), if any.
-fn chart_crossing_value(start: f64, goal: f64) -> Option<f64> {
-    use std::f64::consts::{FRAC_PI_2, PI};
-    if !(start.is_finite() && goal.is_finite()) || start == goal {
-        return None;
-    }
-    // the first value π/2 + kπ beyond `start` in the direction of `goal`
-    let k = if goal > start {
-        ((start - FRAC_PI_2) / PI).floor() + 1.0
-    } else {
-        ((start - FRAC_PI_2) / PI).ceil() - 1.0
-    };
-    let crossed = FRAC_PI_2 + k * PI;
-    let inside = if goal > start {
-        start < crossed && crossed < goal
-    } else {
-        goal < crossed && crossed < start
-    };
-    inside.then_some(crossed)
-}
-
-/// The refusal of a chart crossing: θ passes `crossed` (π/2 + kπ) at `time`, between the samples
-/// at `a` and `b`.
-#[cold]
-#[inline(never)]
-fn chart_crossing_error(a: f64, b: f64, time: f64, crossed: f64) -> Error {
-    Error::SingularSet {
-        time,
-        finger: 0,
-        quantity: "cos θ".into(),
-        value: crossed.cos(),
-        reason: format!(
-            "object: cos θ of the RPY chart Ω = R_z(φ) R_y(θ) R_x(ψ) changes sign between the \
-             samples at t = {a} s and t = {b} s: the pitch θ passes {crossed:.12} rad (π/2 + kπ, \
-             gimbal lock) at t = {time} s, where |cos θ| < CHART_TOLERANCE = {:.0e} and the RPY \
-             rates cannot be recovered from ω; keep |θ| below π/2 along the whole plan (change \
-             the boundary orientations so the pitch stays away from ±90°)",
-            crate::rotations::CHART_TOLERANCE
-        ),
     }
 }
 

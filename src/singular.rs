@@ -1,4 +1,6 @@
-//! A singular function of time bounded along a whole sample interval, not only at its ends.
+//! A singular function of time bounded along a whole sample interval, not only at its ends (shared
+//! by the structures: the special hand's roller-plane condition, the RPY chart of every structure,
+//! the flat output of the sphere on a plane).
 //!
 //! The planner's formulas degenerate where a continuous function of time $f(t)$ vanishes (for the
 //! special hand the roller-plane condition $n_i\cdot(a_i\times b_i)$ of each finger, (69)). The
@@ -18,9 +20,11 @@
 //! The refinement runs only where the sample values are near zero relative to $L h$ (for the
 //! shipped hands, never): the cost elsewhere is the screen, a few flops per interval and finger.
 
+use crate::Error;
+
 /// What [`search`] found in an interval: a time where the singular function is below its tolerance.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Found {
+pub(crate) struct Found {
     /// The time, s: the crossing (a root, to the resolution of f64) when `crossing`, otherwise the
     /// first evaluated time with $|f| <$ tolerance.
     pub time: f64,
@@ -35,14 +39,14 @@ pub(super) struct Found {
 
 /// Largest number of evaluations of $f$ in one interval ([`search`]); reached only when $f$ stays
 /// within a few rounding errors of the tolerance over a long stretch.
-pub(super) const EVALUATION_BUDGET: usize = 4096;
+pub(crate) const EVALUATION_BUDGET: usize = 4096;
 
 /// Whether $|f| \ge$ `tolerance` on $[a, b]$ follows from the end values `fa`, `fb` (same sign,
 /// $f_a f_b > 0$) and `slack` $= L(b - a)$, $L \ge |f'|$ on the interval:
 /// $(|f_a| + |f_b| - L(b-a))/2 \ge$ tolerance. False for NaN (and for a product that underflows,
 /// which [`search`] then decides).
 #[inline]
-pub(super) fn certified(fa: f64, fb: f64, slack: f64, tolerance: f64) -> bool {
+pub(crate) fn certified(fa: f64, fb: f64, slack: f64, tolerance: f64) -> bool {
     (fa * fb > 0.0) & (fa.abs() + fb.abs() - slack >= 2.0 * tolerance)
 }
 
@@ -52,7 +56,7 @@ pub(super) fn certified(fa: f64, fb: f64, slack: f64, tolerance: f64) -> bool {
 /// `f` evaluates the singular function at any time of the interval; `rate_bound(a, b)` bounds
 /// $|f'|$ on $[a, b]$; `fa`, `fb` are $f(a)$, $f(b)$, both at least `tolerance` in magnitude (the
 /// samples are checked first). A NaN value of $f$ counts as singular.
-pub(super) fn search(
+pub(crate) fn search(
     f: &mut impl FnMut(f64) -> f64,
     rate_bound: &impl Fn(f64, f64) -> f64,
     (a, fa): (f64, f64),
@@ -111,7 +115,7 @@ pub(super) fn search(
 
 /// The root of the continuous `f` between `a` and `b`, where it has opposite signs `fa`, `fb`, by
 /// bisection down to adjacent floats (at most about 64 halvings of a finite interval).
-pub(super) fn root(
+pub(crate) fn root(
     f: &mut impl FnMut(f64) -> f64,
     (mut a, fa): (f64, f64),
     (mut b, fb): (f64, f64),
@@ -150,6 +154,66 @@ pub(super) fn root(
         value: best_value,
         crossing: true,
         certified: true,
+    }
+}
+
+/// The value π/2 + kπ that θ passes strictly between `start` and `goal` first (going from `start`
+/// to `goal`), if any.
+pub(crate) fn chart_crossing_value(start: f64, goal: f64) -> Option<f64> {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    if !(start.is_finite() && goal.is_finite()) || start == goal {
+        return None;
+    }
+    // the first value π/2 + kπ beyond `start` in the direction of `goal`
+    let k = if goal > start {
+        ((start - FRAC_PI_2) / PI).floor() + 1.0
+    } else {
+        ((start - FRAC_PI_2) / PI).ceil() - 1.0
+    };
+    let crossed = FRAC_PI_2 + k * PI;
+    let inside = if goal > start {
+        start < crossed && crossed < goal
+    } else {
+        goal < crossed && crossed < start
+    };
+    inside.then_some(crossed)
+}
+
+/// Where a monotone pitch θ(t) passes π/2 + kπ inside $(t_a, t_b)$, going from `from` $= θ(t_a)$
+/// to `to` $= θ(t_b)$: the time (the root of θ(t) − (π/2 + kπ), by bisection on `theta` to the
+/// resolution of f64) and the value passed, or `None` when no π/2 + kπ lies strictly between
+/// `from` and `to` — then a monotone θ comes closest to ±π/2 at an end, so |cos θ| is smallest at
+/// $t_a$ or $t_b$.
+pub(crate) fn monotone_chart_crossing(
+    theta: impl Fn(f64) -> f64,
+    (start, from): (f64, f64),
+    (end, to): (f64, f64),
+) -> Option<(f64, f64)> {
+    let crossed = chart_crossing_value(from, to)?;
+    let direction = (to - from).signum();
+    let mut g = |t: f64| (theta(t) - crossed) * direction;
+    let ends = ((start, g(start)), (end, g(end)));
+    Some((root(&mut g, ends.0, ends.1).time, crossed))
+}
+
+/// The refusal of a chart crossing: θ passes `crossed` (π/2 + kπ) at `time`, between the samples
+/// at `a` and `b`.
+#[cold]
+#[inline(never)]
+pub(crate) fn chart_crossing_error(a: f64, b: f64, time: f64, crossed: f64) -> Error {
+    Error::SingularSet {
+        time,
+        finger: 0,
+        quantity: "cos θ".into(),
+        value: crossed.cos(),
+        reason: format!(
+            "object: cos θ of the RPY chart Ω = R_z(φ) R_y(θ) R_x(ψ) changes sign between the \
+             samples at t = {a} s and t = {b} s: the pitch θ passes {crossed:.12} rad (π/2 + kπ, \
+             gimbal lock) at t = {time} s, where |cos θ| < CHART_TOLERANCE = {:.0e} and the RPY \
+             rates cannot be recovered from ω; keep |θ| below π/2 along the whole plan (change \
+             the boundary orientations so the pitch stays away from ±90°)",
+            crate::rotations::CHART_TOLERANCE
+        ),
     }
 }
 
