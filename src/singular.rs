@@ -113,6 +113,42 @@ pub(crate) fn search(
     None
 }
 
+/// The first time in $(a, b)$ where a state of the singular sets is `below` its tolerances, when a
+/// lower bound of them over an interval follows from the states at the interval's ends: an
+/// interval that `certified` bounds away from the singular sets is skipped; otherwise its midpoint
+/// is evaluated (returned at once when `below`) and both halves are searched the same way, the
+/// earlier first — [`search`] for any state `S` and bound. Returns the time, the state there and
+/// whether it is below (false: the evaluation budget ran out first, at that time), or `None` when
+/// the whole interval is certified.
+pub(crate) fn first_below<S: Clone>(
+    evaluate: &mut impl FnMut(f64) -> S,
+    below: &impl Fn(&S) -> bool,
+    certified: &impl Fn((f64, &S), (f64, &S)) -> bool,
+    a: (f64, S),
+    b: (f64, S),
+) -> Option<(f64, S, bool)> {
+    let mut budget = EVALUATION_BUDGET;
+    let mut stack = vec![(a, b)];
+    while let Some(((a, sa), (b, sb))) = stack.pop() {
+        let m = 0.5 * (a + b);
+        if certified((a, &sa), (b, &sb)) || m <= a || m >= b {
+            // certified, or two adjacent floats whose states are not below
+            continue;
+        }
+        let sm = evaluate(m);
+        if below(&sm) {
+            return Some((m, sm, true));
+        }
+        if budget == 0 {
+            return Some((m, sm, false));
+        }
+        budget -= 1;
+        stack.push(((m, sm.clone()), (b, sb)));
+        stack.push(((a, sa), (m, sm)));
+    }
+    None
+}
+
 /// The root of the continuous `f` between `a` and `b`, where it has opposite signs `fa`, `fb`, by
 /// bisection down to adjacent floats (at most about 64 halvings of a finite interval).
 pub(crate) fn root(

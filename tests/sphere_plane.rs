@@ -6,11 +6,11 @@ mod common;
 
 use common::*;
 use flathand::structures::sphere_plane::{
-    flat_output, flat_output_derivatives, state_from_flat_output,
+    flat_output, flat_output_derivatives, state_from_flat_output, SpherePlane,
 };
 use flathand::{Error, Hand};
 use nalgebra::{Matrix4, Vector3, Vector4};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 fn text(name: &str) -> String {
     std::fs::read_to_string(format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -128,32 +128,93 @@ fn a_pitch_outside_the_rpy_chart_is_refused() {
     assert!(refused(&t).to_string().contains("start.theta"));
 }
 
-/// Both boundary pitches are inside the chart but on either side of π/2: every planner is refused at
-/// the sample where the pitch crosses it, with its time (θ(t) is monotone, so for the two-input
-/// planner the crossing is where θ passes π/2).
+/// The refusal of a plan, which must be a singular set met between two samples (exit code 2, one
+/// line): its time, quantity and value.
+fn singular_set(text: &str) -> (f64, String, f64) {
+    match refused(text) {
+        ref e @ Error::SingularSet {
+            time,
+            finger,
+            ref quantity,
+            value,
+            ..
+        } => {
+            assert_eq!((e.exit_code(), finger), (2, 0));
+            assert!(!e.to_string().contains('\n'), "{e}");
+            (time, quantity.clone(), value)
+        }
+        other => panic!("expected a singular set between samples, got {other}"),
+    }
+}
+
+/// `text` with `samples = n`.
+fn with_samples(text: &str, n: usize) -> String {
+    text.replace("samples = 1001", &format!("samples = {n}"))
+}
+
+/// Both boundary pitches are inside the chart but on either side of π/2, θ from 1.4 to 1.8 in 10 s:
+/// θ = 1.4 + 0.4 s(t) passes π/2 between two samples. Before: `Error::Singular` at the sample after
+/// the crossing (a time of the grid). Now `Error::SingularSet` naming cos θ at the time where
+/// s(τ) = (π/2 − 1.4)/0.4 (computed here from (70)), to 1e-9 s, whatever the sample grid.
 #[test]
-fn a_plan_through_gimbal_lock_is_refused_with_its_time() {
+fn a_plan_through_gimbal_lock_is_refused_at_the_crossing_time() {
+    let crossing = 10.0 * profile_inverse((FRAC_PI_2 - 1.4) / 0.4);
     for planner in ["no_pivoting", "rest_to_rest"] {
         let t = text("sphere_plane.toml")
             .replace("\"no_pivoting\"", &format!("\"{planner}\""))
             .replace("theta = \"pi/4\"", "theta = 1.4")
             .replace("theta = 0.0", "theta = 1.8");
-        match refused(&t) {
-            Error::Singular { time, reason } => {
-                // the rest-to-rest profile (70) is symmetric: π/2 is passed at τ with
-                // s(τ) = (π/2 − 1.4)/0.4 ≈ 0.427, i.e. a bit before the middle
-                assert!(time > 3.0 && time < 5.0, "{planner}: {time}");
-                assert!(reason.contains("RPY"), "{reason}");
-            }
-            other => panic!("expected a singular RPY chart, got {other}"),
-        }
+        let (time, quantity, value) = singular_set(&t);
+        assert_eq!(quantity, "cos θ");
+        assert!(value.abs() < 1e-15, "{value}");
+        assert!(
+            (time - crossing).abs() < 1e-9,
+            "{planner}: {time} against {crossing}"
+        );
+        let (coarse, _, _) = singular_set(&with_samples(&t, 101));
+        assert!(
+            (coarse - time).abs() < 1e-12,
+            "{planner}: {coarse} against {time}"
+        );
+        // strictly between two samples of either grid
+        assert!(((time - 4.7) / 0.01).fract().abs() > 1e-6 && ((time / 0.1).fract()) > 1e-6);
     }
 }
 
-/// The RPY singularity takes precedence over the flat output's: a pitch that overshoots π/2 on a
-/// Hermite path of the flat planner is refused with its time.
+/// The same through the command line: exit code 2, one line naming cos θ and the time, no plan
+/// directory written.
 #[test]
-fn a_flat_plan_through_gimbal_lock_is_refused_with_its_time() {
+fn the_command_line_exits_2_on_a_pitch_through_half_pi() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("through.toml");
+    let t = text("sphere_plane.toml")
+        .replace("theta = \"pi/4\"", "theta = 1.4")
+        .replace("theta = 0.0", "theta = 1.8");
+    std::fs::write(&file, t).unwrap();
+    let out = dir.path().join("plan");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_flathand"))
+        .arg("plan")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("cos θ") && stderr.contains("t = 4.7019"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+/// A pitch that overshoots π/2 on a Hermite path of the flat planner (not monotone: the crossing
+/// is not known in advance) is refused at the time where θ = π/2, found between two samples
+/// independently of the grid; the samples around it are inside the chart. Before: `Error::Singular`
+/// at the sample after the crossing.
+#[test]
+fn a_flat_plan_through_gimbal_lock_is_refused_at_the_crossing_time() {
     // h(t) = cos θ (cos φ, sin φ) runs on a circle through the origin (curvature ≠ 0, away from
     // the flat output's singular set) while θ passes π/2.
     let t = text("sphere_plane_three_inputs.toml")
@@ -163,13 +224,25 @@ fn a_flat_plan_through_gimbal_lock_is_refused_with_its_time() {
         .replace("phi = 1.0", "phi = 1.85")
         .replace("theta = 0.3", "theta = 1.821")
         .replace("rates = [0.25, -0.05, 0.1]", "rates = [0.15, 0.134, 0.0]");
-    match refused(&t) {
-        Error::Singular { time, reason } => {
-            assert!(time > 0.0 && time < 4.0, "{time}");
-            assert!(reason.contains("RPY"), "{reason}");
-        }
-        other => panic!("expected a singular RPY chart, got {other}"),
+    let (time, quantity, _) = singular_set(&t);
+    assert_eq!(quantity, "cos θ");
+    for n in [101, 1003] {
+        let (other, _, _) = singular_set(&with_samples(&t, n));
+        assert!(
+            (other - time).abs() < 1e-12,
+            "{n} samples: {other} against {time}"
+        );
     }
+    let Hand::SpherePlane(h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    let structure = SpherePlane::new(&h).unwrap();
+    let theta = |t: f64| structure.kinematics(t).angles[1];
+    assert!((theta(time) - FRAC_PI_2).abs() < 1e-12, "{}", theta(time));
+    assert!((theta(time - 1e-6) - FRAC_PI_2) * (theta(time + 1e-6) - FRAC_PI_2) < 0.0);
+    let step = 4.0 / 1000.0;
+    let before = (time / step).floor() * step;
+    assert!(theta(before).cos() > 1e-5 && theta(before + step).cos() < -1e-5);
 }
 
 #[test]
@@ -186,18 +259,41 @@ fn rest_is_on_the_singular_set_of_the_flat_output() {
 }
 
 /// φ̇ > 0 at the start and φ̇ < 0 at the goal: with θ small the determinant of (58)/(60) is
-/// ≈ φ̇ (φ̇² + θ̇²), so the plan must cross the singular set somewhere inside.
+/// ≈ φ̇ (φ̇² + θ̇²), so the plan must cross the singular set somewhere inside. Before:
+/// `Error::Singular` at the sample after the crossing. Now `Error::SingularSet` naming pb − qa at
+/// its root, the same for every grid; the determinant recomputed here from the planned rates —
+/// p, q by their definition in (58), (ṗ, q̇) by central differences — changes sign there.
 #[test]
-fn a_plan_across_the_singular_set_is_refused_with_its_time() {
+fn a_plan_across_the_singular_set_is_refused_at_the_crossing_time() {
     let t = text("sphere_plane_three_inputs.toml")
         .replace("rates = [0.25, -0.05, 0.1]", "rates = [-0.25, -0.05, 0.1]");
-    match refused(&t) {
-        Error::Singular { time, reason } => {
-            assert!(time > 0.0 && time < 4.0, "{time}");
-            assert!(reason.contains("(58)"), "{reason}");
-        }
-        other => panic!("expected the flat output's singular set, got {other}"),
+    let (time, quantity, value) = singular_set(&t);
+    assert_eq!(quantity, "pb − qa");
+    assert!(value.abs() < 1e-12, "{value}");
+    for n in [101, 1003] {
+        let (other, _, _) = singular_set(&with_samples(&t, n));
+        assert!(
+            (other - time).abs() < 1e-12,
+            "{n} samples: {other} against {time}"
+        );
     }
+    let Hand::SpherePlane(h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    let structure = SpherePlane::new(&h).unwrap();
+    let pq = |t: f64| {
+        let k = structure.kinematics(t);
+        let ((sf, cf), (st, ct)) = (k.angles[0].sin_cos(), k.angles[1].sin_cos());
+        let (df, dt) = (k.rates[0], k.rates[1]);
+        (df * sf * ct + dt * cf * st, -df * cf * ct + dt * sf * st)
+    };
+    let determinant = |t: f64| {
+        let h = 1e-5;
+        let ((p, q), (p1, q1), (p0, q0)) = (pq(t), pq(t + h), pq(t - h));
+        p * (q1 - q0) / (2.0 * h) - q * (p1 - p0) / (2.0 * h)
+    };
+    assert!(determinant(time - 1e-3) * determinant(time + 1e-3) < 0.0);
+    assert!(determinant(time).abs() < 1e-6 * determinant(0.0).abs());
 }
 
 #[test]

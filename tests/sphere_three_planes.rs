@@ -121,6 +121,35 @@ fn a_pure_yaw_rolls_on_the_vertical_planes_only() {
     }
 }
 
+/// θ from 1.4 to 1.8 in 10 s: θ = 1.4 + 0.4 s(t) passes π/2 between the samples at 4.70 s and
+/// 4.71 s. Before: `Error::Singular` at t = 4.71 s, the later sample. Now exit code 2 with
+/// `Error::SingularSet` naming cos θ at the time where s(τ) = (π/2 − 1.4)/0.4 (from (70)), to
+/// 1e-9 s, the same for 101 and 1001 samples.
+#[test]
+fn a_pitch_through_half_pi_is_refused_at_the_crossing_time() {
+    let t = text()
+        .replace("theta = \"pi/4\"", "theta = 1.4")
+        .replace("theta = 0.0", "theta = 1.8");
+    let refusal = |text: &str| {
+        let structure = flathand::structures::build(&hand(text)).unwrap();
+        match structure.plan().map(|_| ()).unwrap_err() {
+            ref e @ Error::SingularSet {
+                time, ref quantity, ..
+            } => {
+                assert_eq!((e.exit_code(), quantity.as_str()), (2, "cos θ"), "{e}");
+                time
+            }
+            other => panic!("expected a singular set between samples, got {other}"),
+        }
+    };
+    let time = refusal(&t);
+    let crossing = 10.0 * profile_inverse((std::f64::consts::FRAC_PI_2 - 1.4) / 0.4);
+    assert!((time - crossing).abs() < 1e-9, "{time} against {crossing}");
+    assert!(time > 4.7 && time < 4.71, "{time}");
+    let coarse = refusal(&t.replace("samples = 1001", "samples = 101"));
+    assert!((coarse - time).abs() < 1e-12, "{coarse} against {time}");
+}
+
 #[test]
 fn a_goal_in_gimbal_lock_is_refused() {
     let t = text().replace("theta = 0.0", "theta = \"pi/2\"");

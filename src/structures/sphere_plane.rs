@@ -15,8 +15,8 @@
 //! which is (11) and the first two rows of (62). The inputs are $u_1 = \dot x_C$, $u_2 = \dot y_C$ and,
 //! when pivoting is actuated, $u_3 = \omega_z = \dot\varphi - \dot\psi\sin\theta$; inverted, (63).
 //!
-//! # Three planners (the hand file's `planner`)
-//! * `no_pivoting` — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
+//! # Three planners (the hand file's `planner`), each its own type
+//! * [`NoPivoting`] (`no_pivoting`) — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
 //!   $\psi(\theta) = a_0 + a_1\theta + a_2\theta^2 + a_3\theta^3$ (75); the non-pivoting constraint
 //!   $d\varphi/d\theta = \sin\theta\, d\psi/d\theta$ (76) integrates in closed form to
 //!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] +
@@ -27,15 +27,16 @@
 //!   the parameter of the whole path, and with $\theta_I = \theta_F$ the conditions on $\psi$ are
 //!   contradictory (unless $\psi_I = \psi_F$) and the one on $\varphi$ is void. Give a different goal
 //!   pitch (or plan in two legs through an intermediate pitch).
-//! * `flat_output` — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
+//! * [`FlatOutput`] (`flat_output`) — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
 //!   (58) is Hermite-interpolated between two states *with their rates*; the boundary derivatives
 //!   of $Y$ are those of the motion with constant inputs through each boundary state (a Taylor
 //!   expansion of (63)), so the plan starts and ends at the given five-dimensional states
 //!   (orientation **and** contact point) with the given rates. State and inputs follow from $Y$ by
 //!   (60), (61) and misprint 7. Rest states lie on the singular set of this flat output (both rows of
 //!   the system (58)/(60) vanish with $\dot\varphi = \dot\theta = 0$), so both ends must move; a plan
-//!   that comes near or crosses the singular set is refused with the time.
-//! * `rest_to_rest` — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
+//!   that comes near or crosses the singular set, at a sample or between two, is refused with the
+//!   time (below).
+//! * [`RestToRest`] (`rest_to_rest`) — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
 //!   (62), $u_3$ from (63) ($u_3 = \dot\varphi - \dot\psi\sin\theta$), $x_C, y_C$ by quadrature
 //!   (not prescribable, as in Remark 6).
 //!
@@ -58,6 +59,33 @@
 //!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
 //!   samples only: no evaluation between samples on grids of 1001 samples or more (while the
 //!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
+//!
+//! # Singular sets between samples
+//! The samples are checked where they are computed; between two samples:
+//! * `no_pivoting`, `rest_to_rest`: θ(t) = θ_I + Δθ s(t) is monotone, so cos θ vanishes inside the
+//!   plan exactly when some π/2 + kπ lies strictly between θ_I and θ_F, at the time θ(t) equals it
+//!   (`singular::monotone_chart_crossing`); otherwise |cos θ| is smallest at an end.
+//! * `flat_output`: θ(t) is a Hermite polynomial, not monotone. Three continuous functions are
+//!   bounded on every sample interval: cos θ (tolerance [`rotations::CHART_TOLERANCE`]), the
+//!   determinant $pb - qa$ of (58)/(60) and $|(p, q)|$ (the two measures of
+//!   [`FLAT_SINGULARITY_TOLERANCE`]). In the frame $e_1 = (\sin\varphi, -\cos\varphi)$,
+//!   $e_2 = (\cos\varphi, \sin\varphi)$, which turns at the rate $\dot\varphi$,
+//!   $(p, q) = A e_1 + B e_2$ with $A = \dot\varphi\cos\theta$, $B = \dot\theta\sin\theta$, so
+//!   $|(p, q)| \le |(\dot\varphi, \dot\theta)|$, $(\dot p, \dot q) = (\dot A - \dot\varphi B) e_1 +
+//!   (\dot B + \dot\varphi A) e_2$ and $pb - qa = A\dot B - B\dot A + \dot\varphi(A^2 + B^2)$.
+//!   With bounds $\Phi_k \ge |\varphi^{(k)}|$, $\Theta_k \ge |\theta^{(k)}|$ (k = 1, 2, 3) on the
+//!   interval, from the polynomials' Taylor expansions, every derivative of these functions is
+//!   bounded ([`RateBounds::certifies`]); a crossing (opposite signs at the samples) is refused at
+//!   its root, found by bisection, and an interval the bounds do not certify is halved until they
+//!   do or a time below a tolerance is found (`singular::first_below`). The error is
+//!   [`Error::SingularSet`] naming the quantity and the time, whatever the sample grid.
+//!
+//! # Columns and the hand
+//! The columns are [`SpherePlaneColumns`] (docs/output-contract.md), which depend on the planner:
+//! the planner writes its rows through them, and the verification and the pictures read any table
+//! through them. The hand file ([`SpherePlaneHand`]) is resolved once
+//! ([`SpherePlaneHand::resolve`]) into [`ResolvedSpherePlane`], which the planners and the checks
+//! use.
 
 use crate::hand::{
     finite, in_range, positive, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE, RATE_RANGE,
@@ -67,16 +95,19 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
+use crate::schema::{derivative, Column, Layout, Schema};
+use crate::singular;
 use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
-use crate::verification::{
-    self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
-};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::Arc;
 
-/// Hand description of the sphere on a plane (`structure = "sphere_plane"`); see
-/// `docs/hand-format.md`.
+/// Hand description of the sphere on a plane (`structure = "sphere_plane"`), as the hand file
+/// writes it (`None`: not given); see `docs/hand-format.md`. [`SpherePlaneHand::resolve`] checks it
+/// and gives the values the planner uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpherePlaneHand {
@@ -144,154 +175,389 @@ pub struct SpherePlaneState {
 }
 
 impl SpherePlaneState {
-    fn angles(&self) -> Vector3<f64> {
-        Vector3::new(self.phi.radians(), self.theta.radians(), self.psi.radians())
+    /// (φ, θ, ψ), rad.
+    fn angles(&self) -> [f64; 3] {
+        [self.phi.0, self.theta.0, self.psi.0]
     }
+
+    /// The state of a resolved description: `contact` and `rates` where it has them.
+    fn of(angles: [f64; 3], contact: Option<[f64; 2]>, rates: Option<[f64; 3]>) -> Self {
+        SpherePlaneState {
+            phi: Angle(angles[0]),
+            theta: Angle(angles[1]),
+            psi: Angle(angles[2]),
+            x_c: contact.map(|c| c[0]),
+            y_c: contact.map(|c| c[1]),
+            rates,
+        }
+    }
+}
+
+/// A hand description of the sphere on a plane, checked, with every value the planners and the
+/// checks use ([`SpherePlaneHand::resolve`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedSpherePlane {
+    /// Timing.
+    pub motion: Motion,
+    /// Radius R of the sphere, m.
+    pub radius: f64,
+    /// The planner and the boundary states it plans between.
+    pub ends: SpherePlaneEnds,
+}
+
+/// The planner of a sphere-on-a-plane plan and the boundary states it plans between.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpherePlaneEnds {
+    /// `no_pivoting`, from rest to rest.
+    NoPivoting(RestToRestEnds),
+    /// `rest_to_rest`.
+    RestToRest(RestToRestEnds),
+    /// `flat_output`, between two states with rates.
+    FlatOutput {
+        /// The initial state.
+        start: FlatOutputState,
+        /// The final state.
+        goal: FlatOutputState,
+    },
+}
+
+/// The boundary states of a rest-to-rest plan (`no_pivoting`, `rest_to_rest`): the final contact
+/// point is not prescribed (the quadrature gives it, Remark 6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestToRestEnds {
+    /// (φ, θ, ψ) at the start, rad.
+    pub start: [f64; 3],
+    /// $(x_C, y_C)$ at the start, m (0 where the hand file does not give it).
+    pub contact: [f64; 2],
+    /// (φ, θ, ψ) at the goal, rad.
+    pub goal: [f64; 3],
+}
+
+/// A boundary state of `flat_output`: orientation, contact point and RPY rates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatOutputState {
+    /// (φ, θ, ψ), rad.
+    pub angles: [f64; 3],
+    /// $(x_C, y_C)$, m (at the start 0 where the hand file does not give it).
+    pub contact: [f64; 2],
+    /// $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s.
+    pub rates: [f64; 3],
 }
 
 impl SpherePlaneHand {
-    /// Validates the description and fills in the defaults (start contact point 0).
-    pub fn validate(&mut self) -> Result<()> {
+    /// Checks every value and gives the resolved description: the start contact point is 0 where
+    /// not given.
+    ///
+    /// # Errors
+    /// [`Error::InvalidField`] naming the first field that is out of its range, missing where the
+    /// planner needs it (`flat_output`: the rates, the final contact point), or given where the
+    /// planner cannot use it; a `no_pivoting` plan with θ_I = θ_F (module documentation).
+    pub fn resolve(&self) -> Result<ResolvedSpherePlane> {
         self.motion.validate("motion")?;
-        let columns = match self.planner {
-            SpherePlanePlanner::NoPivoting => COLUMNS_TWO_INPUTS.len(),
-            SpherePlanePlanner::RestToRest => COLUMNS_THREE_INPUTS.len() - 2,
-            SpherePlanePlanner::FlatOutput => COLUMNS_THREE_INPUTS.len(),
-        };
-        self.motion.check_memory("motion", columns + 1)?;
-        positive("object.radius", self.object.radius)?;
-        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
-        let flat = self.planner == SpherePlanePlanner::FlatOutput;
-        for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
-            let finite = |field: &str, value: f64| finite(format_args!("{name}.{field}"), value);
-            finite("phi", state.phi.radians())?;
-            finite("theta", state.theta.radians())?;
-            finite("psi", state.psi.radians())?;
-            if state.theta.radians().cos().abs() < rotations::CHART_TOLERANCE {
-                return Err(Error::field(
-                    format!("{name}.theta"),
-                    format!(
-                        "is {} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
-                        state.theta.radians(),
-                        rotations::CHART_TOLERANCE
-                    ),
-                ));
-            }
-            for (field, value) in [("x_c", &mut state.x_c), ("y_c", &mut state.y_c)] {
-                match value {
-                    Some(v) => {
-                        finite(field, *v)?;
-                        in_range(format_args!("{name}.{field}"), *v, &COORDINATE_RANGE)?;
-                    }
-                    None if name == "start" || !flat => {
-                        if name == "start" {
-                            *value = Some(0.0);
-                        }
-                    }
-                    None => {
-                        return Err(Error::field(
-                            format!("goal.{field}"),
-                            "is required by the flat_output planner (the final contact point)",
-                        ))
-                    }
+        let (_, names) = SpherePlaneColumns::declare(&self.planner)?;
+        self.motion.check_memory("motion", names.len())?;
+        let radius = self.object.radius;
+        positive("object.radius", radius)?;
+        in_range("object.radius", radius, &LENGTH_RANGE)?;
+        let (start, goal) = (&self.start, &self.goal);
+        let ends = match self.planner {
+            SpherePlanePlanner::FlatOutput => {
+                let state = |name: &str, state: &SpherePlaneState| -> Result<FlatOutputState> {
+                    Ok(FlatOutputState {
+                        angles: checked_angles(name, state)?,
+                        contact: checked_contact(name, state, name == "goal")?,
+                        rates: checked_rates(name, state)?,
+                    })
+                };
+                SpherePlaneEnds::FlatOutput {
+                    start: state("start", start)?,
+                    goal: state("goal", goal)?,
                 }
-                if name == "goal" && !flat && value.is_some() {
+            }
+            planner => {
+                let ends = RestToRestEnds {
+                    start: checked_angles("start", start)?,
+                    contact: checked_contact("start", start, false)?,
+                    goal: {
+                        refuse_rates("start", start)?;
+                        let angles = checked_angles("goal", goal)?;
+                        refuse_contact(goal)?;
+                        refuse_rates("goal", goal)?;
+                        angles
+                    },
+                };
+                if planner == SpherePlanePlanner::RestToRest {
+                    SpherePlaneEnds::RestToRest(ends)
+                } else if ends.start[1] == ends.goal[1] {
                     return Err(Error::field(
-                        format!("goal.{field}"),
-                        "cannot be prescribed with this planner: the contact point is an \
-                         integral variable (Remark 6); use planner = \"flat_output\"",
+                        "goal.theta",
+                        "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ and \
+                         φ as functions of θ, so θ must change; choose another goal pitch, plan in \
+                         two legs through an intermediate pitch, or use a three-input planner",
                     ));
+                } else {
+                    SpherePlaneEnds::NoPivoting(ends)
                 }
             }
-            match (&state.rates, flat) {
-                (Some(rates), true) => {
-                    if let Some(i) = rates.iter().position(|r| !r.is_finite()) {
-                        crate::hand::finite(format_args!("{name}.rates[{i}]"), rates[i])?;
-                    }
-                    for (i, rate) in rates.iter().enumerate() {
-                        in_range(format_args!("{name}.rates[{i}]"), *rate, &RATE_RANGE)?;
-                    }
-                }
-                (None, true) => {
-                    return Err(Error::field(
-                        format!("{name}.rates"),
-                        "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all \
-                         zero (rest lies on the singular set of the flat output (58))",
-                    ))
-                }
-                (Some(_), false) => {
-                    return Err(Error::field(
-                        format!("{name}.rates"),
-                        "is only used by planner = \"flat_output\"; this planner goes from rest \
-                         to rest",
-                    ))
-                }
-                (None, false) => {}
-            }
-        }
-        if self.planner == SpherePlanePlanner::NoPivoting
-            && self.start.theta.radians() == self.goal.theta.radians()
-        {
-            return Err(Error::field(
-                "goal.theta",
-                "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ and φ as \
-                 functions of θ, so θ must change; choose another goal pitch, plan in two legs \
-                 through an intermediate pitch, or use a three-input planner",
-            ));
-        }
-        Ok(())
+        };
+        Ok(ResolvedSpherePlane {
+            motion: self.motion.clone(),
+            radius,
+            ends,
+        })
+    }
+
+    /// Checks every value ([`SpherePlaneHand::resolve`]).
+    ///
+    /// # Errors
+    /// As [`SpherePlaneHand::resolve`].
+    pub fn validate(&self) -> Result<()> {
+        self.resolve().map(|_| ())
     }
 }
 
-/// Column names for the two-input planner (docs/output-contract.md, then the plane's position and velocity).
-pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
-    "phi",
-    "theta",
-    "psi",
-    "phi_dot",
-    "theta_dot",
-    "psi_dot",
-    "x_c",
-    "y_c",
-    "u1",
-    "u2",
-    "omega_x",
-    "omega_y",
-    "omega_z",
-    // added after the contract: the plane's position (x_d, y_d) = −(x_C, y_C) and velocity
-    "x_d",
-    "y_d",
-    "x_d_dot",
-    "y_d_dot",
-];
+/// The angles of the state `name` (`start` or `goal`): finite, inside the RPY chart.
+fn checked_angles(name: &str, state: &SpherePlaneState) -> Result<[f64; 3]> {
+    let angles = state.angles();
+    for (field, value) in ["phi", "theta", "psi"].iter().zip(angles) {
+        finite(format_args!("{name}.{field}"), value)?;
+    }
+    check_pitch(&format!("{name}.theta"), angles[1])?;
+    Ok(angles)
+}
 
-/// Column names for the three-input planners (docs/output-contract.md, the plane, and — for `flat_output`
-/// only — the flat output's ζ with its rate; `rest_to_rest` writes the first 18).
-pub const COLUMNS_THREE_INPUTS: [&str; 20] = [
-    "phi",
-    "theta",
-    "psi",
-    "phi_dot",
-    "theta_dot",
-    "psi_dot",
-    "x_c",
-    "y_c",
-    "u1",
-    "u2",
-    "u3",
-    "omega_x",
-    "omega_y",
-    "omega_z",
-    "x_d",
-    "y_d",
-    "x_d_dot",
-    "y_d_dot",
-    "zeta",
-    "zeta_dot",
-];
+/// The contact point of the state `name`, 0 where not given unless `required`.
+fn checked_contact(name: &str, state: &SpherePlaneState, required: bool) -> Result<[f64; 2]> {
+    let mut contact = [0.0; 2];
+    for ((field, value), slot) in [("x_c", state.x_c), ("y_c", state.y_c)]
+        .into_iter()
+        .zip(&mut contact)
+    {
+        match value {
+            Some(v) => {
+                finite(format_args!("{name}.{field}"), v)?;
+                in_range(format_args!("{name}.{field}"), v, &COORDINATE_RANGE)?;
+                *slot = v;
+            }
+            None if required => {
+                return Err(Error::field(
+                    format!("{name}.{field}"),
+                    "is required by the flat_output planner (the final contact point)",
+                ))
+            }
+            None => {}
+        }
+    }
+    Ok(contact)
+}
 
-/// Largest row (three inputs, with `t`).
-const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
+/// Refuses a final contact point for the rest-to-rest planners (an integral variable there).
+fn refuse_contact(goal: &SpherePlaneState) -> Result<()> {
+    for (field, value) in [("x_c", goal.x_c), ("y_c", goal.y_c)] {
+        if let Some(v) = value {
+            finite(format_args!("goal.{field}"), v)?;
+            in_range(format_args!("goal.{field}"), v, &COORDINATE_RANGE)?;
+            return Err(Error::field(
+                format!("goal.{field}"),
+                "cannot be prescribed with this planner: the contact point is an integral \
+                 variable (Remark 6); use planner = \"flat_output\"",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The rates of the state `name`, which `flat_output` requires.
+fn checked_rates(name: &str, state: &SpherePlaneState) -> Result<[f64; 3]> {
+    let rates = state.rates.ok_or_else(|| {
+        Error::field(
+            format!("{name}.rates"),
+            "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all zero (rest \
+             lies on the singular set of the flat output (58))",
+        )
+    })?;
+    for (i, rate) in rates.iter().enumerate() {
+        finite(format_args!("{name}.rates[{i}]"), *rate)?;
+    }
+    for (i, rate) in rates.iter().enumerate() {
+        in_range(format_args!("{name}.rates[{i}]"), *rate, &RATE_RANGE)?;
+    }
+    Ok(rates)
+}
+
+/// Refuses rates for the rest-to-rest planners.
+fn refuse_rates(name: &str, state: &SpherePlaneState) -> Result<()> {
+    match state.rates {
+        Some(_) => Err(Error::field(
+            format!("{name}.rates"),
+            "is only used by planner = \"flat_output\"; this planner goes from rest to rest",
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Refuses a pitch θ (rad) of the hand field `field` outside the RPY chart.
+pub(crate) fn check_pitch(field: &str, theta: f64) -> Result<()> {
+    if theta.cos().abs() < rotations::CHART_TOLERANCE {
+        return Err(Error::field(
+            field,
+            format!(
+                "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
+                rotations::CHART_TOLERANCE
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl ResolvedSpherePlane {
+    /// The planner.
+    pub fn planner(&self) -> SpherePlanePlanner {
+        match self.ends {
+            SpherePlaneEnds::NoPivoting(_) => SpherePlanePlanner::NoPivoting,
+            SpherePlaneEnds::RestToRest(_) => SpherePlanePlanner::RestToRest,
+            SpherePlaneEnds::FlatOutput { .. } => SpherePlanePlanner::FlatOutput,
+        }
+    }
+
+    /// The prescribed parts of the start and the goal: angles (rad), contact point (m) and rates
+    /// (rad/s) where the planner prescribes them.
+    #[allow(clippy::type_complexity)]
+    fn boundary_states(&self) -> [([f64; 3], Option<[f64; 2]>, Option<[f64; 3]>); 2] {
+        match &self.ends {
+            SpherePlaneEnds::NoPivoting(e) | SpherePlaneEnds::RestToRest(e) => {
+                [(e.start, Some(e.contact), None), (e.goal, None, None)]
+            }
+            SpherePlaneEnds::FlatOutput { start, goal } => {
+                [start, goal].map(|state| (state.angles, Some(state.contact), Some(state.rates)))
+            }
+        }
+    }
+
+    /// The hand description with every default written out (what `plan.json` holds); its
+    /// [`SpherePlaneHand::resolve`] gives back `self`.
+    pub fn description(&self) -> SpherePlaneHand {
+        let [start, goal] = self
+            .boundary_states()
+            .map(|(angles, contact, rates)| SpherePlaneState::of(angles, contact, rates));
+        SpherePlaneHand {
+            planner: self.planner(),
+            motion: self.motion.clone(),
+            object: Sphere {
+                radius: self.radius,
+            },
+            start,
+            goal,
+        }
+    }
+}
+
+/// The columns of a sphere-on-a-plane plan (docs/output-contract.md), in the order of
+/// `trajectory.csv`; the set depends on the planner (the schema's shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpherePlaneColumns {
+    /// `t`, s.
+    pub t: Column,
+    /// `phi theta psi`, rad.
+    pub angles: [Column; 3],
+    /// `phi_dot theta_dot psi_dot`, rad/s.
+    pub rates: [Column; 3],
+    /// `x_c y_c`: the contact point on the plane, m.
+    pub contact: [Column; 2],
+    /// `u1 u2` $= (\dot x_C, \dot y_C)$, m/s.
+    pub inputs: [Column; 2],
+    /// `u3` $= \omega_z$, rad/s: the three-input planners only.
+    pub pivoting: Option<Column>,
+    /// `omega_x omega_y omega_z`, rad/s: derived (a reader without them recomputes ω by (10)).
+    pub omega: Option<[Column; 3]>,
+    /// `x_d y_d`: the plane's position, m; written by the planner, not checked.
+    pub plane: Option<[Column; 2]>,
+    /// `x_d_dot y_d_dot`: the plane's velocity, m/s.
+    pub plane_velocity: [Column; 2],
+    /// `zeta zeta_dot` of (58): `flat_output` only.
+    pub zeta: Option<[Column; 2]>,
+}
+
+impl Schema for SpherePlaneColumns {
+    type Shape = SpherePlanePlanner;
+
+    fn layout<L: Layout>(layout: &mut L, planner: &SpherePlanePlanner) -> Result<Self> {
+        const ANGLES: [&str; 3] = ["phi", "theta", "psi"];
+        let pivoting = *planner != SpherePlanePlanner::NoPivoting;
+        Ok(SpherePlaneColumns {
+            t: layout.required("t")?,
+            angles: layout.all(ANGLES)?,
+            rates: layout.all(ANGLES.map(|name| derivative(name, 1)))?,
+            contact: layout.all(["x_c", "y_c"])?,
+            inputs: layout.all(["u1", "u2"])?,
+            pivoting: pivoting.then(|| layout.required("u3")).transpose()?,
+            omega: layout.all_derived(["omega_x", "omega_y", "omega_z"])?,
+            plane: layout.all_derived(["x_d", "y_d"])?,
+            plane_velocity: layout.all(["x_d_dot", "y_d_dot"])?,
+            zeta: (*planner == SpherePlanePlanner::FlatOutput)
+                .then(|| layout.all(["zeta", "zeta_dot"]))
+                .transpose()?,
+        })
+    }
+}
+
+/// Writes `values` into the `columns` of `row`.
+#[inline(always)]
+pub(crate) fn put<const N: usize>(row: &mut [f64], columns: [Column; N], values: [f64; N]) {
+    for (column, value) in columns.into_iter().zip(values) {
+        row[column] = value;
+    }
+}
+
+/// The vector of the three `columns` of `row`.
+#[inline(always)]
+pub(crate) fn vector(row: &[f64], columns: [Column; 3]) -> Vector3<f64> {
+    Vector3::new(row[columns[0]], row[columns[1]], row[columns[2]])
+}
+
+/// Records into `residual` the deviation of row `row` of `table` from `expected` — a column, its
+/// value and a unit both are divided by — and scales it by the values in that unit (at least 1).
+pub(crate) fn boundary(
+    table: &Table,
+    t: Column,
+    row: usize,
+    expected: &[(Column, f64, f64)],
+    residual: &mut Residual,
+) {
+    let values = table.row(row);
+    for &(column, value, unit) in expected {
+        residual.record(values[t], values[column] / unit - value / unit);
+        residual.scale_by((value / unit).abs().max(1.0));
+    }
+}
+
+/// The sample check of the RPY chart at t, with cos θ already evaluated ([`check_chart`] within
+/// a factor 2 of its tolerance).
+///
+/// # Errors
+/// [`Error::Singular`] at t outside the chart.
+#[inline(always)]
+pub(crate) fn check_chart_at(theta: f64, cos_theta: f64, t: f64) -> Result<()> {
+    if cos_theta.abs() < 2.0 * rotations::CHART_TOLERANCE {
+        check_chart(theta, t)?;
+    }
+    Ok(())
+}
+
+/// Refuses the sample interval `(previous, t]` when it holds the chart crossing `crossing`
+/// (time, value passed) of a monotone pitch (`singular::monotone_chart_crossing`).
+///
+/// # Errors
+/// [`Error::SingularSet`] naming `cos θ` and the crossing time.
+#[inline(always)]
+pub(crate) fn check_crossing(crossing: Option<(f64, f64)>, previous: f64, t: f64) -> Result<()> {
+    match crossing {
+        Some((time, crossed)) if previous < time && time <= t => {
+            Err(singular::chart_crossing_error(previous, t, time, crossed))
+        }
+        _ => Ok(()),
+    }
+}
 
 /// Smallest admissible distance to the singular set of the flat output (58), dimensionless: the
 /// sine of the angle between the rows $(p, q)$ and $(a, b)$ of the linear system (58)/(60), and
@@ -315,129 +581,149 @@ pub struct SphereKinematics {
     pub zeta: [f64; 2],
 }
 
-/// The planned motion.
+/// `no_pivoting`: θ(t) the rest-to-rest polynomial (70), ψ = P(θ) the cubic (75) and φ(θ) the
+/// closed-form integral of (76) (module documentation).
 #[derive(Debug, Clone)]
-enum Planned {
-    NoPivoting {
-        /// θ(t) of (70).
-        theta: RestToRestProfile<1>,
-        /// $a_0..a_3$ of (75).
-        psi: [f64; 4],
-        /// $\varphi_I$.
-        phi_start: f64,
-        /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
-        antiderivative_start: f64,
-    },
-    FlatOutput {
-        phi: Polynomial,
-        theta: Polynomial,
-        zeta: Polynomial,
-    },
-    RestToRest {
-        /// φ, θ, ψ.
-        angles: RestToRestProfile<3>,
-    },
+pub struct NoPivoting {
+    /// θ(t) of (70).
+    theta: RestToRestProfile<1>,
+    /// $a_0..a_3$ of (75).
+    psi: [f64; 4],
+    /// $\varphi_I$.
+    phi_start: f64,
+    /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
+    antiderivative_start: f64,
 }
 
-/// The sphere on a plane, ready to plan.
+/// `rest_to_rest`: the three angles rest-to-rest polynomials (70) with one profile.
 #[derive(Debug, Clone)]
-pub struct SpherePlane {
-    hand: SpherePlaneHand,
-    planned: Planned,
+pub struct RestToRest {
+    /// φ, θ, ψ.
+    angles: RestToRestProfile<3>,
 }
 
-impl SpherePlane {
-    /// Builds the structure: validates the hand and solves for the planner's polynomials.
-    ///
-    /// # Errors
-    /// Invalid fields; [`Error::Singular`] when a boundary state of `flat_output` lies on the flat
-    /// output's singular set; a singular system (75)–(76) for `no_pivoting`.
-    pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
-        let mut hand = hand.clone();
-        hand.validate()?;
-        let m = &hand.motion;
-        let (t0, duration) = (m.start_time, m.duration);
-        let radius = hand.object.radius;
-        let planned = match hand.planner {
-            SpherePlanePlanner::NoPivoting => {
-                let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                let psi = no_pivoting_coefficients(&start, &goal)?;
-                let theta = RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?;
-                Planned::NoPivoting {
-                    theta,
-                    psi,
-                    phi_start: start[0],
-                    antiderivative_start: {
-                        let (si, ci) = start[1].sin_cos();
-                        phi_antiderivative(&psi, start[1], si, ci)
-                    },
-                }
-            }
-            SpherePlanePlanner::RestToRest => {
-                let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                Planned::RestToRest {
-                    angles: RestToRestProfile::new(
-                        t0,
-                        duration,
-                        start.into(),
-                        goal.into(),
-                        m.kappa,
-                    )?,
-                }
-            }
-            SpherePlanePlanner::FlatOutput => {
-                let boundary = |state: &SpherePlaneState, time: f64| -> Result<[[f64; 5]; 3]> {
-                    let angles = state.angles();
-                    let rates = Vector3::from(state.rates.expect("validated"));
-                    let inputs = inputs_from_rates(&angles, &rates, radius);
-                    let x = [
-                        angles[0],
-                        angles[1],
-                        angles[2],
-                        state.x_c.expect("validated"),
-                        state.y_c.expect("validated"),
-                    ];
-                    let y = flat_output_derivatives(&x, &inputs, radius);
-                    let jets = y.map(|d| Jet::<5>::from_derivatives(&d));
-                    singular_set_distance(&jets[0], &jets[1]).check(time)?;
-                    Ok(y)
-                };
-                let start = boundary(&hand.start, t0)?;
-                let end = boundary(&hand.goal, t0 + duration)?;
-                Planned::FlatOutput {
-                    phi: Polynomial::hermite(t0, duration, &start[0], &end[0])?,
-                    theta: Polynomial::hermite(t0, duration, &start[1], &end[1])?,
-                    // ζ enters the state through ζ, ζ̇, ζ̈ and the inputs through ζ⃛: four conditions
-                    zeta: Polynomial::hermite(t0, duration, &start[2][..4], &end[2][..4])?,
-                }
-            }
-        };
-        Ok(SpherePlane { hand, planned })
-    }
+/// `flat_output`: the flat output (φ, θ, ζ) of (58) Hermite-interpolated between two states with
+/// their rates (module documentation).
+#[derive(Debug, Clone)]
+pub struct FlatOutput {
+    phi: Polynomial,
+    theta: Polynomial,
+    zeta: Polynomial,
+    /// The bounds of φ's and θ's derivatives on each of [`BOUND_PIECES`] equal pieces of the
+    /// motion, to screen the sample intervals (module documentation).
+    pieces: Vec<RateBounds>,
+}
 
-    /// The resolved hand description.
-    pub fn hand(&self) -> &SpherePlaneHand {
-        &self.hand
-    }
+/// A planner whose angles move along one rest-to-rest profile s(t) of (70) and whose contact point
+/// is an integral variable ([`NoPivoting`], [`RestToRest`]).
+trait AlongProfile {
+    /// Whether $u_3 = \omega_z$ is an input (otherwise $u_3 \equiv 0$, (12)).
+    const PIVOTING: bool;
 
-    /// The planned kinematics at any time t (s) of the plan, from the polynomials.
-    pub fn kinematics(&self, t: f64) -> SphereKinematics {
-        self.kinematics_and_omega(t).0
-    }
+    /// The profile's derivatives, the angles, their rates, cos θ and $g = E(X)X'$ as jets in s
+    /// at t (see [`Integral::sample`]).
+    fn along(&self, t: f64) -> ProfileSample;
+}
 
-    /// [`SpherePlane::kinematics`] and ω of (10).
-    #[inline]
-    fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
-        if let Planned::FlatOutput { .. } = &self.planned {
-            let sample = self.flat_values(t).sample();
-            return (sample.kinematics, sample.omega);
+/// What [`AlongProfile::along`] gives at one time.
+struct ProfileSample {
+    s: [f64; 4],
+    angles: [f64; 3],
+    rates: [f64; 3],
+    cos_theta: f64,
+    g: [Jet<3>; 3],
+}
+
+impl AlongProfile for NoPivoting {
+    const PIVOTING: bool = false;
+
+    #[inline(always)]
+    fn along(&self, t: f64) -> ProfileSample {
+        let s = self.theta.profile_derivatives(t);
+        let [[th]] = self.theta.derivatives_from_profile::<1>(t, &s);
+        let travel = self.theta.travel()[0];
+        let [a0, a1, a2, a3] = self.psi;
+        // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
+        let p = th * (th * (th * a3 + a2) + a1) + a0;
+        let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
+        let p2 = th * 6.0 * a3 + 2.0 * a2;
+        let p3 = 6.0 * a3;
+        let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
+        let (st, ct) = theta_jet.sin_cos();
+        let psi_slope = Jet::from_derivatives(&[
+            p1 * travel,
+            p2 * travel * travel,
+            p3 * travel * travel * travel,
+        ]);
+        let phi_slope = st * psi_slope; // (76)
+        let phi_value = (phi_antiderivative(&self.psi, th, st.value(), ct.value())
+            - self.antiderivative_start)
+            + self.phi_start;
+        let phi = phi_slope.antiderivative(phi_value);
+        let slopes = [phi_slope, Jet::from(travel), psi_slope];
+        let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
+        let rates = [
+            s[1] * slopes[0].value(),
+            s[1] * slopes[1].value(),
+            s[1] * slopes[2].value(),
+        ];
+        ProfileSample {
+            s,
+            angles: [phi.value(), th, p],
+            rates,
+            cos_theta: ct.value(),
+            g,
         }
-        let sample = self.integral_sample(t);
-        (sample.kinematics, sample.omega)
+    }
+}
+
+impl AlongProfile for RestToRest {
+    const PIVOTING: bool = true;
+
+    #[inline(always)]
+    fn along(&self, t: f64) -> ProfileSample {
+        let s = self.angles.profile_derivatives(t);
+        let values: [[f64; 1]; 3] = self.angles.derivatives_from_profile(t, &s);
+        let travel = self.angles.travel();
+        let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
+        let sc_theta = jet(1).sin_cos();
+        ProfileSample {
+            s,
+            angles: values.map(|v| v[0]),
+            rates: [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]],
+            cos_theta: sc_theta.1.value(),
+            g: rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel),
+        }
+    }
+}
+
+/// A planner with integral variables: its profile, the start contact point, the angles' largest
+/// travel (rad) and the chart crossing of its monotone pitch (time, value passed).
+#[derive(Debug, Clone)]
+struct Integral<P> {
+    profile: P,
+    contact: [f64; 2],
+    travel: f64,
+    chart_crossing: Option<(f64, f64)>,
+}
+
+impl<P: AlongProfile> Integral<P> {
+    fn new(profile: P, ends: &RestToRestEnds, motion: &Motion) -> Self {
+        let travel = (0..3).fold(0.0_f64, |m, i| m.max((ends.goal[i] - ends.start[i]).abs()));
+        let chart_crossing = singular::monotone_chart_crossing(
+            |t| profile.along(t).angles[1],
+            (motion.start_time, ends.start[1]),
+            (motion.end_time(), ends.goal[1]),
+        );
+        Integral {
+            profile,
+            contact: ends.contact,
+            travel,
+            chart_crossing,
+        }
     }
 
-    /// One sample of the planners whose contact point is an integral variable (`no_pivoting`,
-    /// `rest_to_rest`): the angles, rates, inputs, ω and cos θ at t, and the integrand of the
+    /// One sample: the angles, rates, inputs, ω and cos θ at t, and the integrand of the
     /// quadrature, $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time
     /// derivatives for [`quadrature::hermite_increment`].
     ///
@@ -446,68 +732,22 @@ impl SpherePlane {
     /// (75) and φ the closed form of Section 4.2 with $d\varphi/ds = \sin\theta\, d\psi/ds$ (76) —
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
-    fn integral_sample(&self, t: f64) -> IntegralSample {
-        let radius = self.hand.object.radius;
-        // the angles and their s-derivatives X′(s), as jets in s
-        let (s, angles, rates, cos_theta, g) = match &self.planned {
-            Planned::NoPivoting {
-                theta,
-                psi,
-                phi_start,
-                antiderivative_start,
-            } => {
-                let s = theta.profile_derivatives(t);
-                let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
-                let travel = theta.travel()[0];
-                let [a0, a1, a2, a3] = *psi;
-                // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
-                let p = th * (th * (th * a3 + a2) + a1) + a0;
-                let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
-                let p2 = th * 6.0 * a3 + 2.0 * a2;
-                let p3 = 6.0 * a3;
-                let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
-                let (st, ct) = theta_jet.sin_cos();
-                let psi_slope = Jet::from_derivatives(&[
-                    p1 * travel,
-                    p2 * travel * travel,
-                    p3 * travel * travel * travel,
-                ]);
-                let phi_slope = st * psi_slope; // (76)
-                let phi_value = (phi_antiderivative(psi, th, st.value(), ct.value())
-                    - *antiderivative_start)
-                    + *phi_start;
-                let phi = phi_slope.antiderivative(phi_value);
-                let slopes = [phi_slope, Jet::from(travel), psi_slope];
-                let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
-                let rates = [
-                    s[1] * slopes[0].value(),
-                    s[1] * slopes[1].value(),
-                    s[1] * slopes[2].value(),
-                ];
-                (s, [phi.value(), th, p], rates, ct.value(), g)
-            }
-            Planned::RestToRest { angles } => {
-                let s = angles.profile_derivatives(t);
-                let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
-                let travel = angles.travel();
-                let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
-                let sc_theta = jet(1).sin_cos();
-                let g = rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel);
-                let rates = [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]];
-                let angles = [values[0][0], values[1][0], values[2][0]];
-                (s, angles, rates, sc_theta.1.value(), g)
-            }
-            Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
-        };
+    #[inline(always)]
+    fn sample(&self, t: f64, radius: f64) -> IntegralSample {
+        let ProfileSample {
+            s,
+            angles,
+            rates,
+            cos_theta,
+            g,
+        } = self.profile.along(t);
         let omega = g.map(|component| rate_along_profile(&component, &s));
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
         let rolling =
             |k: usize| SVector::<f64, 2>::new(omega[1][k] * radius, -(omega[0][k] * radius));
         let integrand = [rolling(0), rolling(1), rolling(2)];
-        let u3 = match &self.planned {
-            Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
-            _ => omega[2][0],
-        };
+        // u3 = ω_z, or 0 by (12)
+        let u3 = if P::PIVOTING { omega[2][0] } else { 0.0 };
         IntegralSample {
             kinematics: SphereKinematics {
                 angles: Vector3::from(angles),
@@ -521,49 +761,126 @@ impl SpherePlane {
             integrand,
         }
     }
+}
 
-    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives
-    /// of orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
-    fn flat_values(&self, t: f64) -> FlatValues {
-        let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
-            unreachable!("flat_values of a flat_output plan only")
+/// The planner of a [`SpherePlane`].
+#[derive(Debug, Clone)]
+enum Planner {
+    NoPivoting(Integral<NoPivoting>),
+    RestToRest(Integral<RestToRest>),
+    FlatOutput(FlatOutput),
+}
+
+/// The sphere on a plane, ready to plan.
+#[derive(Debug, Clone)]
+pub struct SpherePlane {
+    resolved: ResolvedSpherePlane,
+    columns: SpherePlaneColumns,
+    names: Arc<[String]>,
+    planner: Planner,
+}
+
+impl SpherePlane {
+    /// Builds the structure: resolves the hand and solves for the planner's polynomials.
+    ///
+    /// # Errors
+    /// As [`SpherePlaneHand::resolve`]; [`Error::Singular`] when a boundary state of
+    /// `flat_output` lies on the flat output's singular set; a singular system (75)–(76) for
+    /// `no_pivoting`.
+    pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
+        let resolved = hand.resolve()?;
+        let m = &resolved.motion;
+        let (t0, duration) = (m.start_time, m.duration);
+        let planner = match &resolved.ends {
+            SpherePlaneEnds::NoPivoting(ends) => {
+                let (start, goal) = (ends.start, ends.goal);
+                let psi = no_pivoting_coefficients(&start.into(), &goal.into())?;
+                let (si, ci) = start[1].sin_cos();
+                let profile = NoPivoting {
+                    theta: RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?,
+                    psi,
+                    phi_start: start[0],
+                    antiderivative_start: phi_antiderivative(&psi, start[1], si, ci),
+                };
+                Planner::NoPivoting(Integral::new(profile, ends, m))
+            }
+            SpherePlaneEnds::RestToRest(ends) => {
+                let angles = RestToRestProfile::new(t0, duration, ends.start, ends.goal, m.kappa)?;
+                Planner::RestToRest(Integral::new(RestToRest { angles }, ends, m))
+            }
+            SpherePlaneEnds::FlatOutput { start, goal } => {
+                Planner::FlatOutput(FlatOutput::new(start, goal, m, resolved.radius)?)
+            }
         };
-        let jets = (phi.taylor(t), theta.taylor(t), zeta.taylor(t));
-        flat_output_jets(jets, self.hand.object.radius)
+        let (columns, names) = SpherePlaneColumns::declare(&resolved.planner())?;
+        Ok(SpherePlane {
+            resolved,
+            columns,
+            names,
+            planner,
+        })
     }
 
-    /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
-    /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
-    /// ζ (NaN where the planner has none).
-    fn row(&self, t: f64, k: &RowValues) -> [f64; ROW] {
-        let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
-        let mut row = [0.0; ROW];
-        let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
-        row[..11].copy_from_slice(&head);
-        let tail = [w[0], w[1], w[2], -x_c, -y_c, -u[0], -u[1]];
-        if self.hand.planner == SpherePlanePlanner::NoPivoting {
-            row[11..18].copy_from_slice(&tail);
-        } else {
-            row[11] = u[2];
-            row[12..19].copy_from_slice(&tail);
-            row[19] = k.zeta[0];
-            row[20] = k.zeta[1];
+    /// The resolved hand description.
+    pub fn resolved(&self) -> &ResolvedSpherePlane {
+        &self.resolved
+    }
+
+    /// The planned kinematics at any time t (s) of the plan, from the polynomials.
+    pub fn kinematics(&self, t: f64) -> SphereKinematics {
+        let radius = self.resolved.radius;
+        match &self.planner {
+            Planner::NoPivoting(p) => p.sample(t, radius).kinematics,
+            Planner::RestToRest(p) => p.sample(t, radius).kinematics,
+            Planner::FlatOutput(p) => p.values(t, radius).sample().kinematics,
         }
-        row
+    }
+
+    /// Writes the row at t from the angles, rates, inputs, ω, contact point and ζ, in the columns
+    /// of the planner.
+    #[inline(always)]
+    fn write_row(&self, row: &mut [f64], t: f64, k: &RowValues) {
+        let (c, u, [x_c, y_c]) = (&self.columns, k.inputs, k.contact);
+        row[c.t] = t;
+        put(row, c.angles, k.angles);
+        put(row, c.rates, k.rates);
+        put(row, c.contact, k.contact);
+        put(row, c.inputs, [u[0], u[1]]);
+        if let Some(u3) = c.pivoting {
+            row[u3] = u[2];
+        }
+        if let Some(omega) = c.omega {
+            put(row, omega, k.omega);
+        }
+        if let Some(plane) = c.plane {
+            put(row, plane, [-x_c, -y_c]);
+        }
+        put(row, c.plane_velocity, [-u[0], -u[1]]);
+        if let Some(zeta) = c.zeta {
+            put(row, zeta, k.zeta);
+        }
     }
 
     /// The rows of a plan with integral variables (`no_pivoting`, `rest_to_rest`), sample by
-    /// sample ([`SpherePlane::integral_sample`]): the chart check, the running quadrature of the
-    /// contact point, the row.
-    fn integral_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
-        let mut contact = self.contact_integral(times.len());
-        let mut chart = ChartCrossing::default();
-        let width = self.columns().len() + 1;
+    /// sample ([`Integral::sample`]): the running quadrature of the contact point, the chart at
+    /// the sample and between it and the previous one, the row.
+    fn integral_rows<P: AlongProfile>(
+        &self,
+        planner: &Integral<P>,
+        times: &[f64],
+        table: &mut Table,
+    ) -> Result<()> {
+        let radius = self.resolved.radius;
+        let start = SVector::<f64, 2>::from(planner.contact);
+        let mut contact = quadrature::HermiteIntegral::new(start, times.len(), planner.travel);
+        let mut previous = f64::NEG_INFINITY;
         for &t in times {
-            let sample = self.integral_sample(t);
-            let x_c = contact.advance(t, sample.integrand, |t| self.integral_sample(t).integrand);
+            let sample = planner.sample(t, radius);
+            let x_c = contact.advance(t, sample.integrand, |t| planner.sample(t, radius).integrand);
             let k = &sample.kinematics;
-            chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
+            check_chart_at(k.angles[1], sample.cos_theta, t)?;
+            check_crossing(planner.chart_crossing, previous, t)?;
+            previous = t;
             let values = RowValues {
                 angles: k.angles.into(),
                 rates: k.rates.into(),
@@ -572,103 +889,363 @@ impl SpherePlane {
                 contact: x_c.into(),
                 zeta: [f64::NAN; 2],
             };
-            table.push_row(&self.row(t, &values)[..width]);
+            self.write_row(table.push_zeroed_row(), t, &values);
         }
         Ok(())
     }
 
-    /// The rows of a `flat_output` plan, sample by sample ([`SpherePlane::flat_values`]): the
-    /// chart check, the distance to the flat output's singular set and the sign of its
-    /// determinant against the previous sample's (a plan across the singular set is refused),
-    /// the row.
-    fn flat_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
-        let mut chart = ChartCrossing::default();
-        let mut previous: Option<f64> = None;
-        let width = self.columns().len() + 1;
+    /// The rows of a `flat_output` plan, sample by sample ([`FlatOutput::values`]): the chart and
+    /// the distance to the flat output's singular set at the sample and between it and the
+    /// previous one ([`FlatOutput::check_between`]), the row.
+    fn flat_rows(&self, planner: &FlatOutput, times: &[f64], table: &mut Table) -> Result<()> {
+        let radius = self.resolved.radius;
+        let mut previous: Option<(f64, Watched)> = None;
         for &t in times {
-            let values = self.flat_values(t);
-            chart.check_with_cos(values.angles[1], values.cos_theta, t)?;
-            values.sample().check_regular(t)?;
-            let determinant = values.determinant;
-            if previous.is_some_and(|d| d.signum() != determinant.signum()) {
-                return Err(Error::Singular {
-                    time: t,
-                    reason: "the plan crosses the singular set of the flat output (58): the \
-                             determinant of (58)/(60) changes sign between this sample and the \
-                             previous one; change the boundary rates or the duration"
-                        .into(),
-                });
+            let values = planner.values(t, radius);
+            check_chart_at(values.angles[1], values.cos_theta, t)?;
+            let watched = Watched::of(&values);
+            watched.distance.check(t)?;
+            if let Some(previous) = previous {
+                planner.check_between(radius, previous, (t, watched))?;
             }
-            previous = Some(determinant);
-            table.push_row(&self.row(t, &values.row_values())[..width]);
+            previous = Some((t, watched));
+            self.write_row(table.push_zeroed_row(), t, &values.row_values());
         }
         Ok(())
     }
+}
 
-    /// The column names of this planner (after `t`).
-    pub fn columns(&self) -> &'static [&'static str] {
-        match self.hand.planner {
-            SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
-            SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
-            SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
+impl Structure for SpherePlane {
+    fn plan(&self) -> Result<Plan> {
+        let m = &self.resolved.motion;
+        let times = sample_times(m.start_time, m.duration, m.samples);
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
+        match &self.planner {
+            Planner::NoPivoting(p) => self.integral_rows(p, &times, &mut table)?,
+            Planner::RestToRest(p) => self.integral_rows(p, &times, &mut table)?,
+            // the contact point is algebraic: one pass
+            Planner::FlatOutput(p) => self.flat_rows(p, &times, &mut table)?,
         }
+        let hand = Hand::SpherePlane(self.resolved.description());
+        Ok(Plan::new(hand, table))
     }
 }
 
-/// Detects a plan that crosses the RPY singularity cos θ = 0 between two samples (where
-/// [`check_chart`] at the samples would not see it): cos θ changes sign.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ChartCrossing {
-    previous: Option<f64>,
-}
+/// Number of equal pieces of the motion on which [`FlatOutput`] bounds the derivatives of φ and θ
+/// once, to screen each sample interval without a Taylor expansion of its own.
+const BOUND_PIECES: usize = 64;
 
-impl ChartCrossing {
-    /// Checks the pitch θ (rad) of the sample at `time` (s) against the chart (see [`check_chart`])
-    /// and against the previous sample.
+impl FlatOutput {
+    /// The Hermite polynomials between the boundary states, whose derivatives (orders 0–4) are
+    /// those of the motion with constant inputs through each state
+    /// ([`flat_output_derivatives`]).
     ///
     /// # Errors
-    /// [`Error::Singular`] naming `time` when |cos θ| is below [`rotations::CHART_TOLERANCE`] or
-    /// cos θ changed sign since the previous sample.
-    pub fn check(&mut self, theta: f64, time: f64) -> Result<()> {
-        check_chart(theta, time)?;
-        self.check_sign(theta, theta.cos(), time)
+    /// [`Error::Singular`] when a boundary state lies on the flat output's singular set.
+    fn new(
+        start: &FlatOutputState,
+        goal: &FlatOutputState,
+        motion: &Motion,
+        radius: f64,
+    ) -> Result<Self> {
+        let (t0, duration) = (motion.start_time, motion.duration);
+        let boundary = |state: &FlatOutputState, time: f64| -> Result<[[f64; 5]; 3]> {
+            let angles = Vector3::from(state.angles);
+            let inputs = inputs_from_rates(&angles, &Vector3::from(state.rates), radius);
+            let [phi, theta, psi] = state.angles;
+            let x = [phi, theta, psi, state.contact[0], state.contact[1]];
+            let y = flat_output_derivatives(&x, &inputs, radius);
+            let jets = y.map(|d| Jet::<5>::from_derivatives(&d));
+            singular_set_distance(&jets[0], &jets[1]).check(time)?;
+            Ok(y)
+        };
+        let (start, end) = (boundary(start, t0)?, boundary(goal, t0 + duration)?);
+        let phi = Polynomial::hermite(t0, duration, &start[0], &end[0])?;
+        let theta = Polynomial::hermite(t0, duration, &start[1], &end[1])?;
+        let piece = duration / BOUND_PIECES as f64;
+        let pieces = (0..BOUND_PIECES)
+            .map(|i| {
+                let centre = t0 + (i as f64 + 0.5) * piece;
+                // a little wider than the piece, so that rounding at its ends loses nothing
+                RateBounds::about(&phi, &theta, centre, 0.5 * piece * (1.0 + 1e-6))
+            })
+            .collect();
+        Ok(FlatOutput {
+            phi,
+            theta,
+            // ζ enters the state through ζ, ζ̇, ζ̈ and the inputs through ζ⃛: four conditions
+            zeta: Polynomial::hermite(t0, duration, &start[2][..4], &end[2][..4])?,
+            pieces,
+        })
     }
 
-    /// [`ChartCrossing::check`] with cos θ already evaluated (e.g. by `sin_cos`): the same outcome,
-    /// without a second cosine; within a factor 2 of the tolerance it defers to
-    /// [`ChartCrossing::check`].
+    /// The forward map of Proposition 3 at t: the polynomials' derivatives of orders 0–4 in one
+    /// Horner pass each, then [`state_from_flat_output`].
+    #[inline(always)]
+    fn values(&self, t: f64, radius: f64) -> FlatValues {
+        let jets = (
+            self.phi.taylor(t),
+            self.theta.taylor(t),
+            self.zeta.taylor(t),
+        );
+        flat_output_jets(jets, radius)
+    }
+
+    /// Refuses the sample interval from `a` to `b` (both checked at the sample) where cos θ, the
+    /// determinant of (58)/(60) or $|(p, q)|$ crosses zero or comes within its tolerance
+    /// (module documentation). The screen by the bounds of the pieces of the motion certifies
+    /// almost every interval at once; the others are searched.
     ///
     /// # Errors
-    /// As [`ChartCrossing::check`].
+    /// [`Error::SingularSet`] naming the quantity and the time.
     #[inline(always)]
-    pub fn check_with_cos(&mut self, theta: f64, cos_theta: f64, time: f64) -> Result<()> {
-        if cos_theta.abs() >= 2.0 * rotations::CHART_TOLERANCE {
-            self.check_sign(theta, cos_theta, time)
-        } else {
-            self.check(theta, time)
+    fn check_between(
+        &self,
+        radius: f64,
+        (a, wa): (f64, Watched),
+        (b, wb): (f64, Watched),
+    ) -> Result<()> {
+        let t0 = self.phi.start_time();
+        let piece = |t: f64| {
+            let i = ((t - t0) / self.phi.duration() * BOUND_PIECES as f64).floor();
+            (i.max(0.0) as usize).min(BOUND_PIECES - 1)
+        };
+        let bounds = self.pieces[piece(a)..=piece(b)]
+            .iter()
+            .fold(RateBounds::default(), |m, b| m.max(b));
+        if bounds.certifies((a, &wa), (b, &wb)) {
+            return Ok(());
         }
+        self.search_between(radius, (a, wa), (b, wb))
     }
 
-    #[inline(always)]
-    fn check_sign(&mut self, theta: f64, c: f64, time: f64) -> Result<()> {
-        if let Some(previous) = self.previous.replace(c) {
-            if previous.signum() != c.signum() {
-                return Err(Self::crossing(theta, time));
-            }
-        }
-        Ok(())
-    }
-
+    /// [`FlatOutput::check_between`] where the screen did not certify the interval: a crossing at
+    /// the samples is refused at its root; otherwise the interval is searched with the bounds of
+    /// its parts (`singular::first_below`).
     #[cold]
-    fn crossing(theta: f64, time: f64) -> Error {
-        Error::Singular {
-            time,
-            reason: format!(
-                "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock) \
-                 between the previous sample and this one (θ = {theta:.9} rad); keep the pitch \
-                 on one side of ±π/2 along the whole plan"
-            ),
+    #[inline(never)]
+    fn search_between(
+        &self,
+        radius: f64,
+        (a, wa): (f64, Watched),
+        (b, wb): (f64, Watched),
+    ) -> Result<()> {
+        let mut evaluate = |t: f64| Watched::of(&self.values(t, radius));
+        let flipped = |w: &Watched| {
+            (
+                w.cos_theta.signum() != wa.cos_theta.signum(),
+                w.determinant.signum() != wa.determinant.signum(),
+            )
+        };
+        let mut end = (b, wb);
+        if !(flipped(&wb).0 || flipped(&wb).1) {
+            let below = |w: &Watched| {
+                let (cos, det) = flipped(w);
+                cos || det || !w.regular()
+            };
+            let certified = |x: (f64, &Watched), y: (f64, &Watched)| {
+                RateBounds::about(&self.phi, &self.theta, 0.5 * (x.0 + y.0), 0.5 * (y.0 - x.0))
+                    .certifies(x, y)
+            };
+            match singular::first_below(&mut evaluate, &below, &certified, (a, wa), (b, wb)) {
+                None => return Ok(()),
+                Some((time, w, true)) if flipped(&w).0 || flipped(&w).1 => end = (time, w),
+                Some((time, w, certified)) => return Err(touch_error((a, b), time, &w, certified)),
+            }
         }
+        // opposite signs at a and `end`: the earlier root of cos θ and of the determinant
+        let (cos, det) = flipped(&end.1);
+        let mut crossings = Vec::new();
+        if cos {
+            let mut f = |t: f64| evaluate(t).cos_theta;
+            let found = singular::root(&mut f, (a, wa.cos_theta), (end.0, end.1.cos_theta));
+            let theta = self.theta.value(found.time);
+            // the value π/2 + kπ passed
+            let crossed = FRAC_PI_2 + ((theta - FRAC_PI_2) / PI).round() * PI;
+            crossings.push((
+                found.time,
+                singular::chart_crossing_error(a, b, found.time, crossed),
+            ));
+        }
+        if det {
+            let mut f = |t: f64| evaluate(t).determinant;
+            let found = singular::root(&mut f, (a, wa.determinant), (end.0, end.1.determinant));
+            crossings.push((found.time, flat_crossing_error((a, b), &found)));
+        }
+        let first = crossings.into_iter().min_by(|x, y| x.0.total_cmp(&y.0));
+        first.map_or(Ok(()), |(_, error)| Err(error))
+    }
+}
+
+/// What the checks between samples of [`FlatOutput`] watch at one time.
+#[derive(Debug, Clone, Copy)]
+struct Watched {
+    cos_theta: f64,
+    /// $pb - qa$ of (58)/(60).
+    determinant: f64,
+    /// $|(p, q)|$.
+    speed: f64,
+    distance: SingularDistance,
+}
+
+impl Watched {
+    fn of(values: &FlatValues) -> Self {
+        let [p, q, _, _] = values.rows_58;
+        Watched {
+            cos_theta: values.cos_theta,
+            determinant: values.determinant,
+            speed: p.hypot(q),
+            distance: singular_distance_of(values.rows_58, [values.rates[0], values.rates[1]]),
+        }
+    }
+
+    /// Whether the sample is inside the chart and at least [`FLAT_SINGULARITY_TOLERANCE`] from the
+    /// flat output's singular set.
+    fn regular(&self) -> bool {
+        self.cos_theta.abs() >= rotations::CHART_TOLERANCE && self.distance.is_regular()
+    }
+}
+
+/// Bounds $\Phi_k \ge |\varphi^{(k)}|$ and $\Theta_k \ge |\theta^{(k)}|$, k = 1, 2, 3, on an
+/// interval (rad/s^k).
+#[derive(Debug, Clone, Copy, Default)]
+struct RateBounds {
+    phi: [f64; 3],
+    theta: [f64; 3],
+}
+
+impl RateBounds {
+    /// The bounds on $[c - r, c + r]$ from the Taylor expansions of φ and θ about c, which are
+    /// exact (polynomials): $|p^{(k)}(c + x)| \le \sum_{j \ge k} |p^{(j)}(c)|\, r^{j-k}/(j-k)!$,
+    /// enlarged by 1e-9 for the rounding of the evaluation.
+    fn about(phi: &Polynomial, theta: &Polynomial, centre: f64, radius: f64) -> Self {
+        let bounds = |p: &Polynomial| {
+            let d: Vec<f64> = (0..=p.degree())
+                .map(|j| p.derivative(centre, j).abs())
+                .collect();
+            [1, 2, 3].map(|k| {
+                let sum = (k..d.len())
+                    .rev()
+                    .fold(0.0, |acc, j| acc * radius / (j - k + 1) as f64 + d[j]);
+                sum * (1.0 + 1e-9)
+            })
+        };
+        RateBounds {
+            phi: bounds(phi),
+            theta: bounds(theta),
+        }
+    }
+
+    /// The larger of two bounds, component by component.
+    fn max(self, other: &RateBounds) -> RateBounds {
+        let max = |a: [f64; 3], b: [f64; 3]| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
+        RateBounds {
+            phi: max(self.phi, other.phi),
+            theta: max(self.theta, other.theta),
+        }
+    }
+
+    /// Whether, with these bounds on $[x, y]$, no watched function reaches its tolerance there
+    /// (module documentation): $|\tfrac{d}{dt}\cos\theta| \le \Theta_1$; with $V = |(\Phi_1,
+    /// \Theta_1)| \ge |(p, q)|, |(\dot\varphi, \dot\theta)|$ and $V' = |(\Phi_2 + 2\Phi_1\Theta_1,
+    /// \Theta_2 + \Theta_1^2 + \Phi_1^2)| \ge |(\dot p, \dot q)|$, the measures are at least
+    /// $|pb - qa|/(V V')$ and $|(p, q)|/V$, where $|\tfrac{d}{dt}|(p, q)|| \le V'$ and
+    /// $|\tfrac{d}{dt}(pb - qa)| \le \Phi_1|\ddot B| + \Theta_1|\ddot A| + \Phi_2 V^2 +
+    /// 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$ with $|\dot A| \le \Phi_2 + \Phi_1\Theta_1$,
+    /// $|\dot B| \le \Theta_2 + \Theta_1^2$, $|\ddot A| \le \Phi_3 + 2\Phi_2\Theta_1 +
+    /// \Phi_1\Theta_2 + \Phi_1\Theta_1^2$, $|\ddot B| \le \Theta_3 + 3\Theta_1\Theta_2 + \Theta_1^3$.
+    /// Each function is then bounded from its end values as in `singular::certified`.
+    fn certifies(&self, (x, wx): (f64, &Watched), (y, wy): (f64, &Watched)) -> bool {
+        let h = y - x;
+        let ([f1, f2, f3], [t1, t2, t3]) = (self.phi, self.theta);
+        let v = f1.hypot(t1);
+        let dv = (f2 + 2.0 * f1 * t1).hypot(t2 + t1 * t1 + f1 * f1);
+        let (da, db) = (f2 + f1 * t1, t2 + t1 * t1);
+        let dda = f3 + 2.0 * f2 * t1 + f1 * t2 + f1 * t1 * t1;
+        let ddb = t3 + 3.0 * t1 * t2 + t1 * t1 * t1;
+        let det_rate = f1 * ddb + t1 * dda + f2 * v * v + 2.0 * f1 * (f1 * da + t1 * db);
+        let tolerance = FLAT_SINGULARITY_TOLERANCE;
+        singular::certified(
+            wx.cos_theta,
+            wy.cos_theta,
+            t1 * h,
+            rotations::CHART_TOLERANCE,
+        ) & singular::certified(
+            wx.determinant,
+            wy.determinant,
+            det_rate * h,
+            tolerance * v * dv,
+        ) & (wx.speed + wy.speed - dv * h >= 2.0 * tolerance * v)
+    }
+}
+
+/// The refusal of a plan whose determinant of (58)/(60) changes sign between the samples at `a`
+/// and `b`, at the root `found`.
+#[cold]
+fn flat_crossing_error((a, b): (f64, f64), found: &singular::Found) -> Error {
+    Error::SingularSet {
+        time: found.time,
+        finger: 0,
+        quantity: "pb − qa".into(),
+        value: found.value,
+        reason: format!(
+            "object: the determinant pb − qa of the system (58)/(60) for y = AX changes sign \
+             between the samples at t = {a} s and t = {b} s: at t = {} s the plan crosses the \
+             singular set of the flat output (58); change the boundary rates or the duration",
+            found.time
+        ),
+    }
+}
+
+/// The refusal of a plan that comes within a tolerance of a singular set between the samples at
+/// `a` and `b`, at `time` where the watched values are `w` (or, when not `certified`, that could
+/// not be bounded away from it within the search's budget).
+#[cold]
+fn touch_error((a, b): (f64, f64), time: f64, w: &Watched, certified: bool) -> Error {
+    // written so that NaN counts as below
+    let chart = w.cos_theta.abs() >= rotations::CHART_TOLERANCE;
+    let rows = w.distance.rows >= FLAT_SINGULARITY_TOLERANCE;
+    let (quantity, value, tolerance, what) = match (chart, rows) {
+        (false, _) => (
+            "cos θ",
+            w.cos_theta,
+            rotations::CHART_TOLERANCE,
+            "cos θ of the RPY chart Ω = R_z(φ) R_y(θ) R_x(ψ) (gimbal lock: the RPY rates cannot \
+             be recovered from ω)",
+        ),
+        (true, false) => (
+            "pb − qa",
+            w.distance.rows,
+            FLAT_SINGULARITY_TOLERANCE,
+            "the sine between the rows of the system (58)/(60) for y = AX (the singular set of \
+             the flat output (58))",
+        ),
+        (true, true) => (
+            "|(p, q)|",
+            w.distance.denominator,
+            FLAT_SINGULARITY_TOLERANCE,
+            "the denominator |(p, q)|/|(φ̇, θ̇)| of (61) (the singular set of the flat output \
+             (58))",
+        ),
+    };
+    let between = format!("between the samples at t = {a} s and t = {b} s");
+    let event = if certified {
+        format!("comes within {tolerance:.0e} of zero {between} ({value:.3e} at t = {time} s)")
+    } else {
+        format!(
+            "cannot be bounded away from {tolerance:.0e} {between} within {} evaluations (at \
+             t = {time} s)",
+            singular::EVALUATION_BUDGET
+        )
+    };
+    Error::SingularSet {
+        time,
+        finger: 0,
+        quantity: quantity.into(),
+        value,
+        reason: format!(
+            "object: {what} {event}; change the boundary orientations, rates or the duration"
+        ),
     }
 }
 
@@ -880,9 +1457,13 @@ struct SingularDistance {
 }
 
 impl SingularDistance {
+    /// Whether both measures are at least [`FLAT_SINGULARITY_TOLERANCE`] (false for NaN).
+    fn is_regular(&self) -> bool {
+        self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
+    }
+
     fn check(&self, time: f64) -> Result<()> {
-        if self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
-        {
+        if self.is_regular() {
             return Ok(());
         }
         Err(Error::Singular {
@@ -935,8 +1516,8 @@ impl SingularDistance {
     }
 }
 
-/// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
-/// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
+/// One sample of the planners with integral variables ([`Integral::sample`]): everything but the
+/// contact point, and the quadrature's integrand.
 #[derive(Debug, Clone, Copy)]
 struct IntegralSample {
     /// Angles, rates and inputs (the contact point is NaN: it is the integral).
@@ -957,8 +1538,6 @@ pub struct FlatSample {
     /// The sign-carrying determinant $pb - qa$ of (58)/(60).
     pub determinant: f64,
     distance: SingularDistance,
-    /// ω of (10) from the angles and rates.
-    omega: Vector3<f64>,
 }
 
 impl FlatSample {
@@ -981,7 +1560,7 @@ pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     flat_output_jets((phi, theta, zeta.truncate()), radius).sample()
 }
 
-/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]).
+/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::write_row`]).
 #[derive(Debug, Clone, Copy)]
 struct RowValues {
     angles: [f64; 3],
@@ -1021,7 +1600,7 @@ impl FlatValues {
         }
     }
 
-    /// The sample: kinematics, determinant, distance to the singular set and ω.
+    /// The sample: kinematics, determinant and distance to the singular set.
     fn sample(&self) -> FlatSample {
         FlatSample {
             kinematics: SphereKinematics {
@@ -1033,7 +1612,6 @@ impl FlatValues {
             },
             determinant: self.determinant,
             distance: singular_distance_of(self.rows_58, [self.rates[0], self.rates[1]]),
-            omega: Vector3::from(self.omega),
         }
     }
 }
@@ -1096,55 +1674,21 @@ fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -
 }
 
 // ---------------------------------------------------------------------------------------------
-// Planning and verification
+// Verification
 // ---------------------------------------------------------------------------------------------
-
-impl Structure for SpherePlane {
-    fn plan(&self) -> Result<Plan> {
-        let m = &self.hand.motion;
-        let times = sample_times(m.start_time, m.duration, m.samples);
-        let columns = self.columns();
-        let names = std::iter::once("t")
-            .chain(columns.iter().copied())
-            .map(String::from)
-            .collect();
-        let mut table = Table::with_capacity(names, times.len());
-        if let Planned::FlatOutput { .. } = &self.planned {
-            // the contact point is algebraic: one pass; refuse a plan near or across the singular set
-            self.flat_rows(&times, &mut table)?;
-        } else {
-            // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
-            self.integral_rows(&times, &mut table)?;
-        }
-        Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
-    }
-}
-
-impl SpherePlane {
-    /// The running quadrature of the contact point $(x_C, y_C)$ for a plan of `samples` samples
-    /// (`no_pivoting`, `rest_to_rest`), from the start contact point; the integrand oscillates
-    /// with the angles, so the quadrature is sized by their travel
-    /// ([`quadrature::hermite_substeps`]).
-    fn contact_integral(&self, samples: usize) -> quadrature::HermiteIntegral<2> {
-        let start = SVector::<f64, 2>::new(
-            self.hand.start.x_c.unwrap_or(0.0),
-            self.hand.start.y_c.unwrap_or(0.0),
-        );
-        let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
-        quadrature::HermiteIntegral::new(start, samples, travel)
-    }
-}
 
 /// Every check of a sphere-plane plan, from its columns and the hand description alone (the
 /// planner is not used: a plan read back from disk is checked the same way).
 ///
 /// # Errors
-/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
-/// when the re-integration fails.
+/// The errors of [`SpherePlaneHand::resolve`]; [`Error::Column`] for a column the checks need that
+/// the table lacks; [`Error::Integration`] when the re-integration fails.
 pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
-    LocalTimes::of(table)?;
-    let mut report = verify_columns(hand, table)?;
-    let (reintegration, quadrature) = reintegration(hand, table)?;
+    let hand = hand.resolve()?;
+    let grid = LocalTimes::of(table)?;
+    let columns = SpherePlaneColumns::resolve(table.names(), &hand.planner())?;
+    let mut report = verify_columns(&hand, &columns, table)?;
+    let (reintegration, quadrature) = reintegration(&hand, &columns, table, &grid)?;
     report.push(reintegration);
     if let Some(q) = quadrature {
         report.push(q);
@@ -1157,24 +1701,33 @@ pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
 /// ([`crate::verification::sampled::reintegrate`]), and compares with the exported states; also returns the
 /// `quadrature` check (exported integral variables against the re-integrated ones) when they are
 /// quadratures. Both allow the interpolation error estimated from two interpolants.
-fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option<Check>)> {
-    let radius = hand.object.radius;
-    let grid = LocalTimes::of(table)?;
-    const STATE: [&str; 5] = ["phi", "theta", "psi", "x_c", "y_c"];
-    let columns = columns(table, STATE)?;
-    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
-    let u1 = Signal::of(table, "u1")?;
-    let u2 = Signal::of(table, "u2")?;
-    let u3 = if three_inputs {
-        Some(Signal::of(table, "u3")?)
-    } else {
-        None
-    };
+fn reintegration(
+    hand: &ResolvedSpherePlane,
+    c: &SpherePlaneColumns,
+    table: &Table,
+    grid: &LocalTimes,
+) -> Result<(Check, Option<Check>)> {
+    let radius = hand.radius;
+    let state = [
+        c.angles[0],
+        c.angles[1],
+        c.angles[2],
+        c.contact[0],
+        c.contact[1],
+    ];
+    let names = state.map(|column| table.names()[column.index()].as_str());
+    let columns = state.map(|column| table.values(column));
+    let signal = |column: Column| Signal::from_columns(table, column, None, None);
+    let (u1, u2, u3) = (
+        signal(c.inputs[0]),
+        signal(c.inputs[1]),
+        c.pivoting.map(signal),
+    );
     let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
         .map(|k| SVector::<f64, 5>::from(columns.each_ref().map(|c| c[k])))
         .collect();
-    let integrated = reintegrate(&grid, &exported, radius, |interpolant, tau, x| {
-        let u = |s: &Signal| s.at(&grid, interpolant, tau)[0];
+    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, x| {
+        let u = |s: &Signal| s.at(grid, interpolant, tau)[0];
         let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
         kinematics_rhs(x, &inputs, radius)
     })?;
@@ -1198,48 +1751,34 @@ fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option
     }
     for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
         let t = grid.start + grid.tau[k];
-        for i in 0..3 {
-            residual.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+        for i in 0..5 {
+            let unit = if i < 3 { 1.0 } else { radius };
+            residual.record_allowed(t, (x[i] - columns[i][k]) / unit, spread[i] / unit, names[i]);
         }
         for i in 3..5 {
-            residual.record_allowed(
-                t,
-                (x[i] - columns[i][k]) / radius,
-                spread[i] / radius,
-                STATE[i],
-            );
-            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
         }
         // the defects summed over the plan: a drift too small to see on one interval
         let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
         for i in 0..5 {
             let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, STATE[i]);
+            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, names[i]);
         }
     }
-    let quadrature = (hand.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
-    Ok((residual.finish(), quadrature))
+    let flat = matches!(hand.ends, SpherePlaneEnds::FlatOutput { .. });
+    Ok((residual.finish(), (!flat).then(|| quadrature.finish())))
 }
 
 /// The checks that read the exported columns only (and the hand description).
 ///
 /// The angular velocity is always recomputed by (10) from the exported angles and rates; the
 /// derived columns `omega_x omega_y omega_z` are compared with it where the table has them.
-fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
-    let times = column(table, "t")?;
-    let radius = hand.object.radius;
-    let [phi, theta, psi] = columns(table, ["phi", "theta", "psi"])?;
-    let [phi_dot, theta_dot, psi_dot] = columns(table, ["phi_dot", "theta_dot", "psi_dot"])?;
-    let [x_d_dot, y_d_dot] = columns(table, ["x_d_dot", "y_d_dot"])?;
-    let [u1, u2] = columns(table, ["u1", "u2"])?;
-    let omega_columns = columns(table, ["omega_x", "omega_y", "omega_z"]).ok();
-    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
-    let u3 = if three_inputs {
-        Some(column(table, "u3")?)
-    } else {
-        None
-    };
-
+fn verify_columns(
+    hand: &ResolvedSpherePlane,
+    c: &SpherePlaneColumns,
+    table: &Table,
+) -> Result<Report> {
+    let radius = hand.radius;
     let mut rolling = Residual::standard(
         Standard::RollingTangential,
         "tangential velocity of the sphere's material point at the contact (ṗ_o + ω × r, ω from (10) \
@@ -1261,17 +1800,18 @@ fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
          (12); u3 otherwise, (63)), relative to max |ω|",
         verification::GEOMETRY_TOLERANCE,
     );
-    for k in 0..times.len() {
-        let t = times[k];
-        let angles = Vector3::new(phi[k], theta[k], psi[k]);
-        let rates = Vector3::new(phi_dot[k], theta_dot[k], psi_dot[k]);
-        let omega = angular_velocity(&angles, &rates);
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[c.t];
+        let omega = angular_velocity(&vector(row, c.angles), &vector(row, c.rates));
         let r = Vector3::new(0.0, 0.0, -radius);
         let sphere = spatial_material_velocity(&Vector3::zeros(), &omega, &r);
         // the plane's velocity, exported twice: its own columns and −(u1, u2) (misprint 6)
+        let [x_d_dot, y_d_dot] = c.plane_velocity.map(|column| row[column]);
+        let [u1, u2] = c.inputs.map(|column| row[column]);
         for plane in [
-            Vector3::new(x_d_dot[k], y_d_dot[k], 0.0),
-            Vector3::new(-u1[k], -u2[k], 0.0),
+            Vector3::new(x_d_dot, y_d_dot, 0.0),
+            Vector3::new(-u1, -u2, 0.0),
         ] {
             let relative = sphere - plane;
             rolling.record(t, relative.xy().norm());
@@ -1279,115 +1819,93 @@ fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
         }
         rolling.scale_by(radius * omega.norm());
         normal.scale_by(radius * omega.norm());
-        if let Some(exported) = &omega_columns {
-            let exported = Vector3::new(exported[0][k], exported[1][k], exported[2][k]);
-            omega_check.record(t, (exported - omega).norm());
+        if let Some(exported) = c.omega {
+            omega_check.record(t, (vector(row, exported) - omega).norm());
             omega_check.scale_by(omega.norm());
         }
-        let pivot_input = u3.as_ref().map_or(0.0, |u| u[k]);
-        pivoting.record(t, omega.z - pivot_input);
+        pivoting.record(t, omega.z - c.pivoting.map_or(0.0, |u3| row[u3]));
         pivoting.scale_by(omega.norm());
     }
 
-    let mut boundary = Residual::standard(
+    let mut boundary_check = Residual::standard(
         Standard::Boundary,
         "first and last samples against the start and goal of the hand file (orientation, contact \
          point where prescribed, and the rates: zero for rest-to-rest plans, the given ones and \
          their inputs (62) for flat_output)",
     );
-    let last = table.rows() - 1;
-    for (row, state) in [(0, &hand.start), (last, &hand.goal)] {
-        let angles = state.angles();
-        let mut expected = vec![("phi", angles[0]), ("theta", angles[1]), ("psi", angles[2])];
-        if let Some(x) = state.x_c {
-            expected.push(("x_c", x));
+    let rows = [0, table.rows() - 1];
+    for (row, (angles, contact, rates)) in rows.into_iter().zip(hand.boundary_states()) {
+        // angles in rad, rates in rad/s: x_c, y_c, u1, u2 are compared divided by R
+        let mut expected: Vec<(Column, f64, f64)> = c
+            .angles
+            .into_iter()
+            .zip(angles)
+            .map(|(c, v)| (c, v, 1.0))
+            .collect();
+        if let Some(contact) = contact {
+            expected.extend(
+                c.contact
+                    .into_iter()
+                    .zip(contact)
+                    .map(|(c, v)| (c, v, radius)),
+            );
         }
-        if let Some(y) = state.y_c {
-            expected.push(("y_c", y));
-        }
-        let rates = match state.rates {
-            Some(r) => Some(Vector3::from(r)),
-            None => (hand.motion.kappa >= 1).then(Vector3::zeros),
-        };
+        let rates = rates.or((hand.motion.kappa >= 1).then_some([0.0; 3]));
         if let Some(rates) = rates {
-            let u = inputs_from_rates(&angles, &rates, radius);
-            expected.extend([
-                ("phi_dot", rates[0]),
-                ("theta_dot", rates[1]),
-                ("psi_dot", rates[2]),
-                ("u1", u[0] / radius),
-                ("u2", u[1] / radius),
-            ]);
-            if three_inputs {
-                expected.push(("u3", u[2]));
-            }
+            let u = inputs_from_rates(&angles.into(), &rates.into(), radius);
+            expected.extend(c.rates.into_iter().zip(rates).map(|(c, v)| (c, v, 1.0)));
+            expected.extend([(c.inputs[0], u[0], radius), (c.inputs[1], u[1], radius)]);
+            expected.extend(c.pivoting.map(|u3| (u3, u[2], 1.0)));
         }
-        // velocities are compared in rad/s: u1, u2 are divided by R (and x_c, y_c by R)
-        boundary_scaled(table, row, &expected, radius, &mut boundary)?;
+        boundary(table, c.t, row, &expected, &mut boundary_check);
     }
 
     let mut checks = vec![rolling.finish(), normal.finish()];
-    if omega_columns.is_some() {
+    if c.omega.is_some() {
         checks.push(omega_check.finish());
     }
     checks.extend([
         pivoting.finish(),
-        boundary.finish(),
+        boundary_check.finish(),
         verification::derivative_consistency(table),
     ]);
-    if hand.planner == SpherePlanePlanner::FlatOutput {
-        checks.push(flat_output_check(table, radius)?);
+    if let (Some([zeta, _]), Some(u3)) = (c.zeta, c.pivoting) {
+        checks.push(flat_output_check(c, zeta, u3, table, radius));
     }
-    Ok(Report::new("sphere_plane", times.len(), checks, Vec::new()))
-}
-
-/// Boundary values where `u1`, `u2` (and `x_c`, `y_c`) are compared after division by R, so that
-/// every entry is an angle (rad) or a rate (rad/s).
-fn boundary_scaled(
-    table: &Table,
-    row: usize,
-    expected: &[(&str, f64)],
-    radius: f64,
-    residual: &mut Residual,
-) -> Result<()> {
-    let t = table.row(row)[0];
-    for (name, value) in expected {
-        let got = column(table, name)?[row];
-        let (got, value) = match *name {
-            "u1" | "u2" => (got / radius, *value),
-            "x_c" | "y_c" => (got / radius, value / radius),
-            _ => (got, *value),
-        };
-        residual.record(t, got - value);
-        residual.scale_by(value.abs().max(1.0));
-    }
-    Ok(())
+    Ok(Report::new(
+        "sphere_plane",
+        table.rows(),
+        checks,
+        Vec::new(),
+    ))
 }
 
 /// The inverse map of Proposition 3 on the exported columns: (58) of the exported state and inputs
 /// against the exported ζ.
-fn flat_output_check(table: &Table, radius: f64) -> Result<Check> {
-    let times = column(table, "t")?;
-    let c = columns(
-        table,
-        [
-            "phi", "theta", "psi", "x_c", "y_c", "u1", "u2", "u3", "zeta",
-        ],
-    )?;
+fn flat_output_check(
+    c: &SpherePlaneColumns,
+    zeta: Column,
+    u3: Column,
+    table: &Table,
+    radius: f64,
+) -> Check {
     let mut residual = Residual::new(
         "flat_output",
         "ζ of (58) from the exported state and inputs (rates by (63)) against the exported ζ, \
          relative to max |ζ|",
         verification::ROLLING_TOLERANCE,
     );
-    for k in 0..times.len() {
-        let state = [c[0][k], c[1][k], c[2][k], c[3][k], c[4][k]];
-        let inputs = Vector3::new(c[5][k], c[6][k], c[7][k]);
-        match flat_output(&state, &inputs, radius, times[k]) {
-            Ok(y) => residual.record(times[k], y[2] - c[8][k]),
-            Err(_) => residual.record(times[k], f64::NAN),
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[c.t];
+        let [phi, theta, psi] = c.angles.map(|column| row[column]);
+        let state = [phi, theta, psi, row[c.contact[0]], row[c.contact[1]]];
+        let inputs = Vector3::new(row[c.inputs[0]], row[c.inputs[1]], row[u3]);
+        match flat_output(&state, &inputs, radius, t) {
+            Ok(y) => residual.record(t, y[2] - row[zeta]),
+            Err(_) => residual.record(t, f64::NAN),
         }
-        residual.scale_by(c[8][k]);
+        residual.scale_by(row[zeta]);
     }
-    Ok(residual.finish())
+    residual.finish()
 }

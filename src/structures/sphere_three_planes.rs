@@ -33,6 +33,20 @@
 //! them on grids of 1001 samples or more (while the angles travel at most 10 rad;
 //! [`quadrature::hermite_substeps`]), one sample at a time: a row is
 //! [`SphereThreePlanes::kinematics`] at its time.
+//!
+//! # The RPY chart between samples
+//! θ(t) = θ_I + Δθ s(t) with s increasing from 0 to 1, so θ passes every value between θ_I and
+//! θ_F once: cos θ vanishes inside the plan exactly when some π/2 + kπ lies strictly between them,
+//! at the time where θ(t) equals it (found once, by bisection on θ(t);
+//! `singular::monotone_chart_crossing`). Such a plan is refused with [`crate::Error::SingularSet`] naming
+//! `cos θ` and that time, whatever the sample grid; otherwise |cos θ| is smallest at an end, which
+//! validation keeps inside the chart.
+//!
+//! # Columns and the hand
+//! The columns are [`ThreePlanesColumns`] (docs/output-contract.md): the planner writes its rows
+//! through them, and the verification and the pictures read any table through them. The hand file
+//! ([`SphereThreePlanesHand`]) is resolved once ([`SphereThreePlanesHand::resolve`]) into
+//! [`ResolvedThreePlanes`], which the planner and the checks use.
 
 use crate::hand::{finite, in_range, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
@@ -40,17 +54,19 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
-use crate::structures::sphere_plane::{ChartCrossing, Sphere};
+use crate::schema::{derivative, Column, Layout, Schema};
+use crate::singular;
+use crate::structures::sphere_plane::{boundary, check_pitch, put, vector, Sphere};
 use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
-use crate::verification::{
-    self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
-};
-use crate::{Error, Result};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
+use crate::Result;
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
-/// Hand description of the sphere between three planes (`structure = "sphere_three_planes"`); see
-/// `docs/hand-format.md`.
+/// Hand description of the sphere between three planes (`structure = "sphere_three_planes"`), as
+/// the hand file writes it; see `docs/hand-format.md`. [`SphereThreePlanesHand::resolve`] checks
+/// it and gives the values the planner uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereThreePlanesHand {
@@ -118,142 +134,192 @@ pub struct ThreePlanesStart {
     pub y_c3: f64,
 }
 
-impl ThreePlanesStart {
-    fn pose(&self) -> [f64; 6] {
-        [
-            self.x_o,
-            self.y_o,
-            self.z_o,
-            self.phi.radians(),
-            self.theta.radians(),
-            self.psi.radians(),
-        ]
-    }
-
-    /// $(y_{C1}, z_{C1}, x_{C2}, z_{C2}, x_{C3}, y_{C3})$ at the start.
-    fn contacts(&self) -> [f64; 6] {
-        [
-            self.y_c1, self.z_c1, self.x_c2, self.z_c2, self.x_c3, self.y_c3,
-        ]
-    }
+/// $(x_o, y_o, z_o, \varphi, \theta, \psi)$ of a pose, m and rad.
+fn pose(x: [f64; 3], [phi, theta, psi]: [Angle; 3]) -> [f64; 6] {
+    [x[0], x[1], x[2], phi.0, theta.0, psi.0]
 }
 
-impl SpherePose {
-    fn pose(&self) -> [f64; 6] {
-        [
-            self.x_o,
-            self.y_o,
-            self.z_o,
-            self.phi.radians(),
-            self.theta.radians(),
-            self.psi.radians(),
-        ]
-    }
-}
-
-/// Names of the pose fields in the order of [`SpherePose::pose`].
+/// Names of the pose fields (and columns) in the order of [`ResolvedThreePlanes::start`].
 const POSE_FIELDS: [&str; 6] = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
-/// Names of the contact coordinates in the order of [`ThreePlanesStart::contacts`].
+/// Names of the contact coordinates in the order of [`ResolvedThreePlanes::contacts`].
 const CONTACT_FIELDS: [&str; 6] = ["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"];
 
+/// A hand description of the sphere between three planes, checked, with every value the planner
+/// and the checks use ([`SphereThreePlanesHand::resolve`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedThreePlanes {
+    /// Timing.
+    pub motion: Motion,
+    /// Radius R of the sphere, m.
+    pub radius: f64,
+    /// Initial pose $(x_o, y_o, z_o, \varphi, \theta, \psi)$, m and rad (a steady state).
+    pub start: [f64; 6],
+    /// Final pose, as `start`.
+    pub goal: [f64; 6],
+    /// Initial contact points $(y_{C1}, z_{C1}, x_{C2}, z_{C2}, x_{C3}, y_{C3})$ in the planes'
+    /// frames, m.
+    pub contacts: [f64; 6],
+}
+
 impl SphereThreePlanesHand {
-    /// Validates the description (defaults are filled by serde: contact points 0).
-    pub fn validate(&mut self) -> Result<()> {
+    /// Checks every value and gives the resolved description.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidField`] naming the first field out of its range: timing, radius, a
+    /// coordinate that is not finite or too large, a pitch outside the RPY chart.
+    pub fn resolve(&self) -> Result<ResolvedThreePlanes> {
         self.motion.validate("motion")?;
-        self.motion.check_memory("motion", ROW)?;
-        crate::hand::positive("object.radius", self.object.radius)?;
-        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
+        let (_, names) = ThreePlanesColumns::declare(&())?;
+        self.motion.check_memory("motion", names.len())?;
+        let radius = self.object.radius;
+        crate::hand::positive("object.radius", radius)?;
+        in_range("object.radius", radius, &LENGTH_RANGE)?;
+        let (s, g) = (&self.start, &self.goal);
+        let start = pose([s.x_o, s.y_o, s.z_o], [s.phi, s.theta, s.psi]);
+        let goal = pose([g.x_o, g.y_o, g.z_o], [g.phi, g.theta, g.psi]);
+        let contacts = [s.y_c1, s.z_c1, s.x_c2, s.z_c2, s.x_c3, s.y_c3];
         let fields = [
-            ("start", &POSE_FIELDS, self.start.pose()),
-            ("start", &CONTACT_FIELDS, self.start.contacts()),
-            ("goal", &POSE_FIELDS, self.goal.pose()),
+            ("start", &POSE_FIELDS[..], &start[..]),
+            ("start", &CONTACT_FIELDS[..], &contacts[..]),
+            ("goal", &POSE_FIELDS[..], &goal[..]),
         ];
         for (part, names, values) in fields {
             for (name, value) in names.iter().zip(values) {
-                finite(format_args!("{part}.{name}"), value)?;
+                finite(format_args!("{part}.{name}"), *value)?;
             }
         }
-        // The positions and contact coordinates (the angles are bounded when they are read).
-        for (part, values) in [
-            ("start", &self.start.pose()[..3]),
-            ("start", &self.start.contacts()[..]),
-            ("goal", &self.goal.pose()[..3]),
-        ] {
-            let names: &[&str] = if values.len() == 3 {
-                &POSE_FIELDS[..3]
-            } else {
-                &CONTACT_FIELDS
-            };
+        // the positions and contact coordinates (the angles are bounded when they are read)
+        let [(_, pose_names, _), contact_fields, _] = fields;
+        let positions = [
+            ("start", &pose_names[..3], &start[..3]),
+            contact_fields,
+            ("goal", &pose_names[..3], &goal[..3]),
+        ];
+        for (part, names, values) in positions {
             for (name, value) in names.iter().zip(values) {
                 in_range(format_args!("{part}.{name}"), *value, &COORDINATE_RANGE)?;
             }
         }
-        for (name, theta) in [
-            ("start.theta", self.start.theta.radians()),
-            ("goal.theta", self.goal.theta.radians()),
-        ] {
-            if theta.cos().abs() < rotations::CHART_TOLERANCE {
-                return Err(Error::field(
-                    name,
-                    format!(
-                        "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
-                        rotations::CHART_TOLERANCE
-                    ),
-                ));
-            }
-        }
-        Ok(())
+        check_pitch("start.theta", start[4])?;
+        check_pitch("goal.theta", goal[4])?;
+        Ok(ResolvedThreePlanes {
+            motion: self.motion.clone(),
+            radius,
+            start,
+            goal,
+            contacts,
+        })
+    }
+
+    /// Checks every value ([`SphereThreePlanesHand::resolve`]).
+    ///
+    /// # Errors
+    /// As [`SphereThreePlanesHand::resolve`].
+    pub fn validate(&self) -> Result<()> {
+        self.resolve().map(|_| ())
     }
 }
 
-/// Column names (docs/output-contract.md), then the planes' velocities and ω.
-pub const COLUMNS: [&str; 42] = [
-    "x_o",
-    "y_o",
-    "z_o",
-    "phi",
-    "theta",
-    "psi",
-    "x_o_dot",
-    "y_o_dot",
-    "z_o_dot",
-    "phi_dot",
-    "theta_dot",
-    "psi_dot",
-    "u1",
-    "u2",
-    "u3",
-    "y_c1",
-    "z_c1",
-    "x_c2",
-    "z_c2",
-    "x_c3",
-    "y_c3",
-    "x_d1",
-    "y_d1",
-    "z_d1",
-    "x_d2",
-    "y_d2",
-    "z_d2",
-    "x_d3",
-    "y_d3",
-    "z_d3",
-    // added after the contract
-    "x_d1_dot",
-    "y_d1_dot",
-    "z_d1_dot",
-    "x_d2_dot",
-    "y_d2_dot",
-    "z_d2_dot",
-    "x_d3_dot",
-    "y_d3_dot",
-    "z_d3_dot",
-    "omega_x",
-    "omega_y",
-    "omega_z",
-];
+impl ResolvedThreePlanes {
+    /// The hand description with every value written out (what `plan.json` holds); its
+    /// [`SphereThreePlanesHand::resolve`] gives back `self`.
+    pub fn description(&self) -> SphereThreePlanesHand {
+        let ([x, y, z, phi, theta, psi], g) = (self.start, self.goal);
+        let [y_c1, z_c1, x_c2, z_c2, x_c3, y_c3] = self.contacts;
+        SphereThreePlanesHand {
+            motion: self.motion.clone(),
+            object: Sphere {
+                radius: self.radius,
+            },
+            start: ThreePlanesStart {
+                x_o: x,
+                y_o: y,
+                z_o: z,
+                phi: Angle(phi),
+                theta: Angle(theta),
+                psi: Angle(psi),
+                y_c1,
+                z_c1,
+                x_c2,
+                z_c2,
+                x_c3,
+                y_c3,
+            },
+            goal: SpherePose {
+                x_o: g[0],
+                y_o: g[1],
+                z_o: g[2],
+                phi: Angle(g[3]),
+                theta: Angle(g[4]),
+                psi: Angle(g[5]),
+            },
+        }
+    }
+}
 
-const ROW: usize = COLUMNS.len() + 1;
+/// The columns of a plan of the sphere between three planes (docs/output-contract.md), in the
+/// order of `trajectory.csv`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThreePlanesColumns {
+    /// `t`, s.
+    pub t: Column,
+    /// `x_o y_o z_o`: the centre $p_o$, m.
+    pub centre: [Column; 3],
+    /// `phi theta psi`, rad.
+    pub angles: [Column; 3],
+    /// `x_o_dot y_o_dot z_o_dot`, m/s.
+    pub velocity: [Column; 3],
+    /// `phi_dot theta_dot psi_dot`, rad/s.
+    pub rates: [Column; 3],
+    /// `u1 u2 u3`, rad/s.
+    pub inputs: [Column; 3],
+    /// `y_c1 z_c1 x_c2 z_c2 x_c3 y_c3`: contact points in the planes' frames, m.
+    pub contacts: [Column; 6],
+    /// `x_di y_di z_di` of plane i = 1, 2, 3: the planes' positions, m.
+    pub planes: [[Column; 3]; 3],
+    /// `x_di_dot y_di_dot z_di_dot`: the planes' velocities, m/s.
+    pub plane_velocities: [[Column; 3]; 3],
+    /// `omega_x omega_y omega_z`, rad/s: written by the planner, not checked (a reader without them
+    /// gets `None`).
+    pub omega: Option<[Column; 3]>,
+}
+
+impl Schema for ThreePlanesColumns {
+    type Shape = ();
+
+    fn layout<L: Layout>(layout: &mut L, _: &()) -> Result<Self> {
+        let t = layout.required("t")?;
+        let p = layout.all(POSE_FIELDS)?;
+        let v = layout.all(POSE_FIELDS.map(|name| derivative(name, 1)))?;
+        let inputs = layout.all(["u1", "u2", "u3"])?;
+        let contacts = layout.all(CONTACT_FIELDS)?;
+        let plane = |i: usize, order: usize| {
+            ["x", "y", "z"].map(|a| derivative(&format!("{a}_d{i}"), order))
+        };
+        let planes = [
+            layout.all(plane(1, 0))?,
+            layout.all(plane(2, 0))?,
+            layout.all(plane(3, 0))?,
+        ];
+        let plane_velocities = [
+            layout.all(plane(1, 1))?,
+            layout.all(plane(2, 1))?,
+            layout.all(plane(3, 1))?,
+        ];
+        Ok(ThreePlanesColumns {
+            t,
+            centre: [p[0], p[1], p[2]],
+            angles: [p[3], p[4], p[5]],
+            velocity: [v[0], v[1], v[2]],
+            rates: [v[3], v[4], v[5]],
+            inputs,
+            contacts,
+            planes,
+            plane_velocities,
+            omega: layout.all_derived(["omega_x", "omega_y", "omega_z"])?,
+        })
+    }
+}
 
 /// The directions $e_i$ from the centre to the contacts (Example 2).
 pub const CONTACT_DIRECTIONS: [[f64; 3]; 3] = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]];
@@ -278,21 +344,27 @@ pub struct ThreePlanesKinematics {
 /// The sphere between three planes, ready to plan.
 #[derive(Debug, Clone)]
 pub struct SphereThreePlanes {
-    hand: SphereThreePlanesHand,
+    resolved: ResolvedThreePlanes,
+    columns: ThreePlanesColumns,
+    names: Arc<[String]>,
     /// $x_o, y_o, z_o$ (70).
     centre: RestToRestProfile<3>,
     /// $\varphi, \theta, \psi$ (70), with the same profile as the centre (the same κ and
     /// interval): it is evaluated once per time for both.
     angles: RestToRestProfile<3>,
+    /// Where θ(t) passes π/2 + kπ, and the value passed (module documentation).
+    chart_crossing: Option<(f64, f64)>,
 }
 
 impl SphereThreePlanes {
-    /// Builds the structure from a hand description (validated here).
+    /// Builds the structure from a hand description ([`SphereThreePlanesHand::resolve`]).
+    ///
+    /// # Errors
+    /// As [`SphereThreePlanesHand::resolve`].
     pub fn new(hand: &SphereThreePlanesHand) -> Result<Self> {
-        let mut hand = hand.clone();
-        hand.validate()?;
-        let m = &hand.motion;
-        let (from, to) = (hand.start.pose(), hand.goal.pose());
+        let resolved = hand.resolve()?;
+        let m = &resolved.motion;
+        let (from, to) = (resolved.start, resolved.goal);
         // the three components of the pose from `first` on
         let part = |first: usize| -> Result<RestToRestProfile<3>> {
             let [from, to] = [&from, &to].map(|x| [x[first], x[first + 1], x[first + 2]]);
@@ -301,16 +373,25 @@ impl SphereThreePlanes {
         let (centre, angles) = (part(0)?, part(3)?);
         // `sample` evaluates the angles' profile for both
         debug_assert_eq!(centre.profile(), angles.profile());
+        let chart_crossing = singular::monotone_chart_crossing(
+            |t| angles.derivatives::<1>(t)[1][0],
+            (m.start_time, from[4]),
+            (m.end_time(), to[4]),
+        );
+        let (columns, names) = ThreePlanesColumns::declare(&())?;
         Ok(SphereThreePlanes {
-            hand,
+            resolved,
+            columns,
+            names,
             centre,
             angles,
+            chart_crossing,
         })
     }
 
     /// The resolved hand description.
-    pub fn hand(&self) -> &SphereThreePlanesHand {
-        &self.hand
+    pub fn resolved(&self) -> &ResolvedThreePlanes {
+        &self.resolved
     }
 
     /// The planned kinematics at any time t (s).
@@ -333,7 +414,7 @@ impl SphereThreePlanes {
         let sc_theta = angle(1).sin_cos();
         let g = rotations::angular_velocity_jet(angle(0).sin_cos(), sc_theta, slopes);
         let omega = g.map(|component| rate_along_profile(&component, &s));
-        let radius = self.hand.object.radius;
+        let radius = self.resolved.radius;
         let rolling = |k: usize| {
             SVector::<f64, 3>::new(
                 omega[2][k] * radius,
@@ -357,17 +438,22 @@ impl SphereThreePlanes {
         }
     }
 
-    /// The row at t from the kinematics and the integral variables $(y_{C1}, z_{C1}, z_{C2})$:
-    /// the other contact coordinates by (18) (misprint 1), the planes by (15) (misprint 8) and
-    /// their velocities.
-    fn row(&self, t: f64, k: &ThreePlanesKinematics, [y_c1, z_c1, z_c2]: [f64; 3]) -> [f64; ROW] {
-        let radius = self.hand.object.radius;
-        let c0 = self.hand.start.contacts();
+    /// Writes the row at t from the kinematics and the integral variables $(y_{C1}, z_{C1},
+    /// z_{C2})$: the other contact coordinates by (18) (misprint 1), the planes by (15) (misprint
+    /// 8) and their velocities.
+    fn write_row(
+        &self,
+        row: &mut [f64],
+        t: f64,
+        k: &ThreePlanesKinematics,
+        [y_c1, z_c1, z_c2]: [f64; 3],
+    ) {
+        let (radius, c0, c) = (self.resolved.radius, self.resolved.contacts, &self.columns);
         // (18), misprint 1
         let x_c2 = (y_c1 - c0[0]) + c0[2];
         let x_c3 = -(z_c1 - c0[1]) + c0[4];
         let y_c3 = (z_c2 - c0[3]) + c0[5];
-        let (p, v, w, u) = (k.centre, k.velocity, k.omega, k.inputs);
+        let (p, v, u) = (k.centre, k.velocity, k.inputs);
         // (15), misprint 8
         let planes = [
             [p[0] - radius, p[1] - y_c1, p[2] - z_c1],
@@ -381,16 +467,20 @@ impl SphereThreePlanes {
             [v[0] - ru[0], v[1], v[2] - ru[2]],
             [v[0] + ru[1], v[1] - ru[2], v[2]],
         ];
-        let (a, r) = (k.angles, k.rates);
-        let [d1, d2, d3] = planes;
-        let [v1, v2, v3] = plane_velocities;
-        // the columns in the order of COLUMNS (one array: no copies)
-        [
-            t, p[0], p[1], p[2], a[0], a[1], a[2], v[0], v[1], v[2], r[0], r[1], r[2], u[0], u[1],
-            u[2], y_c1, z_c1, x_c2, z_c2, x_c3, y_c3, d1[0], d1[1], d1[2], d2[0], d2[1], d2[2],
-            d3[0], d3[1], d3[2], v1[0], v1[1], v1[2], v2[0], v2[1], v2[2], v3[0], v3[1], v3[2],
-            w[0], w[1], w[2],
-        ]
+        row[c.t] = t;
+        put(row, c.centre, p.into());
+        put(row, c.angles, k.angles.into());
+        put(row, c.velocity, v.into());
+        put(row, c.rates, k.rates.into());
+        put(row, c.inputs, u.into());
+        put(row, c.contacts, [y_c1, z_c1, x_c2, z_c2, x_c3, y_c3]);
+        for i in 0..3 {
+            put(row, c.planes[i], planes[i]);
+            put(row, c.plane_velocities[i], plane_velocities[i]);
+        }
+        if let Some(omega) = c.omega {
+            put(row, omega, k.omega.into());
+        }
     }
 }
 
@@ -404,16 +494,17 @@ struct ThreePlanesSample {
 }
 
 impl Structure for SphereThreePlanes {
+    /// The rows sample by sample: the chart at the sample and between it and the previous one
+    /// (module documentation), the running Hermite quadrature of $y_{C1}, z_{C1}, z_{C2}$, the row.
+    ///
+    /// # Errors
+    /// [`crate::Error::Singular`] at a sample outside the RPY chart; [`crate::Error::SingularSet`] where θ
+    /// passes π/2 + kπ between two samples.
     fn plan(&self) -> Result<Plan> {
-        let m = &self.hand.motion;
+        let m = &self.resolved.motion;
         let times = sample_times(m.start_time, m.duration, m.samples);
-        let c0 = self.hand.start.contacts();
-        let names = std::iter::once("t")
-            .chain(COLUMNS)
-            .map(String::from)
-            .collect();
-        let mut table = Table::with_capacity(names, times.len());
-        // one pass: y_C1, z_C1, z_C2 are the running Hermite quadrature of R u
+        let c0 = self.resolved.contacts;
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
         // the integrand oscillates with the angles: size the quadrature by their travel
         let travel = self
@@ -422,15 +513,24 @@ impl Structure for SphereThreePlanes {
             .iter()
             .fold(0.0_f64, |m, d| m.max(d.abs()));
         let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
-        let mut chart = ChartCrossing::default();
+        let mut previous = f64::NEG_INFINITY;
         for &t in &times {
             let sample = self.sample(t);
             let integral = integral.advance(t, sample.integrand, |t| self.sample(t).integrand);
             let k = &sample.kinematics;
-            chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-            table.push_row(&self.row(t, k, integral.into()));
+            if sample.cos_theta.abs() < 2.0 * rotations::CHART_TOLERANCE {
+                rotations::check_chart(k.angles[1], t)?;
+            }
+            if let Some((time, crossed)) = self.chart_crossing {
+                if previous < time && time <= t {
+                    return Err(singular::chart_crossing_error(previous, t, time, crossed));
+                }
+            }
+            previous = t;
+            self.write_row(table.push_zeroed_row(), t, k, integral.into());
         }
-        Ok(Plan::new(Hand::SphereThreePlanes(self.hand.clone()), table))
+        let hand = Hand::SphereThreePlanes(self.resolved.description());
+        Ok(Plan::new(hand, table))
     }
 }
 
@@ -439,12 +539,14 @@ impl Structure for SphereThreePlanes {
 /// way).
 ///
 /// # Errors
-/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
-/// when the re-integration fails.
+/// The errors of [`SphereThreePlanesHand::resolve`]; [`crate::Error::Column`] for a column the checks
+/// need that the table lacks; [`crate::Error::Integration`] when the re-integration fails.
 pub fn verify_table(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report> {
+    let hand = hand.resolve()?;
+    let columns = ThreePlanesColumns::resolve(table.names(), &())?;
     let grid = LocalTimes::of(table)?;
-    let mut report = verify_columns(hand, table)?;
-    let (reintegration, quadrature) = reintegration(hand, table, &grid)?;
+    let mut report = verify_columns(&hand, &columns, table)?;
+    let (reintegration, quadrature) = reintegration(&hand, &columns, table, &grid)?;
     report.push(reintegration);
     report.push(quadrature);
     Ok(report)
@@ -461,20 +563,22 @@ pub fn verify_table(hand: &SphereThreePlanesHand, table: &Table) -> Result<Repor
 /// Returns `reintegration` (angles in rad, contacts relative to R) and `quadrature` (the three
 /// integral variables), both allowing the interpolation error estimated from two interpolants.
 fn reintegration(
-    hand: &SphereThreePlanesHand,
+    hand: &ResolvedThreePlanes,
+    c: &ThreePlanesColumns,
     table: &Table,
     grid: &LocalTimes,
 ) -> Result<(Check, Check)> {
-    let radius = hand.object.radius;
-    let names = [
-        "phi", "theta", "psi", "y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3",
-    ];
-    let columns = columns(table, names)?;
-    let inputs = [
-        Signal::of(table, "u1")?,
-        Signal::of(table, "u2")?,
-        Signal::of(table, "u3")?,
-    ];
+    let radius = hand.radius;
+    let state: [Column; 9] = std::array::from_fn(|i| {
+        if i < 3 {
+            c.angles[i]
+        } else {
+            c.contacts[i - 3]
+        }
+    });
+    let names = state.map(|column| table.names()[column.index()].as_str());
+    let columns = state.map(|column| table.values(column));
+    let inputs = c.inputs.map(|u| Signal::from_columns(table, u, None, None));
     let exported: Vec<SVector<f64, 9>> = (0..grid.tau.len())
         .map(|k| SVector::<f64, 9>::from(columns.each_ref().map(|c| c[k])))
         .collect();
@@ -518,16 +622,9 @@ fn reintegration(
     }
     for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
         let t = grid.start + grid.tau[k];
-        for i in 0..3 {
-            residual.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
-        }
-        for i in 3..9 {
-            residual.record_allowed(
-                t,
-                (x[i] - columns[i][k]) / radius,
-                spread[i] / radius,
-                names[i],
-            );
+        for i in 0..9 {
+            let unit = if i < 3 { 1.0 } else { radius };
+            residual.record_allowed(t, (x[i] - columns[i][k]) / unit, spread[i] / unit, names[i]);
         }
         for i in [3, 4, 6] {
             quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
@@ -543,19 +640,12 @@ fn reintegration(
 }
 
 /// The checks that read the exported columns only (and the hand description).
-fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report> {
-    let times = column(table, "t")?;
-    let radius = hand.object.radius;
-    let pose = columns(table, POSE_FIELDS)?;
-    let rate = columns(table, POSE_FIELDS.map(|f| format!("{f}_dot")))?;
-    let inputs = columns(table, ["u1", "u2", "u3"])?;
-    let contact = columns(table, CONTACT_FIELDS)?;
-    let plane = |i: usize, suffix: &str| {
-        columns(table, ["x", "y", "z"].map(|a| format!("{a}_d{i}{suffix}")))
-    };
-    let planes = [plane(1, "")?, plane(2, "")?, plane(3, "")?];
-    let plane_velocities = [plane(1, "_dot")?, plane(2, "_dot")?, plane(3, "_dot")?];
-
+fn verify_columns(
+    hand: &ResolvedThreePlanes,
+    c: &ThreePlanesColumns,
+    table: &Table,
+) -> Result<Report> {
+    let radius = hand.radius;
     let mut rolling = Residual::standard(
         Standard::RollingTangential,
         "tangential velocity, at each of the three contacts, of the sphere's material point \
@@ -578,31 +668,26 @@ fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report>
          (misprint 2), relative to max |ω|",
         verification::GEOMETRY_TOLERANCE,
     );
-    for k in 0..times.len() {
-        let t = times[k];
-        let p = Vector3::new(pose[0][k], pose[1][k], pose[2][k]);
-        let v = Vector3::new(rate[0][k], rate[1][k], rate[2][k]);
-        let angles = Vector3::new(pose[3][k], pose[4][k], pose[5][k]);
-        let rates = Vector3::new(rate[3][k], rate[4][k], rate[5][k]);
-        let omega = angular_velocity(&angles, &rates);
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[c.t];
+        let p = vector(row, c.centre);
+        let v = vector(row, c.velocity);
+        let omega = angular_velocity(&vector(row, c.angles), &vector(row, c.rates));
+        let contact = c.contacts.map(|column| row[column]);
         let in_plane = [
-            Vector3::new(0.0, contact[0][k], contact[1][k]),
-            Vector3::new(contact[2][k], 0.0, contact[3][k]),
-            Vector3::new(contact[4][k], contact[5][k], 0.0),
+            Vector3::new(0.0, contact[0], contact[1]),
+            Vector3::new(contact[2], 0.0, contact[3]),
+            Vector3::new(contact[4], contact[5], 0.0),
         ];
         for i in 0..3 {
-            let plane = Vector3::new(planes[i][0][k], planes[i][1][k], planes[i][2][k]);
-            let plane_velocity = Vector3::new(
-                plane_velocities[i][0][k],
-                plane_velocities[i][1][k],
-                plane_velocities[i][2][k],
-            );
-            let r = plane + in_plane[i] - p;
+            let r = vector(row, c.planes[i]) + in_plane[i] - p;
             geometry.record(
                 t,
                 (r - radius * Vector3::from(CONTACT_DIRECTIONS[i])).norm(),
             );
-            let relative = spatial_material_velocity(&v, &omega, &r) - plane_velocity;
+            let relative =
+                spatial_material_velocity(&v, &omega, &r) - vector(row, c.plane_velocities[i]);
             let outward = r / r.norm();
             let along = relative.dot(&outward);
             normal.record(t, along);
@@ -613,46 +698,41 @@ fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report>
         }
         geometry.scale_by(radius);
         let expected = Vector3::new(omega.z, -omega.y, -omega.x);
-        let exported = Vector3::new(inputs[0][k], inputs[1][k], inputs[2][k]);
-        input_check.record(t, (exported - expected).norm());
+        input_check.record(t, (vector(row, c.inputs) - expected).norm());
         input_check.scale_by(omega.norm());
     }
 
-    let mut boundary = Residual::standard(
+    let mut boundary_check = Residual::standard(
         Standard::Boundary,
         "first and last samples against the start and goal of the hand file (pose, initial contact \
          points) and the vanishing rates, inputs and plane velocities of a rest-to-rest plan",
     );
-    let start = hand.start.pose();
-    let contacts = hand.start.contacts();
-    let goal = hand.goal.pose();
-    let mut expected_start: Vec<(&str, f64)> = POSE_FIELDS.iter().copied().zip(start).collect();
-    expected_start.extend(CONTACT_FIELDS.iter().copied().zip(contacts));
-    let mut expected_goal: Vec<(&str, f64)> = POSE_FIELDS.iter().copied().zip(goal).collect();
+    let value = |(column, value)| (column, value, 1.0);
+    let pose = [c.centre, c.angles].concat();
+    let mut start: Vec<_> = pose.iter().copied().zip(hand.start).map(value).collect();
+    start.extend(c.contacts.into_iter().zip(hand.contacts).map(value));
+    let mut goal: Vec<_> = pose.into_iter().zip(hand.goal).map(value).collect();
     if hand.motion.kappa >= 1 {
-        let rest: Vec<(&str, f64)> = table
-            .names()
-            .iter()
-            .filter(|n| n.ends_with("_dot") || n.starts_with('u') || n.starts_with("omega"))
-            .map(|n| (n.as_str(), 0.0))
-            .collect();
-        expected_start.extend(rest.iter().copied());
-        expected_goal.extend(rest.iter().copied());
+        let mut rest = [c.velocity, c.rates, c.inputs].concat();
+        rest.extend(c.plane_velocities.concat());
+        rest.extend(c.omega.into_iter().flatten());
+        start.extend(rest.iter().map(|&column| (column, 0.0, 1.0)));
+        goal.extend(rest.iter().map(|&column| (column, 0.0, 1.0)));
     }
-    verification::boundary(table, 0, &expected_start, &mut boundary)?;
-    verification::boundary(table, table.rows() - 1, &expected_goal, &mut boundary)?;
+    boundary(table, c.t, 0, &start, &mut boundary_check);
+    boundary(table, c.t, table.rows() - 1, &goal, &mut boundary_check);
 
     let checks = vec![
         rolling.finish(),
         normal.finish(),
         geometry.finish(),
         input_check.finish(),
-        boundary.finish(),
+        boundary_check.finish(),
         verification::derivative_consistency(table),
     ];
     Ok(Report::new(
         "sphere_three_planes",
-        times.len(),
+        table.rows(),
         checks,
         Vec::new(),
     ))

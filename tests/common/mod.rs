@@ -93,3 +93,20 @@ pub fn with_column(plan: &Plan, name: &str, f: impl Fn(f64) -> f64) -> Plan {
         ..plan.clone()
     }
 }
+
+/// The normalised time τ where the rest-to-rest profile (70) of κ = 4,
+/// s(τ) = τ⁵(126 − 420τ + 540τ² − 315τ³ + 70τ⁴), reaches `value` in [0, 1] (bisection: s
+/// increases), computed from the paper's polynomial rather than the planner's.
+pub fn profile_inverse(value: f64) -> f64 {
+    let s = |t: f64| t.powi(5) * (126.0 + t * (-420.0 + t * (540.0 + t * (-315.0 + t * 70.0))));
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if s(mid) < value {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
