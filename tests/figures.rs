@@ -5,6 +5,9 @@
 mod common;
 
 use flathand::figures::{self, Figure, FigureKind, Format, PlanFiles};
+use flathand::schema::Schema;
+use flathand::structures::sphere_plane::{SpherePlaneColumns, SpherePlanePlanner};
+use flathand::structures::sphere_three_planes::ThreePlanesColumns;
 use flathand::{output, plan_and_verify, Table};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -120,21 +123,13 @@ fn with_suffixes(names: &[&str], suffixes: &[&str]) -> Vec<String> {
 fn contract_columns(structure: &str) -> Vec<String> {
     let strings = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     match structure {
-        "sphere_plane" => {
-            let mut c = with_suffixes(&["phi", "theta", "psi"], &["", "_dot"]);
-            c.extend(strings(&[
-                "x_c", "y_c", "u1", "u2", "u3", "omega_x", "omega_y", "omega_z",
-            ]));
-            c
-        }
-        "sphere_three_planes" => {
-            let mut c = with_suffixes(&["x_o", "y_o", "z_o", "phi", "theta", "psi"], &["", "_dot"]);
-            c.extend(strings(&[
-                "u1", "u2", "u3", "y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3", "x_d1", "y_d1",
-                "z_d1", "x_d2", "y_d2", "z_d2", "x_d3", "y_d3", "z_d3",
-            ]));
-            c
-        }
+        // the columns of the structures' schemas (every planner of the sphere on a plane writes
+        // those of no_pivoting), after `t`
+        "sphere_plane" => SpherePlaneColumns::declare(&SpherePlanePlanner::NoPivoting)
+            .unwrap()
+            .1[1..]
+            .to_vec(),
+        "sphere_three_planes" => ThreePlanesColumns::declare(&()).unwrap().1[1..].to_vec(),
         "special_hand" => {
             let mut c = with_suffixes(
                 &["x_o", "y_o", "z_o", "phi", "theta", "psi"],

@@ -22,6 +22,9 @@
 
 use super::PlanFiles;
 use crate::rotations::rpy_matrix;
+use crate::schema::Column;
+use crate::structures::sphere_plane::{SpherePlaneColumns, SpherePlanePlanner};
+use crate::structures::sphere_three_planes::ThreePlanesColumns;
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
@@ -447,11 +450,27 @@ fn orientations(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Matrix3<f64>>>
         .collect())
 }
 
+/// The samples of `column` at the frames.
+fn at_frames(plan: &PlanFiles, column: Column, frames: &[usize]) -> Vec<f64> {
+    frames
+        .iter()
+        .map(|&k| plan.trajectory.value(k, column))
+        .collect()
+}
+
+/// The RPY orientation matrices of the frames, from the columns `angles`.
+fn rpy_at_frames(plan: &PlanFiles, angles: [Column; 3], frames: &[usize]) -> Vec<Matrix3<f64>> {
+    let angle = |k: usize| Vector3::from(angles.map(|column| plan.trajectory.value(k, column)));
+    frames.iter().map(|&k| rpy_matrix(&angle(k))).collect()
+}
+
 /// `sphere_plane`, in the plane's frame: the sphere rolls on $z = 0$ above its contact point.
 fn sphere_plane(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     let radius = plan.require("object.radius")?;
-    let [x_c, y_c] = columns(plan, ["x_c", "y_c"], frames)?;
-    let omegas = orientations(plan, frames)?;
+    // the columns every planner writes
+    let c: SpherePlaneColumns = plan.schema(&SpherePlanePlanner::NoPivoting)?;
+    let [x_c, y_c] = c.contact.map(|column| at_frames(plan, column, frames));
+    let omegas = rpy_at_frames(plan, c.angles, frames);
     let view = View::new();
     let lo = (
         x_c.iter().copied().fold(f64::INFINITY, f64::min),
@@ -494,44 +513,46 @@ type PlaneSpec = (
     Vector3<f64>,
     Vector3<f64>,
     Vector3<f64>,
-    [&'static str; 2],
-    [&'static str; 3],
+    [Column; 2],
+    [Column; 3],
 );
 
 /// `sphere_three_planes`: the sphere between its three tangent planes (Example 2, (15)).
 fn sphere_three_planes(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     let radius = plan.require("object.radius")?;
-    let [x_o, y_o, z_o] = columns(plan, ["x_o", "y_o", "z_o"], frames)?;
-    let omegas = orientations(plan, frames)?;
+    let c: ThreePlanesColumns = plan.schema(&())?;
+    let [x_o, y_o, z_o] = c.centre.map(|column| at_frames(plan, column, frames));
+    let omegas = rpy_at_frames(plan, c.angles, frames);
     // Plane i: its normal direction e_i (towards the plane from the centre), two in-plane axes, the
     // plane-frame contact coordinates and the plane's position columns.
+    let contact = |i: usize| [c.contacts[2 * i], c.contacts[2 * i + 1]];
     let planes: [PlaneSpec; 3] = [
         (
             -Vector3::x(),
             Vector3::y(),
             Vector3::z(),
-            ["y_c1", "z_c1"],
-            ["x_d1", "y_d1", "z_d1"],
+            contact(0),
+            c.planes[0],
         ),
         (
             Vector3::y(),
             Vector3::x(),
             Vector3::z(),
-            ["x_c2", "z_c2"],
-            ["x_d2", "y_d2", "z_d2"],
+            contact(1),
+            c.planes[1],
         ),
         (
             -Vector3::z(),
             Vector3::x(),
             Vector3::y(),
-            ["x_c3", "y_c3"],
-            ["x_d3", "y_d3", "z_d3"],
+            contact(2),
+            c.planes[2],
         ),
     ];
     let mut marks = Vec::new();
     for (_, a, b, contact, position) in &planes {
-        let [u, v] = columns(plan, *contact, frames)?;
-        let [dx, dy, dz] = columns(plan, *position, frames)?;
+        let [u, v] = contact.map(|column| at_frames(plan, column, frames));
+        let [dx, dy, dz] = position.map(|column| at_frames(plan, column, frames));
         // The material point of the plane where the contact was at the first frame.
         let start = a * u[0] + b * v[0];
         marks.push(

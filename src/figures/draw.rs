@@ -4,6 +4,9 @@
 //! [`Error::Figure`] naming it), then draws; a drawing failure is an [`Error::Figure`] too.
 
 use super::{joint_unit, Figure, FigureKind, PlanFiles};
+use crate::schema::Column;
+use crate::structures::sphere_plane::{SpherePlaneColumns, SpherePlanePlanner};
+use crate::structures::sphere_three_planes::ThreePlanesColumns;
 use crate::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -77,7 +80,10 @@ where
         FigureKind::PlanarConfigurations => planar_configurations(plan, &body)?,
         FigureKind::ContactForces => contact_forces(plan, &body)?,
         FigureKind::SpherePlane => sphere_plane(plan, &body)?,
-        FigureKind::Orientation => orientation(plan, &body, "orientation of the sphere")?,
+        FigureKind::Orientation => {
+            let c: ThreePlanesColumns = plan.schema(&())?;
+            orientation(plan, &body, c.t, c.angles)?
+        }
         FigureKind::PlaneContacts => plane_contacts(plan, &body)?,
         FigureKind::ForceNormalCosines => force_normal_cosines(plan, &body)?,
         FigureKind::Torques => torques(plan, &body)?,
@@ -627,25 +633,29 @@ where
     Ok(())
 }
 
-/// The RPY angles (79) as a time plot.
-fn orientation<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>, caption: &str) -> Result<()>
+/// The RPY angles (79), the columns `angles`, against the times `t`.
+fn orientation<DB: DrawingBackend>(
+    plan: &PlanFiles,
+    area: &Area<DB>,
+    t: Column,
+    angles: [Column; 3],
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let times = plan.times()?;
-    let mut series = Vec::new();
-    for (name, label, color) in [
-        ("phi", "φ", SERIES[0]),
-        ("theta", "θ", SERIES[1]),
-        ("psi", "ψ", SERIES[2]),
-    ] {
-        series.push(Series {
+    let labels = [("φ", SERIES[0]), ("θ", SERIES[1]), ("ψ", SERIES[2])];
+    let series: Vec<Series> = angles
+        .into_iter()
+        .zip(labels)
+        .map(|(column, (label, color))| Series {
             label: label.into(),
-            values: plan.column(name)?,
+            values: plan.trajectory.values(column),
             color,
             dashed: false,
-        });
-    }
+        })
+        .collect();
+    let times = plan.trajectory.values(t);
+    let caption = "orientation of the sphere";
     time_panel(
         plan,
         area,
@@ -657,14 +667,16 @@ where
     )
 }
 
-/// Figure 9: the RPY angles and the contact point's path on the plane.
+/// Figure 9: the RPY angles and the contact point's path on the plane (the columns every planner
+/// writes).
 fn sphere_plane<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let (x, y) = (plan.column("x_c")?, plan.column("y_c")?);
+    let c: SpherePlaneColumns = plan.schema(&SpherePlanePlanner::NoPivoting)?;
+    let [x, y] = c.contact.map(|column| plan.trajectory.values(column));
     let panels = area.split_evenly((1, 2));
-    orientation(plan, &panels[0], "orientation of the sphere")?;
+    orientation(plan, &panels[0], c.t, c.angles)?;
     path_panel(
         plan,
         &panels[1],
@@ -682,26 +694,27 @@ fn plane_contacts<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Resu
 where
     DB::ErrorType: 'static,
 {
-    let planes = [
-        ("plane 1 (x = x_d1)", "y_c1", "z_c1"),
-        ("plane 2 (y = y_d2)", "x_c2", "z_c2"),
-        ("plane 3 (z = z_d3)", "x_c3", "y_c3"),
+    let c: ThreePlanesColumns = plan.schema(&())?;
+    let captions = [
+        "plane 1 (x = x_d1)",
+        "plane 2 (y = y_d2)",
+        "plane 3 (z = z_d3)",
     ];
-    let mut columns = Vec::new();
-    for (_, a, b) in planes {
-        columns.push((plan.column(a)?, plan.column(b)?));
-    }
-    let panels = area.split_evenly((1, 3));
-    for (k, ((caption, a, b), (u, v))) in planes.iter().zip(&columns).enumerate() {
+    let (table, panels) = (&plan.trajectory, area.split_evenly((1, 3)));
+    let label = |column: Column| format!("{} [m]", table.names()[column.index()]);
+    for (k, caption) in captions.into_iter().enumerate() {
+        let [a, b] = [c.contacts[2 * k], c.contacts[2 * k + 1]];
+        let (u, v) = (table.values(a), table.values(b));
+        let color = FINGER_COLORS[k];
         path_panel(
             plan,
             &panels[k],
             caption,
-            u,
-            v,
-            &format!("{a} [m]"),
-            &format!("{b} [m]"),
-            FINGER_COLORS[k],
+            &u,
+            &v,
+            &label(a),
+            &label(b),
+            color,
         )?;
     }
     Ok(())

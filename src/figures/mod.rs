@@ -27,6 +27,7 @@ pub use animate::{animate_directory, animation_svg};
 
 use crate::output::read_csv;
 use crate::plan::Table;
+use crate::schema::Schema;
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -214,6 +215,21 @@ impl PlanFiles {
                 "has no column `{name}`, which the {} pictures need",
                 self.structure
             ))
+        })
+    }
+
+    /// The columns of the trajectory by a structure's [`Schema`] (docs/output-contract.md).
+    ///
+    /// # Errors
+    /// [`Error::Figure`] naming `trajectory.csv` and the first column the schema needs that is
+    /// missing or duplicated.
+    pub fn schema<S: Schema>(&self, shape: &S::Shape) -> Result<S> {
+        S::resolve(self.trajectory.names(), shape).map_err(|e| match e {
+            Error::Column { column, reason } => self.trajectory_error(format!(
+                "column `{column}` {reason}; the {} pictures read it",
+                self.structure
+            )),
+            other => other,
         })
     }
 
