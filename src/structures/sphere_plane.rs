@@ -16,7 +16,7 @@
 //! when pivoting is actuated, $u_3 = \omega_z = \dot\varphi - \dot\psi\sin\theta$; inverted, (63).
 //!
 //! # Three planners (the hand file's `planner`), each its own type
-//! * [`NoPivoting`] (`no_pivoting`) — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
+//! * [`NoPivoting`] — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
 //!   $\psi(\theta) = a_0 + a_1\theta + a_2\theta^2 + a_3\theta^3$ (75); the non-pivoting constraint
 //!   $d\varphi/d\theta = \sin\theta\, d\psi/d\theta$ (76) integrates in closed form to
 //!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] +
@@ -27,65 +27,33 @@
 //!   the parameter of the whole path, and with $\theta_I = \theta_F$ the conditions on $\psi$ are
 //!   contradictory (unless $\psi_I = \psi_F$) and the one on $\varphi$ is void. Give a different goal
 //!   pitch (or plan in two legs through an intermediate pitch).
-//! * [`FlatOutput`] (`flat_output`) — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
+//! * [`FlatOutput`] — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
 //!   (58) is Hermite-interpolated between two states *with their rates*; the boundary derivatives
 //!   of $Y$ are those of the motion with constant inputs through each boundary state (a Taylor
 //!   expansion of (63)), so the plan starts and ends at the given five-dimensional states
 //!   (orientation **and** contact point) with the given rates. State and inputs follow from $Y$ by
 //!   (60), (61) and misprint 7. Rest states lie on the singular set of this flat output (both rows of
 //!   the system (58)/(60) vanish with $\dot\varphi = \dot\theta = 0$), so both ends must move; a plan
-//!   that comes near or crosses the singular set, at a sample or between two, is refused with the
-//!   time (below).
-//! * [`RestToRest`] (`rest_to_rest`) — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
+//!   that comes near or crosses the singular set is refused with the time.
+//! * [`RestToRest`] — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
 //!   (62), $u_3$ from (63) ($u_3 = \dot\varphi - \dot\psi\sin\theta$), $x_C, y_C$ by quadrature
 //!   (not prescribable, as in Remark 6).
 //!
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
-//! ([`crate::jet`]), never by finite differences.
-//!
-//! # One pass over the samples (1001 samples)
-//! Every planner makes one pass over the samples, one sample at a time; a row is the planner's
-//! evaluation at its time ([`SpherePlane::kinematics`] at a sample time gives it exactly).
-//! * `flat_output`: at each time, one fused Horner pass per polynomial straight to its Taylor
-//!   coefficients (`Polynomial::taylor`, orders 0–4), the sines and cosines of φ and θ expanded
-//!   once as jets, and every quantity carried only to the order its consumers need
-//!   ([`Jet::truncate`]; the same bits as the full-order chain).
-//! * `no_pivoting`, `rest_to_rest`: both move along one rest-to-rest profile s(t) of (70)
-//!   (`rest_to_rest`: all three angles linear in s; `no_pivoting`: θ linear in s, ψ and φ
-//!   functions of θ), so ω = ṡ g(s) with g carried as a jet in s of order 2 and ω, ω̇, ω̈ by the
-//!   chain rule ([`rate_along_profile`]); the profile's derivatives come in closed form
-//!   ([`RestToRestProfile::profile_derivatives`]). The contact point is the running quadrature of
-//!   $(\dot x_C, \dot y_C)$ by the two-point Hermite rule of order six on the sample grid
-//!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
-//!   samples only: no evaluation between samples on grids of 1001 samples or more (while the
-//!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
+//! ([`crate::jet`]), never by finite differences. Every planner makes one pass over the samples; a
+//! row is the planner's evaluation at its time ([`SpherePlane::kinematics`]).
 //!
 //! # Singular sets between samples
-//! The samples are checked where they are computed; between two samples:
-//! * `no_pivoting`, `rest_to_rest`: θ(t) = θ_I + Δθ s(t) is monotone, so cos θ vanishes inside the
-//!   plan exactly when some π/2 + kπ lies strictly between θ_I and θ_F, at the time θ(t) equals it
-//!   (`singular::monotone_chart_crossing`); otherwise |cos θ| is smallest at an end.
-//! * `flat_output`: θ(t) is a Hermite polynomial, not monotone. Three continuous functions are
-//!   bounded on every sample interval: cos θ (tolerance [`rotations::CHART_TOLERANCE`]), the
-//!   determinant $pb - qa$ of (58)/(60) and $|(p, q)|$ (the two measures of
-//!   [`FLAT_SINGULARITY_TOLERANCE`]). In the frame $e_1 = (\sin\varphi, -\cos\varphi)$,
-//!   $e_2 = (\cos\varphi, \sin\varphi)$, which turns at the rate $\dot\varphi$,
-//!   $(p, q) = A e_1 + B e_2$ with $A = \dot\varphi\cos\theta$, $B = \dot\theta\sin\theta$, so
-//!   $|(p, q)| \le |(\dot\varphi, \dot\theta)|$, $(\dot p, \dot q) = (\dot A - \dot\varphi B) e_1 +
-//!   (\dot B + \dot\varphi A) e_2$ and $pb - qa = A\dot B - B\dot A + \dot\varphi(A^2 + B^2)$.
-//!   With bounds $\Phi_k \ge |\varphi^{(k)}|$, $\Theta_k \ge |\theta^{(k)}|$ (k = 1, 2, 3) on the
-//!   interval, from the polynomials' Taylor expansions, every derivative of these functions is
-//!   bounded ([`RateBounds::certifies`]); a crossing (opposite signs at the samples) is refused at
-//!   its root, found by bisection, and an interval the bounds do not certify is halved until they
-//!   do or a time below a tolerance is found (`singular::first_below`). The error is
-//!   [`Error::SingularSet`] naming the quantity and the time, whatever the sample grid.
+//! Each sample is checked where it is computed; between two samples (docs/spheres.md, "Singular
+//! sets between samples"): for `no_pivoting` and `rest_to_rest` θ(t) = θ_I + Δθ s(t) is monotone,
+//! so cos θ vanishes inside the plan exactly where θ(t) passes a π/2 + kπ strictly between θ_I and
+//! θ_F (`singular::monotone_chart_crossing`); for `flat_output`, cos θ, the determinant $pb - qa$ of
+//! (58)/(60) and $|(p, q)|$ are bounded on every sample interval from bounds of the derivatives of
+//! φ(t), θ(t) ([`RateBounds::certifies`]). A crossing is refused at its root, a touch at the first
+//! time found below the tolerance: [`Error::SingularSet`] naming the quantity, whatever the grid.
 //!
-//! # Columns and the hand
-//! The columns are [`SpherePlaneColumns`] (docs/output-contract.md), which depend on the planner:
-//! the planner writes its rows through them, and the verification and the pictures read any table
-//! through them. The hand file ([`SpherePlaneHand`]) is resolved once
-//! ([`SpherePlaneHand::resolve`]) into [`ResolvedSpherePlane`], which the planners and the checks
-//! use.
+//! The columns are [`SpherePlaneColumns`]; the hand file ([`SpherePlaneHand`]) is resolved once
+//! ([`SpherePlaneHand::resolve`]) into the [`ResolvedSpherePlane`] that planners and checks use.
 
 use crate::hand::{
     finite, in_range, positive, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE, RATE_RANGE,
@@ -94,10 +62,10 @@ use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToR
 use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
-use crate::rotations::{self, angular_velocity, check_chart};
+use crate::rotations::{self, angular_velocity, check_chart, CHART_TOLERANCE};
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::singular;
-use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::verification::sampled::{reintegrate, Interpolant, LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
@@ -174,25 +142,6 @@ pub struct SpherePlaneState {
     pub rates: Option<[f64; 3]>,
 }
 
-impl SpherePlaneState {
-    /// (φ, θ, ψ), rad.
-    fn angles(&self) -> [f64; 3] {
-        [self.phi.0, self.theta.0, self.psi.0]
-    }
-
-    /// The state of a resolved description: `contact` and `rates` where it has them.
-    fn of(angles: [f64; 3], contact: Option<[f64; 2]>, rates: Option<[f64; 3]>) -> Self {
-        SpherePlaneState {
-            phi: Angle(angles[0]),
-            theta: Angle(angles[1]),
-            psi: Angle(angles[2]),
-            x_c: contact.map(|c| c[0]),
-            y_c: contact.map(|c| c[1]),
-            rates,
-        }
-    }
-}
-
 /// A hand description of the sphere on a plane, checked, with every value the planners and the
 /// checks use ([`SpherePlaneHand::resolve`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -205,24 +154,19 @@ pub struct ResolvedSpherePlane {
     pub ends: SpherePlaneEnds,
 }
 
-/// The planner of a sphere-on-a-plane plan and the boundary states it plans between.
+/// The planner of a sphere-on-a-plane plan and its boundary states.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpherePlaneEnds {
     /// `no_pivoting`, from rest to rest.
     NoPivoting(RestToRestEnds),
     /// `rest_to_rest`.
     RestToRest(RestToRestEnds),
-    /// `flat_output`, between two states with rates.
-    FlatOutput {
-        /// The initial state.
-        start: FlatOutputState,
-        /// The final state.
-        goal: FlatOutputState,
-    },
+    /// `flat_output`, between two states with rates: start and goal.
+    FlatOutput([FlatOutputState; 2]),
 }
 
-/// The boundary states of a rest-to-rest plan (`no_pivoting`, `rest_to_rest`): the final contact
-/// point is not prescribed (the quadrature gives it, Remark 6).
+/// The boundary states of a rest-to-rest plan; the final contact point is the quadrature's result
+/// (Remark 6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RestToRestEnds {
     /// (φ, θ, ψ) at the start, rad.
@@ -233,7 +177,7 @@ pub struct RestToRestEnds {
     pub goal: [f64; 3],
 }
 
-/// A boundary state of `flat_output`: orientation, contact point and RPY rates.
+/// A boundary state of `flat_output`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlatOutputState {
     /// (φ, θ, ψ), rad.
@@ -245,13 +189,12 @@ pub struct FlatOutputState {
 }
 
 impl SpherePlaneHand {
-    /// Checks every value and gives the resolved description: the start contact point is 0 where
-    /// not given.
+    /// Checks every value and gives the resolved description.
     ///
     /// # Errors
-    /// [`Error::InvalidField`] naming the first field that is out of its range, missing where the
-    /// planner needs it (`flat_output`: the rates, the final contact point), or given where the
-    /// planner cannot use it; a `no_pivoting` plan with θ_I = θ_F (module documentation).
+    /// [`Error::InvalidField`] naming the first field out of its range, missing where the planner
+    /// needs it (`flat_output`: the rates, the final contact point) or given where it cannot use
+    /// it; `no_pivoting` with θ_I = θ_F (module documentation).
     pub fn resolve(&self) -> Result<ResolvedSpherePlane> {
         self.motion.validate("motion")?;
         let (_, names) = SpherePlaneColumns::declare(&self.planner)?;
@@ -260,43 +203,43 @@ impl SpherePlaneHand {
         positive("object.radius", radius)?;
         in_range("object.radius", radius, &LENGTH_RANGE)?;
         let (start, goal) = (&self.start, &self.goal);
-        let ends = match self.planner {
-            SpherePlanePlanner::FlatOutput => {
-                let state = |name: &str, state: &SpherePlaneState| -> Result<FlatOutputState> {
-                    Ok(FlatOutputState {
-                        angles: checked_angles(name, state)?,
-                        contact: checked_contact(name, state, name == "goal")?,
-                        rates: checked_rates(name, state)?,
-                    })
-                };
-                SpherePlaneEnds::FlatOutput {
-                    start: state("start", start)?,
-                    goal: state("goal", goal)?,
-                }
-            }
-            planner => {
+        let flat = self.planner == SpherePlanePlanner::FlatOutput;
+        let (start_angles, start_contact) =
+            (start.angles("start")?, start.contact("start", false)?);
+        let start_rates = start.rates("start", flat)?;
+        let goal_angles = goal.angles("goal")?;
+        let goal_contact = goal.contact("goal", flat)?;
+        let ends = match (start_rates, goal.rates("goal", flat)?) {
+            (Some(start_rates), Some(goal_rates)) => SpherePlaneEnds::FlatOutput([
+                FlatOutputState {
+                    angles: start_angles,
+                    contact: start_contact,
+                    rates: start_rates,
+                },
+                FlatOutputState {
+                    angles: goal_angles,
+                    contact: goal_contact,
+                    rates: goal_rates,
+                },
+            ]),
+            _ => {
                 let ends = RestToRestEnds {
-                    start: checked_angles("start", start)?,
-                    contact: checked_contact("start", start, false)?,
-                    goal: {
-                        refuse_rates("start", start)?;
-                        let angles = checked_angles("goal", goal)?;
-                        refuse_contact(goal)?;
-                        refuse_rates("goal", goal)?;
-                        angles
-                    },
+                    start: start_angles,
+                    contact: start_contact,
+                    goal: goal_angles,
                 };
-                if planner == SpherePlanePlanner::RestToRest {
-                    SpherePlaneEnds::RestToRest(ends)
-                } else if ends.start[1] == ends.goal[1] {
-                    return Err(Error::field(
-                        "goal.theta",
-                        "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ and \
-                         φ as functions of θ, so θ must change; choose another goal pitch, plan in \
-                         two legs through an intermediate pitch, or use a three-input planner",
-                    ));
-                } else {
-                    SpherePlaneEnds::NoPivoting(ends)
+                match self.planner {
+                    SpherePlanePlanner::NoPivoting if ends.start[1] == ends.goal[1] => {
+                        return Err(Error::field(
+                            "goal.theta",
+                            "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ \
+                             and φ as functions of θ, so θ must change; choose another goal \
+                             pitch, plan in two legs through an intermediate pitch, or use a \
+                             three-input planner",
+                        ))
+                    }
+                    SpherePlanePlanner::NoPivoting => SpherePlaneEnds::NoPivoting(ends),
+                    _ => SpherePlaneEnds::RestToRest(ends),
                 }
             }
         };
@@ -316,94 +259,97 @@ impl SpherePlaneHand {
     }
 }
 
-/// The angles of the state `name` (`start` or `goal`): finite, inside the RPY chart.
-fn checked_angles(name: &str, state: &SpherePlaneState) -> Result<[f64; 3]> {
-    let angles = state.angles();
-    for (field, value) in ["phi", "theta", "psi"].iter().zip(angles) {
-        finite(format_args!("{name}.{field}"), value)?;
+impl SpherePlaneState {
+    /// The angles of the state `name` (`start`, `goal`): finite and inside the RPY chart, rad.
+    fn angles(&self, name: &str) -> Result<[f64; 3]> {
+        let angles = [self.phi.0, self.theta.0, self.psi.0];
+        for (field, value) in ["phi", "theta", "psi"].iter().zip(angles) {
+            finite(format_args!("{name}.{field}"), value)?;
+        }
+        check_pitch(&format!("{name}.theta"), angles[1])?;
+        Ok(angles)
     }
-    check_pitch(&format!("{name}.theta"), angles[1])?;
-    Ok(angles)
-}
 
-/// The contact point of the state `name`, 0 where not given unless `required`.
-fn checked_contact(name: &str, state: &SpherePlaneState, required: bool) -> Result<[f64; 2]> {
-    let mut contact = [0.0; 2];
-    for ((field, value), slot) in [("x_c", state.x_c), ("y_c", state.y_c)]
-        .into_iter()
-        .zip(&mut contact)
-    {
-        match value {
-            Some(v) => {
-                finite(format_args!("{name}.{field}"), v)?;
-                in_range(format_args!("{name}.{field}"), v, &COORDINATE_RANGE)?;
-                *slot = v;
+    /// The contact point of the state `name`, m: 0 where not given at the start; at the goal
+    /// required by `flat_output` and refused by the other planners (0 is returned, unused).
+    fn contact(&self, name: &str, flat: bool) -> Result<[f64; 2]> {
+        let mut contact = [0.0; 2];
+        for ((field, value), slot) in [("x_c", self.x_c), ("y_c", self.y_c)]
+            .into_iter()
+            .zip(&mut contact)
+        {
+            let field = format!("{name}.{field}");
+            match value {
+                Some(v) => {
+                    finite(&field, v)?;
+                    in_range(&field, v, &COORDINATE_RANGE)?;
+                    *slot = v;
+                }
+                None if name == "goal" && flat => {
+                    return Err(Error::field(
+                        field,
+                        "is required by the flat_output planner (the final contact point)",
+                    ))
+                }
+                None => {}
             }
-            None if required => {
+            if name == "goal" && !flat && value.is_some() {
                 return Err(Error::field(
-                    format!("{name}.{field}"),
-                    "is required by the flat_output planner (the final contact point)",
-                ))
+                    field,
+                    "cannot be prescribed with this planner: the contact point is an integral \
+                     variable (Remark 6); use planner = \"flat_output\"",
+                ));
             }
-            None => {}
+        }
+        Ok(contact)
+    }
+
+    /// The rates of the state `name`, rad/s: required by `flat_output`, refused otherwise.
+    fn rates(&self, name: &str, flat: bool) -> Result<Option<[f64; 3]>> {
+        let field = format!("{name}.rates");
+        match (self.rates, flat) {
+            (Some(rates), true) => {
+                for (i, rate) in rates.iter().enumerate() {
+                    finite(format_args!("{field}[{i}]"), *rate)?;
+                }
+                for (i, rate) in rates.iter().enumerate() {
+                    in_range(format_args!("{field}[{i}]"), *rate, &RATE_RANGE)?;
+                }
+                Ok(Some(rates))
+            }
+            (None, true) => Err(Error::field(
+                field,
+                "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all zero \
+                 (rest lies on the singular set of the flat output (58))",
+            )),
+            (Some(_), false) => Err(Error::field(
+                field,
+                "is only used by planner = \"flat_output\"; this planner goes from rest to rest",
+            )),
+            (None, false) => Ok(None),
         }
     }
-    Ok(contact)
-}
 
-/// Refuses a final contact point for the rest-to-rest planners (an integral variable there).
-fn refuse_contact(goal: &SpherePlaneState) -> Result<()> {
-    for (field, value) in [("x_c", goal.x_c), ("y_c", goal.y_c)] {
-        if let Some(v) = value {
-            finite(format_args!("goal.{field}"), v)?;
-            in_range(format_args!("goal.{field}"), v, &COORDINATE_RANGE)?;
-            return Err(Error::field(
-                format!("goal.{field}"),
-                "cannot be prescribed with this planner: the contact point is an integral \
-                 variable (Remark 6); use planner = \"flat_output\"",
-            ));
+    /// The state of a resolved description: `contact` and `rates` where it has them.
+    fn of(angles: [f64; 3], contact: Option<[f64; 2]>, rates: Option<[f64; 3]>) -> Self {
+        SpherePlaneState {
+            phi: Angle(angles[0]),
+            theta: Angle(angles[1]),
+            psi: Angle(angles[2]),
+            x_c: contact.map(|c| c[0]),
+            y_c: contact.map(|c| c[1]),
+            rates,
         }
-    }
-    Ok(())
-}
-
-/// The rates of the state `name`, which `flat_output` requires.
-fn checked_rates(name: &str, state: &SpherePlaneState) -> Result<[f64; 3]> {
-    let rates = state.rates.ok_or_else(|| {
-        Error::field(
-            format!("{name}.rates"),
-            "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all zero (rest \
-             lies on the singular set of the flat output (58))",
-        )
-    })?;
-    for (i, rate) in rates.iter().enumerate() {
-        finite(format_args!("{name}.rates[{i}]"), *rate)?;
-    }
-    for (i, rate) in rates.iter().enumerate() {
-        in_range(format_args!("{name}.rates[{i}]"), *rate, &RATE_RANGE)?;
-    }
-    Ok(rates)
-}
-
-/// Refuses rates for the rest-to-rest planners.
-fn refuse_rates(name: &str, state: &SpherePlaneState) -> Result<()> {
-    match state.rates {
-        Some(_) => Err(Error::field(
-            format!("{name}.rates"),
-            "is only used by planner = \"flat_output\"; this planner goes from rest to rest",
-        )),
-        None => Ok(()),
     }
 }
 
 /// Refuses a pitch θ (rad) of the hand field `field` outside the RPY chart.
 pub(crate) fn check_pitch(field: &str, theta: f64) -> Result<()> {
-    if theta.cos().abs() < rotations::CHART_TOLERANCE {
+    if theta.cos().abs() < CHART_TOLERANCE {
         return Err(Error::field(
             field,
             format!(
-                "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
-                rotations::CHART_TOLERANCE
+                "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {CHART_TOLERANCE:.0e})"
             ),
         ));
     }
@@ -416,21 +362,21 @@ impl ResolvedSpherePlane {
         match self.ends {
             SpherePlaneEnds::NoPivoting(_) => SpherePlanePlanner::NoPivoting,
             SpherePlaneEnds::RestToRest(_) => SpherePlanePlanner::RestToRest,
-            SpherePlaneEnds::FlatOutput { .. } => SpherePlanePlanner::FlatOutput,
+            SpherePlaneEnds::FlatOutput(_) => SpherePlanePlanner::FlatOutput,
         }
     }
 
-    /// The prescribed parts of the start and the goal: angles (rad), contact point (m) and rates
-    /// (rad/s) where the planner prescribes them.
+    /// The prescribed parts of the start and the goal: angles (rad), and the contact point (m) and
+    /// rates (rad/s) where the planner prescribes them.
     #[allow(clippy::type_complexity)]
     fn boundary_states(&self) -> [([f64; 3], Option<[f64; 2]>, Option<[f64; 3]>); 2] {
         match &self.ends {
             SpherePlaneEnds::NoPivoting(e) | SpherePlaneEnds::RestToRest(e) => {
                 [(e.start, Some(e.contact), None), (e.goal, None, None)]
             }
-            SpherePlaneEnds::FlatOutput { start, goal } => {
-                [start, goal].map(|state| (state.angles, Some(state.contact), Some(state.rates)))
-            }
+            SpherePlaneEnds::FlatOutput(states) => states
+                .clone()
+                .map(|s| (s.angles, Some(s.contact), Some(s.rates))),
         }
     }
 
@@ -439,7 +385,7 @@ impl ResolvedSpherePlane {
     pub fn description(&self) -> SpherePlaneHand {
         let [start, goal] = self
             .boundary_states()
-            .map(|(angles, contact, rates)| SpherePlaneState::of(angles, contact, rates));
+            .map(|(a, c, r)| SpherePlaneState::of(a, c, r));
         SpherePlaneHand {
             planner: self.planner(),
             motion: self.motion.clone(),
@@ -452,7 +398,7 @@ impl ResolvedSpherePlane {
     }
 }
 
-/// The columns of a sphere-on-a-plane plan (docs/output-contract.md), in the order of
+/// The columns of a sphere-on-a-plane plan (docs/output-contract.md) in the order of
 /// `trajectory.csv`; the set depends on the planner (the schema's shape).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpherePlaneColumns {
@@ -468,13 +414,13 @@ pub struct SpherePlaneColumns {
     pub inputs: [Column; 2],
     /// `u3` $= \omega_z$, rad/s: the three-input planners only.
     pub pivoting: Option<Column>,
-    /// `omega_x omega_y omega_z`, rad/s: derived (a reader without them recomputes ω by (10)).
+    /// `omega_x omega_y omega_z`, rad/s: derived (ω is recomputed by (10) from the angles and rates).
     pub omega: Option<[Column; 3]>,
     /// `x_d y_d`: the plane's position, m; written by the planner, not checked.
     pub plane: Option<[Column; 2]>,
     /// `x_d_dot y_d_dot`: the plane's velocity, m/s.
     pub plane_velocity: [Column; 2],
-    /// `zeta zeta_dot` of (58): `flat_output` only.
+    /// `zeta zeta_dot` of (58), 1/s and 1/s²: `flat_output` only.
     pub zeta: Option<[Column; 2]>,
 }
 
@@ -484,6 +430,7 @@ impl Schema for SpherePlaneColumns {
     fn layout<L: Layout>(layout: &mut L, planner: &SpherePlanePlanner) -> Result<Self> {
         const ANGLES: [&str; 3] = ["phi", "theta", "psi"];
         let pivoting = *planner != SpherePlanePlanner::NoPivoting;
+        let flat = *planner == SpherePlanePlanner::FlatOutput;
         Ok(SpherePlaneColumns {
             t: layout.required("t")?,
             angles: layout.all(ANGLES)?,
@@ -494,9 +441,7 @@ impl Schema for SpherePlaneColumns {
             omega: layout.all_derived(["omega_x", "omega_y", "omega_z"])?,
             plane: layout.all_derived(["x_d", "y_d"])?,
             plane_velocity: layout.all(["x_d_dot", "y_d_dot"])?,
-            zeta: (*planner == SpherePlanePlanner::FlatOutput)
-                .then(|| layout.all(["zeta", "zeta_dot"]))
-                .transpose()?,
+            zeta: flat.then(|| layout.all(["zeta", "zeta_dot"])).transpose()?,
         })
     }
 }
@@ -531,26 +476,23 @@ pub(crate) fn boundary(
     }
 }
 
-/// The sample check of the RPY chart at t, with cos θ already evaluated ([`check_chart`] within
-/// a factor 2 of its tolerance).
+/// The RPY chart at the sample t, and between the sample before it (at `previous`) and t, for a
+/// monotone pitch whose crossing of π/2 + kπ is `crossing` (time, value passed;
+/// `singular::monotone_chart_crossing`); cos θ is given.
 ///
 /// # Errors
-/// [`Error::Singular`] at t outside the chart.
+/// [`Error::Singular`] at t outside the chart ([`check_chart`], evaluated within a factor 2 of its
+/// tolerance); [`Error::SingularSet`] naming `cos θ` and the crossing time.
 #[inline(always)]
-pub(crate) fn check_chart_at(theta: f64, cos_theta: f64, t: f64) -> Result<()> {
-    if cos_theta.abs() < 2.0 * rotations::CHART_TOLERANCE {
+pub(crate) fn check_monotone_chart(
+    (theta, cos_theta): (f64, f64),
+    crossing: Option<(f64, f64)>,
+    previous: f64,
+    t: f64,
+) -> Result<()> {
+    if cos_theta.abs() < 2.0 * CHART_TOLERANCE {
         check_chart(theta, t)?;
     }
-    Ok(())
-}
-
-/// Refuses the sample interval `(previous, t]` when it holds the chart crossing `crossing`
-/// (time, value passed) of a monotone pitch (`singular::monotone_chart_crossing`).
-///
-/// # Errors
-/// [`Error::SingularSet`] naming `cos θ` and the crossing time.
-#[inline(always)]
-pub(crate) fn check_crossing(crossing: Option<(f64, f64)>, previous: f64, t: f64) -> Result<()> {
     match crossing {
         Some((time, crossed)) if previous < time && time <= t => {
             Err(singular::chart_crossing_error(previous, t, time, crossed))
@@ -574,8 +516,8 @@ pub struct SphereKinematics {
     pub rates: Vector3<f64>,
     /// $(u_1, u_2, u_3) = (\dot x_C, \dot y_C, \omega_z)$ in m/s, m/s, rad/s.
     pub inputs: Vector3<f64>,
-    /// Contact point $(x_C, y_C)$, m, when it is a function of the flat output (`flat_output`);
-    /// NaN for the planners where it is an integral variable.
+    /// Contact point $(x_C, y_C)$, m (for `no_pivoting` and `rest_to_rest` the quadrature, NaN from
+    /// [`SpherePlane::kinematics`]).
     pub contact: Vector2<f64>,
     /// $(\zeta, \dot\zeta)$ of (58) (`flat_output` only, NaN otherwise).
     pub zeta: [f64; 2],
@@ -595,10 +537,9 @@ pub struct NoPivoting {
     antiderivative_start: f64,
 }
 
-/// `rest_to_rest`: the three angles rest-to-rest polynomials (70) with one profile.
+/// `rest_to_rest`: the three angles, rest-to-rest polynomials (70) with one profile.
 #[derive(Debug, Clone)]
 pub struct RestToRest {
-    /// φ, θ, ψ.
     angles: RestToRestProfile<3>,
 }
 
@@ -609,36 +550,27 @@ pub struct FlatOutput {
     phi: Polynomial,
     theta: Polynomial,
     zeta: Polynomial,
-    /// The bounds of φ's and θ's derivatives on each of [`BOUND_PIECES`] equal pieces of the
-    /// motion, to screen the sample intervals (module documentation).
+    /// Bounds of φ's and θ's derivatives on each of [`BOUND_PIECES`] equal pieces of the motion:
+    /// the screen of the sample intervals ([`FlatOutput::check_between`]).
     pieces: Vec<RateBounds>,
 }
 
 /// A planner whose angles move along one rest-to-rest profile s(t) of (70) and whose contact point
-/// is an integral variable ([`NoPivoting`], [`RestToRest`]).
+/// is an integral variable ([`NoPivoting`], [`RestToRest`]): at t, the profile's derivatives, the
+/// angles X(s) and their rates, cos θ and $g = E(X)X'$ as jets in s (see [`Integral::sample`]).
 trait AlongProfile {
     /// Whether $u_3 = \omega_z$ is an input (otherwise $u_3 \equiv 0$, (12)).
     const PIVOTING: bool;
 
-    /// The profile's derivatives, the angles, their rates, cos θ and $g = E(X)X'$ as jets in s
-    /// at t (see [`Integral::sample`]).
-    fn along(&self, t: f64) -> ProfileSample;
-}
-
-/// What [`AlongProfile::along`] gives at one time.
-struct ProfileSample {
-    s: [f64; 4],
-    angles: [f64; 3],
-    rates: [f64; 3],
-    cos_theta: f64,
-    g: [Jet<3>; 3],
+    #[allow(clippy::type_complexity)]
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]);
 }
 
 impl AlongProfile for NoPivoting {
     const PIVOTING: bool = false;
 
     #[inline(always)]
-    fn along(&self, t: f64) -> ProfileSample {
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]) {
         let s = self.theta.profile_derivatives(t);
         let [[th]] = self.theta.derivatives_from_profile::<1>(t, &s);
         let travel = self.theta.travel()[0];
@@ -662,18 +594,8 @@ impl AlongProfile for NoPivoting {
         let phi = phi_slope.antiderivative(phi_value);
         let slopes = [phi_slope, Jet::from(travel), psi_slope];
         let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
-        let rates = [
-            s[1] * slopes[0].value(),
-            s[1] * slopes[1].value(),
-            s[1] * slopes[2].value(),
-        ];
-        ProfileSample {
-            s,
-            angles: [phi.value(), th, p],
-            rates,
-            cos_theta: ct.value(),
-            g,
-        }
+        let rates = slopes.map(|slope| s[1] * slope.value());
+        (s, [phi.value(), th, p], rates, ct.value(), g)
     }
 }
 
@@ -681,24 +603,20 @@ impl AlongProfile for RestToRest {
     const PIVOTING: bool = true;
 
     #[inline(always)]
-    fn along(&self, t: f64) -> ProfileSample {
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]) {
         let s = self.angles.profile_derivatives(t);
         let values: [[f64; 1]; 3] = self.angles.derivatives_from_profile(t, &s);
         let travel = self.angles.travel();
         let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
         let sc_theta = jet(1).sin_cos();
-        ProfileSample {
-            s,
-            angles: values.map(|v| v[0]),
-            rates: [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]],
-            cos_theta: sc_theta.1.value(),
-            g: rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel),
-        }
+        let g = rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel);
+        let rates = travel.map(|d| s[1] * d);
+        (s, values.map(|v| v[0]), rates, sc_theta.1.value(), g)
     }
 }
 
-/// A planner with integral variables: its profile, the start contact point, the angles' largest
-/// travel (rad) and the chart crossing of its monotone pitch (time, value passed).
+/// A planner with integral variables: its profile, the start contact point (m), the angles'
+/// largest travel (rad) and where its monotone pitch passes π/2 + kπ (time, value passed).
 #[derive(Debug, Clone)]
 struct Integral<P> {
     profile: P,
@@ -711,7 +629,7 @@ impl<P: AlongProfile> Integral<P> {
     fn new(profile: P, ends: &RestToRestEnds, motion: &Motion) -> Self {
         let travel = (0..3).fold(0.0_f64, |m, i| m.max((ends.goal[i] - ends.start[i]).abs()));
         let chart_crossing = singular::monotone_chart_crossing(
-            |t| profile.along(t).angles[1],
+            |t| profile.along(t).1[1],
             (motion.start_time, ends.start[1]),
             (motion.end_time(), ends.goal[1]),
         );
@@ -733,14 +651,8 @@ impl<P: AlongProfile> Integral<P> {
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
     #[inline(always)]
-    fn sample(&self, t: f64, radius: f64) -> IntegralSample {
-        let ProfileSample {
-            s,
-            angles,
-            rates,
-            cos_theta,
-            g,
-        } = self.profile.along(t);
+    fn sample(&self, t: f64, radius: f64) -> (Sample, quadrature::HermiteSample<2>) {
+        let (s, angles, rates, cos_theta, g) = self.profile.along(t);
         let omega = g.map(|component| rate_along_profile(&component, &s));
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
         let rolling =
@@ -748,7 +660,7 @@ impl<P: AlongProfile> Integral<P> {
         let integrand = [rolling(0), rolling(1), rolling(2)];
         // u3 = ω_z, or 0 by (12)
         let u3 = if P::PIVOTING { omega[2][0] } else { 0.0 };
-        IntegralSample {
+        let sample = Sample {
             kinematics: SphereKinematics {
                 angles: Vector3::from(angles),
                 rates: Vector3::from(rates),
@@ -756,11 +668,19 @@ impl<P: AlongProfile> Integral<P> {
                 contact: Vector2::new(f64::NAN, f64::NAN),
                 zeta: [f64::NAN; 2],
             },
-            omega: Vector3::new(omega[0][0], omega[1][0], omega[2][0]),
+            omega: [omega[0][0], omega[1][0], omega[2][0]],
             cos_theta,
-            integrand,
-        }
+        };
+        (sample, integrand)
     }
+}
+
+/// The kinematics at one time with ω of (10) (rad/s) and cos θ.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    kinematics: SphereKinematics,
+    omega: [f64; 3],
+    cos_theta: f64,
 }
 
 /// The planner of a [`SpherePlane`].
@@ -808,8 +728,8 @@ impl SpherePlane {
                 let angles = RestToRestProfile::new(t0, duration, ends.start, ends.goal, m.kappa)?;
                 Planner::RestToRest(Integral::new(RestToRest { angles }, ends, m))
             }
-            SpherePlaneEnds::FlatOutput { start, goal } => {
-                Planner::FlatOutput(FlatOutput::new(start, goal, m, resolved.radius)?)
+            SpherePlaneEnds::FlatOutput(states) => {
+                Planner::FlatOutput(FlatOutput::new(states, m, resolved.radius)?)
             }
         };
         let (columns, names) = SpherePlaneColumns::declare(&resolved.planner())?;
@@ -830,27 +750,27 @@ impl SpherePlane {
     pub fn kinematics(&self, t: f64) -> SphereKinematics {
         let radius = self.resolved.radius;
         match &self.planner {
-            Planner::NoPivoting(p) => p.sample(t, radius).kinematics,
-            Planner::RestToRest(p) => p.sample(t, radius).kinematics,
-            Planner::FlatOutput(p) => p.values(t, radius).sample().kinematics,
+            Planner::NoPivoting(p) => p.sample(t, radius).0.kinematics,
+            Planner::RestToRest(p) => p.sample(t, radius).0.kinematics,
+            Planner::FlatOutput(p) => p.values(t, radius).kinematics,
         }
     }
 
-    /// Writes the row at t from the angles, rates, inputs, ω, contact point and ζ, in the columns
-    /// of the planner.
+    /// Writes the row at t of `sample` in the columns of the planner.
     #[inline(always)]
-    fn write_row(&self, row: &mut [f64], t: f64, k: &RowValues) {
-        let (c, u, [x_c, y_c]) = (&self.columns, k.inputs, k.contact);
+    fn write_row(&self, row: &mut [f64], t: f64, sample: &Sample) {
+        let (c, k) = (&self.columns, &sample.kinematics);
+        let (u, [x_c, y_c]) = (k.inputs, k.contact.into());
         row[c.t] = t;
-        put(row, c.angles, k.angles);
-        put(row, c.rates, k.rates);
-        put(row, c.contact, k.contact);
+        put(row, c.angles, k.angles.into());
+        put(row, c.rates, k.rates.into());
+        put(row, c.contact, [x_c, y_c]);
         put(row, c.inputs, [u[0], u[1]]);
         if let Some(u3) = c.pivoting {
             row[u3] = u[2];
         }
         if let Some(omega) = c.omega {
-            put(row, omega, k.omega);
+            put(row, omega, sample.omega);
         }
         if let Some(plane) = c.plane {
             put(row, plane, [-x_c, -y_c]);
@@ -863,7 +783,7 @@ impl SpherePlane {
 
     /// The rows of a plan with integral variables (`no_pivoting`, `rest_to_rest`), sample by
     /// sample ([`Integral::sample`]): the running quadrature of the contact point, the chart at
-    /// the sample and between it and the previous one, the row.
+    /// the sample and since the previous one ([`check_monotone_chart`]), the row.
     fn integral_rows<P: AlongProfile>(
         &self,
         planner: &Integral<P>,
@@ -875,41 +795,40 @@ impl SpherePlane {
         let mut contact = quadrature::HermiteIntegral::new(start, times.len(), planner.travel);
         let mut previous = f64::NEG_INFINITY;
         for &t in times {
-            let sample = planner.sample(t, radius);
-            let x_c = contact.advance(t, sample.integrand, |t| planner.sample(t, radius).integrand);
-            let k = &sample.kinematics;
-            check_chart_at(k.angles[1], sample.cos_theta, t)?;
-            check_crossing(planner.chart_crossing, previous, t)?;
+            let (mut sample, integrand) = planner.sample(t, radius);
+            let x_c = contact.advance(t, integrand, |t| planner.sample(t, radius).1);
+            let theta = (sample.kinematics.angles[1], sample.cos_theta);
+            check_monotone_chart(theta, planner.chart_crossing, previous, t)?;
             previous = t;
-            let values = RowValues {
-                angles: k.angles.into(),
-                rates: k.rates.into(),
-                inputs: k.inputs.into(),
-                omega: sample.omega.into(),
-                contact: x_c.into(),
-                zeta: [f64::NAN; 2],
-            };
-            self.write_row(table.push_zeroed_row(), t, &values);
+            sample.kinematics.contact = x_c;
+            self.write_row(table.push_zeroed_row(), t, &sample);
         }
         Ok(())
     }
 
     /// The rows of a `flat_output` plan, sample by sample ([`FlatOutput::values`]): the chart and
-    /// the distance to the flat output's singular set at the sample and between it and the
-    /// previous one ([`FlatOutput::check_between`]), the row.
+    /// the distance to the flat output's singular set at the sample and since the previous one
+    /// ([`FlatOutput::check_between`]), the row.
     fn flat_rows(&self, planner: &FlatOutput, times: &[f64], table: &mut Table) -> Result<()> {
         let radius = self.resolved.radius;
         let mut previous: Option<(f64, Watched)> = None;
         for &t in times {
             let values = planner.values(t, radius);
-            check_chart_at(values.angles[1], values.cos_theta, t)?;
+            if values.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
+                check_chart(values.kinematics.angles[1], t)?;
+            }
+            values.check_regular(t)?;
             let watched = Watched::of(&values);
-            watched.distance.check(t)?;
             if let Some(previous) = previous {
                 planner.check_between(radius, previous, (t, watched))?;
             }
             previous = Some((t, watched));
-            self.write_row(table.push_zeroed_row(), t, &values.row_values());
+            let sample = Sample {
+                kinematics: values.kinematics,
+                omega: values.omega,
+                cos_theta: values.cos_theta,
+            };
+            self.write_row(table.push_zeroed_row(), t, &sample);
         }
         Ok(())
     }
@@ -932,41 +851,36 @@ impl Structure for SpherePlane {
 }
 
 /// Number of equal pieces of the motion on which [`FlatOutput`] bounds the derivatives of φ and θ
-/// once, to screen each sample interval without a Taylor expansion of its own.
+/// once, to screen the sample intervals without a Taylor expansion of their own.
 const BOUND_PIECES: usize = 64;
 
 impl FlatOutput {
-    /// The Hermite polynomials between the boundary states, whose derivatives (orders 0–4) are
-    /// those of the motion with constant inputs through each state
+    /// The Hermite polynomials between the boundary states (start, goal), whose derivatives
+    /// (orders 0–4) are those of the motion with constant inputs through each state
     /// ([`flat_output_derivatives`]).
     ///
     /// # Errors
     /// [`Error::Singular`] when a boundary state lies on the flat output's singular set.
-    fn new(
-        start: &FlatOutputState,
-        goal: &FlatOutputState,
-        motion: &Motion,
-        radius: f64,
-    ) -> Result<Self> {
+    fn new(states: &[FlatOutputState; 2], motion: &Motion, radius: f64) -> Result<Self> {
         let (t0, duration) = (motion.start_time, motion.duration);
-        let boundary = |state: &FlatOutputState, time: f64| -> Result<[[f64; 5]; 3]> {
+        let [start, end] = [(&states[0], t0), (&states[1], t0 + duration)].map(|(state, time)| {
             let angles = Vector3::from(state.angles);
             let inputs = inputs_from_rates(&angles, &Vector3::from(state.rates), radius);
             let [phi, theta, psi] = state.angles;
             let x = [phi, theta, psi, state.contact[0], state.contact[1]];
             let y = flat_output_derivatives(&x, &inputs, radius);
-            let jets = y.map(|d| Jet::<5>::from_derivatives(&d));
-            singular_set_distance(&jets[0], &jets[1]).check(time)?;
-            Ok(y)
-        };
-        let (start, end) = (boundary(start, t0)?, boundary(goal, t0 + duration)?);
+            state_from_flat_output(&y, radius)
+                .check_regular(time)
+                .map(|()| y)
+        });
+        let (start, end) = (start?, end?);
         let phi = Polynomial::hermite(t0, duration, &start[0], &end[0])?;
         let theta = Polynomial::hermite(t0, duration, &start[1], &end[1])?;
         let piece = duration / BOUND_PIECES as f64;
+        // each a little wider than its piece, so that rounding at the ends loses nothing
         let pieces = (0..BOUND_PIECES)
             .map(|i| {
                 let centre = t0 + (i as f64 + 0.5) * piece;
-                // a little wider than the piece, so that rounding at its ends loses nothing
                 RateBounds::about(&phi, &theta, centre, 0.5 * piece * (1.0 + 1e-6))
             })
             .collect();
@@ -982,7 +896,7 @@ impl FlatOutput {
     /// The forward map of Proposition 3 at t: the polynomials' derivatives of orders 0–4 in one
     /// Horner pass each, then [`state_from_flat_output`].
     #[inline(always)]
-    fn values(&self, t: f64, radius: f64) -> FlatValues {
+    fn values(&self, t: f64, radius: f64) -> FlatSample {
         let jets = (
             self.phi.taylor(t),
             self.theta.taylor(t),
@@ -992,65 +906,52 @@ impl FlatOutput {
     }
 
     /// Refuses the sample interval from `a` to `b` (both checked at the sample) where cos θ, the
-    /// determinant of (58)/(60) or $|(p, q)|$ crosses zero or comes within its tolerance
-    /// (module documentation). The screen by the bounds of the pieces of the motion certifies
-    /// almost every interval at once; the others are searched.
+    /// determinant of (58)/(60) or $|(p, q)|$ crosses zero or comes within its tolerance. The bounds
+    /// of the pieces of the motion certify almost every interval at once; the others are searched.
     ///
     /// # Errors
     /// [`Error::SingularSet`] naming the quantity and the time.
     #[inline(always)]
-    fn check_between(
-        &self,
-        radius: f64,
-        (a, wa): (f64, Watched),
-        (b, wb): (f64, Watched),
-    ) -> Result<()> {
-        let t0 = self.phi.start_time();
+    fn check_between(&self, radius: f64, a: (f64, Watched), b: (f64, Watched)) -> Result<()> {
         let piece = |t: f64| {
-            let i = ((t - t0) / self.phi.duration() * BOUND_PIECES as f64).floor();
-            (i.max(0.0) as usize).min(BOUND_PIECES - 1)
+            let at = (t - self.phi.start_time()) / self.phi.duration() * BOUND_PIECES as f64;
+            (at.floor().max(0.0) as usize).min(BOUND_PIECES - 1)
         };
-        let bounds = self.pieces[piece(a)..=piece(b)]
-            .iter()
-            .fold(RateBounds::default(), |m, b| m.max(b));
-        if bounds.certifies((a, &wa), (b, &wb)) {
+        let pieces = &self.pieces[piece(a.0)..=piece(b.0)];
+        let bounds = pieces.iter().fold(RateBounds::default(), RateBounds::max);
+        if bounds.certifies((a.0, &a.1), (b.0, &b.1)) {
             return Ok(());
         }
-        self.search_between(radius, (a, wa), (b, wb))
+        self.search_between(radius, a, b)
     }
 
-    /// [`FlatOutput::check_between`] where the screen did not certify the interval: a crossing at
-    /// the samples is refused at its root; otherwise the interval is searched with the bounds of
-    /// its parts (`singular::first_below`).
+    /// [`FlatOutput::check_between`] where the screen did not certify the interval: a sign change
+    /// is refused at its root, otherwise the interval is searched with the bounds of its parts
+    /// (`singular::first_below`; a sign change found inside is refused at its root too).
     #[cold]
     #[inline(never)]
     fn search_between(
         &self,
         radius: f64,
         (a, wa): (f64, Watched),
-        (b, wb): (f64, Watched),
+        b: (f64, Watched),
     ) -> Result<()> {
         let mut evaluate = |t: f64| Watched::of(&self.values(t, radius));
         let flipped = |w: &Watched| {
-            (
-                w.cos_theta.signum() != wa.cos_theta.signum(),
-                w.determinant.signum() != wa.determinant.signum(),
-            )
+            let cos = w.cos_theta.signum() != wa.cos_theta.signum();
+            (cos, w.determinant.signum() != wa.determinant.signum())
         };
-        let mut end = (b, wb);
-        if !(flipped(&wb).0 || flipped(&wb).1) {
-            let below = |w: &Watched| {
-                let (cos, det) = flipped(w);
-                cos || det || !w.regular()
-            };
+        let mut end = b;
+        if flipped(&b.1) == (false, false) {
+            let below = |w: &Watched| flipped(w) != (false, false) || !w.regular();
             let certified = |x: (f64, &Watched), y: (f64, &Watched)| {
-                RateBounds::about(&self.phi, &self.theta, 0.5 * (x.0 + y.0), 0.5 * (y.0 - x.0))
-                    .certifies(x, y)
+                let (centre, radius) = (0.5 * (x.0 + y.0), 0.5 * (y.0 - x.0));
+                RateBounds::about(&self.phi, &self.theta, centre, radius).certifies(x, y)
             };
-            match singular::first_below(&mut evaluate, &below, &certified, (a, wa), (b, wb)) {
+            match singular::first_below(&mut evaluate, &below, &certified, (a, wa), b) {
                 None => return Ok(()),
-                Some((time, w, true)) if flipped(&w).0 || flipped(&w).1 => end = (time, w),
-                Some((time, w, certified)) => return Err(touch_error((a, b), time, &w, certified)),
+                Some((time, w, true)) if flipped(&w) != (false, false) => end = (time, w),
+                Some((time, w, found)) => return Err(touch_error((a, b.0), time, &w, found)),
             }
         }
         // opposite signs at a and `end`: the earlier root of cos θ and of the determinant
@@ -1059,50 +960,46 @@ impl FlatOutput {
         if cos {
             let mut f = |t: f64| evaluate(t).cos_theta;
             let found = singular::root(&mut f, (a, wa.cos_theta), (end.0, end.1.cos_theta));
-            let theta = self.theta.value(found.time);
             // the value π/2 + kπ passed
+            let theta = self.theta.value(found.time);
             let crossed = FRAC_PI_2 + ((theta - FRAC_PI_2) / PI).round() * PI;
-            crossings.push((
-                found.time,
-                singular::chart_crossing_error(a, b, found.time, crossed),
-            ));
+            let error = singular::chart_crossing_error(a, b.0, found.time, crossed);
+            crossings.push((found.time, error));
         }
         if det {
             let mut f = |t: f64| evaluate(t).determinant;
             let found = singular::root(&mut f, (a, wa.determinant), (end.0, end.1.determinant));
-            crossings.push((found.time, flat_crossing_error((a, b), &found)));
+            crossings.push((found.time, flat_crossing_error((a, b.0), &found)));
         }
         let first = crossings.into_iter().min_by(|x, y| x.0.total_cmp(&y.0));
         first.map_or(Ok(()), |(_, error)| Err(error))
     }
 }
 
-/// What the checks between samples of [`FlatOutput`] watch at one time.
+/// What the checks between samples of [`FlatOutput`] watch at one time: cos θ, $pb - qa$ of
+/// (58)/(60), $|(p, q)|$ and the distance to the singular set.
 #[derive(Debug, Clone, Copy)]
 struct Watched {
     cos_theta: f64,
-    /// $pb - qa$ of (58)/(60).
     determinant: f64,
-    /// $|(p, q)|$.
     speed: f64,
     distance: SingularDistance,
 }
 
 impl Watched {
-    fn of(values: &FlatValues) -> Self {
-        let [p, q, _, _] = values.rows_58;
+    fn of(sample: &FlatSample) -> Self {
+        let [p, q, _, _] = sample.rows_58;
         Watched {
-            cos_theta: values.cos_theta,
-            determinant: values.determinant,
+            cos_theta: sample.cos_theta,
+            determinant: sample.determinant,
             speed: p.hypot(q),
-            distance: singular_distance_of(values.rows_58, [values.rates[0], values.rates[1]]),
+            distance: sample.distance(),
         }
     }
 
-    /// Whether the sample is inside the chart and at least [`FLAT_SINGULARITY_TOLERANCE`] from the
-    /// flat output's singular set.
+    /// Inside the chart and at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set.
     fn regular(&self) -> bool {
-        self.cos_theta.abs() >= rotations::CHART_TOLERANCE && self.distance.is_regular()
+        self.cos_theta.abs() >= CHART_TOLERANCE && self.distance.is_regular()
     }
 }
 
@@ -1138,7 +1035,7 @@ impl RateBounds {
 
     /// The larger of two bounds, component by component.
     fn max(self, other: &RateBounds) -> RateBounds {
-        let max = |a: [f64; 3], b: [f64; 3]| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])];
+        let max = |a: [f64; 3], b: [f64; 3]| std::array::from_fn(|k| a[k].max(b[k]));
         RateBounds {
             phi: max(self.phi, other.phi),
             theta: max(self.theta, other.theta),
@@ -1146,36 +1043,31 @@ impl RateBounds {
     }
 
     /// Whether, with these bounds on $[x, y]$, no watched function reaches its tolerance there
-    /// (module documentation): $|\tfrac{d}{dt}\cos\theta| \le \Theta_1$; with $V = |(\Phi_1,
-    /// \Theta_1)| \ge |(p, q)|, |(\dot\varphi, \dot\theta)|$ and $V' = |(\Phi_2 + 2\Phi_1\Theta_1,
-    /// \Theta_2 + \Theta_1^2 + \Phi_1^2)| \ge |(\dot p, \dot q)|$, the measures are at least
-    /// $|pb - qa|/(V V')$ and $|(p, q)|/V$, where $|\tfrac{d}{dt}|(p, q)|| \le V'$ and
-    /// $|\tfrac{d}{dt}(pb - qa)| \le \Phi_1|\ddot B| + \Theta_1|\ddot A| + \Phi_2 V^2 +
-    /// 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$ with $|\dot A| \le \Phi_2 + \Phi_1\Theta_1$,
-    /// $|\dot B| \le \Theta_2 + \Theta_1^2$, $|\ddot A| \le \Phi_3 + 2\Phi_2\Theta_1 +
-    /// \Phi_1\Theta_2 + \Phi_1\Theta_1^2$, $|\ddot B| \le \Theta_3 + 3\Theta_1\Theta_2 + \Theta_1^3$.
-    /// Each function is then bounded from its end values as in `singular::certified`.
+    /// (docs/spheres.md, "Singular sets between samples"): with $V = |(\Phi_1, \Theta_1)|$ and
+    /// $V' = |(\Phi_2 + 2\Phi_1\Theta_1, \Theta_2 + \Theta_1^2 + \Phi_1^2)|$, cos θ moves at most
+    /// at $\Theta_1$, $|(p, q)|$ at $V'$ and $pb - qa$ at $\Phi_1|\ddot B| + \Theta_1|\ddot A| +
+    /// \Phi_2 V^2 + 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$, and the measures of
+    /// [`FLAT_SINGULARITY_TOLERANCE`] are at least $|pb - qa|/(V V')$ and $|(p, q)|/V$; each
+    /// function is bounded from its end values as in `singular::certified`.
     fn certifies(&self, (x, wx): (f64, &Watched), (y, wy): (f64, &Watched)) -> bool {
         let h = y - x;
         let ([f1, f2, f3], [t1, t2, t3]) = (self.phi, self.theta);
         let v = f1.hypot(t1);
         let dv = (f2 + 2.0 * f1 * t1).hypot(t2 + t1 * t1 + f1 * f1);
+        // |Ȧ|, |Ḃ|, |Ä|, |B̈| for A = φ̇ cos θ, B = θ̇ sin θ
         let (da, db) = (f2 + f1 * t1, t2 + t1 * t1);
         let dda = f3 + 2.0 * f2 * t1 + f1 * t2 + f1 * t1 * t1;
         let ddb = t3 + 3.0 * t1 * t2 + t1 * t1 * t1;
         let det_rate = f1 * ddb + t1 * dda + f2 * v * v + 2.0 * f1 * (f1 * da + t1 * db);
         let tolerance = FLAT_SINGULARITY_TOLERANCE;
-        singular::certified(
-            wx.cos_theta,
-            wy.cos_theta,
-            t1 * h,
-            rotations::CHART_TOLERANCE,
-        ) & singular::certified(
-            wx.determinant,
-            wy.determinant,
-            det_rate * h,
-            tolerance * v * dv,
-        ) & (wx.speed + wy.speed - dv * h >= 2.0 * tolerance * v)
+        singular::certified(wx.cos_theta, wy.cos_theta, t1 * h, CHART_TOLERANCE)
+            & singular::certified(
+                wx.determinant,
+                wy.determinant,
+                det_rate * h,
+                tolerance * v * dv,
+            )
+            & (wx.speed + wy.speed - dv * h >= 2.0 * tolerance * v)
     }
 }
 
@@ -1198,45 +1090,37 @@ fn flat_crossing_error((a, b): (f64, f64), found: &singular::Found) -> Error {
 }
 
 /// The refusal of a plan that comes within a tolerance of a singular set between the samples at
-/// `a` and `b`, at `time` where the watched values are `w` (or, when not `certified`, that could
-/// not be bounded away from it within the search's budget).
+/// `a` and `b`, at `time` where the watched values are `w` — or, when not `found`, that could not
+/// be bounded away from it within the search's budget.
 #[cold]
-fn touch_error((a, b): (f64, f64), time: f64, w: &Watched, certified: bool) -> Error {
+fn touch_error((a, b): (f64, f64), time: f64, w: &Watched, found: bool) -> Error {
     // written so that NaN counts as below
-    let chart = w.cos_theta.abs() >= rotations::CHART_TOLERANCE;
+    let chart = w.cos_theta.abs() >= CHART_TOLERANCE;
     let rows = w.distance.rows >= FLAT_SINGULARITY_TOLERANCE;
-    let (quantity, value, tolerance, what) = match (chart, rows) {
-        (false, _) => (
-            "cos θ",
-            w.cos_theta,
-            rotations::CHART_TOLERANCE,
-            "cos θ of the RPY chart Ω = R_z(φ) R_y(θ) R_x(ψ) (gimbal lock: the RPY rates cannot \
-             be recovered from ω)",
-        ),
+    let (quantity, value, what) = match (chart, rows) {
+        (false, _) => ("cos θ", w.cos_theta, "cos θ of the RPY chart (gimbal lock)"),
         (true, false) => (
             "pb − qa",
             w.distance.rows,
-            FLAT_SINGULARITY_TOLERANCE,
-            "the sine between the rows of the system (58)/(60) for y = AX (the singular set of \
-             the flat output (58))",
+            "the sine between the rows of the system (58)/(60) of the flat output",
         ),
         (true, true) => (
             "|(p, q)|",
             w.distance.denominator,
-            FLAT_SINGULARITY_TOLERANCE,
-            "the denominator |(p, q)|/|(φ̇, θ̇)| of (61) (the singular set of the flat output \
-             (58))",
+            "the denominator |(p, q)|/|(φ̇, θ̇)| of (61) of the flat output",
         ),
     };
+    let tolerance = if chart {
+        FLAT_SINGULARITY_TOLERANCE
+    } else {
+        CHART_TOLERANCE
+    };
     let between = format!("between the samples at t = {a} s and t = {b} s");
-    let event = if certified {
+    let event = if found {
         format!("comes within {tolerance:.0e} of zero {between} ({value:.3e} at t = {time} s)")
     } else {
-        format!(
-            "cannot be bounded away from {tolerance:.0e} {between} within {} evaluations (at \
-             t = {time} s)",
-            singular::EVALUATION_BUDGET
-        )
+        let budget = singular::EVALUATION_BUDGET;
+        format!("cannot be bounded away from {tolerance:.0e} {between} in {budget} evaluations")
     };
     Error::SingularSet {
         time,
@@ -1307,23 +1191,12 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
         e[j] = 1.0;
         phi_of_theta(&e, ti, tf)
     };
+    #[rustfmt::skip]
     let matrix = Matrix4::new(
-        0.0,
-        unit(1),
-        unit(2),
-        unit(3),
-        1.0,
-        ti,
-        ti * ti,
-        ti.powi(3),
-        1.0,
-        tf,
-        tf * tf,
-        tf.powi(3),
-        0.0,
-        0.0,
-        1.0,
-        3.0 * tf,
+        0.0, unit(1), unit(2), unit(3),
+        1.0, ti, ti * ti, ti.powi(3),
+        1.0, tf, tf * tf, tf.powi(3),
+        0.0, 0.0, 1.0, 3.0 * tf,
     );
     let rhs = Vector4::new(goal[0] - start[0], start[2], goal[2], 0.0);
     let solution = matrix
@@ -1331,7 +1204,9 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
         .solve(&rhs)
         .filter(|s| s.iter().all(|v| v.is_finite()));
     match solution {
-        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => Ok([a[0], a[1], a[2], a[3]]),
+        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => {
+            Ok([a[0], a[1], a[2], a[3]])
+        }
         _ => Err(Error::field(
             "goal",
             format!(
@@ -1457,13 +1332,53 @@ struct SingularDistance {
 }
 
 impl SingularDistance {
-    /// Whether both measures are at least [`FLAT_SINGULARITY_TOLERANCE`] (false for NaN).
+    /// The distance from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$; a measure that
+    /// is undefined (NaN) is 0.
+    fn of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> Self {
+        // squared norms (the entries are angles, rates and their products, far from overflow)
+        let first = p * p + q * q;
+        SingularDistance {
+            // f64::max gives 0 for NaN
+            rows: ((p * b - q * a) / (first * (a * a + b * b)).sqrt())
+                .abs()
+                .max(0.0),
+            denominator: (first / (df * df + dt * dt)).sqrt().max(0.0),
+        }
+    }
+
+    /// Whether both measures are at least [`FLAT_SINGULARITY_TOLERANCE`].
     fn is_regular(&self) -> bool {
         self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
     }
+}
 
-    fn check(&self, time: f64) -> Result<()> {
-        if self.is_regular() {
+/// What the forward map of Proposition 3 gives at one time.
+#[derive(Debug, Clone, Copy)]
+pub struct FlatSample {
+    /// Angles, rates, inputs, contact point and ζ.
+    pub kinematics: SphereKinematics,
+    /// The sign-carrying determinant $pb - qa$ of (58)/(60).
+    pub determinant: f64,
+    /// p, q, a, b of (58)/(60).
+    rows_58: [f64; 4],
+    /// ω of (10), rad/s.
+    omega: [f64; 3],
+    cos_theta: f64,
+}
+
+impl FlatSample {
+    fn distance(&self) -> SingularDistance {
+        let rates = self.kinematics.rates;
+        SingularDistance::of(self.rows_58, [rates[0], rates[1]])
+    }
+
+    /// Whether the sample is at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] naming `time` when it is not.
+    pub fn check_regular(&self, time: f64) -> Result<()> {
+        let distance = self.distance();
+        if distance.is_regular() {
             return Ok(());
         }
         Err(Error::Singular {
@@ -1474,77 +1389,9 @@ impl SingularDistance {
                  and yaw rates (both must be ≥ {FLAT_SINGULARITY_TOLERANCE:.0e}); rest states \
                  (φ̇ = θ̇ = 0) lie on this set — give boundary rates that keep the sphere rolling \
                  (typically φ̇ ≠ 0 of one sign along the whole plan)",
-                self.rows, self.denominator
+                distance.rows, distance.denominator
             ),
         })
-    }
-}
-
-fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> SingularDistance {
-    let (p, q) = row_58(phi, theta);
-    let (a, b) = (p.derivative(), q.derivative());
-    let rates = [phi.derivative().value(), theta.derivative().value()];
-    singular_distance_of([p.value(), q.value(), a.value(), b.value()], rates)
-}
-
-/// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
-fn singular_distance_of(rows: [f64; 4], rates: [f64; 2]) -> SingularDistance {
-    let [rows, denominator] = singular_measures(rows, rates);
-    SingularDistance { rows, denominator }.nan_is_singular()
-}
-
-/// The two measures of [`SingularDistance`] (NaN where they are undefined).
-fn singular_measures([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> [f64; 2] {
-    // squared norms (the entries are angles, rates and their products, far from overflow)
-    let determinant = p * b - q * a;
-    let first = p * p + q * q;
-    [
-        (determinant / (first * (a * a + b * b)).sqrt()).abs(),
-        (first / (df * df + dt * dt)).sqrt(),
-    ]
-}
-
-impl SingularDistance {
-    fn nan_is_singular(mut self) -> Self {
-        if self.rows.is_nan() {
-            self.rows = 0.0;
-        }
-        if self.denominator.is_nan() {
-            self.denominator = 0.0;
-        }
-        self
-    }
-}
-
-/// One sample of the planners with integral variables ([`Integral::sample`]): everything but the
-/// contact point, and the quadrature's integrand.
-#[derive(Debug, Clone, Copy)]
-struct IntegralSample {
-    /// Angles, rates and inputs (the contact point is NaN: it is the integral).
-    kinematics: SphereKinematics,
-    /// ω of (10), rad/s.
-    omega: Vector3<f64>,
-    /// cos θ, for the chart check.
-    cos_theta: f64,
-    /// $(\dot x_C, \dot y_C)$ (m/s) and their first two time derivatives.
-    integrand: quadrature::HermiteSample<2>,
-}
-
-/// What the forward map of Proposition 3 gives at one time.
-#[derive(Debug, Clone, Copy)]
-pub struct FlatSample {
-    /// Angles, rates, inputs, contact point and ζ.
-    pub kinematics: SphereKinematics,
-    /// The sign-carrying determinant $pb - qa$ of (58)/(60).
-    pub determinant: f64,
-    distance: SingularDistance,
-}
-
-impl FlatSample {
-    /// Whether the sample is at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set; the error
-    /// names `time`.
-    pub fn check_regular(&self, time: f64) -> Result<()> {
-        self.distance.check(time)
     }
 }
 
@@ -1557,67 +1404,11 @@ impl FlatSample {
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     let [phi, theta, zeta] = y.map(|d| Jet::<5>::from_derivatives(&d));
-    flat_output_jets((phi, theta, zeta.truncate()), radius).sample()
-}
-
-/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::write_row`]).
-#[derive(Debug, Clone, Copy)]
-struct RowValues {
-    angles: [f64; 3],
-    rates: [f64; 3],
-    inputs: [f64; 3],
-    omega: [f64; 3],
-    contact: [f64; 2],
-    zeta: [f64; 2],
-}
-
-/// The forward map of Proposition 3 at one time ([`flat_output_jets`]).
-#[derive(Debug, Clone, Copy)]
-struct FlatValues {
-    angles: [f64; 3],
-    rates: [f64; 3],
-    inputs: [f64; 3],
-    contact: [f64; 2],
-    zeta: [f64; 2],
-    /// The values of p, q, a, b of (58)/(60), from which [`SingularDistance`] is measured.
-    rows_58: [f64; 4],
-    /// $pb - qa$.
-    determinant: f64,
-    omega: [f64; 3],
-    cos_theta: f64,
-}
-
-impl FlatValues {
-    /// The values of the row.
-    fn row_values(&self) -> RowValues {
-        RowValues {
-            angles: self.angles,
-            rates: self.rates,
-            inputs: self.inputs,
-            omega: self.omega,
-            contact: self.contact,
-            zeta: self.zeta,
-        }
-    }
-
-    /// The sample: kinematics, determinant and distance to the singular set.
-    fn sample(&self) -> FlatSample {
-        FlatSample {
-            kinematics: SphereKinematics {
-                angles: Vector3::from(self.angles),
-                rates: Vector3::from(self.rates),
-                inputs: Vector3::from(self.inputs),
-                contact: Vector2::from(self.contact),
-                zeta: self.zeta,
-            },
-            determinant: self.determinant,
-            distance: singular_distance_of(self.rows_58, [self.rates[0], self.rates[1]]),
-        }
-    }
+    flat_output_jets((phi, theta, zeta.truncate()), radius)
 }
 
 /// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4).
-fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -> FlatValues {
+fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -> FlatSample {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
@@ -1660,14 +1451,16 @@ fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -
     let u3 = rates[0] - rates[2] * st.value();
     let omega =
         rotations::angular_velocity_of((sf.value(), cf.value()), (st.value(), ct.value()), rates);
-    FlatValues {
-        angles: [phi.value(), theta.value(), psi.value()],
-        rates,
-        inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
-        contact: [x_c.value(), y_c.value()],
-        zeta: [zeta.value(), zeta.derivative().value()],
-        rows_58: [p.value(), q.value(), a.value(), b.value()],
+    FlatSample {
+        kinematics: SphereKinematics {
+            angles: Vector3::new(phi.value(), theta.value(), psi.value()),
+            rates: Vector3::from(rates),
+            inputs: Vector3::new(x_c.derivative().value(), y_c.derivative().value(), u3),
+            contact: Vector2::new(x_c.value(), y_c.value()),
+            zeta: [zeta.value(), zeta.derivative().value()],
+        },
         determinant: det.value(),
+        rows_58: [p.value(), q.value(), a.value(), b.value()],
         omega,
         cos_theta: ct.value(),
     }
@@ -1697,10 +1490,9 @@ pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
 }
 
 /// Re-integrates (64) (two inputs) or (63) (three inputs) by DOP853 over every sample interval
-/// from the exported state, with the *exported* inputs $u$ interpolated between samples
-/// ([`crate::verification::sampled::reintegrate`]), and compares with the exported states; also returns the
-/// `quadrature` check (exported integral variables against the re-integrated ones) when they are
-/// quadratures. Both allow the interpolation error estimated from two interpolants.
+/// from the exported state, with the *exported* inputs $u$ interpolated between samples, and
+/// compares with the exported states ([`reintegration_checks`]); the `quadrature` check only where
+/// the contact point is a quadrature (not `flat_output`).
 fn reintegration(
     hand: &ResolvedSpherePlane,
     c: &SpherePlaneColumns,
@@ -1715,58 +1507,89 @@ fn reintegration(
         c.contact[0],
         c.contact[1],
     ];
-    let names = state.map(|column| table.names()[column.index()].as_str());
-    let columns = state.map(|column| table.values(column));
     let signal = |column: Column| Signal::from_columns(table, column, None, None);
     let (u1, u2, u3) = (
         signal(c.inputs[0]),
         signal(c.inputs[1]),
         c.pivoting.map(signal),
     );
-    let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
-        .map(|k| SVector::<f64, 5>::from(columns.each_ref().map(|c| c[k])))
-        .collect();
-    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, x| {
-        let u = |s: &Signal| s.at(grid, interpolant, tau)[0];
-        let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
-        kinematics_rhs(x, &inputs, radius)
-    })?;
-    let mut residual = Residual::standard(
-        Standard::Reintegration,
+    let descriptions = (
         "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated by (64) or (63) (DOP853) over each sample \
          interval from the exported state, with the exported inputs interpolated between samples, \
          against the exported state at the interval's end (allowing the interpolation error \
          estimated from two interpolants)",
-    );
-    residual.scale_by(1.0);
-    let mut quadrature = Residual::new(
-        "quadrature",
         "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the re-integrated \
          ones, relative to max(R, |x_C|, |y_C|) (allowing the interpolation error)",
-        1e-12,
     );
+    let (reintegration, quadrature) = reintegration_checks(
+        table,
+        grid,
+        state,
+        radius,
+        &[3, 4],
+        descriptions,
+        |i, tau, x| {
+            let u = |s: &Signal| s.at(grid, i, tau)[0];
+            let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
+            kinematics_rhs(x, &inputs, radius)
+        },
+    )?;
+    let flat = matches!(hand.ends, SpherePlaneEnds::FlatOutput(_));
+    Ok((reintegration, (!flat).then_some(quadrature)))
+}
+
+/// The `reintegration` and `quadrature` checks of a sphere structure: the state in the columns
+/// `state` — three RPY angles (rad), then contact coordinates (m, compared relative to R) — is
+/// integrated by `rhs` over every sample interval from the exported state
+/// ([`crate::verification::sampled::reintegrate`]) and compared with the exported state at the
+/// interval's end, and the defects summed over the plan too; `quadrature` compares the integral
+/// variables (the indices `integrals` of `state`) in m, relative to max(R, their largest value).
+/// Both allow the interpolation error estimated from two interpolants.
+///
+/// # Errors
+/// [`Error::Integration`] when an integration fails.
+pub(crate) fn reintegration_checks<const N: usize>(
+    table: &Table,
+    grid: &LocalTimes,
+    state: [Column; N],
+    radius: f64,
+    integrals: &[usize],
+    (description, quadrature_description): (&'static str, &'static str),
+    rhs: impl FnMut(Interpolant, f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> Result<(Check, Check)> {
+    let names = state.map(|column| table.names()[column.index()].as_str());
+    let columns = state.map(|column| table.values(column));
+    let exported: Vec<SVector<f64, N>> = (0..grid.tau.len())
+        .map(|k| SVector::from(columns.each_ref().map(|c| c[k])))
+        .collect();
+    let integrated = reintegrate(grid, &exported, radius, rhs)?;
+    let mut residual = Residual::standard(Standard::Reintegration, description);
+    residual.scale_by(1.0);
+    let mut quadrature = Residual::new("quadrature", quadrature_description, 1e-12);
     quadrature.scale_by(radius);
-    for value in columns[3].iter().chain(&columns[4]) {
-        quadrature.scale_by(*value);
+    for &i in integrals {
+        columns[i]
+            .iter()
+            .for_each(|value| quadrature.scale_by(*value));
     }
+    let unit = |i: usize| if i < 3 { 1.0 } else { radius };
     for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
         let t = grid.start + grid.tau[k];
-        for i in 0..5 {
-            let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, (x[i] - columns[i][k]) / unit, spread[i] / unit, names[i]);
+        for i in 0..N {
+            let (defect, allowed) = ((x[i] - columns[i][k]) / unit(i), spread[i] / unit(i));
+            residual.record_allowed(t, defect, allowed, names[i]);
         }
-        for i in 3..5 {
+        for &i in integrals {
             quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
         }
         // the defects summed over the plan: a drift too small to see on one interval
         let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
-        for i in 0..5 {
-            let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, names[i]);
+        for i in 0..N {
+            let (drift, allowed) = (drift[i] / unit(i), allowance[i] / unit(i));
+            residual.record_allowed(t, drift, allowed, names[i]);
         }
     }
-    let flat = matches!(hand.ends, SpherePlaneEnds::FlatOutput { .. });
-    Ok((residual.finish(), (!flat).then(|| quadrature.finish())))
+    Ok((residual.finish(), quadrature.finish()))
 }
 
 /// The checks that read the exported columns only (and the hand description).

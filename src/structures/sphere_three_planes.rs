@@ -56,8 +56,10 @@ use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::singular;
-use crate::structures::sphere_plane::{boundary, check_pitch, put, vector, Sphere};
-use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::structures::sphere_plane::{
+    boundary, check_monotone_chart, check_pitch, put, reintegration_checks, vector, Sphere,
+};
+use crate::verification::sampled::{LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::Result;
 use nalgebra::{SVector, Vector3};
@@ -518,14 +520,8 @@ impl Structure for SphereThreePlanes {
             let sample = self.sample(t);
             let integral = integral.advance(t, sample.integrand, |t| self.sample(t).integrand);
             let k = &sample.kinematics;
-            if sample.cos_theta.abs() < 2.0 * rotations::CHART_TOLERANCE {
-                rotations::check_chart(k.angles[1], t)?;
-            }
-            if let Some((time, crossed)) = self.chart_crossing {
-                if previous < time && time <= t {
-                    return Err(singular::chart_crossing_error(previous, t, time, crossed));
-                }
-            }
+            let theta = (k.angles[1], sample.cos_theta);
+            check_monotone_chart(theta, self.chart_crossing, previous, t)?;
             previous = t;
             self.write_row(table.push_zeroed_row(), t, k, integral.into());
         }
@@ -576,67 +572,41 @@ fn reintegration(
             c.contacts[i - 3]
         }
     });
-    let names = state.map(|column| table.names()[column.index()].as_str());
-    let columns = state.map(|column| table.values(column));
     let inputs = c.inputs.map(|u| Signal::from_columns(table, u, None, None));
-    let exported: Vec<SVector<f64, 9>> = (0..grid.tau.len())
-        .map(|k| SVector::<f64, 9>::from(columns.each_ref().map(|c| c[k])))
-        .collect();
     let e = CONTACT_DIRECTIONS.map(Vector3::from);
-    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, x| {
-        let u = [0, 1, 2].map(|i| inputs[i].at(grid, interpolant, tau)[0]);
-        let (sf, cf) = x[0].sin_cos();
-        let (st, ct) = x[1].sin_cos();
-        let lateral = u[1] * sf + u[2] * cf;
-        let rates = Vector3::new(
-            u[0] - st / ct * lateral,
-            -u[1] * cf + u[2] * sf,
-            -lateral / ct,
-        );
-        let omega = angular_velocity(&Vector3::new(x[0], x[1], x[2]), &rates);
-        let v = e.map(|ei| -radius * omega.cross(&ei));
-        SVector::<f64, 9>::from([
-            rates[0], rates[1], rates[2], v[0].y, v[0].z, v[1].x, v[1].z, v[2].x, v[2].y,
-        ])
-    })?;
-    let mut residual = Residual::standard(
-        Standard::Reintegration,
+    let descriptions = (
         "orientation and the six contact coordinates (relative to R) re-integrated by (65) with \
          misprint 2 and rolling at each plane (DOP853) over each sample interval from the exported \
          state, with the exported inputs interpolated between samples, against the exported state \
          at the interval's end (allowing the interpolation error estimated from two interpolants)",
-    );
-    residual.scale_by(1.0);
-    let mut quadrature = Residual::new(
-        "quadrature",
         "integral variables y_C1, z_C1, z_C2 (Hermite quadrature of R u) against the \
          re-integrated ones, relative to max(R, their largest value) (allowing the interpolation \
          error)",
-        1e-12,
     );
-    quadrature.scale_by(radius);
-    for i in [3, 4, 6] {
-        for value in &columns[i] {
-            quadrature.scale_by(*value);
-        }
-    }
-    for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
-        let t = grid.start + grid.tau[k];
-        for i in 0..9 {
-            let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, (x[i] - columns[i][k]) / unit, spread[i] / unit, names[i]);
-        }
-        for i in [3, 4, 6] {
-            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
-        }
-        // the defects summed over the plan: a drift too small to see on one interval
-        let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
-        for i in 0..9 {
-            let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, names[i]);
-        }
-    }
-    Ok((residual.finish(), quadrature.finish()))
+    reintegration_checks(
+        table,
+        grid,
+        state,
+        radius,
+        &[3, 4, 6],
+        descriptions,
+        |i, tau, x| {
+            let u = inputs.each_ref().map(|input| input.at(grid, i, tau)[0]);
+            let (sf, cf) = x[0].sin_cos();
+            let (st, ct) = x[1].sin_cos();
+            let lateral = u[1] * sf + u[2] * cf;
+            let rates = Vector3::new(
+                u[0] - st / ct * lateral,
+                -u[1] * cf + u[2] * sf,
+                -lateral / ct,
+            );
+            let omega = angular_velocity(&Vector3::new(x[0], x[1], x[2]), &rates);
+            let v = e.map(|ei| -radius * omega.cross(&ei));
+            SVector::<f64, 9>::from([
+                rates[0], rates[1], rates[2], v[0].y, v[0].z, v[1].x, v[1].z, v[2].x, v[2].y,
+            ])
+        },
+    )
 }
 
 /// The checks that read the exported columns only (and the hand description).
