@@ -313,4 +313,27 @@ mod tests {
         assert!(!certified(0.1, 0.1, 0.3, 1e-6));
         assert!(!certified(f64::NAN, 0.1, 0.0, 1e-6));
     }
+
+    /// `first_below` with the bound of `search` finds a touch between samples as `search` does,
+    /// certifies a near miss, and returns a state with a flipped sign as found.
+    #[test]
+    fn first_below_finds_a_touch_and_certifies_a_near_miss() {
+        let touch = 0.0437;
+        for (lift, refused) in [(0.5e-6, true), (2e-6, false)] {
+            let mut f = |t: f64| (t - touch).powi(2) + lift;
+            let rate = |a: f64, b: f64| 2.0 * (a - touch).abs().max((b - touch).abs());
+            let certified = |(a, fa): (f64, &f64), (b, fb): (f64, &f64)| {
+                certified(*fa, *fb, rate(a, b) * (b - a), 1e-6)
+            };
+            let (a, b) = ((0.0, f(0.0)), (0.1, f(0.1)));
+            let found = first_below(&mut f, &|v: &f64| *v < 1e-6, &certified, a, b);
+            assert_eq!(found.is_some(), refused, "lift {lift}: {found:?}");
+            if let Some((time, value, below)) = found {
+                assert!(
+                    below && value < 1e-6 && (time - touch).abs() < 1e-3,
+                    "{time}"
+                );
+            }
+        }
+    }
 }

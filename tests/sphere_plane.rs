@@ -477,3 +477,96 @@ fn flipped_columns_of_the_flat_planner_fail_named_checks() {
         }
     }
 }
+
+/// p and q of (58) at t from the planned angles and rates (their definition), and the determinant
+/// p q̇ − q ṗ of (58)/(60) by central differences.
+fn rows_58(structure: &SpherePlane, t: f64) -> (f64, f64, f64) {
+    let pq = |t: f64| {
+        let k = structure.kinematics(t);
+        let ((sf, cf), (st, ct)) = (k.angles[0].sin_cos(), k.angles[1].sin_cos());
+        let (df, dt) = (k.rates[0], k.rates[1]);
+        (df * sf * ct + dt * cf * st, -df * cf * ct + dt * sf * st)
+    };
+    let h = 1e-5;
+    let ((p, q), (p1, q1), (p0, q0)) = (pq(t), pq(t + h), pq(t - h));
+    (p, q, (p * (q1 - q0) - q * (p1 - p0)) / (2.0 * h))
+}
+
+/// Random `flat_output` plans on a grid of 21 samples, checked between the samples on a grid 400
+/// times finer with this test's own formulas: a plan that is not refused keeps |cos θ| ≥ 1e-6,
+/// |(p, q)|/|(φ̇, θ̇)| ≥ 1e-6 and a determinant of one sign everywhere; a plan refused between
+/// samples names a quantity that changes sign, or is below its tolerance, at the time given; one
+/// refused at a sample names a sample time.
+#[test]
+fn random_flat_plans_are_refused_exactly_where_a_singular_set_is_met() {
+    let mut rng = Rng(0x5eed_0000_f1a7_0002);
+    let (mut planned, mut between) = (0, 0);
+    for _ in 0..120 {
+        let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
+        let state = |u: &mut dyn FnMut(f64, f64) -> f64| {
+            format!(
+                "phi = {:?}\ntheta = {:?}\npsi = {:?}\nx_c = 0.0\ny_c = 0.0\nrates = [{:?}, {:?}, {:?}]\n",
+                u(-3.0, 3.0),
+                u(-1.4, 1.4),
+                u(-3.0, 3.0),
+                u(-0.6, 0.6),
+                u(-0.6, 0.6),
+                u(-0.6, 0.6)
+            )
+        };
+        let (start, goal) = (state(&mut u), state(&mut u));
+        let text = format!(
+            "structure = \"sphere_plane\"\nplanner = \"flat_output\"\n[motion]\nduration = 4.0\n\
+             samples = 21\n[object]\nradius = 0.01\n[start]\n{start}[goal]\n{goal}"
+        );
+        let Hand::SpherePlane(h) = hand(&text) else {
+            panic!("a sphere on a plane")
+        };
+        let Ok(structure) = SpherePlane::new(&h) else {
+            continue; // a boundary state on the singular set
+        };
+        let scale = rows_58(&structure, 0.0).2.abs().max(1e-3);
+        match flathand::Structure::plan(&structure) {
+            Ok(_) => {
+                planned += 1;
+                let sign = rows_58(&structure, 0.0).2.signum();
+                for k in 0..=8000 {
+                    let t = 4.0 * k as f64 / 8000.0;
+                    let kinematics = structure.kinematics(t);
+                    let (p, q, det) = rows_58(&structure, t);
+                    let rates = kinematics.rates[0].hypot(kinematics.rates[1]);
+                    assert!(kinematics.angles[1].cos().abs() >= 1e-6, "{text}\nt = {t}");
+                    assert!(p.hypot(q) >= 1e-6 * rates, "{text}\nt = {t}");
+                    assert!(det * sign > -1e-9 * scale, "{text}\nt = {t}: {det}");
+                }
+            }
+            Err(Error::SingularSet { time, quantity, .. }) => {
+                between += 1;
+                let kinematics = structure.kinematics(time);
+                let (p, q, _) = rows_58(&structure, time);
+                let rates = kinematics.rates[0].hypot(kinematics.rates[1]);
+                let det = |t: f64| rows_58(&structure, t).2;
+                match quantity.as_str() {
+                    "cos θ" => assert!(kinematics.angles[1].cos().abs() < 1e-6, "{text}"),
+                    "pb − qa" => assert!(
+                        det(time - 1e-4) * det(time + 1e-4) < 0.0 || det(time).abs() < 1e-6 * scale,
+                        "{text}"
+                    ),
+                    "|(p, q)|" => assert!(p.hypot(q) < 1e-6 * rates, "{text}"),
+                    other => panic!("{other}"),
+                }
+            }
+            Err(Error::Singular { time, .. }) => {
+                assert!(
+                    ((time / 0.2).round() * 0.2 - time).abs() < 1e-12,
+                    "{text}: {time}"
+                );
+            }
+            Err(other) => panic!("{text}\n{other}"),
+        }
+    }
+    assert!(
+        planned >= 10 && between >= 10,
+        "{planned} planned, {between} refused between samples"
+    );
+}

@@ -817,8 +817,10 @@ impl SpherePlane {
             if values.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
                 check_chart(values.kinematics.angles[1], t)?;
             }
-            values.check_regular(t)?;
             let watched = Watched::of(&values);
+            if !watched.distance.is_regular() {
+                values.check_regular(t)?;
+            }
             if let Some(previous) = previous {
                 planner.check_between(radius, previous, (t, watched))?;
             }
@@ -852,7 +854,11 @@ impl Structure for SpherePlane {
 
 /// Number of equal pieces of the motion on which [`FlatOutput`] bounds the derivatives of φ and θ
 /// once, to screen the sample intervals without a Taylor expansion of their own.
-const BOUND_PIECES: usize = 64;
+const BOUND_PIECES: usize = 32;
+
+/// Number of Taylor coefficients of φ(t) and θ(t) in [`RateBounds::about`]: all of them (the
+/// Hermite polynomials of [`FlatOutput`] have ten conditions, degree 9).
+const TAYLOR: usize = 10;
 
 impl FlatOutput {
     /// The Hermite polynomials between the boundary states (start, goal), whose derivatives
@@ -876,8 +882,9 @@ impl FlatOutput {
         let (start, end) = (start?, end?);
         let phi = Polynomial::hermite(t0, duration, &start[0], &end[0])?;
         let theta = Polynomial::hermite(t0, duration, &start[1], &end[1])?;
-        let piece = duration / BOUND_PIECES as f64;
+        debug_assert!(phi.degree() < TAYLOR && theta.degree() < TAYLOR);
         // each a little wider than its piece, so that rounding at the ends loses nothing
+        let piece = duration / BOUND_PIECES as f64;
         let pieces = (0..BOUND_PIECES)
             .map(|i| {
                 let centre = t0 + (i as f64 + 0.5) * piece;
@@ -907,35 +914,25 @@ impl FlatOutput {
 
     /// Refuses the sample interval from `a` to `b` (both checked at the sample) where cos θ, the
     /// determinant of (58)/(60) or $|(p, q)|$ crosses zero or comes within its tolerance. The bounds
-    /// of the pieces of the motion certify almost every interval at once; the others are searched.
+    /// of the pieces of the motion certify almost every interval at once; in the others a sign
+    /// change is refused at its root, and the interval is searched with the bounds of its parts
+    /// (`singular::first_below`; a sign change found inside is refused at its root too).
     ///
     /// # Errors
     /// [`Error::SingularSet`] naming the quantity and the time.
-    #[inline(always)]
-    fn check_between(&self, radius: f64, a: (f64, Watched), b: (f64, Watched)) -> Result<()> {
+    fn check_between(&self, radius: f64, (a, wa): (f64, Watched), b: (f64, Watched)) -> Result<()> {
         let piece = |t: f64| {
             let at = (t - self.phi.start_time()) / self.phi.duration() * BOUND_PIECES as f64;
             (at.floor().max(0.0) as usize).min(BOUND_PIECES - 1)
         };
-        let pieces = &self.pieces[piece(a.0)..=piece(b.0)];
-        let bounds = pieces.iter().fold(RateBounds::default(), RateBounds::max);
-        if bounds.certifies((a.0, &a.1), (b.0, &b.1)) {
+        let pieces = &self.pieces[piece(a)..=piece(b.0)];
+        if pieces
+            .iter()
+            .fold(RateBounds::default(), RateBounds::max)
+            .certifies((a, &wa), (b.0, &b.1))
+        {
             return Ok(());
         }
-        self.search_between(radius, a, b)
-    }
-
-    /// [`FlatOutput::check_between`] where the screen did not certify the interval: a sign change
-    /// is refused at its root, otherwise the interval is searched with the bounds of its parts
-    /// (`singular::first_below`; a sign change found inside is refused at its root too).
-    #[cold]
-    #[inline(never)]
-    fn search_between(
-        &self,
-        radius: f64,
-        (a, wa): (f64, Watched),
-        b: (f64, Watched),
-    ) -> Result<()> {
         let mut evaluate = |t: f64| Watched::of(&self.values(t, radius));
         let flipped = |w: &Watched| {
             let cos = w.cos_theta.signum() != wa.cos_theta.signum();
@@ -1013,17 +1010,17 @@ struct RateBounds {
 
 impl RateBounds {
     /// The bounds on $[c - r, c + r]$ from the Taylor expansions of φ and θ about c, which are
-    /// exact (polynomials): $|p^{(k)}(c + x)| \le \sum_{j \ge k} |p^{(j)}(c)|\, r^{j-k}/(j-k)!$,
-    /// enlarged by 1e-9 for the rounding of the evaluation.
+    /// exact (polynomials of degree below [`TAYLOR`]): with $c_j = p^{(j)}(c)/j!$,
+    /// $|p^{(k)}(c + x)| \le \sum_{j \ge k} \frac{j!}{(j-k)!} |c_j|\, r^{j-k}$, enlarged by 1e-9
+    /// for the rounding of the evaluation.
     fn about(phi: &Polynomial, theta: &Polynomial, centre: f64, radius: f64) -> Self {
         let bounds = |p: &Polynomial| {
-            let d: Vec<f64> = (0..=p.degree())
-                .map(|j| p.derivative(centre, j).abs())
-                .collect();
+            let c = p.taylor::<TAYLOR>(centre).coefficients;
             [1, 2, 3].map(|k| {
-                let sum = (k..d.len())
+                let falling = |j: usize| (0..k).map(|i| (j - i) as f64).product::<f64>();
+                let sum = (k..TAYLOR)
                     .rev()
-                    .fold(0.0, |acc, j| acc * radius / (j - k + 1) as f64 + d[j]);
+                    .fold(0.0, |acc, j| acc * radius + falling(j) * c[j].abs());
                 sum * (1.0 + 1e-9)
             })
         };
@@ -1046,15 +1043,14 @@ impl RateBounds {
     /// (docs/spheres.md, "Singular sets between samples"): with $V = |(\Phi_1, \Theta_1)|$ and
     /// $V' = |(\Phi_2 + 2\Phi_1\Theta_1, \Theta_2 + \Theta_1^2 + \Phi_1^2)|$, cos θ moves at most
     /// at $\Theta_1$, $|(p, q)|$ at $V'$ and $pb - qa$ at $\Phi_1|\ddot B| + \Theta_1|\ddot A| +
-    /// \Phi_2 V^2 + 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$, and the measures of
-    /// [`FLAT_SINGULARITY_TOLERANCE`] are at least $|pb - qa|/(V V')$ and $|(p, q)|/V$; each
-    /// function is bounded from its end values as in `singular::certified`.
+    /// \Phi_2 V^2 + 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$ (A = φ̇ cos θ, B = θ̇ sin θ), and
+    /// the measures of [`FLAT_SINGULARITY_TOLERANCE`] are at least $|pb - qa|/(V V')$ and
+    /// $|(p, q)|/V$; each function is bounded from its end values as in `singular::certified`.
     fn certifies(&self, (x, wx): (f64, &Watched), (y, wy): (f64, &Watched)) -> bool {
         let h = y - x;
         let ([f1, f2, f3], [t1, t2, t3]) = (self.phi, self.theta);
         let v = f1.hypot(t1);
         let dv = (f2 + 2.0 * f1 * t1).hypot(t2 + t1 * t1 + f1 * f1);
-        // |Ȧ|, |Ḃ|, |Ä|, |B̈| for A = φ̇ cos θ, B = θ̇ sin θ
         let (da, db) = (f2 + f1 * t1, t2 + t1 * t1);
         let dda = f3 + 2.0 * f2 * t1 + f1 * t2 + f1 * t1 * t1;
         let ddb = t3 + 3.0 * t1 * t2 + t1 * t1 * t1;
@@ -1096,19 +1092,20 @@ fn flat_crossing_error((a, b): (f64, f64), found: &singular::Found) -> Error {
 fn touch_error((a, b): (f64, f64), time: f64, w: &Watched, found: bool) -> Error {
     // written so that NaN counts as below
     let chart = w.cos_theta.abs() >= CHART_TOLERANCE;
-    let rows = w.distance.rows >= FLAT_SINGULARITY_TOLERANCE;
-    let (quantity, value, what) = match (chart, rows) {
-        (false, _) => ("cos θ", w.cos_theta, "cos θ of the RPY chart (gimbal lock)"),
-        (true, false) => (
+    let (quantity, value, what) = if !chart {
+        ("cos θ", w.cos_theta, "cos θ of the RPY chart (gimbal lock)")
+    } else if w.distance.rows < FLAT_SINGULARITY_TOLERANCE {
+        (
             "pb − qa",
             w.distance.rows,
-            "the sine between the rows of the system (58)/(60) of the flat output",
-        ),
-        (true, true) => (
+            "the sine between the rows of (58)/(60)",
+        )
+    } else {
+        (
             "|(p, q)|",
             w.distance.denominator,
-            "the denominator |(p, q)|/|(φ̇, θ̇)| of (61) of the flat output",
-        ),
+            "|(p, q)|/|(φ̇, θ̇)|, the denominator of (61),",
+        )
     };
     let tolerance = if chart {
         FLAT_SINGULARITY_TOLERANCE
