@@ -6,9 +6,10 @@ mod common;
 
 use common::*;
 use flathand::structures::sphere_plane::{
-    flat_output, flat_output_derivatives, state_from_flat_output, SpherePlane,
+    flat_output, flat_output_derivatives, state_from_flat_output, SpherePlane, SpherePlaneEnds,
+    SpherePlanePlanner,
 };
-use flathand::{Error, Hand};
+use flathand::{Error, Hand, Structure};
 use nalgebra::{Matrix4, Vector3, Vector4};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -526,7 +527,7 @@ fn random_flat_plans_are_refused_exactly_where_a_singular_set_is_met() {
             continue; // a boundary state on the singular set
         };
         let scale = rows_58(&structure, 0.0).2.abs().max(1e-3);
-        match flathand::Structure::plan(&structure) {
+        match structure.plan() {
             Ok(_) => {
                 planned += 1;
                 let sign = rows_58(&structure, 0.0).2.signum();
@@ -569,4 +570,72 @@ fn random_flat_plans_are_refused_exactly_where_a_singular_set_is_met() {
         planned >= 10 && between >= 10,
         "{planned} planned, {between} refused between samples"
     );
+}
+
+/// Parse, don't validate: loading leaves the hand as written (the start contact point stays "not
+/// given"; before, validation wrote 0 into it), a hand edited in code after loading resolves from
+/// its new values, and the description written to plan.json resolves back to the same values.
+#[test]
+fn a_hand_edited_after_loading_resolves_from_its_new_values() {
+    let t = text("sphere_plane.toml").replace(
+        "x_c = 0.0           # contact point on the plane (plane frame), m\ny_c = 0.0\n",
+        "",
+    );
+    let Hand::SpherePlane(mut h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    assert_eq!((h.start.x_c, h.start.y_c), (None, None));
+    let SpherePlaneEnds::NoPivoting(ends) = h.resolve().unwrap().ends else {
+        panic!("no_pivoting")
+    };
+    assert_eq!(ends.contact, [0.0, 0.0]);
+    let before = SpherePlane::new(&h).unwrap().plan().unwrap();
+    // edited in code: the start contact point and the radius
+    h.start.x_c = Some(0.003);
+    h.object.radius = 0.02;
+    let plan = SpherePlane::new(&h).unwrap().plan().unwrap();
+    assert_eq!(value(&plan, 0, "x_c"), 0.003);
+    let last = plan.trajectory.rows() - 1;
+    for (name, k) in [("u1", 500), ("u2", 500), ("x_d_dot", 300)] {
+        // the inputs are R times functions of the angles, which do not depend on R
+        assert_eq!(
+            value(&plan, k, name),
+            2.0 * value(&before, k, name),
+            "{name}"
+        );
+    }
+    let travel = value(&plan, last, "x_c") - 0.003;
+    assert!(
+        (travel - 2.0 * value(&before, last, "x_c")).abs() < 1e-15,
+        "{travel}"
+    );
+    let Hand::SpherePlane(description) = &plan.hand else {
+        panic!("a sphere on a plane")
+    };
+    assert_eq!(
+        (description.start.x_c, description.start.y_c),
+        (Some(0.003), Some(0.0))
+    );
+    assert_eq!(description.resolve().unwrap(), h.resolve().unwrap());
+    // another planner resolves the same hand again: flat_output needs the rates
+    h.planner = SpherePlanePlanner::FlatOutput;
+    let e = h.validate().unwrap_err().to_string();
+    assert!(e.contains("start.rates"), "{e}");
+}
+
+/// Every planner's description (plan.json) resolves back to the same resolved hand.
+#[test]
+fn the_description_resolves_to_the_same_hand() {
+    let rest = text("sphere_plane.toml").replace("\"no_pivoting\"", "\"rest_to_rest\"");
+    for t in [
+        text("sphere_plane.toml"),
+        text("sphere_plane_three_inputs.toml"),
+        rest,
+    ] {
+        let Hand::SpherePlane(h) = hand(&t) else {
+            panic!("a sphere on a plane")
+        };
+        let resolved = h.resolve().unwrap();
+        assert_eq!(resolved.description().resolve().unwrap(), resolved);
+    }
 }

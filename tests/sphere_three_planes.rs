@@ -205,3 +205,27 @@ fn flipped_columns_fail_named_checks() {
         }
     }
 }
+
+/// The description written to plan.json resolves back to the same hand, and a hand edited in code
+/// after loading (radius, a start contact point) plans and verifies with its new values: plane 1
+/// sits R from the centre, (15).
+#[test]
+fn a_hand_edited_after_loading_plans_with_its_new_values() {
+    let Hand::SphereThreePlanes(mut h) = hand_file("sphere_three_planes.toml") else {
+        panic!("wrong structure")
+    };
+    let resolved = h.resolve().unwrap();
+    assert_eq!(resolved.description().resolve().unwrap(), resolved);
+    h.object.radius = 0.03;
+    h.start.y_c1 = 0.002;
+    let (_, plan, report) = plan_and_report(&Hand::SphereThreePlanes(h.clone()));
+    assert_checks(&report, KINEMATIC_CHECKS);
+    assert_checks(&report, THREE_PLANE_CHECKS);
+    let value = |name: &str| plan.trajectory.expect(name)[0];
+    assert_eq!(value("x_d1"), value("x_o") - 0.03);
+    assert_eq!(value("y_c1"), 0.002);
+    let Hand::SphereThreePlanes(description) = &plan.hand else {
+        panic!("wrong structure")
+    };
+    assert_eq!(description, &h);
+}
