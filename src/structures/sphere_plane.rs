@@ -49,7 +49,7 @@
 //! so cos θ vanishes inside the plan exactly where θ(t) passes a π/2 + kπ strictly between θ_I and
 //! θ_F (`singular::monotone_chart_crossing`); for `flat_output`, cos θ, the determinant $pb - qa$ of
 //! (58)/(60) and $|(p, q)|$ are bounded on every sample interval from bounds of the derivatives of
-//! φ(t), θ(t) ([`RateBounds::certifies`]). A crossing is refused at its root, a touch at the first
+//! φ(t), θ(t) (`RateBounds::certifies`). A crossing is refused at its root, a touch at the first
 //! time found below the tolerance: [`Error::SingularSet`] naming the quantity, whatever the grid.
 //!
 //! The columns are [`SpherePlaneColumns`]; the hand file ([`SpherePlaneHand`]) is resolved once
@@ -742,7 +742,7 @@ impl SpherePlane {
     }
 
     /// The resolved hand description.
-    pub fn resolved(&self) -> &ResolvedSpherePlane {
+    pub fn hand(&self) -> &ResolvedSpherePlane {
         &self.resolved
     }
 
@@ -923,7 +923,7 @@ impl FlatOutput {
     fn check_between(&self, radius: f64, (a, wa): (f64, Watched), b: (f64, Watched)) -> Result<()> {
         let piece = |t: f64| {
             let at = (t - self.phi.start_time()) / self.phi.duration() * BOUND_PIECES as f64;
-            (at.floor().max(0.0) as usize).min(BOUND_PIECES - 1)
+            (at.max(0.0) as usize).min(BOUND_PIECES - 1)
         };
         let pieces = &self.pieces[piece(a)..=piece(b.0)];
         if pieces
@@ -989,7 +989,7 @@ impl Watched {
         Watched {
             cos_theta: sample.cos_theta,
             determinant: sample.determinant,
-            speed: p.hypot(q),
+            speed: (p * p + q * q).sqrt(),
             distance: sample.distance(),
         }
     }
@@ -1049,8 +1049,10 @@ impl RateBounds {
     fn certifies(&self, (x, wx): (f64, &Watched), (y, wy): (f64, &Watched)) -> bool {
         let h = y - x;
         let ([f1, f2, f3], [t1, t2, t3]) = (self.phi, self.theta);
-        let v = f1.hypot(t1);
-        let dv = (f2 + 2.0 * f1 * t1).hypot(t2 + t1 * t1 + f1 * f1);
+        // (rates and their products, far from overflow)
+        let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
+        let v = norm(f1, t1);
+        let dv = norm(f2 + 2.0 * f1 * t1, t2 + t1 * t1 + f1 * f1);
         let (da, db) = (f2 + f1 * t1, t2 + t1 * t1);
         let dda = f3 + 2.0 * f2 * t1 + f1 * t2 + f1 * t1 * t1;
         let ddb = t3 + 3.0 * t1 * t2 + t1 * t1 * t1;

@@ -46,7 +46,7 @@
 //! The columns are [`ThreePlanesColumns`] (docs/output-contract.md): the planner writes its rows
 //! through them, and the verification and the pictures read any table through them. The hand file
 //! ([`SphereThreePlanesHand`]) is resolved once ([`SphereThreePlanesHand::resolve`]) into
-//! [`ResolvedThreePlanes`], which the planner and the checks use.
+//! [`ResolvedSphereThreePlanes`], which the planner and the checks use.
 
 use crate::hand::{finite, in_range, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE};
 use crate::interpolation::{rate_along_profile, sample_times, RestToRestProfile};
@@ -141,15 +141,15 @@ fn pose(x: [f64; 3], [phi, theta, psi]: [Angle; 3]) -> [f64; 6] {
     [x[0], x[1], x[2], phi.0, theta.0, psi.0]
 }
 
-/// Names of the pose fields (and columns) in the order of [`ResolvedThreePlanes::start`].
+/// Names of the pose fields (and columns) in the order of [`ResolvedSphereThreePlanes::start`].
 const POSE_FIELDS: [&str; 6] = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
-/// Names of the contact coordinates in the order of [`ResolvedThreePlanes::contacts`].
+/// Names of the contact coordinates in the order of [`ResolvedSphereThreePlanes::contacts`].
 const CONTACT_FIELDS: [&str; 6] = ["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"];
 
 /// A hand description of the sphere between three planes, checked, with every value the planner
 /// and the checks use ([`SphereThreePlanesHand::resolve`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct ResolvedThreePlanes {
+pub struct ResolvedSphereThreePlanes {
     /// Timing.
     pub motion: Motion,
     /// Radius R of the sphere, m.
@@ -169,7 +169,7 @@ impl SphereThreePlanesHand {
     /// # Errors
     /// [`crate::Error::InvalidField`] naming the first field out of its range: timing, radius, a
     /// coordinate that is not finite or too large, a pitch outside the RPY chart.
-    pub fn resolve(&self) -> Result<ResolvedThreePlanes> {
+    pub fn resolve(&self) -> Result<ResolvedSphereThreePlanes> {
         self.motion.validate("motion")?;
         let (_, names) = ThreePlanesColumns::declare(&())?;
         self.motion.check_memory("motion", names.len())?;
@@ -191,11 +191,10 @@ impl SphereThreePlanesHand {
             }
         }
         // the positions and contact coordinates (the angles are bounded when they are read)
-        let [(_, pose_names, _), contact_fields, _] = fields;
         let positions = [
-            ("start", &pose_names[..3], &start[..3]),
-            contact_fields,
-            ("goal", &pose_names[..3], &goal[..3]),
+            ("start", &POSE_FIELDS[..3], &start[..3]),
+            ("start", &CONTACT_FIELDS[..], &contacts[..]),
+            ("goal", &POSE_FIELDS[..3], &goal[..3]),
         ];
         for (part, names, values) in positions {
             for (name, value) in names.iter().zip(values) {
@@ -204,7 +203,7 @@ impl SphereThreePlanesHand {
         }
         check_pitch("start.theta", start[4])?;
         check_pitch("goal.theta", goal[4])?;
-        Ok(ResolvedThreePlanes {
+        Ok(ResolvedSphereThreePlanes {
             motion: self.motion.clone(),
             radius,
             start,
@@ -222,7 +221,7 @@ impl SphereThreePlanesHand {
     }
 }
 
-impl ResolvedThreePlanes {
+impl ResolvedSphereThreePlanes {
     /// The hand description with every value written out (what `plan.json` holds); its
     /// [`SphereThreePlanesHand::resolve`] gives back `self`.
     pub fn description(&self) -> SphereThreePlanesHand {
@@ -346,7 +345,7 @@ pub struct ThreePlanesKinematics {
 /// The sphere between three planes, ready to plan.
 #[derive(Debug, Clone)]
 pub struct SphereThreePlanes {
-    resolved: ResolvedThreePlanes,
+    resolved: ResolvedSphereThreePlanes,
     columns: ThreePlanesColumns,
     names: Arc<[String]>,
     /// $x_o, y_o, z_o$ (70).
@@ -392,7 +391,7 @@ impl SphereThreePlanes {
     }
 
     /// The resolved hand description.
-    pub fn resolved(&self) -> &ResolvedThreePlanes {
+    pub fn hand(&self) -> &ResolvedSphereThreePlanes {
         &self.resolved
     }
 
@@ -559,7 +558,7 @@ pub fn verify_table(hand: &SphereThreePlanesHand, table: &Table) -> Result<Repor
 /// Returns `reintegration` (angles in rad, contacts relative to R) and `quadrature` (the three
 /// integral variables), both allowing the interpolation error estimated from two interpolants.
 fn reintegration(
-    hand: &ResolvedThreePlanes,
+    hand: &ResolvedSphereThreePlanes,
     c: &ThreePlanesColumns,
     table: &Table,
     grid: &LocalTimes,
@@ -611,7 +610,7 @@ fn reintegration(
 
 /// The checks that read the exported columns only (and the hand description).
 fn verify_columns(
-    hand: &ResolvedThreePlanes,
+    hand: &ResolvedSphereThreePlanes,
     c: &ThreePlanesColumns,
     table: &Table,
 ) -> Result<Report> {
