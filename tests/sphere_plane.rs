@@ -6,11 +6,12 @@ mod common;
 
 use common::*;
 use flathand::structures::sphere_plane::{
-    flat_output, flat_output_derivatives, state_from_flat_output,
+    flat_output, flat_output_derivatives, state_from_flat_output, SpherePlane, SpherePlaneEnds,
+    SpherePlanePlanner,
 };
-use flathand::{Error, Hand};
+use flathand::{Error, Hand, Structure};
 use nalgebra::{Matrix4, Vector3, Vector4};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 fn text(name: &str) -> String {
     std::fs::read_to_string(format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -128,32 +129,93 @@ fn a_pitch_outside_the_rpy_chart_is_refused() {
     assert!(refused(&t).to_string().contains("start.theta"));
 }
 
-/// Both boundary pitches are inside the chart but on either side of π/2: every planner is refused at
-/// the sample where the pitch crosses it, with its time (θ(t) is monotone, so for the two-input
-/// planner the crossing is where θ passes π/2).
+/// The refusal of a plan, which must be a singular set met between two samples (exit code 2, one
+/// line): its time, quantity and value.
+fn singular_set(text: &str) -> (f64, String, f64) {
+    match refused(text) {
+        ref e @ Error::SingularSet {
+            time,
+            finger,
+            ref quantity,
+            value,
+            ..
+        } => {
+            assert_eq!((e.exit_code(), finger), (2, 0));
+            assert!(!e.to_string().contains('\n'), "{e}");
+            (time, quantity.clone(), value)
+        }
+        other => panic!("expected a singular set between samples, got {other}"),
+    }
+}
+
+/// `text` with `samples = n`.
+fn with_samples(text: &str, n: usize) -> String {
+    text.replace("samples = 1001", &format!("samples = {n}"))
+}
+
+/// Both boundary pitches are inside the chart but on either side of π/2, θ from 1.4 to 1.8 in 10 s:
+/// θ = 1.4 + 0.4 s(t) passes π/2 between two samples. Before: `Error::Singular` at the sample after
+/// the crossing (a time of the grid). Now `Error::SingularSet` naming cos θ at the time where
+/// s(τ) = (π/2 − 1.4)/0.4 (computed here from (70)), to 1e-9 s, whatever the sample grid.
 #[test]
-fn a_plan_through_gimbal_lock_is_refused_with_its_time() {
+fn a_plan_through_gimbal_lock_is_refused_at_the_crossing_time() {
+    let crossing = 10.0 * profile_inverse((FRAC_PI_2 - 1.4) / 0.4);
     for planner in ["no_pivoting", "rest_to_rest"] {
         let t = text("sphere_plane.toml")
             .replace("\"no_pivoting\"", &format!("\"{planner}\""))
             .replace("theta = \"pi/4\"", "theta = 1.4")
             .replace("theta = 0.0", "theta = 1.8");
-        match refused(&t) {
-            Error::Singular { time, reason } => {
-                // the rest-to-rest profile (70) is symmetric: π/2 is passed at τ with
-                // s(τ) = (π/2 − 1.4)/0.4 ≈ 0.427, i.e. a bit before the middle
-                assert!(time > 3.0 && time < 5.0, "{planner}: {time}");
-                assert!(reason.contains("RPY"), "{reason}");
-            }
-            other => panic!("expected a singular RPY chart, got {other}"),
-        }
+        let (time, quantity, value) = singular_set(&t);
+        assert_eq!(quantity, "cos θ");
+        assert!(value.abs() < 1e-15, "{value}");
+        assert!(
+            (time - crossing).abs() < 1e-9,
+            "{planner}: {time} against {crossing}"
+        );
+        let (coarse, _, _) = singular_set(&with_samples(&t, 101));
+        assert!(
+            (coarse - time).abs() < 1e-12,
+            "{planner}: {coarse} against {time}"
+        );
+        // strictly between two samples of either grid
+        assert!(((time - 4.7) / 0.01).fract().abs() > 1e-6 && ((time / 0.1).fract()) > 1e-6);
     }
 }
 
-/// The RPY singularity takes precedence over the flat output's: a pitch that overshoots π/2 on a
-/// Hermite path of the flat planner is refused with its time.
+/// The same through the command line: exit code 2, one line naming cos θ and the time, no plan
+/// directory written.
 #[test]
-fn a_flat_plan_through_gimbal_lock_is_refused_with_its_time() {
+fn the_command_line_exits_2_on_a_pitch_through_half_pi() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("through.toml");
+    let t = text("sphere_plane.toml")
+        .replace("theta = \"pi/4\"", "theta = 1.4")
+        .replace("theta = 0.0", "theta = 1.8");
+    std::fs::write(&file, t).unwrap();
+    let out = dir.path().join("plan");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_flathand"))
+        .arg("plan")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("cos θ") && stderr.contains("t = 4.7019"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+/// A pitch that overshoots π/2 on a Hermite path of the flat planner (not monotone: the crossing
+/// is not known in advance) is refused at the time where θ = π/2, found between two samples
+/// independently of the grid; the samples around it are inside the chart. Before: `Error::Singular`
+/// at the sample after the crossing.
+#[test]
+fn a_flat_plan_through_gimbal_lock_is_refused_at_the_crossing_time() {
     // h(t) = cos θ (cos φ, sin φ) runs on a circle through the origin (curvature ≠ 0, away from
     // the flat output's singular set) while θ passes π/2.
     let t = text("sphere_plane_three_inputs.toml")
@@ -163,13 +225,25 @@ fn a_flat_plan_through_gimbal_lock_is_refused_with_its_time() {
         .replace("phi = 1.0", "phi = 1.85")
         .replace("theta = 0.3", "theta = 1.821")
         .replace("rates = [0.25, -0.05, 0.1]", "rates = [0.15, 0.134, 0.0]");
-    match refused(&t) {
-        Error::Singular { time, reason } => {
-            assert!(time > 0.0 && time < 4.0, "{time}");
-            assert!(reason.contains("RPY"), "{reason}");
-        }
-        other => panic!("expected a singular RPY chart, got {other}"),
+    let (time, quantity, _) = singular_set(&t);
+    assert_eq!(quantity, "cos θ");
+    for n in [101, 1003] {
+        let (other, _, _) = singular_set(&with_samples(&t, n));
+        assert!(
+            (other - time).abs() < 1e-12,
+            "{n} samples: {other} against {time}"
+        );
     }
+    let Hand::SpherePlane(h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    let structure = SpherePlane::new(&h).unwrap();
+    let theta = |t: f64| structure.kinematics(t).angles[1];
+    assert!((theta(time) - FRAC_PI_2).abs() < 1e-12, "{}", theta(time));
+    assert!((theta(time - 1e-6) - FRAC_PI_2) * (theta(time + 1e-6) - FRAC_PI_2) < 0.0);
+    let step = 4.0 / 1000.0;
+    let before = (time / step).floor() * step;
+    assert!(theta(before).cos() > 1e-5 && theta(before + step).cos() < -1e-5);
 }
 
 #[test]
@@ -186,18 +260,41 @@ fn rest_is_on_the_singular_set_of_the_flat_output() {
 }
 
 /// φ̇ > 0 at the start and φ̇ < 0 at the goal: with θ small the determinant of (58)/(60) is
-/// ≈ φ̇ (φ̇² + θ̇²), so the plan must cross the singular set somewhere inside.
+/// ≈ φ̇ (φ̇² + θ̇²), so the plan must cross the singular set somewhere inside. Before:
+/// `Error::Singular` at the sample after the crossing. Now `Error::SingularSet` naming pb − qa at
+/// its root, the same for every grid; the determinant recomputed here from the planned rates —
+/// p, q by their definition in (58), (ṗ, q̇) by central differences — changes sign there.
 #[test]
-fn a_plan_across_the_singular_set_is_refused_with_its_time() {
+fn a_plan_across_the_singular_set_is_refused_at_the_crossing_time() {
     let t = text("sphere_plane_three_inputs.toml")
         .replace("rates = [0.25, -0.05, 0.1]", "rates = [-0.25, -0.05, 0.1]");
-    match refused(&t) {
-        Error::Singular { time, reason } => {
-            assert!(time > 0.0 && time < 4.0, "{time}");
-            assert!(reason.contains("(58)"), "{reason}");
-        }
-        other => panic!("expected the flat output's singular set, got {other}"),
+    let (time, quantity, value) = singular_set(&t);
+    assert_eq!(quantity, "pb − qa");
+    assert!(value.abs() < 1e-12, "{value}");
+    for n in [101, 1003] {
+        let (other, _, _) = singular_set(&with_samples(&t, n));
+        assert!(
+            (other - time).abs() < 1e-12,
+            "{n} samples: {other} against {time}"
+        );
     }
+    let Hand::SpherePlane(h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    let structure = SpherePlane::new(&h).unwrap();
+    let pq = |t: f64| {
+        let k = structure.kinematics(t);
+        let ((sf, cf), (st, ct)) = (k.angles[0].sin_cos(), k.angles[1].sin_cos());
+        let (df, dt) = (k.rates[0], k.rates[1]);
+        (df * sf * ct + dt * cf * st, -df * cf * ct + dt * sf * st)
+    };
+    let determinant = |t: f64| {
+        let h = 1e-5;
+        let ((p, q), (p1, q1), (p0, q0)) = (pq(t), pq(t + h), pq(t - h));
+        p * (q1 - q0) / (2.0 * h) - q * (p1 - p0) / (2.0 * h)
+    };
+    assert!(determinant(time - 1e-3) * determinant(time + 1e-3) < 0.0);
+    assert!(determinant(time).abs() < 1e-6 * determinant(0.0).abs());
 }
 
 #[test]
@@ -379,5 +476,166 @@ fn flipped_columns_of_the_flat_planner_fail_named_checks() {
         for check in *checks {
             assert_fails(&report, check);
         }
+    }
+}
+
+/// p and q of (58) at t from the planned angles and rates (their definition), and the determinant
+/// p q̇ − q ṗ of (58)/(60) by central differences.
+fn rows_58(structure: &SpherePlane, t: f64) -> (f64, f64, f64) {
+    let pq = |t: f64| {
+        let k = structure.kinematics(t);
+        let ((sf, cf), (st, ct)) = (k.angles[0].sin_cos(), k.angles[1].sin_cos());
+        let (df, dt) = (k.rates[0], k.rates[1]);
+        (df * sf * ct + dt * cf * st, -df * cf * ct + dt * sf * st)
+    };
+    let h = 1e-5;
+    let ((p, q), (p1, q1), (p0, q0)) = (pq(t), pq(t + h), pq(t - h));
+    (p, q, (p * (q1 - q0) - q * (p1 - p0)) / (2.0 * h))
+}
+
+/// Random `flat_output` plans on a grid of 21 samples, checked between the samples on a grid 400
+/// times finer with this test's own formulas: a plan that is not refused keeps |cos θ| ≥ 1e-6,
+/// |(p, q)|/|(φ̇, θ̇)| ≥ 1e-6 and a determinant of one sign everywhere; a plan refused between
+/// samples names a quantity that changes sign, or is below its tolerance, at the time given; one
+/// refused at a sample names a sample time.
+#[test]
+fn random_flat_plans_are_refused_exactly_where_a_singular_set_is_met() {
+    let mut rng = Rng(0x5eed_0000_f1a7_0002);
+    let (mut planned, mut between) = (0, 0);
+    for _ in 0..120 {
+        let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
+        let state = |u: &mut dyn FnMut(f64, f64) -> f64| {
+            format!(
+                "phi = {:?}\ntheta = {:?}\npsi = {:?}\nx_c = 0.0\ny_c = 0.0\nrates = [{:?}, {:?}, {:?}]\n",
+                u(-3.0, 3.0),
+                u(-1.4, 1.4),
+                u(-3.0, 3.0),
+                u(-0.6, 0.6),
+                u(-0.6, 0.6),
+                u(-0.6, 0.6)
+            )
+        };
+        let (start, goal) = (state(&mut u), state(&mut u));
+        let text = format!(
+            "structure = \"sphere_plane\"\nplanner = \"flat_output\"\n[motion]\nduration = 4.0\n\
+             samples = 21\n[object]\nradius = 0.01\n[start]\n{start}[goal]\n{goal}"
+        );
+        let Hand::SpherePlane(h) = hand(&text) else {
+            panic!("a sphere on a plane")
+        };
+        let Ok(structure) = SpherePlane::new(&h) else {
+            continue; // a boundary state on the singular set
+        };
+        let scale = rows_58(&structure, 0.0).2.abs().max(1e-3);
+        match structure.plan() {
+            Ok(_) => {
+                planned += 1;
+                let sign = rows_58(&structure, 0.0).2.signum();
+                for k in 0..=8000 {
+                    let t = 4.0 * k as f64 / 8000.0;
+                    let kinematics = structure.kinematics(t);
+                    let (p, q, det) = rows_58(&structure, t);
+                    let rates = kinematics.rates[0].hypot(kinematics.rates[1]);
+                    assert!(kinematics.angles[1].cos().abs() >= 1e-6, "{text}\nt = {t}");
+                    assert!(p.hypot(q) >= 1e-6 * rates, "{text}\nt = {t}");
+                    assert!(det * sign > -1e-9 * scale, "{text}\nt = {t}: {det}");
+                }
+            }
+            Err(Error::SingularSet { time, quantity, .. }) => {
+                between += 1;
+                let kinematics = structure.kinematics(time);
+                let (p, q, _) = rows_58(&structure, time);
+                let rates = kinematics.rates[0].hypot(kinematics.rates[1]);
+                let det = |t: f64| rows_58(&structure, t).2;
+                match quantity.as_str() {
+                    "cos θ" => assert!(kinematics.angles[1].cos().abs() < 1e-6, "{text}"),
+                    "pb − qa" => assert!(
+                        det(time - 1e-4) * det(time + 1e-4) < 0.0 || det(time).abs() < 1e-6 * scale,
+                        "{text}"
+                    ),
+                    "|(p, q)|" => assert!(p.hypot(q) < 1e-6 * rates, "{text}"),
+                    other => panic!("{other}"),
+                }
+            }
+            Err(Error::Singular { time, .. }) => {
+                assert!(
+                    ((time / 0.2).round() * 0.2 - time).abs() < 1e-12,
+                    "{text}: {time}"
+                );
+            }
+            Err(other) => panic!("{text}\n{other}"),
+        }
+    }
+    assert!(
+        planned >= 10 && between >= 10,
+        "{planned} planned, {between} refused between samples"
+    );
+}
+
+/// Parse, don't validate: loading leaves the hand as written (the start contact point stays "not
+/// given"; before, validation wrote 0 into it), a hand edited in code after loading resolves from
+/// its new values, and the description written to plan.json resolves back to the same values.
+#[test]
+fn a_hand_edited_after_loading_resolves_from_its_new_values() {
+    let t = text("sphere_plane.toml").replace(
+        "x_c = 0.0           # contact point on the plane (plane frame), m\ny_c = 0.0\n",
+        "",
+    );
+    let Hand::SpherePlane(mut h) = hand(&t) else {
+        panic!("a sphere on a plane")
+    };
+    assert_eq!((h.start.x_c, h.start.y_c), (None, None));
+    let SpherePlaneEnds::NoPivoting(ends) = h.resolve().unwrap().ends else {
+        panic!("no_pivoting")
+    };
+    assert_eq!(ends.contact, [0.0, 0.0]);
+    let before = SpherePlane::new(&h).unwrap().plan().unwrap();
+    // edited in code: the start contact point and the radius
+    h.start.x_c = Some(0.003);
+    h.object.radius = 0.02;
+    let plan = SpherePlane::new(&h).unwrap().plan().unwrap();
+    assert_eq!(value(&plan, 0, "x_c"), 0.003);
+    let last = plan.trajectory.rows() - 1;
+    for (name, k) in [("u1", 500), ("u2", 500), ("x_d_dot", 300)] {
+        // the inputs are R times functions of the angles, which do not depend on R
+        assert_eq!(
+            value(&plan, k, name),
+            2.0 * value(&before, k, name),
+            "{name}"
+        );
+    }
+    let travel = value(&plan, last, "x_c") - 0.003;
+    assert!(
+        (travel - 2.0 * value(&before, last, "x_c")).abs() < 1e-15,
+        "{travel}"
+    );
+    let Hand::SpherePlane(description) = &plan.hand else {
+        panic!("a sphere on a plane")
+    };
+    assert_eq!(
+        (description.start.x_c, description.start.y_c),
+        (Some(0.003), Some(0.0))
+    );
+    assert_eq!(description.resolve().unwrap(), h.resolve().unwrap());
+    // another planner resolves the same hand again: flat_output needs the rates
+    h.planner = SpherePlanePlanner::FlatOutput;
+    let e = h.validate().unwrap_err().to_string();
+    assert!(e.contains("start.rates"), "{e}");
+}
+
+/// Every planner's description (plan.json) resolves back to the same resolved hand.
+#[test]
+fn the_description_resolves_to_the_same_hand() {
+    let rest = text("sphere_plane.toml").replace("\"no_pivoting\"", "\"rest_to_rest\"");
+    for t in [
+        text("sphere_plane.toml"),
+        text("sphere_plane_three_inputs.toml"),
+        rest,
+    ] {
+        let Hand::SpherePlane(h) = hand(&t) else {
+            panic!("a sphere on a plane")
+        };
+        let resolved = h.resolve().unwrap();
+        assert_eq!(resolved.description().resolve().unwrap(), resolved);
     }
 }

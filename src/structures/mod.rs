@@ -187,7 +187,7 @@ impl Description for SpherePlaneHand {
 
 impl Plannable for SpherePlaneHand {
     fn validate(&self) -> Result<()> {
-        SpherePlaneHand::validate(&mut self.clone())
+        SpherePlaneHand::validate(self)
     }
     fn build(&self) -> Result<Box<dyn Structure>> {
         Ok(Box::new(sphere_plane::SpherePlane::new(self)?))
@@ -218,7 +218,7 @@ impl Description for SphereThreePlanesHand {
 
 impl Plannable for SphereThreePlanesHand {
     fn validate(&self) -> Result<()> {
-        SphereThreePlanesHand::validate(&mut self.clone())
+        SphereThreePlanesHand::validate(self)
     }
     fn build(&self) -> Result<Box<dyn Structure>> {
         Ok(Box::new(sphere_three_planes::SphereThreePlanes::new(self)?))

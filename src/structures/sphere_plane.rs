@@ -15,8 +15,8 @@
 //! which is (11) and the first two rows of (62). The inputs are $u_1 = \dot x_C$, $u_2 = \dot y_C$ and,
 //! when pivoting is actuated, $u_3 = \omega_z = \dot\varphi - \dot\psi\sin\theta$; inverted, (63).
 //!
-//! # Three planners (the hand file's `planner`)
-//! * `no_pivoting` — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
+//! # Three planners (the hand file's `planner`), each its own type
+//! * [`NoPivoting`] — Section 4.2, two inputs, $u_3 \equiv 0$ (system (64), Proposition 4).
 //!   $\psi(\theta) = a_0 + a_1\theta + a_2\theta^2 + a_3\theta^3$ (75); the non-pivoting constraint
 //!   $d\varphi/d\theta = \sin\theta\, d\psi/d\theta$ (76) integrates in closed form to
 //!   $\varphi(\theta) = \varphi_I + a_1 [-\cos s] + 2a_2 [\sin s - s\cos s] +
@@ -27,7 +27,7 @@
 //!   the parameter of the whole path, and with $\theta_I = \theta_F$ the conditions on $\psi$ are
 //!   contradictory (unless $\psi_I = \psi_F$) and the one on $\varphi$ is void. Give a different goal
 //!   pitch (or plan in two legs through an intermediate pitch).
-//! * `flat_output` — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
+//! * [`FlatOutput`] — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
 //!   (58) is Hermite-interpolated between two states *with their rates*; the boundary derivatives
 //!   of $Y$ are those of the motion with constant inputs through each boundary state (a Taylor
 //!   expansion of (63)), so the plan starts and ends at the given five-dimensional states
@@ -35,29 +35,25 @@
 //!   (60), (61) and misprint 7. Rest states lie on the singular set of this flat output (both rows of
 //!   the system (58)/(60) vanish with $\dot\varphi = \dot\theta = 0$), so both ends must move; a plan
 //!   that comes near or crosses the singular set is refused with the time.
-//! * `rest_to_rest` — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
+//! * [`RestToRest`] — three inputs, all three angles rest-to-rest polynomials (70), $u_1, u_2$ from
 //!   (62), $u_3$ from (63) ($u_3 = \dot\varphi - \dot\psi\sin\theta$), $x_C, y_C$ by quadrature
 //!   (not prescribable, as in Remark 6).
 //!
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
-//! ([`crate::jet`]), never by finite differences.
+//! ([`crate::jet`]), never by finite differences. Every planner makes one pass over the samples; a
+//! row is the planner's evaluation at its time ([`SpherePlane::kinematics`]).
 //!
-//! # One pass over the samples (1001 samples)
-//! Every planner makes one pass over the samples, one sample at a time; a row is the planner's
-//! evaluation at its time ([`SpherePlane::kinematics`] at a sample time gives it exactly).
-//! * `flat_output`: at each time, one fused Horner pass per polynomial straight to its Taylor
-//!   coefficients (`Polynomial::taylor`, orders 0–4), the sines and cosines of φ and θ expanded
-//!   once as jets, and every quantity carried only to the order its consumers need
-//!   ([`Jet::truncate`]; the same bits as the full-order chain).
-//! * `no_pivoting`, `rest_to_rest`: both move along one rest-to-rest profile s(t) of (70)
-//!   (`rest_to_rest`: all three angles linear in s; `no_pivoting`: θ linear in s, ψ and φ
-//!   functions of θ), so ω = ṡ g(s) with g carried as a jet in s of order 2 and ω, ω̇, ω̈ by the
-//!   chain rule ([`rate_along_profile`]); the profile's derivatives come in closed form
-//!   ([`RestToRestProfile::profile_derivatives`]). The contact point is the running quadrature of
-//!   $(\dot x_C, \dot y_C)$ by the two-point Hermite rule of order six on the sample grid
-//!   ([`quadrature::HermiteIntegral`]), which uses the integrand and its two derivatives at the
-//!   samples only: no evaluation between samples on grids of 1001 samples or more (while the
-//!   angles travel at most 10 rad; [`quadrature::hermite_substeps`]).
+//! # Singular sets between samples
+//! Each sample is checked where it is computed; between two samples (docs/spheres.md, "Singular
+//! sets between samples"): for `no_pivoting` and `rest_to_rest` θ(t) = θ_I + Δθ s(t) is monotone,
+//! so cos θ vanishes inside the plan exactly where θ(t) passes a π/2 + kπ strictly between θ_I and
+//! θ_F (`singular::monotone_chart_crossing`); for `flat_output`, cos θ, the determinant $pb - qa$ of
+//! (58)/(60) and $|(p, q)|$ are bounded on every sample interval from bounds of the derivatives of
+//! φ(t), θ(t) (`RateBounds::certifies`). A crossing is refused at its root, a touch at the first
+//! time found below the tolerance: [`Error::SingularSet`] naming the quantity, whatever the grid.
+//!
+//! The columns are [`SpherePlaneColumns`]; the hand file ([`SpherePlaneHand`]) is resolved once
+//! ([`SpherePlaneHand::resolve`]) into the [`ResolvedSpherePlane`] that planners and checks use.
 
 use crate::hand::{
     finite, in_range, positive, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE, RATE_RANGE,
@@ -66,17 +62,20 @@ use crate::interpolation::{rate_along_profile, sample_times, Polynomial, RestToR
 use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
-use crate::rotations::{self, angular_velocity, check_chart};
-use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
-use crate::verification::{
-    self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
-};
+use crate::rotations::{self, angular_velocity, check_chart, CHART_TOLERANCE};
+use crate::schema::{derivative, Column, Layout, Schema};
+use crate::singular;
+use crate::verification::sampled::{reintegrate, Interpolant, LocalTimes, Signal};
+use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
 use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::Arc;
 
-/// Hand description of the sphere on a plane (`structure = "sphere_plane"`); see
-/// `docs/hand-format.md`.
+/// Hand description of the sphere on a plane (`structure = "sphere_plane"`), as the hand file
+/// writes it (`None`: not given); see `docs/hand-format.md`. [`SpherePlaneHand::resolve`] checks it
+/// and gives the values the planner uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpherePlaneHand {
@@ -143,155 +142,364 @@ pub struct SpherePlaneState {
     pub rates: Option<[f64; 3]>,
 }
 
-impl SpherePlaneState {
-    fn angles(&self) -> Vector3<f64> {
-        Vector3::new(self.phi.radians(), self.theta.radians(), self.psi.radians())
-    }
+/// A hand description of the sphere on a plane, checked, with every value the planners and the
+/// checks use ([`SpherePlaneHand::resolve`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedSpherePlane {
+    /// Timing.
+    pub motion: Motion,
+    /// Radius R of the sphere, m.
+    pub radius: f64,
+    /// The planner and the boundary states it plans between.
+    pub ends: SpherePlaneEnds,
+}
+
+/// The planner of a sphere-on-a-plane plan and its boundary states.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpherePlaneEnds {
+    /// `no_pivoting`, from rest to rest.
+    NoPivoting(RestToRestEnds),
+    /// `rest_to_rest`.
+    RestToRest(RestToRestEnds),
+    /// `flat_output`, between two states with rates: start and goal.
+    FlatOutput([FlatOutputState; 2]),
+}
+
+/// The boundary states of a rest-to-rest plan; the final contact point is the quadrature's result
+/// (Remark 6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestToRestEnds {
+    /// (φ, θ, ψ) at the start, rad.
+    pub start: [f64; 3],
+    /// $(x_C, y_C)$ at the start, m (0 where the hand file does not give it).
+    pub contact: [f64; 2],
+    /// (φ, θ, ψ) at the goal, rad.
+    pub goal: [f64; 3],
+}
+
+/// A boundary state of `flat_output`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlatOutputState {
+    /// (φ, θ, ψ), rad.
+    pub angles: [f64; 3],
+    /// $(x_C, y_C)$, m (at the start 0 where the hand file does not give it).
+    pub contact: [f64; 2],
+    /// $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s.
+    pub rates: [f64; 3],
 }
 
 impl SpherePlaneHand {
-    /// Validates the description and fills in the defaults (start contact point 0).
-    pub fn validate(&mut self) -> Result<()> {
+    /// Checks every value and gives the resolved description.
+    ///
+    /// # Errors
+    /// [`Error::InvalidField`] naming the first field out of its range, missing where the planner
+    /// needs it (`flat_output`: the rates, the final contact point) or given where it cannot use
+    /// it; `no_pivoting` with θ_I = θ_F (module documentation).
+    pub fn resolve(&self) -> Result<ResolvedSpherePlane> {
         self.motion.validate("motion")?;
-        let columns = match self.planner {
-            SpherePlanePlanner::NoPivoting => COLUMNS_TWO_INPUTS.len(),
-            SpherePlanePlanner::RestToRest => COLUMNS_THREE_INPUTS.len() - 2,
-            SpherePlanePlanner::FlatOutput => COLUMNS_THREE_INPUTS.len(),
-        };
-        self.motion.check_memory("motion", columns + 1)?;
-        positive("object.radius", self.object.radius)?;
-        in_range("object.radius", self.object.radius, &LENGTH_RANGE)?;
+        let (_, names) = SpherePlaneColumns::declare(&self.planner)?;
+        self.motion.check_memory("motion", names.len())?;
+        let radius = self.object.radius;
+        positive("object.radius", radius)?;
+        in_range("object.radius", radius, &LENGTH_RANGE)?;
+        let (start, goal) = (&self.start, &self.goal);
         let flat = self.planner == SpherePlanePlanner::FlatOutput;
-        for (name, state) in [("start", &mut self.start), ("goal", &mut self.goal)] {
-            let finite = |field: &str, value: f64| finite(format_args!("{name}.{field}"), value);
-            finite("phi", state.phi.radians())?;
-            finite("theta", state.theta.radians())?;
-            finite("psi", state.psi.radians())?;
-            if state.theta.radians().cos().abs() < rotations::CHART_TOLERANCE {
-                return Err(Error::field(
-                    format!("{name}.theta"),
-                    format!(
-                        "is {} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {:.0e})",
-                        state.theta.radians(),
-                        rotations::CHART_TOLERANCE
-                    ),
-                ));
-            }
-            for (field, value) in [("x_c", &mut state.x_c), ("y_c", &mut state.y_c)] {
-                match value {
-                    Some(v) => {
-                        finite(field, *v)?;
-                        in_range(format_args!("{name}.{field}"), *v, &COORDINATE_RANGE)?;
-                    }
-                    None if name == "start" || !flat => {
-                        if name == "start" {
-                            *value = Some(0.0);
-                        }
-                    }
-                    None => {
+        let (start_angles, start_contact) =
+            (start.angles("start")?, start.contact("start", false)?);
+        let start_rates = start.rates("start", flat)?;
+        let goal_angles = goal.angles("goal")?;
+        let goal_contact = goal.contact("goal", flat)?;
+        let ends = match (start_rates, goal.rates("goal", flat)?) {
+            (Some(start_rates), Some(goal_rates)) => SpherePlaneEnds::FlatOutput([
+                FlatOutputState {
+                    angles: start_angles,
+                    contact: start_contact,
+                    rates: start_rates,
+                },
+                FlatOutputState {
+                    angles: goal_angles,
+                    contact: goal_contact,
+                    rates: goal_rates,
+                },
+            ]),
+            _ => {
+                let ends = RestToRestEnds {
+                    start: start_angles,
+                    contact: start_contact,
+                    goal: goal_angles,
+                };
+                match self.planner {
+                    SpherePlanePlanner::NoPivoting if ends.start[1] == ends.goal[1] => {
                         return Err(Error::field(
-                            format!("goal.{field}"),
-                            "is required by the flat_output planner (the final contact point)",
+                            "goal.theta",
+                            "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ \
+                             and φ as functions of θ, so θ must change; choose another goal \
+                             pitch, plan in two legs through an intermediate pitch, or use a \
+                             three-input planner",
                         ))
                     }
-                }
-                if name == "goal" && !flat && value.is_some() {
-                    return Err(Error::field(
-                        format!("goal.{field}"),
-                        "cannot be prescribed with this planner: the contact point is an \
-                         integral variable (Remark 6); use planner = \"flat_output\"",
-                    ));
+                    SpherePlanePlanner::NoPivoting => SpherePlaneEnds::NoPivoting(ends),
+                    _ => SpherePlaneEnds::RestToRest(ends),
                 }
             }
-            match (&state.rates, flat) {
-                (Some(rates), true) => {
-                    if let Some(i) = rates.iter().position(|r| !r.is_finite()) {
-                        crate::hand::finite(format_args!("{name}.rates[{i}]"), rates[i])?;
-                    }
-                    for (i, rate) in rates.iter().enumerate() {
-                        in_range(format_args!("{name}.rates[{i}]"), *rate, &RATE_RANGE)?;
-                    }
-                }
-                (None, true) => {
-                    return Err(Error::field(
-                        format!("{name}.rates"),
-                        "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all \
-                         zero (rest lies on the singular set of the flat output (58))",
-                    ))
-                }
-                (Some(_), false) => {
-                    return Err(Error::field(
-                        format!("{name}.rates"),
-                        "is only used by planner = \"flat_output\"; this planner goes from rest \
-                         to rest",
-                    ))
-                }
-                (None, false) => {}
-            }
-        }
-        if self.planner == SpherePlanePlanner::NoPivoting
-            && self.start.theta.radians() == self.goal.theta.radians()
-        {
-            return Err(Error::field(
-                "goal.theta",
-                "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ and φ as \
-                 functions of θ, so θ must change; choose another goal pitch, plan in two legs \
-                 through an intermediate pitch, or use a three-input planner",
-            ));
-        }
-        Ok(())
+        };
+        Ok(ResolvedSpherePlane {
+            motion: self.motion.clone(),
+            radius,
+            ends,
+        })
+    }
+
+    /// Checks every value ([`SpherePlaneHand::resolve`]).
+    ///
+    /// # Errors
+    /// As [`SpherePlaneHand::resolve`].
+    pub fn validate(&self) -> Result<()> {
+        self.resolve().map(|_| ())
     }
 }
 
-/// Column names for the two-input planner (docs/output-contract.md, then the plane's position and velocity).
-pub const COLUMNS_TWO_INPUTS: [&str; 17] = [
-    "phi",
-    "theta",
-    "psi",
-    "phi_dot",
-    "theta_dot",
-    "psi_dot",
-    "x_c",
-    "y_c",
-    "u1",
-    "u2",
-    "omega_x",
-    "omega_y",
-    "omega_z",
-    // added after the contract: the plane's position (x_d, y_d) = −(x_C, y_C) and velocity
-    "x_d",
-    "y_d",
-    "x_d_dot",
-    "y_d_dot",
-];
+impl SpherePlaneState {
+    /// The angles of the state `name` (`start`, `goal`): finite and inside the RPY chart, rad.
+    fn angles(&self, name: &str) -> Result<[f64; 3]> {
+        let angles = [self.phi.0, self.theta.0, self.psi.0];
+        for (field, value) in ["phi", "theta", "psi"].iter().zip(angles) {
+            finite(format_args!("{name}.{field}"), value)?;
+        }
+        check_pitch(&format!("{name}.theta"), angles[1])?;
+        Ok(angles)
+    }
 
-/// Column names for the three-input planners (docs/output-contract.md, the plane, and — for `flat_output`
-/// only — the flat output's ζ with its rate; `rest_to_rest` writes the first 18).
-pub const COLUMNS_THREE_INPUTS: [&str; 20] = [
-    "phi",
-    "theta",
-    "psi",
-    "phi_dot",
-    "theta_dot",
-    "psi_dot",
-    "x_c",
-    "y_c",
-    "u1",
-    "u2",
-    "u3",
-    "omega_x",
-    "omega_y",
-    "omega_z",
-    "x_d",
-    "y_d",
-    "x_d_dot",
-    "y_d_dot",
-    "zeta",
-    "zeta_dot",
-];
+    /// The contact point of the state `name`, m: 0 where not given at the start; at the goal
+    /// required by `flat_output` and refused by the other planners (0 is returned, unused).
+    fn contact(&self, name: &str, flat: bool) -> Result<[f64; 2]> {
+        let mut contact = [0.0; 2];
+        for ((field, value), slot) in [("x_c", self.x_c), ("y_c", self.y_c)]
+            .into_iter()
+            .zip(&mut contact)
+        {
+            let field = format!("{name}.{field}");
+            match value {
+                Some(v) => {
+                    finite(&field, v)?;
+                    in_range(&field, v, &COORDINATE_RANGE)?;
+                    *slot = v;
+                }
+                None if name == "goal" && flat => {
+                    return Err(Error::field(
+                        field,
+                        "is required by the flat_output planner (the final contact point)",
+                    ))
+                }
+                None => {}
+            }
+            if name == "goal" && !flat && value.is_some() {
+                return Err(Error::field(
+                    field,
+                    "cannot be prescribed with this planner: the contact point is an integral \
+                     variable (Remark 6); use planner = \"flat_output\"",
+                ));
+            }
+        }
+        Ok(contact)
+    }
 
-/// Largest row (three inputs, with `t`).
-const ROW: usize = COLUMNS_THREE_INPUTS.len() + 1;
+    /// The rates of the state `name`, rad/s: required by `flat_output`, refused otherwise.
+    fn rates(&self, name: &str, flat: bool) -> Result<Option<[f64; 3]>> {
+        let field = format!("{name}.rates");
+        match (self.rates, flat) {
+            (Some(rates), true) => {
+                for (i, rate) in rates.iter().enumerate() {
+                    finite(format_args!("{field}[{i}]"), *rate)?;
+                }
+                for (i, rate) in rates.iter().enumerate() {
+                    in_range(format_args!("{field}[{i}]"), *rate, &RATE_RANGE)?;
+                }
+                Ok(Some(rates))
+            }
+            (None, true) => Err(Error::field(
+                field,
+                "is required by the flat_output planner: [φ̇, θ̇, ψ̇] in rad/s, not all zero \
+                 (rest lies on the singular set of the flat output (58))",
+            )),
+            (Some(_), false) => Err(Error::field(
+                field,
+                "is only used by planner = \"flat_output\"; this planner goes from rest to rest",
+            )),
+            (None, false) => Ok(None),
+        }
+    }
+
+    /// The state of a resolved description: `contact` and `rates` where it has them.
+    fn of(angles: [f64; 3], contact: Option<[f64; 2]>, rates: Option<[f64; 3]>) -> Self {
+        SpherePlaneState {
+            phi: Angle(angles[0]),
+            theta: Angle(angles[1]),
+            psi: Angle(angles[2]),
+            x_c: contact.map(|c| c[0]),
+            y_c: contact.map(|c| c[1]),
+            rates,
+        }
+    }
+}
+
+/// Refuses a pitch θ (rad) of the hand field `field` outside the RPY chart.
+pub(crate) fn check_pitch(field: &str, theta: f64) -> Result<()> {
+    if theta.cos().abs() < CHART_TOLERANCE {
+        return Err(Error::field(
+            field,
+            format!(
+                "is {theta} rad; the RPY chart needs cos θ ≠ 0 (|cos θ| ≥ {CHART_TOLERANCE:.0e})"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl ResolvedSpherePlane {
+    /// The planner.
+    pub fn planner(&self) -> SpherePlanePlanner {
+        match self.ends {
+            SpherePlaneEnds::NoPivoting(_) => SpherePlanePlanner::NoPivoting,
+            SpherePlaneEnds::RestToRest(_) => SpherePlanePlanner::RestToRest,
+            SpherePlaneEnds::FlatOutput(_) => SpherePlanePlanner::FlatOutput,
+        }
+    }
+
+    /// The prescribed parts of the start and the goal: angles (rad), and the contact point (m) and
+    /// rates (rad/s) where the planner prescribes them.
+    #[allow(clippy::type_complexity)]
+    fn boundary_states(&self) -> [([f64; 3], Option<[f64; 2]>, Option<[f64; 3]>); 2] {
+        match &self.ends {
+            SpherePlaneEnds::NoPivoting(e) | SpherePlaneEnds::RestToRest(e) => {
+                [(e.start, Some(e.contact), None), (e.goal, None, None)]
+            }
+            SpherePlaneEnds::FlatOutput(states) => states
+                .clone()
+                .map(|s| (s.angles, Some(s.contact), Some(s.rates))),
+        }
+    }
+
+    /// The hand description with every default written out (what `plan.json` holds); its
+    /// [`SpherePlaneHand::resolve`] gives back `self`.
+    pub fn description(&self) -> SpherePlaneHand {
+        let [start, goal] = self
+            .boundary_states()
+            .map(|(a, c, r)| SpherePlaneState::of(a, c, r));
+        SpherePlaneHand {
+            planner: self.planner(),
+            motion: self.motion.clone(),
+            object: Sphere {
+                radius: self.radius,
+            },
+            start,
+            goal,
+        }
+    }
+}
+
+/// The columns of a sphere-on-a-plane plan (docs/output-contract.md) in the order of
+/// `trajectory.csv`; the set depends on the planner (the schema's shape).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpherePlaneColumns {
+    /// `t`, s.
+    pub t: Column,
+    /// `phi theta psi`, rad.
+    pub angles: [Column; 3],
+    /// `phi_dot theta_dot psi_dot`, rad/s.
+    pub rates: [Column; 3],
+    /// `x_c y_c`: the contact point on the plane, m.
+    pub contact: [Column; 2],
+    /// `u1 u2` $= (\dot x_C, \dot y_C)$, m/s.
+    pub inputs: [Column; 2],
+    /// `u3` $= \omega_z$, rad/s: the three-input planners only.
+    pub pivoting: Option<Column>,
+    /// `omega_x omega_y omega_z`, rad/s: derived (ω is recomputed by (10) from the angles and rates).
+    pub omega: Option<[Column; 3]>,
+    /// `x_d y_d`: the plane's position, m; written by the planner, not checked.
+    pub plane: Option<[Column; 2]>,
+    /// `x_d_dot y_d_dot`: the plane's velocity, m/s.
+    pub plane_velocity: [Column; 2],
+    /// `zeta zeta_dot` of (58), 1/s and 1/s²: `flat_output` only.
+    pub zeta: Option<[Column; 2]>,
+}
+
+impl Schema for SpherePlaneColumns {
+    type Shape = SpherePlanePlanner;
+
+    fn layout<L: Layout>(layout: &mut L, planner: &SpherePlanePlanner) -> Result<Self> {
+        const ANGLES: [&str; 3] = ["phi", "theta", "psi"];
+        let pivoting = *planner != SpherePlanePlanner::NoPivoting;
+        let flat = *planner == SpherePlanePlanner::FlatOutput;
+        Ok(SpherePlaneColumns {
+            t: layout.required("t")?,
+            angles: layout.all(ANGLES)?,
+            rates: layout.all(ANGLES.map(|name| derivative(name, 1)))?,
+            contact: layout.all(["x_c", "y_c"])?,
+            inputs: layout.all(["u1", "u2"])?,
+            pivoting: pivoting.then(|| layout.required("u3")).transpose()?,
+            omega: layout.all_derived(["omega_x", "omega_y", "omega_z"])?,
+            plane: layout.all_derived(["x_d", "y_d"])?,
+            plane_velocity: layout.all(["x_d_dot", "y_d_dot"])?,
+            zeta: flat.then(|| layout.all(["zeta", "zeta_dot"])).transpose()?,
+        })
+    }
+}
+
+/// Writes `values` into the `columns` of `row`.
+#[inline(always)]
+pub(crate) fn put<const N: usize>(row: &mut [f64], columns: [Column; N], values: [f64; N]) {
+    for (column, value) in columns.into_iter().zip(values) {
+        row[column] = value;
+    }
+}
+
+/// The vector of the three `columns` of `row`.
+#[inline(always)]
+pub(crate) fn vector(row: &[f64], columns: [Column; 3]) -> Vector3<f64> {
+    Vector3::new(row[columns[0]], row[columns[1]], row[columns[2]])
+}
+
+/// Records into `residual` the deviation of row `row` of `table` from `expected` — a column, its
+/// value and a unit both are divided by — and scales it by the values in that unit (at least 1).
+pub(crate) fn boundary(
+    table: &Table,
+    t: Column,
+    row: usize,
+    expected: &[(Column, f64, f64)],
+    residual: &mut Residual,
+) {
+    let values = table.row(row);
+    for &(column, value, unit) in expected {
+        residual.record(values[t], values[column] / unit - value / unit);
+        residual.scale_by((value / unit).abs().max(1.0));
+    }
+}
+
+/// The RPY chart at the sample t, and between the sample before it (at `previous`) and t, for a
+/// monotone pitch whose crossing of π/2 + kπ is `crossing` (time, value passed;
+/// `singular::monotone_chart_crossing`); cos θ is given.
+///
+/// # Errors
+/// [`Error::Singular`] at t outside the chart ([`check_chart`], evaluated within a factor 2 of its
+/// tolerance); [`Error::SingularSet`] naming `cos θ` and the crossing time.
+#[inline(always)]
+pub(crate) fn check_monotone_chart(
+    (theta, cos_theta): (f64, f64),
+    crossing: Option<(f64, f64)>,
+    previous: f64,
+    t: f64,
+) -> Result<()> {
+    if cos_theta.abs() < 2.0 * CHART_TOLERANCE {
+        check_chart(theta, t)?;
+    }
+    match crossing {
+        Some((time, crossed)) if previous < time && time <= t => {
+            Err(singular::chart_crossing_error(previous, t, time, crossed))
+        }
+        _ => Ok(()),
+    }
+}
 
 /// Smallest admissible distance to the singular set of the flat output (58), dimensionless: the
 /// sine of the angle between the rows $(p, q)$ and $(a, b)$ of the linear system (58)/(60), and
@@ -308,136 +516,132 @@ pub struct SphereKinematics {
     pub rates: Vector3<f64>,
     /// $(u_1, u_2, u_3) = (\dot x_C, \dot y_C, \omega_z)$ in m/s, m/s, rad/s.
     pub inputs: Vector3<f64>,
-    /// Contact point $(x_C, y_C)$, m, when it is a function of the flat output (`flat_output`);
-    /// NaN for the planners where it is an integral variable.
+    /// Contact point $(x_C, y_C)$, m (for `no_pivoting` and `rest_to_rest` the quadrature, NaN from
+    /// [`SpherePlane::kinematics`]).
     pub contact: Vector2<f64>,
     /// $(\zeta, \dot\zeta)$ of (58) (`flat_output` only, NaN otherwise).
     pub zeta: [f64; 2],
 }
 
-/// The planned motion.
+/// `no_pivoting`: θ(t) the rest-to-rest polynomial (70), ψ = P(θ) the cubic (75) and φ(θ) the
+/// closed-form integral of (76) (module documentation).
 #[derive(Debug, Clone)]
-enum Planned {
-    NoPivoting {
-        /// θ(t) of (70).
-        theta: RestToRestProfile<1>,
-        /// $a_0..a_3$ of (75).
-        psi: [f64; 4],
-        /// $\varphi_I$.
-        phi_start: f64,
-        /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
-        antiderivative_start: f64,
-    },
-    FlatOutput {
-        phi: Polynomial,
-        theta: Polynomial,
-        zeta: Polynomial,
-    },
-    RestToRest {
-        /// φ, θ, ψ.
-        angles: RestToRestProfile<3>,
-    },
+pub struct NoPivoting {
+    /// θ(t) of (70).
+    theta: RestToRestProfile<1>,
+    /// $a_0..a_3$ of (75).
+    psi: [f64; 4],
+    /// $\varphi_I$.
+    phi_start: f64,
+    /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
+    antiderivative_start: f64,
 }
 
-/// The sphere on a plane, ready to plan.
+/// `rest_to_rest`: the three angles, rest-to-rest polynomials (70) with one profile.
 #[derive(Debug, Clone)]
-pub struct SpherePlane {
-    hand: SpherePlaneHand,
-    planned: Planned,
+pub struct RestToRest {
+    angles: RestToRestProfile<3>,
 }
 
-impl SpherePlane {
-    /// Builds the structure: validates the hand and solves for the planner's polynomials.
-    ///
-    /// # Errors
-    /// Invalid fields; [`Error::Singular`] when a boundary state of `flat_output` lies on the flat
-    /// output's singular set; a singular system (75)–(76) for `no_pivoting`.
-    pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
-        let mut hand = hand.clone();
-        hand.validate()?;
-        let m = &hand.motion;
-        let (t0, duration) = (m.start_time, m.duration);
-        let radius = hand.object.radius;
-        let planned = match hand.planner {
-            SpherePlanePlanner::NoPivoting => {
-                let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                let psi = no_pivoting_coefficients(&start, &goal)?;
-                let theta = RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?;
-                Planned::NoPivoting {
-                    theta,
-                    psi,
-                    phi_start: start[0],
-                    antiderivative_start: {
-                        let (si, ci) = start[1].sin_cos();
-                        phi_antiderivative(&psi, start[1], si, ci)
-                    },
-                }
-            }
-            SpherePlanePlanner::RestToRest => {
-                let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                Planned::RestToRest {
-                    angles: RestToRestProfile::new(
-                        t0,
-                        duration,
-                        start.into(),
-                        goal.into(),
-                        m.kappa,
-                    )?,
-                }
-            }
-            SpherePlanePlanner::FlatOutput => {
-                let boundary = |state: &SpherePlaneState, time: f64| -> Result<[[f64; 5]; 3]> {
-                    let angles = state.angles();
-                    let rates = Vector3::from(state.rates.expect("validated"));
-                    let inputs = inputs_from_rates(&angles, &rates, radius);
-                    let x = [
-                        angles[0],
-                        angles[1],
-                        angles[2],
-                        state.x_c.expect("validated"),
-                        state.y_c.expect("validated"),
-                    ];
-                    let y = flat_output_derivatives(&x, &inputs, radius);
-                    let jets = y.map(|d| Jet::<5>::from_derivatives(&d));
-                    singular_set_distance(&jets[0], &jets[1]).check(time)?;
-                    Ok(y)
-                };
-                let start = boundary(&hand.start, t0)?;
-                let end = boundary(&hand.goal, t0 + duration)?;
-                Planned::FlatOutput {
-                    phi: Polynomial::hermite(t0, duration, &start[0], &end[0])?,
-                    theta: Polynomial::hermite(t0, duration, &start[1], &end[1])?,
-                    // ζ enters the state through ζ, ζ̇, ζ̈ and the inputs through ζ⃛: four conditions
-                    zeta: Polynomial::hermite(t0, duration, &start[2][..4], &end[2][..4])?,
-                }
-            }
-        };
-        Ok(SpherePlane { hand, planned })
-    }
+/// `flat_output`: the flat output (φ, θ, ζ) of (58) Hermite-interpolated between two states with
+/// their rates (module documentation).
+#[derive(Debug, Clone)]
+pub struct FlatOutput {
+    phi: Polynomial,
+    theta: Polynomial,
+    zeta: Polynomial,
+    /// Bounds of φ's and θ's derivatives on each of [`BOUND_PIECES`] equal pieces of the motion:
+    /// the screen of the sample intervals ([`FlatOutput::check_between`]).
+    pieces: Vec<RateBounds>,
+}
 
-    /// The resolved hand description.
-    pub fn hand(&self) -> &SpherePlaneHand {
-        &self.hand
-    }
+/// A planner whose angles move along one rest-to-rest profile s(t) of (70) and whose contact point
+/// is an integral variable ([`NoPivoting`], [`RestToRest`]): at t, the profile's derivatives, the
+/// angles X(s) and their rates, cos θ and $g = E(X)X'$ as jets in s (see [`Integral::sample`]).
+trait AlongProfile {
+    /// Whether $u_3 = \omega_z$ is an input (otherwise $u_3 \equiv 0$, (12)).
+    const PIVOTING: bool;
 
-    /// The planned kinematics at any time t (s) of the plan, from the polynomials.
-    pub fn kinematics(&self, t: f64) -> SphereKinematics {
-        self.kinematics_and_omega(t).0
-    }
+    #[allow(clippy::type_complexity)]
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]);
+}
 
-    /// [`SpherePlane::kinematics`] and ω of (10).
-    #[inline]
-    fn kinematics_and_omega(&self, t: f64) -> (SphereKinematics, Vector3<f64>) {
-        if let Planned::FlatOutput { .. } = &self.planned {
-            let sample = self.flat_values(t).sample();
-            return (sample.kinematics, sample.omega);
+impl AlongProfile for NoPivoting {
+    const PIVOTING: bool = false;
+
+    #[inline(always)]
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]) {
+        let s = self.theta.profile_derivatives(t);
+        let [[th]] = self.theta.derivatives_from_profile::<1>(t, &s);
+        let travel = self.theta.travel()[0];
+        let [a0, a1, a2, a3] = self.psi;
+        // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
+        let p = th * (th * (th * a3 + a2) + a1) + a0;
+        let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
+        let p2 = th * 6.0 * a3 + 2.0 * a2;
+        let p3 = 6.0 * a3;
+        let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
+        let (st, ct) = theta_jet.sin_cos();
+        let psi_slope = Jet::from_derivatives(&[
+            p1 * travel,
+            p2 * travel * travel,
+            p3 * travel * travel * travel,
+        ]);
+        let phi_slope = st * psi_slope; // (76)
+        let phi_value = (phi_antiderivative(&self.psi, th, st.value(), ct.value())
+            - self.antiderivative_start)
+            + self.phi_start;
+        let phi = phi_slope.antiderivative(phi_value);
+        let slopes = [phi_slope, Jet::from(travel), psi_slope];
+        let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
+        let rates = slopes.map(|slope| s[1] * slope.value());
+        (s, [phi.value(), th, p], rates, ct.value(), g)
+    }
+}
+
+impl AlongProfile for RestToRest {
+    const PIVOTING: bool = true;
+
+    #[inline(always)]
+    fn along(&self, t: f64) -> ([f64; 4], [f64; 3], [f64; 3], f64, [Jet<3>; 3]) {
+        let s = self.angles.profile_derivatives(t);
+        let values: [[f64; 1]; 3] = self.angles.derivatives_from_profile(t, &s);
+        let travel = self.angles.travel();
+        let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
+        let sc_theta = jet(1).sin_cos();
+        let g = rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel);
+        let rates = travel.map(|d| s[1] * d);
+        (s, values.map(|v| v[0]), rates, sc_theta.1.value(), g)
+    }
+}
+
+/// A planner with integral variables: its profile, the start contact point (m), the angles'
+/// largest travel (rad) and where its monotone pitch passes π/2 + kπ (time, value passed).
+#[derive(Debug, Clone)]
+struct Integral<P> {
+    profile: P,
+    contact: [f64; 2],
+    travel: f64,
+    chart_crossing: Option<(f64, f64)>,
+}
+
+impl<P: AlongProfile> Integral<P> {
+    fn new(profile: P, ends: &RestToRestEnds, motion: &Motion) -> Self {
+        let travel = (0..3).fold(0.0_f64, |m, i| m.max((ends.goal[i] - ends.start[i]).abs()));
+        let chart_crossing = singular::monotone_chart_crossing(
+            |t| profile.along(t).1[1],
+            (motion.start_time, ends.start[1]),
+            (motion.end_time(), ends.goal[1]),
+        );
+        Integral {
+            profile,
+            contact: ends.contact,
+            travel,
+            chart_crossing,
         }
-        let sample = self.integral_sample(t);
-        (sample.kinematics, sample.omega)
     }
 
-    /// One sample of the planners whose contact point is an integral variable (`no_pivoting`,
-    /// `rest_to_rest`): the angles, rates, inputs, ω and cos θ at t, and the integrand of the
+    /// One sample: the angles, rates, inputs, ω and cos θ at t, and the integrand of the
     /// quadrature, $(\dot x_C, \dot y_C) = R(\omega_y, -\omega_x)$, with its first two time
     /// derivatives for [`quadrature::hermite_increment`].
     ///
@@ -446,69 +650,17 @@ impl SpherePlane {
     /// (75) and φ the closed form of Section 4.2 with $d\varphi/ds = \sin\theta\, d\psi/ds$ (76) —
     /// so ω = E(x) ẋ = ṡ g(s) with g = E(X) X′, and g is carried as a jet in s of order 2
     /// ([`rotations::angular_velocity_jet`]); [`rate_along_profile`] turns it into ω, ω̇, ω̈.
-    fn integral_sample(&self, t: f64) -> IntegralSample {
-        let radius = self.hand.object.radius;
-        // the angles and their s-derivatives X′(s), as jets in s
-        let (s, angles, rates, cos_theta, g) = match &self.planned {
-            Planned::NoPivoting {
-                theta,
-                psi,
-                phi_start,
-                antiderivative_start,
-            } => {
-                let s = theta.profile_derivatives(t);
-                let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
-                let travel = theta.travel()[0];
-                let [a0, a1, a2, a3] = *psi;
-                // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
-                let p = th * (th * (th * a3 + a2) + a1) + a0;
-                let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
-                let p2 = th * 6.0 * a3 + 2.0 * a2;
-                let p3 = 6.0 * a3;
-                let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
-                let (st, ct) = theta_jet.sin_cos();
-                let psi_slope = Jet::from_derivatives(&[
-                    p1 * travel,
-                    p2 * travel * travel,
-                    p3 * travel * travel * travel,
-                ]);
-                let phi_slope = st * psi_slope; // (76)
-                let phi_value = (phi_antiderivative(psi, th, st.value(), ct.value())
-                    - *antiderivative_start)
-                    + *phi_start;
-                let phi = phi_slope.antiderivative(phi_value);
-                let slopes = [phi_slope, Jet::from(travel), psi_slope];
-                let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
-                let rates = [
-                    s[1] * slopes[0].value(),
-                    s[1] * slopes[1].value(),
-                    s[1] * slopes[2].value(),
-                ];
-                (s, [phi.value(), th, p], rates, ct.value(), g)
-            }
-            Planned::RestToRest { angles } => {
-                let s = angles.profile_derivatives(t);
-                let values: [[f64; 1]; 3] = angles.derivatives_from_profile(t, &s);
-                let travel = angles.travel();
-                let jet = |i: usize| Jet::<3>::from_derivatives(&[values[i][0], travel[i], 0.0]);
-                let sc_theta = jet(1).sin_cos();
-                let g = rotations::angular_velocity_jet(jet(0).sin_cos(), sc_theta, travel);
-                let rates = [s[1] * travel[0], s[1] * travel[1], s[1] * travel[2]];
-                let angles = [values[0][0], values[1][0], values[2][0]];
-                (s, angles, rates, sc_theta.1.value(), g)
-            }
-            Planned::FlatOutput { .. } => unreachable!("flat_output has no integral variables"),
-        };
+    #[inline(always)]
+    fn sample(&self, t: f64, radius: f64) -> (Sample, quadrature::HermiteSample<2>) {
+        let (s, angles, rates, cos_theta, g) = self.profile.along(t);
         let omega = g.map(|component| rate_along_profile(&component, &s));
         // (62) with misprint 3 (the rolling velocity at the contact, module documentation)
         let rolling =
             |k: usize| SVector::<f64, 2>::new(omega[1][k] * radius, -(omega[0][k] * radius));
         let integrand = [rolling(0), rolling(1), rolling(2)];
-        let u3 = match &self.planned {
-            Planned::NoPivoting { .. } => 0.0, // u3 = ω_z = 0 by (12)
-            _ => omega[2][0],
-        };
-        IntegralSample {
+        // u3 = ω_z, or 0 by (12)
+        let u3 = if P::PIVOTING { omega[2][0] } else { 0.0 };
+        let sample = Sample {
             kinematics: SphereKinematics {
                 angles: Vector3::from(angles),
                 rates: Vector3::from(rates),
@@ -516,159 +668,467 @@ impl SpherePlane {
                 contact: Vector2::new(f64::NAN, f64::NAN),
                 zeta: [f64::NAN; 2],
             },
-            omega: Vector3::new(omega[0][0], omega[1][0], omega[2][0]),
+            omega: [omega[0][0], omega[1][0], omega[2][0]],
             cos_theta,
-            integrand,
-        }
-    }
-
-    /// The forward map of Proposition 3 at t (`flat_output` only): the polynomials' derivatives
-    /// of orders 0–4 in one Horner pass each, then [`state_from_flat_output`].
-    fn flat_values(&self, t: f64) -> FlatValues {
-        let Planned::FlatOutput { phi, theta, zeta } = &self.planned else {
-            unreachable!("flat_values of a flat_output plan only")
         };
-        let jets = (phi.taylor(t), theta.taylor(t), zeta.taylor(t));
-        flat_output_jets(jets, self.hand.object.radius)
+        (sample, integrand)
+    }
+}
+
+/// The kinematics at one time with ω of (10) (rad/s) and cos θ.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    kinematics: SphereKinematics,
+    omega: [f64; 3],
+    cos_theta: f64,
+}
+
+/// The planner of a [`SpherePlane`].
+#[derive(Debug, Clone)]
+enum Planner {
+    NoPivoting(Integral<NoPivoting>),
+    RestToRest(Integral<RestToRest>),
+    FlatOutput(FlatOutput),
+}
+
+/// The sphere on a plane, ready to plan.
+#[derive(Debug, Clone)]
+pub struct SpherePlane {
+    resolved: ResolvedSpherePlane,
+    columns: SpherePlaneColumns,
+    names: Arc<[String]>,
+    planner: Planner,
+}
+
+impl SpherePlane {
+    /// Builds the structure: resolves the hand and solves for the planner's polynomials.
+    ///
+    /// # Errors
+    /// As [`SpherePlaneHand::resolve`]; [`Error::Singular`] when a boundary state of
+    /// `flat_output` lies on the flat output's singular set; a singular system (75)–(76) for
+    /// `no_pivoting`.
+    pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
+        let resolved = hand.resolve()?;
+        let m = &resolved.motion;
+        let (t0, duration) = (m.start_time, m.duration);
+        let planner = match &resolved.ends {
+            SpherePlaneEnds::NoPivoting(ends) => {
+                let (start, goal) = (ends.start, ends.goal);
+                let psi = no_pivoting_coefficients(&start.into(), &goal.into())?;
+                let (si, ci) = start[1].sin_cos();
+                let profile = NoPivoting {
+                    theta: RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?,
+                    psi,
+                    phi_start: start[0],
+                    antiderivative_start: phi_antiderivative(&psi, start[1], si, ci),
+                };
+                Planner::NoPivoting(Integral::new(profile, ends, m))
+            }
+            SpherePlaneEnds::RestToRest(ends) => {
+                let angles = RestToRestProfile::new(t0, duration, ends.start, ends.goal, m.kappa)?;
+                Planner::RestToRest(Integral::new(RestToRest { angles }, ends, m))
+            }
+            SpherePlaneEnds::FlatOutput(states) => {
+                Planner::FlatOutput(FlatOutput::new(states, m, resolved.radius)?)
+            }
+        };
+        let (columns, names) = SpherePlaneColumns::declare(&resolved.planner())?;
+        Ok(SpherePlane {
+            resolved,
+            columns,
+            names,
+            planner,
+        })
     }
 
-    /// One row — `t` then the columns of the planner, [`SpherePlane::columns`], then unused
-    /// entries up to the widest planner's — from the angles, rates, inputs, ω, contact point and
-    /// ζ (NaN where the planner has none).
-    fn row(&self, t: f64, k: &RowValues) -> [f64; ROW] {
-        let (a, r, u, w, [x_c, y_c]) = (k.angles, k.rates, k.inputs, k.omega, k.contact);
-        let mut row = [0.0; ROW];
-        let head = [t, a[0], a[1], a[2], r[0], r[1], r[2], x_c, y_c, u[0], u[1]];
-        row[..11].copy_from_slice(&head);
-        let tail = [w[0], w[1], w[2], -x_c, -y_c, -u[0], -u[1]];
-        if self.hand.planner == SpherePlanePlanner::NoPivoting {
-            row[11..18].copy_from_slice(&tail);
-        } else {
-            row[11] = u[2];
-            row[12..19].copy_from_slice(&tail);
-            row[19] = k.zeta[0];
-            row[20] = k.zeta[1];
+    /// The resolved hand description.
+    pub fn hand(&self) -> &ResolvedSpherePlane {
+        &self.resolved
+    }
+
+    /// The planned kinematics at any time t (s) of the plan, from the polynomials.
+    pub fn kinematics(&self, t: f64) -> SphereKinematics {
+        let radius = self.resolved.radius;
+        match &self.planner {
+            Planner::NoPivoting(p) => p.sample(t, radius).0.kinematics,
+            Planner::RestToRest(p) => p.sample(t, radius).0.kinematics,
+            Planner::FlatOutput(p) => p.values(t, radius).kinematics,
         }
-        row
+    }
+
+    /// Writes the row at t of `sample` in the columns of the planner.
+    #[inline(always)]
+    fn write_row(&self, row: &mut [f64], t: f64, sample: &Sample) {
+        let (c, k) = (&self.columns, &sample.kinematics);
+        let (u, [x_c, y_c]) = (k.inputs, k.contact.into());
+        row[c.t] = t;
+        put(row, c.angles, k.angles.into());
+        put(row, c.rates, k.rates.into());
+        put(row, c.contact, [x_c, y_c]);
+        put(row, c.inputs, [u[0], u[1]]);
+        if let Some(u3) = c.pivoting {
+            row[u3] = u[2];
+        }
+        if let Some(omega) = c.omega {
+            put(row, omega, sample.omega);
+        }
+        if let Some(plane) = c.plane {
+            put(row, plane, [-x_c, -y_c]);
+        }
+        put(row, c.plane_velocity, [-u[0], -u[1]]);
+        if let Some(zeta) = c.zeta {
+            put(row, zeta, k.zeta);
+        }
     }
 
     /// The rows of a plan with integral variables (`no_pivoting`, `rest_to_rest`), sample by
-    /// sample ([`SpherePlane::integral_sample`]): the chart check, the running quadrature of the
-    /// contact point, the row.
-    fn integral_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
-        let mut contact = self.contact_integral(times.len());
-        let mut chart = ChartCrossing::default();
-        let width = self.columns().len() + 1;
+    /// sample ([`Integral::sample`]): the running quadrature of the contact point, the chart at
+    /// the sample and since the previous one ([`check_monotone_chart`]), the row.
+    fn integral_rows<P: AlongProfile>(
+        &self,
+        planner: &Integral<P>,
+        times: &[f64],
+        table: &mut Table,
+    ) -> Result<()> {
+        let radius = self.resolved.radius;
+        let start = SVector::<f64, 2>::from(planner.contact);
+        let mut contact = quadrature::HermiteIntegral::new(start, times.len(), planner.travel);
+        let mut previous = f64::NEG_INFINITY;
         for &t in times {
-            let sample = self.integral_sample(t);
-            let x_c = contact.advance(t, sample.integrand, |t| self.integral_sample(t).integrand);
-            let k = &sample.kinematics;
-            chart.check_with_cos(k.angles[1], sample.cos_theta, t)?;
-            let values = RowValues {
-                angles: k.angles.into(),
-                rates: k.rates.into(),
-                inputs: k.inputs.into(),
-                omega: sample.omega.into(),
-                contact: x_c.into(),
-                zeta: [f64::NAN; 2],
+            let (mut sample, integrand) = planner.sample(t, radius);
+            let x_c = contact.advance(t, integrand, |t| planner.sample(t, radius).1);
+            let theta = (sample.kinematics.angles[1], sample.cos_theta);
+            check_monotone_chart(theta, planner.chart_crossing, previous, t)?;
+            previous = t;
+            sample.kinematics.contact = x_c;
+            self.write_row(table.push_zeroed_row(), t, &sample);
+        }
+        Ok(())
+    }
+
+    /// The rows of a `flat_output` plan, sample by sample ([`FlatOutput::values`]): the chart and
+    /// the distance to the flat output's singular set at the sample and since the previous one
+    /// ([`FlatOutput::check_between`]), the row.
+    fn flat_rows(&self, planner: &FlatOutput, times: &[f64], table: &mut Table) -> Result<()> {
+        let radius = self.resolved.radius;
+        let mut previous: Option<(f64, Watched)> = None;
+        for &t in times {
+            let values = planner.values(t, radius);
+            if values.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
+                check_chart(values.kinematics.angles[1], t)?;
+            }
+            let watched = Watched::of(&values);
+            if !watched.distance.is_regular() {
+                values.check_regular(t)?;
+            }
+            if let Some(previous) = previous {
+                planner.check_between(radius, previous, (t, watched))?;
+            }
+            previous = Some((t, watched));
+            let sample = Sample {
+                kinematics: values.kinematics,
+                omega: values.omega,
+                cos_theta: values.cos_theta,
             };
-            table.push_row(&self.row(t, &values)[..width]);
+            self.write_row(table.push_zeroed_row(), t, &sample);
         }
         Ok(())
-    }
-
-    /// The rows of a `flat_output` plan, sample by sample ([`SpherePlane::flat_values`]): the
-    /// chart check, the distance to the flat output's singular set and the sign of its
-    /// determinant against the previous sample's (a plan across the singular set is refused),
-    /// the row.
-    fn flat_rows(&self, times: &[f64], table: &mut Table) -> Result<()> {
-        let mut chart = ChartCrossing::default();
-        let mut previous: Option<f64> = None;
-        let width = self.columns().len() + 1;
-        for &t in times {
-            let values = self.flat_values(t);
-            chart.check_with_cos(values.angles[1], values.cos_theta, t)?;
-            values.sample().check_regular(t)?;
-            let determinant = values.determinant;
-            if previous.is_some_and(|d| d.signum() != determinant.signum()) {
-                return Err(Error::Singular {
-                    time: t,
-                    reason: "the plan crosses the singular set of the flat output (58): the \
-                             determinant of (58)/(60) changes sign between this sample and the \
-                             previous one; change the boundary rates or the duration"
-                        .into(),
-                });
-            }
-            previous = Some(determinant);
-            table.push_row(&self.row(t, &values.row_values())[..width]);
-        }
-        Ok(())
-    }
-
-    /// The column names of this planner (after `t`).
-    pub fn columns(&self) -> &'static [&'static str] {
-        match self.hand.planner {
-            SpherePlanePlanner::NoPivoting => &COLUMNS_TWO_INPUTS,
-            SpherePlanePlanner::RestToRest => &COLUMNS_THREE_INPUTS[..18],
-            SpherePlanePlanner::FlatOutput => &COLUMNS_THREE_INPUTS,
-        }
     }
 }
 
-/// Detects a plan that crosses the RPY singularity cos θ = 0 between two samples (where
-/// [`check_chart`] at the samples would not see it): cos θ changes sign.
+impl Structure for SpherePlane {
+    fn plan(&self) -> Result<Plan> {
+        let m = &self.resolved.motion;
+        let times = sample_times(m.start_time, m.duration, m.samples);
+        let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
+        match &self.planner {
+            Planner::NoPivoting(p) => self.integral_rows(p, &times, &mut table)?,
+            Planner::RestToRest(p) => self.integral_rows(p, &times, &mut table)?,
+            // the contact point is algebraic: one pass
+            Planner::FlatOutput(p) => self.flat_rows(p, &times, &mut table)?,
+        }
+        let hand = Hand::SpherePlane(self.resolved.description());
+        Ok(Plan::new(hand, table))
+    }
+}
+
+/// Number of equal pieces of the motion on which [`FlatOutput`] bounds the derivatives of φ and θ
+/// once, to screen the sample intervals without a Taylor expansion of their own.
+const BOUND_PIECES: usize = 32;
+
+/// Number of Taylor coefficients of φ(t) and θ(t) in [`RateBounds::about`]: all of them (the
+/// Hermite polynomials of [`FlatOutput`] have ten conditions, degree 9).
+const TAYLOR: usize = 10;
+
+impl FlatOutput {
+    /// The Hermite polynomials between the boundary states (start, goal), whose derivatives
+    /// (orders 0–4) are those of the motion with constant inputs through each state
+    /// ([`flat_output_derivatives`]).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] when a boundary state lies on the flat output's singular set.
+    fn new(states: &[FlatOutputState; 2], motion: &Motion, radius: f64) -> Result<Self> {
+        let (t0, duration) = (motion.start_time, motion.duration);
+        let [start, end] = [(&states[0], t0), (&states[1], t0 + duration)].map(|(state, time)| {
+            let angles = Vector3::from(state.angles);
+            let inputs = inputs_from_rates(&angles, &Vector3::from(state.rates), radius);
+            let [phi, theta, psi] = state.angles;
+            let x = [phi, theta, psi, state.contact[0], state.contact[1]];
+            let y = flat_output_derivatives(&x, &inputs, radius);
+            state_from_flat_output(&y, radius)
+                .check_regular(time)
+                .map(|()| y)
+        });
+        let (start, end) = (start?, end?);
+        let phi = Polynomial::hermite(t0, duration, &start[0], &end[0])?;
+        let theta = Polynomial::hermite(t0, duration, &start[1], &end[1])?;
+        debug_assert!(phi.degree() < TAYLOR && theta.degree() < TAYLOR);
+        // each a little wider than its piece, so that rounding at the ends loses nothing
+        let piece = duration / BOUND_PIECES as f64;
+        let pieces = (0..BOUND_PIECES)
+            .map(|i| {
+                let centre = t0 + (i as f64 + 0.5) * piece;
+                RateBounds::about(&phi, &theta, centre, 0.5 * piece * (1.0 + 1e-6))
+            })
+            .collect();
+        Ok(FlatOutput {
+            phi,
+            theta,
+            // ζ enters the state through ζ, ζ̇, ζ̈ and the inputs through ζ⃛: four conditions
+            zeta: Polynomial::hermite(t0, duration, &start[2][..4], &end[2][..4])?,
+            pieces,
+        })
+    }
+
+    /// The forward map of Proposition 3 at t: the polynomials' derivatives of orders 0–4 in one
+    /// Horner pass each, then [`state_from_flat_output`].
+    #[inline(always)]
+    fn values(&self, t: f64, radius: f64) -> FlatSample {
+        let jets = (
+            self.phi.taylor(t),
+            self.theta.taylor(t),
+            self.zeta.taylor(t),
+        );
+        flat_output_jets(jets, radius)
+    }
+
+    /// Refuses the sample interval from `a` to `b` (both checked at the sample) where cos θ, the
+    /// determinant of (58)/(60) or $|(p, q)|$ crosses zero or comes within its tolerance. The bounds
+    /// of the pieces of the motion certify almost every interval at once; in the others a sign
+    /// change is refused at its root, and the interval is searched with the bounds of its parts
+    /// (`singular::first_below`; a sign change found inside is refused at its root too).
+    ///
+    /// # Errors
+    /// [`Error::SingularSet`] naming the quantity and the time.
+    fn check_between(&self, radius: f64, (a, wa): (f64, Watched), b: (f64, Watched)) -> Result<()> {
+        let piece = |t: f64| {
+            let at = (t - self.phi.start_time()) / self.phi.duration() * BOUND_PIECES as f64;
+            (at.max(0.0) as usize).min(BOUND_PIECES - 1)
+        };
+        let pieces = &self.pieces[piece(a)..=piece(b.0)];
+        if pieces
+            .iter()
+            .fold(RateBounds::default(), RateBounds::max)
+            .certifies((a, &wa), (b.0, &b.1))
+        {
+            return Ok(());
+        }
+        let mut evaluate = |t: f64| Watched::of(&self.values(t, radius));
+        let flipped = |w: &Watched| {
+            let cos = w.cos_theta.signum() != wa.cos_theta.signum();
+            (cos, w.determinant.signum() != wa.determinant.signum())
+        };
+        let mut end = b;
+        if flipped(&b.1) == (false, false) {
+            let below = |w: &Watched| flipped(w) != (false, false) || !w.regular();
+            let certified = |x: (f64, &Watched), y: (f64, &Watched)| {
+                let (centre, radius) = (0.5 * (x.0 + y.0), 0.5 * (y.0 - x.0));
+                RateBounds::about(&self.phi, &self.theta, centre, radius).certifies(x, y)
+            };
+            match singular::first_below(&mut evaluate, &below, &certified, (a, wa), b) {
+                None => return Ok(()),
+                Some((time, w, true)) if flipped(&w) != (false, false) => end = (time, w),
+                Some((time, w, found)) => return Err(touch_error((a, b.0), time, &w, found)),
+            }
+        }
+        // opposite signs at a and `end`: the earlier root of cos θ and of the determinant
+        let (cos, det) = flipped(&end.1);
+        let mut crossings = Vec::new();
+        if cos {
+            let mut f = |t: f64| evaluate(t).cos_theta;
+            let found = singular::root(&mut f, (a, wa.cos_theta), (end.0, end.1.cos_theta));
+            // the value π/2 + kπ passed
+            let theta = self.theta.value(found.time);
+            let crossed = FRAC_PI_2 + ((theta - FRAC_PI_2) / PI).round() * PI;
+            let error = singular::chart_crossing_error(a, b.0, found.time, crossed);
+            crossings.push((found.time, error));
+        }
+        if det {
+            let mut f = |t: f64| evaluate(t).determinant;
+            let found = singular::root(&mut f, (a, wa.determinant), (end.0, end.1.determinant));
+            crossings.push((found.time, flat_crossing_error((a, b.0), &found)));
+        }
+        let first = crossings.into_iter().min_by(|x, y| x.0.total_cmp(&y.0));
+        first.map_or(Ok(()), |(_, error)| Err(error))
+    }
+}
+
+/// What the checks between samples of [`FlatOutput`] watch at one time: cos θ, $pb - qa$ of
+/// (58)/(60), $|(p, q)|$ and the distance to the singular set.
+#[derive(Debug, Clone, Copy)]
+struct Watched {
+    cos_theta: f64,
+    determinant: f64,
+    speed: f64,
+    distance: SingularDistance,
+}
+
+impl Watched {
+    fn of(sample: &FlatSample) -> Self {
+        let [p, q, _, _] = sample.rows_58;
+        Watched {
+            cos_theta: sample.cos_theta,
+            determinant: sample.determinant,
+            speed: (p * p + q * q).sqrt(),
+            distance: sample.distance(),
+        }
+    }
+
+    /// Inside the chart and at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set.
+    fn regular(&self) -> bool {
+        self.cos_theta.abs() >= CHART_TOLERANCE && self.distance.is_regular()
+    }
+}
+
+/// Bounds $\Phi_k \ge |\varphi^{(k)}|$ and $\Theta_k \ge |\theta^{(k)}|$, k = 1, 2, 3, on an
+/// interval (rad/s^k).
 #[derive(Debug, Clone, Copy, Default)]
-pub struct ChartCrossing {
-    previous: Option<f64>,
+struct RateBounds {
+    phi: [f64; 3],
+    theta: [f64; 3],
 }
 
-impl ChartCrossing {
-    /// Checks the pitch θ (rad) of the sample at `time` (s) against the chart (see [`check_chart`])
-    /// and against the previous sample.
-    ///
-    /// # Errors
-    /// [`Error::Singular`] naming `time` when |cos θ| is below [`rotations::CHART_TOLERANCE`] or
-    /// cos θ changed sign since the previous sample.
-    pub fn check(&mut self, theta: f64, time: f64) -> Result<()> {
-        check_chart(theta, time)?;
-        self.check_sign(theta, theta.cos(), time)
-    }
-
-    /// [`ChartCrossing::check`] with cos θ already evaluated (e.g. by `sin_cos`): the same outcome,
-    /// without a second cosine; within a factor 2 of the tolerance it defers to
-    /// [`ChartCrossing::check`].
-    ///
-    /// # Errors
-    /// As [`ChartCrossing::check`].
-    #[inline(always)]
-    pub fn check_with_cos(&mut self, theta: f64, cos_theta: f64, time: f64) -> Result<()> {
-        if cos_theta.abs() >= 2.0 * rotations::CHART_TOLERANCE {
-            self.check_sign(theta, cos_theta, time)
-        } else {
-            self.check(theta, time)
+impl RateBounds {
+    /// The bounds on $[c - r, c + r]$ from the Taylor expansions of φ and θ about c, which are
+    /// exact (polynomials of degree below [`TAYLOR`]): with $c_j = p^{(j)}(c)/j!$,
+    /// $|p^{(k)}(c + x)| \le \sum_{j \ge k} \frac{j!}{(j-k)!} |c_j|\, r^{j-k}$, enlarged by 1e-9
+    /// for the rounding of the evaluation.
+    fn about(phi: &Polynomial, theta: &Polynomial, centre: f64, radius: f64) -> Self {
+        let bounds = |p: &Polynomial| {
+            let c = p.taylor::<TAYLOR>(centre).coefficients;
+            [1, 2, 3].map(|k| {
+                let falling = |j: usize| (0..k).map(|i| (j - i) as f64).product::<f64>();
+                let sum = (k..TAYLOR)
+                    .rev()
+                    .fold(0.0, |acc, j| acc * radius + falling(j) * c[j].abs());
+                sum * (1.0 + 1e-9)
+            })
+        };
+        RateBounds {
+            phi: bounds(phi),
+            theta: bounds(theta),
         }
     }
 
-    #[inline(always)]
-    fn check_sign(&mut self, theta: f64, c: f64, time: f64) -> Result<()> {
-        if let Some(previous) = self.previous.replace(c) {
-            if previous.signum() != c.signum() {
-                return Err(Self::crossing(theta, time));
-            }
+    /// The larger of two bounds, component by component.
+    fn max(self, other: &RateBounds) -> RateBounds {
+        let max = |a: [f64; 3], b: [f64; 3]| std::array::from_fn(|k| a[k].max(b[k]));
+        RateBounds {
+            phi: max(self.phi, other.phi),
+            theta: max(self.theta, other.theta),
         }
-        Ok(())
     }
 
-    #[cold]
-    fn crossing(theta: f64, time: f64) -> Error {
-        Error::Singular {
-            time,
-            reason: format!(
-                "the plan crosses the RPY singularity cos θ = 0 (θ = ±π/2, gimbal lock) \
-                 between the previous sample and this one (θ = {theta:.9} rad); keep the pitch \
-                 on one side of ±π/2 along the whole plan"
-            ),
-        }
+    /// Whether, with these bounds on $[x, y]$, no watched function reaches its tolerance there
+    /// (docs/spheres.md, "Singular sets between samples"): with $V = |(\Phi_1, \Theta_1)|$ and
+    /// $V' = |(\Phi_2 + 2\Phi_1\Theta_1, \Theta_2 + \Theta_1^2 + \Phi_1^2)|$, cos θ moves at most
+    /// at $\Theta_1$, $|(p, q)|$ at $V'$ and $pb - qa$ at $\Phi_1|\ddot B| + \Theta_1|\ddot A| +
+    /// \Phi_2 V^2 + 2\Phi_1(\Phi_1|\dot A| + \Theta_1|\dot B|)$ (A = φ̇ cos θ, B = θ̇ sin θ), and
+    /// the measures of [`FLAT_SINGULARITY_TOLERANCE`] are at least $|pb - qa|/(V V')$ and
+    /// $|(p, q)|/V$; each function is bounded from its end values as in `singular::certified`.
+    fn certifies(&self, (x, wx): (f64, &Watched), (y, wy): (f64, &Watched)) -> bool {
+        let h = y - x;
+        let ([f1, f2, f3], [t1, t2, t3]) = (self.phi, self.theta);
+        // (rates and their products, far from overflow)
+        let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
+        let v = norm(f1, t1);
+        let dv = norm(f2 + 2.0 * f1 * t1, t2 + t1 * t1 + f1 * f1);
+        let (da, db) = (f2 + f1 * t1, t2 + t1 * t1);
+        let dda = f3 + 2.0 * f2 * t1 + f1 * t2 + f1 * t1 * t1;
+        let ddb = t3 + 3.0 * t1 * t2 + t1 * t1 * t1;
+        let det_rate = f1 * ddb + t1 * dda + f2 * v * v + 2.0 * f1 * (f1 * da + t1 * db);
+        let tolerance = FLAT_SINGULARITY_TOLERANCE;
+        singular::certified(wx.cos_theta, wy.cos_theta, t1 * h, CHART_TOLERANCE)
+            & singular::certified(
+                wx.determinant,
+                wy.determinant,
+                det_rate * h,
+                tolerance * v * dv,
+            )
+            & (wx.speed + wy.speed - dv * h >= 2.0 * tolerance * v)
+    }
+}
+
+/// The refusal of a plan whose determinant of (58)/(60) changes sign between the samples at `a`
+/// and `b`, at the root `found`.
+#[cold]
+fn flat_crossing_error((a, b): (f64, f64), found: &singular::Found) -> Error {
+    Error::SingularSet {
+        time: found.time,
+        finger: 0,
+        quantity: "pb − qa".into(),
+        value: found.value,
+        reason: format!(
+            "object: the determinant pb − qa of the system (58)/(60) for y = AX changes sign \
+             between the samples at t = {a} s and t = {b} s: at t = {} s the plan crosses the \
+             singular set of the flat output (58); change the boundary rates or the duration",
+            found.time
+        ),
+    }
+}
+
+/// The refusal of a plan that comes within a tolerance of a singular set between the samples at
+/// `a` and `b`, at `time` where the watched values are `w` — or, when not `found`, that could not
+/// be bounded away from it within the search's budget.
+#[cold]
+fn touch_error((a, b): (f64, f64), time: f64, w: &Watched, found: bool) -> Error {
+    // written so that NaN counts as below
+    let chart = w.cos_theta.abs() >= CHART_TOLERANCE;
+    let (quantity, value, what) = if !chart {
+        ("cos θ", w.cos_theta, "cos θ of the RPY chart (gimbal lock)")
+    } else if w.distance.rows < FLAT_SINGULARITY_TOLERANCE {
+        (
+            "pb − qa",
+            w.distance.rows,
+            "the sine between the rows of (58)/(60)",
+        )
+    } else {
+        (
+            "|(p, q)|",
+            w.distance.denominator,
+            "|(p, q)|/|(φ̇, θ̇)|, the denominator of (61),",
+        )
+    };
+    let tolerance = if chart {
+        FLAT_SINGULARITY_TOLERANCE
+    } else {
+        CHART_TOLERANCE
+    };
+    let between = format!("between the samples at t = {a} s and t = {b} s");
+    let event = if found {
+        format!("comes within {tolerance:.0e} of zero {between} ({value:.3e} at t = {time} s)")
+    } else {
+        let budget = singular::EVALUATION_BUDGET;
+        format!("cannot be bounded away from {tolerance:.0e} {between} in {budget} evaluations")
+    };
+    Error::SingularSet {
+        time,
+        finger: 0,
+        quantity: quantity.into(),
+        value,
+        reason: format!(
+            "object: {what} {event}; change the boundary orientations, rates or the duration"
+        ),
     }
 }
 
@@ -730,23 +1190,12 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
         e[j] = 1.0;
         phi_of_theta(&e, ti, tf)
     };
+    #[rustfmt::skip]
     let matrix = Matrix4::new(
-        0.0,
-        unit(1),
-        unit(2),
-        unit(3),
-        1.0,
-        ti,
-        ti * ti,
-        ti.powi(3),
-        1.0,
-        tf,
-        tf * tf,
-        tf.powi(3),
-        0.0,
-        0.0,
-        1.0,
-        3.0 * tf,
+        0.0, unit(1), unit(2), unit(3),
+        1.0, ti, ti * ti, ti.powi(3),
+        1.0, tf, tf * tf, tf.powi(3),
+        0.0, 0.0, 1.0, 3.0 * tf,
     );
     let rhs = Vector4::new(goal[0] - start[0], start[2], goal[2], 0.0);
     let solution = matrix
@@ -754,7 +1203,9 @@ fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result
         .solve(&rhs)
         .filter(|s| s.iter().all(|v| v.is_finite()));
     match solution {
-        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => Ok([a[0], a[1], a[2], a[3]]),
+        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => {
+            Ok([a[0], a[1], a[2], a[3]])
+        }
         _ => Err(Error::field(
             "goal",
             format!(
@@ -880,9 +1331,53 @@ struct SingularDistance {
 }
 
 impl SingularDistance {
-    fn check(&self, time: f64) -> Result<()> {
-        if self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
-        {
+    /// The distance from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$; a measure that
+    /// is undefined (NaN) is 0.
+    fn of([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> Self {
+        // squared norms (the entries are angles, rates and their products, far from overflow)
+        let first = p * p + q * q;
+        SingularDistance {
+            // f64::max gives 0 for NaN
+            rows: ((p * b - q * a) / (first * (a * a + b * b)).sqrt())
+                .abs()
+                .max(0.0),
+            denominator: (first / (df * df + dt * dt)).sqrt().max(0.0),
+        }
+    }
+
+    /// Whether both measures are at least [`FLAT_SINGULARITY_TOLERANCE`].
+    fn is_regular(&self) -> bool {
+        self.rows >= FLAT_SINGULARITY_TOLERANCE && self.denominator >= FLAT_SINGULARITY_TOLERANCE
+    }
+}
+
+/// What the forward map of Proposition 3 gives at one time.
+#[derive(Debug, Clone, Copy)]
+pub struct FlatSample {
+    /// Angles, rates, inputs, contact point and ζ.
+    pub kinematics: SphereKinematics,
+    /// The sign-carrying determinant $pb - qa$ of (58)/(60).
+    pub determinant: f64,
+    /// p, q, a, b of (58)/(60).
+    rows_58: [f64; 4],
+    /// ω of (10), rad/s.
+    omega: [f64; 3],
+    cos_theta: f64,
+}
+
+impl FlatSample {
+    fn distance(&self) -> SingularDistance {
+        let rates = self.kinematics.rates;
+        SingularDistance::of(self.rows_58, [rates[0], rates[1]])
+    }
+
+    /// Whether the sample is at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] naming `time` when it is not.
+    pub fn check_regular(&self, time: f64) -> Result<()> {
+        let distance = self.distance();
+        if distance.is_regular() {
             return Ok(());
         }
         Err(Error::Singular {
@@ -893,79 +1388,9 @@ impl SingularDistance {
                  and yaw rates (both must be ≥ {FLAT_SINGULARITY_TOLERANCE:.0e}); rest states \
                  (φ̇ = θ̇ = 0) lie on this set — give boundary rates that keep the sphere rolling \
                  (typically φ̇ ≠ 0 of one sign along the whole plan)",
-                self.rows, self.denominator
+                distance.rows, distance.denominator
             ),
         })
-    }
-}
-
-fn singular_set_distance<const N: usize>(phi: &Jet<N>, theta: &Jet<N>) -> SingularDistance {
-    let (p, q) = row_58(phi, theta);
-    let (a, b) = (p.derivative(), q.derivative());
-    let rates = [phi.derivative().value(), theta.derivative().value()];
-    singular_distance_of([p.value(), q.value(), a.value(), b.value()], rates)
-}
-
-/// [`singular_set_distance`] from the values of p, q, a, b and $(\dot\varphi, \dot\theta)$.
-fn singular_distance_of(rows: [f64; 4], rates: [f64; 2]) -> SingularDistance {
-    let [rows, denominator] = singular_measures(rows, rates);
-    SingularDistance { rows, denominator }.nan_is_singular()
-}
-
-/// The two measures of [`SingularDistance`] (NaN where they are undefined).
-fn singular_measures([p, q, a, b]: [f64; 4], [df, dt]: [f64; 2]) -> [f64; 2] {
-    // squared norms (the entries are angles, rates and their products, far from overflow)
-    let determinant = p * b - q * a;
-    let first = p * p + q * q;
-    [
-        (determinant / (first * (a * a + b * b)).sqrt()).abs(),
-        (first / (df * df + dt * dt)).sqrt(),
-    ]
-}
-
-impl SingularDistance {
-    fn nan_is_singular(mut self) -> Self {
-        if self.rows.is_nan() {
-            self.rows = 0.0;
-        }
-        if self.denominator.is_nan() {
-            self.denominator = 0.0;
-        }
-        self
-    }
-}
-
-/// One sample of the planners with integral variables ([`SpherePlane`]'s `no_pivoting` and
-/// `rest_to_rest`): everything but the contact point, and the quadrature's integrand.
-#[derive(Debug, Clone, Copy)]
-struct IntegralSample {
-    /// Angles, rates and inputs (the contact point is NaN: it is the integral).
-    kinematics: SphereKinematics,
-    /// ω of (10), rad/s.
-    omega: Vector3<f64>,
-    /// cos θ, for the chart check.
-    cos_theta: f64,
-    /// $(\dot x_C, \dot y_C)$ (m/s) and their first two time derivatives.
-    integrand: quadrature::HermiteSample<2>,
-}
-
-/// What the forward map of Proposition 3 gives at one time.
-#[derive(Debug, Clone, Copy)]
-pub struct FlatSample {
-    /// Angles, rates, inputs, contact point and ζ.
-    pub kinematics: SphereKinematics,
-    /// The sign-carrying determinant $pb - qa$ of (58)/(60).
-    pub determinant: f64,
-    distance: SingularDistance,
-    /// ω of (10) from the angles and rates.
-    omega: Vector3<f64>,
-}
-
-impl FlatSample {
-    /// Whether the sample is at least [`FLAT_SINGULARITY_TOLERANCE`] from the singular set; the error
-    /// names `time`.
-    pub fn check_regular(&self, time: f64) -> Result<()> {
-        self.distance.check(time)
     }
 }
 
@@ -978,68 +1403,11 @@ impl FlatSample {
 /// All derivatives are exact (jets).
 pub fn state_from_flat_output(y: &[[f64; 5]; 3], radius: f64) -> FlatSample {
     let [phi, theta, zeta] = y.map(|d| Jet::<5>::from_derivatives(&d));
-    flat_output_jets((phi, theta, zeta.truncate()), radius).sample()
-}
-
-/// What a row of the sphere on a plane holds besides the time ([`SpherePlane::row`]).
-#[derive(Debug, Clone, Copy)]
-struct RowValues {
-    angles: [f64; 3],
-    rates: [f64; 3],
-    inputs: [f64; 3],
-    omega: [f64; 3],
-    contact: [f64; 2],
-    zeta: [f64; 2],
-}
-
-/// The forward map of Proposition 3 at one time ([`flat_output_jets`]).
-#[derive(Debug, Clone, Copy)]
-struct FlatValues {
-    angles: [f64; 3],
-    rates: [f64; 3],
-    inputs: [f64; 3],
-    contact: [f64; 2],
-    zeta: [f64; 2],
-    /// The values of p, q, a, b of (58)/(60), from which [`SingularDistance`] is measured.
-    rows_58: [f64; 4],
-    /// $pb - qa$.
-    determinant: f64,
-    omega: [f64; 3],
-    cos_theta: f64,
-}
-
-impl FlatValues {
-    /// The values of the row.
-    fn row_values(&self) -> RowValues {
-        RowValues {
-            angles: self.angles,
-            rates: self.rates,
-            inputs: self.inputs,
-            omega: self.omega,
-            contact: self.contact,
-            zeta: self.zeta,
-        }
-    }
-
-    /// The sample: kinematics, determinant, distance to the singular set and ω.
-    fn sample(&self) -> FlatSample {
-        FlatSample {
-            kinematics: SphereKinematics {
-                angles: Vector3::from(self.angles),
-                rates: Vector3::from(self.rates),
-                inputs: Vector3::from(self.inputs),
-                contact: Vector2::from(self.contact),
-                zeta: self.zeta,
-            },
-            determinant: self.determinant,
-            distance: singular_distance_of(self.rows_58, [self.rates[0], self.rates[1]]),
-            omega: Vector3::from(self.omega),
-        }
-    }
+    flat_output_jets((phi, theta, zeta.truncate()), radius)
 }
 
 /// [`state_from_flat_output`] from the jets of φ, θ (5 coefficients) and ζ (4).
-fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -> FlatValues {
+fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -> FlatSample {
     // Each quantity is carried to the order its consumers need, and no further (truncated jets
     // give the same low-order coefficients bit for bit, [`Jet::truncate`]): x_C, y_C and ψ to
     // order 1 (2 coefficients); y to order 2 (3), because ψ needs ẏ; (p, q) to order 3 (4),
@@ -1082,69 +1450,37 @@ fn flat_output_jets((phi, theta, zeta): (Jet<5>, Jet<5>, Jet<4>), radius: f64) -
     let u3 = rates[0] - rates[2] * st.value();
     let omega =
         rotations::angular_velocity_of((sf.value(), cf.value()), (st.value(), ct.value()), rates);
-    FlatValues {
-        angles: [phi.value(), theta.value(), psi.value()],
-        rates,
-        inputs: [x_c.derivative().value(), y_c.derivative().value(), u3],
-        contact: [x_c.value(), y_c.value()],
-        zeta: [zeta.value(), zeta.derivative().value()],
-        rows_58: [p.value(), q.value(), a.value(), b.value()],
+    FlatSample {
+        kinematics: SphereKinematics {
+            angles: Vector3::new(phi.value(), theta.value(), psi.value()),
+            rates: Vector3::from(rates),
+            inputs: Vector3::new(x_c.derivative().value(), y_c.derivative().value(), u3),
+            contact: Vector2::new(x_c.value(), y_c.value()),
+            zeta: [zeta.value(), zeta.derivative().value()],
+        },
         determinant: det.value(),
+        rows_58: [p.value(), q.value(), a.value(), b.value()],
         omega,
         cos_theta: ct.value(),
     }
 }
 
 // ---------------------------------------------------------------------------------------------
-// Planning and verification
+// Verification
 // ---------------------------------------------------------------------------------------------
-
-impl Structure for SpherePlane {
-    fn plan(&self) -> Result<Plan> {
-        let m = &self.hand.motion;
-        let times = sample_times(m.start_time, m.duration, m.samples);
-        let columns = self.columns();
-        let names = std::iter::once("t")
-            .chain(columns.iter().copied())
-            .map(String::from)
-            .collect();
-        let mut table = Table::with_capacity(names, times.len());
-        if let Planned::FlatOutput { .. } = &self.planned {
-            // the contact point is algebraic: one pass; refuse a plan near or across the singular set
-            self.flat_rows(&times, &mut table)?;
-        } else {
-            // one pass: the contact point is the running Hermite quadrature of (ẋ_C, ẏ_C)
-            self.integral_rows(&times, &mut table)?;
-        }
-        Ok(Plan::new(Hand::SpherePlane(self.hand.clone()), table))
-    }
-}
-
-impl SpherePlane {
-    /// The running quadrature of the contact point $(x_C, y_C)$ for a plan of `samples` samples
-    /// (`no_pivoting`, `rest_to_rest`), from the start contact point; the integrand oscillates
-    /// with the angles, so the quadrature is sized by their travel
-    /// ([`quadrature::hermite_substeps`]).
-    fn contact_integral(&self, samples: usize) -> quadrature::HermiteIntegral<2> {
-        let start = SVector::<f64, 2>::new(
-            self.hand.start.x_c.unwrap_or(0.0),
-            self.hand.start.y_c.unwrap_or(0.0),
-        );
-        let travel = (self.hand.goal.angles() - self.hand.start.angles()).amax();
-        quadrature::HermiteIntegral::new(start, samples, travel)
-    }
-}
 
 /// Every check of a sphere-plane plan, from its columns and the hand description alone (the
 /// planner is not used: a plan read back from disk is checked the same way).
 ///
 /// # Errors
-/// [`Error::Column`] for a column the checks need that the table lacks; [`Error::Integration`]
-/// when the re-integration fails.
+/// The errors of [`SpherePlaneHand::resolve`]; [`Error::Column`] for a column the checks need that
+/// the table lacks; [`Error::Integration`] when the re-integration fails.
 pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
-    LocalTimes::of(table)?;
-    let mut report = verify_columns(hand, table)?;
-    let (reintegration, quadrature) = reintegration(hand, table)?;
+    let hand = hand.resolve()?;
+    let grid = LocalTimes::of(table)?;
+    let columns = SpherePlaneColumns::resolve(table.names(), &hand.planner())?;
+    let mut report = verify_columns(&hand, &columns, table)?;
+    let (reintegration, quadrature) = reintegration(&hand, &columns, table, &grid)?;
     report.push(reintegration);
     if let Some(q) = quadrature {
         report.push(q);
@@ -1153,93 +1489,118 @@ pub fn verify_table(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
 }
 
 /// Re-integrates (64) (two inputs) or (63) (three inputs) by DOP853 over every sample interval
-/// from the exported state, with the *exported* inputs $u$ interpolated between samples
-/// ([`crate::verification::sampled::reintegrate`]), and compares with the exported states; also returns the
-/// `quadrature` check (exported integral variables against the re-integrated ones) when they are
-/// quadratures. Both allow the interpolation error estimated from two interpolants.
-fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option<Check>)> {
-    let radius = hand.object.radius;
-    let grid = LocalTimes::of(table)?;
-    const STATE: [&str; 5] = ["phi", "theta", "psi", "x_c", "y_c"];
-    let columns = columns(table, STATE)?;
-    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
-    let u1 = Signal::of(table, "u1")?;
-    let u2 = Signal::of(table, "u2")?;
-    let u3 = if three_inputs {
-        Some(Signal::of(table, "u3")?)
-    } else {
-        None
-    };
-    let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
-        .map(|k| SVector::<f64, 5>::from(columns.each_ref().map(|c| c[k])))
-        .collect();
-    let integrated = reintegrate(&grid, &exported, radius, |interpolant, tau, x| {
-        let u = |s: &Signal| s.at(&grid, interpolant, tau)[0];
-        let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
-        kinematics_rhs(x, &inputs, radius)
-    })?;
-    let mut residual = Residual::standard(
-        Standard::Reintegration,
+/// from the exported state, with the *exported* inputs $u$ interpolated between samples, and
+/// compares with the exported states ([`reintegration_checks`]); the `quadrature` check only where
+/// the contact point is a quadrature (not `flat_output`).
+fn reintegration(
+    hand: &ResolvedSpherePlane,
+    c: &SpherePlaneColumns,
+    table: &Table,
+    grid: &LocalTimes,
+) -> Result<(Check, Option<Check>)> {
+    let radius = hand.radius;
+    let state = [
+        c.angles[0],
+        c.angles[1],
+        c.angles[2],
+        c.contact[0],
+        c.contact[1],
+    ];
+    let signal = |column: Column| Signal::from_columns(table, column, None, None);
+    let (u1, u2, u3) = (
+        signal(c.inputs[0]),
+        signal(c.inputs[1]),
+        c.pivoting.map(signal),
+    );
+    let descriptions = (
         "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated by (64) or (63) (DOP853) over each sample \
          interval from the exported state, with the exported inputs interpolated between samples, \
          against the exported state at the interval's end (allowing the interpolation error \
          estimated from two interpolants)",
-    );
-    residual.scale_by(1.0);
-    let mut quadrature = Residual::new(
-        "quadrature",
         "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the re-integrated \
          ones, relative to max(R, |x_C|, |y_C|) (allowing the interpolation error)",
-        1e-12,
     );
+    let (reintegration, quadrature) = reintegration_checks(
+        table,
+        grid,
+        state,
+        radius,
+        &[3, 4],
+        descriptions,
+        |i, tau, x| {
+            let u = |s: &Signal| s.at(grid, i, tau)[0];
+            let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
+            kinematics_rhs(x, &inputs, radius)
+        },
+    )?;
+    let flat = matches!(hand.ends, SpherePlaneEnds::FlatOutput(_));
+    Ok((reintegration, (!flat).then_some(quadrature)))
+}
+
+/// The `reintegration` and `quadrature` checks of a sphere structure: the state in the columns
+/// `state` — three RPY angles (rad), then contact coordinates (m, compared relative to R) — is
+/// integrated by `rhs` over every sample interval from the exported state
+/// ([`crate::verification::sampled::reintegrate`]) and compared with the exported state at the
+/// interval's end, and the defects summed over the plan too; `quadrature` compares the integral
+/// variables (the indices `integrals` of `state`) in m, relative to max(R, their largest value).
+/// Both allow the interpolation error estimated from two interpolants.
+///
+/// # Errors
+/// [`Error::Integration`] when an integration fails.
+pub(crate) fn reintegration_checks<const N: usize>(
+    table: &Table,
+    grid: &LocalTimes,
+    state: [Column; N],
+    radius: f64,
+    integrals: &[usize],
+    (description, quadrature_description): (&'static str, &'static str),
+    rhs: impl FnMut(Interpolant, f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> Result<(Check, Check)> {
+    let names = state.map(|column| table.names()[column.index()].as_str());
+    let columns = state.map(|column| table.values(column));
+    let exported: Vec<SVector<f64, N>> = (0..grid.tau.len())
+        .map(|k| SVector::from(columns.each_ref().map(|c| c[k])))
+        .collect();
+    let integrated = reintegrate(grid, &exported, radius, rhs)?;
+    let mut residual = Residual::standard(Standard::Reintegration, description);
+    residual.scale_by(1.0);
+    let mut quadrature = Residual::new("quadrature", quadrature_description, 1e-12);
     quadrature.scale_by(radius);
-    for value in columns[3].iter().chain(&columns[4]) {
-        quadrature.scale_by(*value);
+    for &i in integrals {
+        columns[i]
+            .iter()
+            .for_each(|value| quadrature.scale_by(*value));
     }
+    let unit = |i: usize| if i < 3 { 1.0 } else { radius };
     for (k, (x, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
         let t = grid.start + grid.tau[k];
-        for i in 0..3 {
-            residual.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+        for i in 0..N {
+            let (defect, allowed) = ((x[i] - columns[i][k]) / unit(i), spread[i] / unit(i));
+            residual.record_allowed(t, defect, allowed, names[i]);
         }
-        for i in 3..5 {
-            residual.record_allowed(
-                t,
-                (x[i] - columns[i][k]) / radius,
-                spread[i] / radius,
-                STATE[i],
-            );
-            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], STATE[i]);
+        for &i in integrals {
+            quadrature.record_allowed(t, x[i] - columns[i][k], spread[i], names[i]);
         }
         // the defects summed over the plan: a drift too small to see on one interval
         let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
-        for i in 0..5 {
-            let unit = if i < 3 { 1.0 } else { radius };
-            residual.record_allowed(t, drift[i] / unit, allowance[i] / unit, STATE[i]);
+        for i in 0..N {
+            let (drift, allowed) = (drift[i] / unit(i), allowance[i] / unit(i));
+            residual.record_allowed(t, drift, allowed, names[i]);
         }
     }
-    let quadrature = (hand.planner != SpherePlanePlanner::FlatOutput).then(|| quadrature.finish());
-    Ok((residual.finish(), quadrature))
+    Ok((residual.finish(), quadrature.finish()))
 }
 
 /// The checks that read the exported columns only (and the hand description).
 ///
 /// The angular velocity is always recomputed by (10) from the exported angles and rates; the
 /// derived columns `omega_x omega_y omega_z` are compared with it where the table has them.
-fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
-    let times = column(table, "t")?;
-    let radius = hand.object.radius;
-    let [phi, theta, psi] = columns(table, ["phi", "theta", "psi"])?;
-    let [phi_dot, theta_dot, psi_dot] = columns(table, ["phi_dot", "theta_dot", "psi_dot"])?;
-    let [x_d_dot, y_d_dot] = columns(table, ["x_d_dot", "y_d_dot"])?;
-    let [u1, u2] = columns(table, ["u1", "u2"])?;
-    let omega_columns = columns(table, ["omega_x", "omega_y", "omega_z"]).ok();
-    let three_inputs = hand.planner != SpherePlanePlanner::NoPivoting;
-    let u3 = if three_inputs {
-        Some(column(table, "u3")?)
-    } else {
-        None
-    };
-
+fn verify_columns(
+    hand: &ResolvedSpherePlane,
+    c: &SpherePlaneColumns,
+    table: &Table,
+) -> Result<Report> {
+    let radius = hand.radius;
     let mut rolling = Residual::standard(
         Standard::RollingTangential,
         "tangential velocity of the sphere's material point at the contact (ṗ_o + ω × r, ω from (10) \
@@ -1261,17 +1622,18 @@ fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
          (12); u3 otherwise, (63)), relative to max |ω|",
         verification::GEOMETRY_TOLERANCE,
     );
-    for k in 0..times.len() {
-        let t = times[k];
-        let angles = Vector3::new(phi[k], theta[k], psi[k]);
-        let rates = Vector3::new(phi_dot[k], theta_dot[k], psi_dot[k]);
-        let omega = angular_velocity(&angles, &rates);
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[c.t];
+        let omega = angular_velocity(&vector(row, c.angles), &vector(row, c.rates));
         let r = Vector3::new(0.0, 0.0, -radius);
         let sphere = spatial_material_velocity(&Vector3::zeros(), &omega, &r);
         // the plane's velocity, exported twice: its own columns and −(u1, u2) (misprint 6)
+        let [x_d_dot, y_d_dot] = c.plane_velocity.map(|column| row[column]);
+        let [u1, u2] = c.inputs.map(|column| row[column]);
         for plane in [
-            Vector3::new(x_d_dot[k], y_d_dot[k], 0.0),
-            Vector3::new(-u1[k], -u2[k], 0.0),
+            Vector3::new(x_d_dot, y_d_dot, 0.0),
+            Vector3::new(-u1, -u2, 0.0),
         ] {
             let relative = sphere - plane;
             rolling.record(t, relative.xy().norm());
@@ -1279,115 +1641,93 @@ fn verify_columns(hand: &SpherePlaneHand, table: &Table) -> Result<Report> {
         }
         rolling.scale_by(radius * omega.norm());
         normal.scale_by(radius * omega.norm());
-        if let Some(exported) = &omega_columns {
-            let exported = Vector3::new(exported[0][k], exported[1][k], exported[2][k]);
-            omega_check.record(t, (exported - omega).norm());
+        if let Some(exported) = c.omega {
+            omega_check.record(t, (vector(row, exported) - omega).norm());
             omega_check.scale_by(omega.norm());
         }
-        let pivot_input = u3.as_ref().map_or(0.0, |u| u[k]);
-        pivoting.record(t, omega.z - pivot_input);
+        pivoting.record(t, omega.z - c.pivoting.map_or(0.0, |u3| row[u3]));
         pivoting.scale_by(omega.norm());
     }
 
-    let mut boundary = Residual::standard(
+    let mut boundary_check = Residual::standard(
         Standard::Boundary,
         "first and last samples against the start and goal of the hand file (orientation, contact \
          point where prescribed, and the rates: zero for rest-to-rest plans, the given ones and \
          their inputs (62) for flat_output)",
     );
-    let last = table.rows() - 1;
-    for (row, state) in [(0, &hand.start), (last, &hand.goal)] {
-        let angles = state.angles();
-        let mut expected = vec![("phi", angles[0]), ("theta", angles[1]), ("psi", angles[2])];
-        if let Some(x) = state.x_c {
-            expected.push(("x_c", x));
+    let rows = [0, table.rows() - 1];
+    for (row, (angles, contact, rates)) in rows.into_iter().zip(hand.boundary_states()) {
+        // angles in rad, rates in rad/s: x_c, y_c, u1, u2 are compared divided by R
+        let mut expected: Vec<(Column, f64, f64)> = c
+            .angles
+            .into_iter()
+            .zip(angles)
+            .map(|(c, v)| (c, v, 1.0))
+            .collect();
+        if let Some(contact) = contact {
+            expected.extend(
+                c.contact
+                    .into_iter()
+                    .zip(contact)
+                    .map(|(c, v)| (c, v, radius)),
+            );
         }
-        if let Some(y) = state.y_c {
-            expected.push(("y_c", y));
-        }
-        let rates = match state.rates {
-            Some(r) => Some(Vector3::from(r)),
-            None => (hand.motion.kappa >= 1).then(Vector3::zeros),
-        };
+        let rates = rates.or((hand.motion.kappa >= 1).then_some([0.0; 3]));
         if let Some(rates) = rates {
-            let u = inputs_from_rates(&angles, &rates, radius);
-            expected.extend([
-                ("phi_dot", rates[0]),
-                ("theta_dot", rates[1]),
-                ("psi_dot", rates[2]),
-                ("u1", u[0] / radius),
-                ("u2", u[1] / radius),
-            ]);
-            if three_inputs {
-                expected.push(("u3", u[2]));
-            }
+            let u = inputs_from_rates(&angles.into(), &rates.into(), radius);
+            expected.extend(c.rates.into_iter().zip(rates).map(|(c, v)| (c, v, 1.0)));
+            expected.extend([(c.inputs[0], u[0], radius), (c.inputs[1], u[1], radius)]);
+            expected.extend(c.pivoting.map(|u3| (u3, u[2], 1.0)));
         }
-        // velocities are compared in rad/s: u1, u2 are divided by R (and x_c, y_c by R)
-        boundary_scaled(table, row, &expected, radius, &mut boundary)?;
+        boundary(table, c.t, row, &expected, &mut boundary_check);
     }
 
     let mut checks = vec![rolling.finish(), normal.finish()];
-    if omega_columns.is_some() {
+    if c.omega.is_some() {
         checks.push(omega_check.finish());
     }
     checks.extend([
         pivoting.finish(),
-        boundary.finish(),
+        boundary_check.finish(),
         verification::derivative_consistency(table),
     ]);
-    if hand.planner == SpherePlanePlanner::FlatOutput {
-        checks.push(flat_output_check(table, radius)?);
+    if let (Some([zeta, _]), Some(u3)) = (c.zeta, c.pivoting) {
+        checks.push(flat_output_check(c, zeta, u3, table, radius));
     }
-    Ok(Report::new("sphere_plane", times.len(), checks, Vec::new()))
-}
-
-/// Boundary values where `u1`, `u2` (and `x_c`, `y_c`) are compared after division by R, so that
-/// every entry is an angle (rad) or a rate (rad/s).
-fn boundary_scaled(
-    table: &Table,
-    row: usize,
-    expected: &[(&str, f64)],
-    radius: f64,
-    residual: &mut Residual,
-) -> Result<()> {
-    let t = table.row(row)[0];
-    for (name, value) in expected {
-        let got = column(table, name)?[row];
-        let (got, value) = match *name {
-            "u1" | "u2" => (got / radius, *value),
-            "x_c" | "y_c" => (got / radius, value / radius),
-            _ => (got, *value),
-        };
-        residual.record(t, got - value);
-        residual.scale_by(value.abs().max(1.0));
-    }
-    Ok(())
+    Ok(Report::new(
+        "sphere_plane",
+        table.rows(),
+        checks,
+        Vec::new(),
+    ))
 }
 
 /// The inverse map of Proposition 3 on the exported columns: (58) of the exported state and inputs
 /// against the exported ζ.
-fn flat_output_check(table: &Table, radius: f64) -> Result<Check> {
-    let times = column(table, "t")?;
-    let c = columns(
-        table,
-        [
-            "phi", "theta", "psi", "x_c", "y_c", "u1", "u2", "u3", "zeta",
-        ],
-    )?;
+fn flat_output_check(
+    c: &SpherePlaneColumns,
+    zeta: Column,
+    u3: Column,
+    table: &Table,
+    radius: f64,
+) -> Check {
     let mut residual = Residual::new(
         "flat_output",
         "ζ of (58) from the exported state and inputs (rates by (63)) against the exported ζ, \
          relative to max |ζ|",
         verification::ROLLING_TOLERANCE,
     );
-    for k in 0..times.len() {
-        let state = [c[0][k], c[1][k], c[2][k], c[3][k], c[4][k]];
-        let inputs = Vector3::new(c[5][k], c[6][k], c[7][k]);
-        match flat_output(&state, &inputs, radius, times[k]) {
-            Ok(y) => residual.record(times[k], y[2] - c[8][k]),
-            Err(_) => residual.record(times[k], f64::NAN),
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[c.t];
+        let [phi, theta, psi] = c.angles.map(|column| row[column]);
+        let state = [phi, theta, psi, row[c.contact[0]], row[c.contact[1]]];
+        let inputs = Vector3::new(row[c.inputs[0]], row[c.inputs[1]], row[u3]);
+        match flat_output(&state, &inputs, radius, t) {
+            Ok(y) => residual.record(t, y[2] - row[zeta]),
+            Err(_) => residual.record(t, f64::NAN),
         }
-        residual.scale_by(c[8][k]);
+        residual.scale_by(row[zeta]);
     }
-    Ok(residual.finish())
+    residual.finish()
 }
