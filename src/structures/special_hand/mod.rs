@@ -66,8 +66,16 @@
 pub mod distribution;
 pub mod surface;
 
+mod columns;
+mod description;
 mod singular;
 mod verify;
+
+pub use columns::{FingerColumns, SpecialHandColumns};
+pub use description::{
+    ResolvedFinger, ResolvedObject, ResolvedPose, ResolvedSpecialHand, SpecialFinger, SpecialHand,
+    SpecialPose, SpecialStart, SphereObject,
+};
 
 /// Every check of a special-hand plan from its columns and the hand description alone (the model —
 /// surface, inertia — is built from the description; the planner is never evaluated).
@@ -78,20 +86,17 @@ pub fn verify_table(hand: &SpecialHand, table: &crate::plan::Table) -> Result<Re
     verify::verify_table(&SpecialHandStructure::new(hand)?, table)
 }
 
-use crate::hand::{
-    finite, in_range, non_negative, positive, Angle, ForceMethod, Hand, Motion, COORDINATE_RANGE,
-    INERTIA_RANGE, LENGTH_RANGE, MASS_RANGE, MAX_FINGERS, NON_NEGATIVE_INERTIA_RANGE,
-    NON_NEGATIVE_MASS_RANGE,
-};
+use crate::hand::{ForceMethod, Hand};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
+use crate::schema::Schema;
 use crate::verification::{Report, GRAVITY};
 use crate::{Error, Result};
+use columns::put;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
-use serde::{Deserialize, Serialize};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 use surface::SinCosAnchor;
 use surface::{Sphere, Surface};
 
@@ -111,414 +116,48 @@ pub const ROLLER_RANK_TOLERANCE: f64 = 1e-6;
 /// 200 intervals, 2e-16 on Example 6.
 pub const ROLLER_QUADRATURE_INTERVALS: usize = 200;
 
-/// Hand description of the special-morphology hand (`structure = "special_hand"`); see
-/// `docs/hand-format.md`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpecialHand {
-    /// Timing: duration, samples, κ.
-    pub motion: Motion,
-    /// The spherical object.
-    pub object: SphereObject,
-    /// The fingers (at least two), finger 1 first.
-    pub fingers: Vec<SpecialFinger>,
-    /// Initial configuration (a steady state).
-    pub start: SpecialStart,
-    /// Final configuration (a steady state).
-    pub goal: SpecialPose,
-    /// Force distribution (default: minimum norm).
-    #[serde(default)]
-    pub forces: ForceMethod,
-}
-
-/// The object: the `[object]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SphereObject {
-    /// Mass m, kg.
-    pub mass: f64,
-    /// Radius R, m.
-    pub radius: f64,
-    /// Principal moments of inertia about the object frame's axes through the centre, kg m²;
-    /// default $(2/5) m R^2$ each (a uniform ball, docs/output-contract.md).
-    #[serde(default, deserialize_with = "crate::hand::exact")]
-    pub inertia: Option<[f64; 3]>,
-}
-
-/// One finger: the `[[fingers]]` entries.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpecialFinger {
-    /// $(d_{xi}, d_{yi}, d_{zi})$ of (44), m: the tip centre is base + $(q_{i3}, q_{i2}, q_{i1})$.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub base: [f64; 3],
-    /// Fingertip radius r, m.
-    pub tip_radius: f64,
-    /// Masses of the three gantry segments, kg: segment 1 moves along z with joint 1, segment 2
-    /// along z and y, segment 3 along z, y and x (it holds the rollers and the tip).
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub segment_masses: [f64; 3],
-    /// Mass of the spherical tip, kg (carried by all three prismatic joints).
-    pub tip_mass: f64,
-    /// Moment of inertia of the tip about any axis through its centre, kg m²; default
-    /// $(2/5)\,m_{\mathrm{tip}} r^2$ (a uniform ball).
-    pub tip_inertia: Option<f64>,
-    /// The roller axes $[a_i, b_i]$ in $K_b$ (normalised on reading; they must be orthogonal);
-    /// default $[e_x, e_y]$.
-    #[serde(default, deserialize_with = "crate::hand::exact")]
-    pub roller_axes: Option<[[f64; 3]; 2]>,
-}
-
-/// A pose of the object and the contact coordinates on it: the `[goal]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpecialPose {
-    /// Centre $(x_o, y_o, z_o)$, m.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub position: [f64; 3],
-    /// RPY angles $(\varphi, \theta, \psi)$ of (79), rad.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub orientation: [Angle; 3],
-    /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub contacts: Vec<[Angle; 2]>,
-}
-
-/// The initial configuration: the `[start]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpecialStart {
-    /// Centre $(x_o, y_o, z_o)$, m.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub position: [f64; 3],
-    /// RPY angles $(\varphi, \theta, \psi)$, rad.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub orientation: [Angle; 3],
-    /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
-    #[serde(deserialize_with = "crate::hand::exact")]
-    pub contacts: Vec<[Angle; 2]>,
-    /// Initial roller angles $(q_{i4}, q_{i5})$, one pair per finger, rad; default 0.
-    #[serde(default, deserialize_with = "crate::hand::exact")]
-    pub roller_angles: Option<Vec<[Angle; 2]>>,
-}
-
-impl SpecialHand {
-    /// Validates the description and fills in the defaults (inertias, roller axes, roller angles).
-    pub fn validate(&mut self) -> Result<()> {
-        self.motion.validate("motion")?;
-        let o = &mut self.object;
-        positive("object.mass", o.mass)?;
-        in_range("object.mass", o.mass, &MASS_RANGE)?;
-        positive("object.radius", o.radius)?;
-        in_range("object.radius", o.radius, &LENGTH_RANGE)?;
-        match o.inertia {
-            Some(inertia) => {
-                for (k, v) in inertia.iter().enumerate() {
-                    named(positive, *v, || format!("object.inertia[{k}]"))?;
-                    in_range(format_args!("object.inertia[{k}]"), *v, &INERTIA_RANGE)?;
-                }
-            }
-            None => o.inertia = Some([0.4 * o.mass * o.radius * o.radius; 3]),
-        }
-        let m = self.fingers.len();
-        if let crate::hand::ForceMethod::FrictionCone(cone) = &mut self.forces {
-            cone.validate("forces", m, 3)?;
-        }
-        if m < 2 {
-            return Err(Error::field(
-                "fingers",
-                format!("has {m} entries; the special-morphology hand needs at least two fingers"),
-            ));
-        }
-        if m > MAX_FINGERS {
-            return Err(Error::field(
-                "fingers",
-                format!("has {m} entries; at most {MAX_FINGERS} fingers are supported"),
-            ));
-        }
-        self.motion.check_memory("motion", columns(m).len())?;
-
-        for (i, finger) in self.fingers.iter_mut().enumerate() {
-            for (k, v) in finger.base.iter().enumerate() {
-                finite(format_args!("fingers[{i}].base[{k}]"), *v)?;
-                in_range(
-                    format_args!("fingers[{i}].base[{k}]"),
-                    *v,
-                    &COORDINATE_RANGE,
-                )?;
-            }
-            named(positive, finger.tip_radius, || {
-                format!("fingers[{i}].tip_radius")
-            })?;
-            in_range(
-                format_args!("fingers[{i}].tip_radius"),
-                finger.tip_radius,
-                &LENGTH_RANGE,
-            )?;
-            for (j, v) in finger.segment_masses.iter().enumerate() {
-                named(non_negative, *v, || {
-                    format!("fingers[{i}].segment_masses[{j}]")
-                })?;
-                in_range(
-                    format_args!("fingers[{i}].segment_masses[{j}]"),
-                    *v,
-                    &NON_NEGATIVE_MASS_RANGE,
-                )?;
-            }
-            named(non_negative, finger.tip_mass, || {
-                format!("fingers[{i}].tip_mass")
-            })?;
-            in_range(
-                format_args!("fingers[{i}].tip_mass"),
-                finger.tip_mass,
-                &NON_NEGATIVE_MASS_RANGE,
-            )?;
-            match finger.tip_inertia {
-                Some(v) => {
-                    named(non_negative, v, || format!("fingers[{i}].tip_inertia"))?;
-                    in_range(
-                        format_args!("fingers[{i}].tip_inertia"),
-                        v,
-                        &NON_NEGATIVE_INERTIA_RANGE,
-                    )?;
-                }
-                None => {
-                    finger.tip_inertia =
-                        Some(0.4 * finger.tip_mass * finger.tip_radius * finger.tip_radius)
-                }
-            }
-            let axes = finger
-                .roller_axes
-                .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
-            let mut unit = [Vector3::zeros(); 2];
-            for (k, axis) in axes.iter().enumerate() {
-                for v in axis {
-                    finite(format_args!("fingers[{i}].roller_axes[{k}]"), *v)?;
-                }
-                let v = Vector3::from(*axis);
-                if v.norm() == 0.0 {
-                    return Err(Error::field(
-                        format!("fingers[{i}].roller_axes[{k}]"),
-                        "is the zero vector; give a direction",
-                    ));
-                }
-                // A direction whose length overflows or nearly underflows in f64 cannot be
-                // normalised accurately.
-                if !(1e-100..=1e100).contains(&v.norm()) {
-                    return Err(Error::field(
-                        format!("fingers[{i}].roller_axes[{k}]"),
-                        format!(
-                            "has length {:e}; give a direction of length between 1e-100 and 1e100",
-                            v.norm()
-                        ),
-                    ));
-                }
-                unit[k] = v.normalize();
-            }
-            let cosine = unit[0].dot(&unit[1]);
-            if cosine.abs() > 1e-9 {
-                return Err(Error::field(
-                    format!("fingers[{i}].roller_axes"),
-                    format!(
-                        "are not orthogonal (cosine {cosine:.3e}); the trackball's two rollers turn \
-                         the tip about orthogonal axes"
-                    ),
-                ));
-            }
-            finger.roller_axes = Some(unit.map(|v| [v.x, v.y, v.z]));
-        }
-        let angles_of = |table: &str, v: &[Angle; 3]| -> Result<()> {
-            for (k, a) in v.iter().enumerate() {
-                finite(format_args!("{table}.orientation[{k}]"), a.radians())?;
-            }
-            Ok(())
-        };
-        for (table, position, orientation, contacts) in [
-            (
-                "start",
-                &self.start.position,
-                &self.start.orientation,
-                &self.start.contacts,
-            ),
-            (
-                "goal",
-                &self.goal.position,
-                &self.goal.orientation,
-                &self.goal.contacts,
-            ),
-        ] {
-            for (k, v) in position.iter().enumerate() {
-                finite(format_args!("{table}.position[{k}]"), *v)?;
-                in_range(format_args!("{table}.position[{k}]"), *v, &COORDINATE_RANGE)?;
-            }
-            angles_of(table, orientation)?;
-            if contacts.len() != m {
-                return Err(Error::field(
-                    format!("{table}.contacts"),
-                    format!(
-                        "has {} pairs (σ_i1, σ_i2) but the hand has {m} fingers",
-                        contacts.len()
-                    ),
-                ));
-            }
-            for (i, pair) in contacts.iter().enumerate() {
-                for (k, a) in pair.iter().enumerate() {
-                    finite(format_args!("{table}.contacts[{i}][{k}]"), a.radians())?;
-                }
-            }
-        }
-        match &self.start.roller_angles {
-            None => self.start.roller_angles = Some(vec![[Angle(0.0); 2]; m]),
-            Some(angles) => {
-                if angles.len() != m {
-                    return Err(Error::field(
-                        "start.roller_angles",
-                        format!(
-                            "has {} pairs (q_i4, q_i5) but the hand has {m} fingers",
-                            angles.len()
-                        ),
-                    ));
-                }
-                for (i, pair) in angles.iter().enumerate() {
-                    for (k, a) in pair.iter().enumerate() {
-                        finite(format_args!("start.roller_angles[{i}][{k}]"), a.radians())?;
-                    }
-                }
-            }
-        }
-        self.check_tips_apart(
-            "start",
-            &self.start.position,
-            &self.start.orientation,
-            &self.start.contacts,
-        )?;
-        self.check_tips_apart(
-            "goal",
-            &self.goal.position,
-            &self.goal.orientation,
-            &self.goal.contacts,
-        )?;
-        Ok(())
+impl ResolvedFinger {
+    /// $Q_i = [a_i\ b_i]$, the roller axes as the columns of a matrix ($K_b$).
+    #[inline]
+    pub fn roller_matrix(&self) -> Matrix3x2<f64> {
+        Matrix3x2::from_columns(&self.roller_axes.map(Vector3::from))
     }
 
-    /// Refuses a configuration where two fingertips overlap (their centres closer than the sum of
-    /// their radii).
-    fn check_tips_apart(
-        &self,
-        table: &str,
-        position: &[f64; 3],
-        orientation: &[Angle; 3],
-        contacts: &[[Angle; 2]],
-    ) -> Result<()> {
-        let sphere = Sphere {
-            radius: self.object.radius,
-        };
-        let rotation = rpy_matrix(&Vector3::from(orientation.map(Angle::radians)));
-        let centre = Vector3::from(*position);
-        let tips: Vec<Vector3<f64>> = contacts
-            .iter()
-            .zip(&self.fingers)
-            .map(|(sigma, finger)| {
-                let sigma = Vector2::from(sigma.map(Angle::radians));
-                let c = centre + rotation * sphere.point(&sigma).value;
-                let n = rotation * sphere.inward_normal(&sigma).value;
-                c - finger.tip_radius * n
-            })
-            .collect();
-        for i in 0..tips.len() {
-            for j in i + 1..tips.len() {
-                let gap = (tips[i] - tips[j]).norm();
-                let needed = self.fingers[i].tip_radius + self.fingers[j].tip_radius;
-                if gap < needed {
-                    return Err(Error::field(
-                        format!("{table}.contacts"),
-                        format!(
-                            "put the tips of fingers {} and {} {gap:.6} m apart, less than the sum \
-                             of their radii {needed:.6} m: the tips overlap",
-                            i + 1,
-                            j + 1
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
-    }
-}
-
-/// The field check `check` ([`positive`], [`non_negative`]) of `value`, the field's name `field`
-/// formatted only when the check fails (validation runs on every structure built; [`finite`]
-/// takes the name as `format_args!` for the same purpose).
-#[inline]
-fn named(
-    check: fn(&str, f64) -> Result<()>,
-    value: f64,
-    field: impl FnOnce() -> String,
-) -> Result<()> {
-    match check("", value) {
-        Ok(()) => Ok(()),
-        Err(_) => check(&field(), value),
-    }
-}
-
-/// The model of one finger, resolved from its description.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FingerModel {
-    /// Base position (44), m.
-    pub base: Vector3<f64>,
-    /// Tip radius r, m.
-    pub tip_radius: f64,
-    /// Masses carried by joints 1, 2, 3 (z, y, x), kg.
-    pub carried_masses: [f64; 3],
-    /// Tip inertia $I_{\mathrm{tip}}$, kg m².
-    pub tip_inertia: f64,
-    /// Roller axes $Q_i = [a_i\ b_i]$ (unit, orthogonal, $K_b$).
-    pub roller_axes: Matrix3x2<f64>,
-    /// $a_i\times b_i$, the normal of the roller axes' plane (the rank of (69)).
-    roller_normal: Vector3<f64>,
-}
-
-impl FingerModel {
-    fn new(finger: &SpecialFinger) -> Self {
-        let [m1, m2, m3] = finger.segment_masses;
-        let tip = finger.tip_mass;
-        let [a, b] = finger
-            .roller_axes
-            .expect("validation fills the roller axes")
-            .map(Vector3::from);
-        FingerModel {
-            base: Vector3::from(finger.base),
-            tip_radius: finger.tip_radius,
-            carried_masses: [m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip],
-            tip_inertia: finger
-                .tip_inertia
-                .expect("validation fills the tip inertia"),
-            roller_axes: Matrix3x2::from_columns(&[a, b]),
-            roller_normal: a.cross(&b),
-        }
+    /// $a_i\times b_i$, the unit normal of the roller axes' plane (the rank of (69) is
+    /// $n_i\cdot(a_i\times b_i)$).
+    #[inline]
+    pub fn roller_normal(&self) -> Vector3<f64> {
+        let [a, b] = self.roller_axes.map(Vector3::from);
+        a.cross(&b)
     }
 
-    /// The tip centre of joints $(q_{i1}, q_{i2}, q_{i3})$, (44).
-    pub fn tip_centre(&self, q: &[f64; 3]) -> Vector3<f64> {
-        self.base + Vector3::new(q[2], q[1], q[0])
+    /// The masses carried by joints 1, 2, 3 (z, y, x), kg: $M_{i1} = m_{i1} + m_{i2} + m_{i3} +
+    /// m_{\mathrm{tip}}$, $M_{i2} = m_{i2} + m_{i3} + m_{\mathrm{tip}}$,
+    /// $M_{i3} = m_{i3} + m_{\mathrm{tip}}$ (docs/output-contract.md).
+    pub fn carried_masses(&self) -> [f64; 3] {
+        let [m1, m2, m3] = self.segment_masses;
+        let tip = self.tip_mass;
+        [m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip]
     }
 
-    /// The joint torques (docs/output-contract.md) from the joint accelerations `q_ddot` (five joints), the
-    /// force `force` the finger applies to the object and the lever $t_i = c_i - d_i$.
+    /// The joint torques (docs/output-contract.md) from the joint accelerations `q_ddot` (five
+    /// joints), the force `force` the finger applies to the object (N) and the lever
+    /// $t_i = c_i - d_i$ (m): N for joints 1–3, N m for the rollers.
     pub fn torques(
         &self,
         q_ddot: &[f64; 5],
         force: &Vector3<f64>,
         lever: &Vector3<f64>,
     ) -> [f64; 5] {
-        let [m1, m2, m3] = self.carried_masses;
+        let [m1, m2, m3] = self.carried_masses();
+        let [a, b] = self.roller_axes.map(Vector3::from);
         let moment = lever.cross(force);
         [
             m1 * (q_ddot[0] + GRAVITY) + force.z,
             m2 * q_ddot[1] + force.y,
             m3 * q_ddot[2] + force.x,
-            self.tip_inertia * q_ddot[3] + self.roller_axes.column(0).dot(&moment),
-            self.tip_inertia * q_ddot[4] + self.roller_axes.column(1).dot(&moment),
+            self.tip_inertia * q_ddot[3] + a.dot(&moment),
+            self.tip_inertia * q_ddot[4] + b.dot(&moment),
         ]
     }
 }
@@ -590,9 +229,8 @@ pub struct FingerState {
 /// output's polynomials.
 #[derive(Debug, Clone)]
 pub struct SpecialHandStructure {
-    hand: SpecialHand,
+    hand: ResolvedSpecialHand,
     surface: Sphere,
-    fingers: Vec<FingerModel>,
     /// The normalised rest-to-rest profile $s$ of (70), from 0 at $t_I$ to 1 at $t_F$.
     profile: Polynomial,
     /// Start and goal of $x_o, y_o, z_o, \varphi, \theta, \psi$.
@@ -607,7 +245,8 @@ pub struct SpecialHandStructure {
     /// object (start and goal coordinates equal, so σ is constant): evaluated once, not per sample
     /// and node. `None` for a moving contact.
     fixed_contacts: Vec<Option<FixedContact>>,
-    /// The column names ([`columns`]), shared with every plan's table.
+    /// The columns of the plan's table and their names.
+    columns: SpecialHandColumns,
     names: Arc<[String]>,
 }
 
@@ -619,75 +258,6 @@ struct FixedContact {
     normal: Vector3<f64>,
 }
 
-/// Column names of the special hand for `fingers` fingers (docs/output-contract.md, then additional columns),
-/// `t` first.
-pub fn columns(fingers: usize) -> Vec<String> {
-    let mut names = vec!["t".to_string()];
-    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
-    for suffix in ["", "_dot", "_ddot"] {
-        names.extend(pose.iter().map(|c| format!("{c}{suffix}")));
-    }
-    let per = |pattern: &dyn Fn(usize) -> Vec<String>| -> Vec<String> {
-        (1..=fingers).flat_map(pattern).collect()
-    };
-    for suffix in ["", "_dot"] {
-        names.extend(per(&|i| {
-            (1..=2).map(|j| format!("sigma{i}_{j}{suffix}")).collect()
-        }));
-    }
-    for suffix in ["", "_dot", "_ddot"] {
-        names.extend(per(&|i| {
-            (1..=5).map(|j| format!("q{i}_{j}{suffix}")).collect()
-        }));
-    }
-    names.extend(per(&|i| {
-        ["x", "y", "z"]
-            .iter()
-            .map(|a| format!("c{i}_{a}"))
-            .collect()
-    }));
-    names.extend(per(&|i| {
-        ["x", "y", "z"]
-            .iter()
-            .map(|a| format!("f{i}_{a}"))
-            .collect()
-    }));
-    names.extend(per(&|i| (1..=5).map(|j| format!("tau{i}_{j}")).collect()));
-    names.extend((1..=fingers).map(|i| format!("cos_{i}")));
-    // additional columns
-    names.extend(per(&|i| {
-        (1..=2).map(|j| format!("sigma{i}_{j}_ddot")).collect()
-    }));
-    names.extend(per(&|i| {
-        ["x", "y", "z"]
-            .iter()
-            .map(|a| format!("d{i}_{a}"))
-            .collect()
-    }));
-    names.extend(per(&|i| {
-        ["x", "y", "z"]
-            .iter()
-            .map(|a| format!("n{i}_{a}"))
-            .collect()
-    }));
-    names.extend(["omega_x", "omega_y", "omega_z"].map(String::from));
-    names.extend((1..=fingers).map(|i| format!("y{i}")));
-    names
-}
-
-/// [`columns`] for `fingers` fingers, built once per process and shared by every structure and
-/// plan with that many fingers (the names are the same for all of them).
-fn shared_columns(fingers: usize) -> Arc<[String]> {
-    static CACHE: Mutex<Vec<(usize, Arc<[String]>)>> = Mutex::new(Vec::new());
-    let mut cache = CACHE.lock().unwrap_or_else(PoisonError::into_inner);
-    if let Some((_, names)) = cache.iter().find(|(m, _)| *m == fingers) {
-        return Arc::clone(names);
-    }
-    let names: Arc<[String]> = columns(fingers).into();
-    cache.push((fingers, Arc::clone(&names)));
-    names
-}
-
 /// Reusable per-sample buffers (allocated once per plan).
 struct Scratch {
     states: Vec<FingerState>,
@@ -695,30 +265,6 @@ struct Scratch {
     levers: Vec<Vector3<f64>>,
     normals: Vec<Vector3<f64>>,
     forces: Vec<Vector3<f64>>,
-}
-
-/// Writes one row of the table in column order, group by group.
-struct RowWriter<'a> {
-    /// The columns not yet written.
-    rest: &'a mut [f64],
-}
-
-impl RowWriter<'_> {
-    /// The next `N` columns.
-    #[inline]
-    fn put<const N: usize>(&mut self, values: [f64; N]) {
-        let (head, rest) = std::mem::take(&mut self.rest)
-            .split_first_chunk_mut::<N>()
-            .expect("the row has a column for every value");
-        *head = values;
-        self.rest = rest;
-    }
-
-    /// The next three columns: the components of `v`.
-    #[inline]
-    fn vector(&mut self, v: &Vector3<f64>) {
-        self.put([v.x, v.y, v.z]);
-    }
 }
 
 /// The running quadrature of the roller angles $\xi_i = (q_{i4}, q_{i5})$ of every finger along the
@@ -772,12 +318,9 @@ struct RollerSum {
 impl RollerQuadrature {
     /// Starts from the initial roller angles (one pair per finger) with `split` sub-intervals per
     /// sample interval (at least 1).
-    fn new(initial: &[[Angle; 2]], split: usize) -> Self {
+    fn new(initial: &[[f64; 2]], split: usize) -> Self {
         let m = initial.len();
-        let angles: Vec<Vector2<f64>> = initial
-            .iter()
-            .map(|a| Vector2::new(a[0].radians(), a[1].radians()))
-            .collect();
+        let angles: Vec<Vector2<f64>> = initial.iter().copied().map(Vector2::from).collect();
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
@@ -993,40 +536,30 @@ impl Tracks {
 }
 
 impl SpecialHandStructure {
-    /// Builds the structure from a hand description (validated here).
+    /// Builds the structure from a hand description ([`SpecialHand::resolve`] here).
+    ///
+    /// # Errors
+    /// As [`SpecialHand::resolve`], and for a κ the rest-to-rest polynomial (70) cannot have.
     pub fn new(hand: &SpecialHand) -> Result<Self> {
-        let mut hand = hand.clone();
-        hand.validate()?;
+        let hand = hand.resolve()?;
         let m = &hand.motion;
         let a = rest_to_rest_coefficients(m.kappa)?;
         let profile =
             Polynomial::from_rest_to_rest_coefficients(m.start_time, m.duration, 0.0, 1.0, &a)?;
         let midpoint = m.start_time + 0.5 * m.duration;
         let (s, g) = (&hand.start, &hand.goal);
-        let pose = [
-            [s.position[0], g.position[0]],
-            [s.position[1], g.position[1]],
-            [s.position[2], g.position[2]],
-            [s.orientation[0].radians(), g.orientation[0].radians()],
-            [s.orientation[1].radians(), g.orientation[1].radians()],
-            [s.orientation[2].radians(), g.orientation[2].radians()],
-        ];
+        let pose = std::array::from_fn(|k| match k {
+            0..3 => [s.position[k], g.position[k]],
+            _ => [s.orientation[k - 3], g.orientation[k - 3]],
+        });
         let contacts: Vec<[[f64; 2]; 2]> = s
             .contacts
             .iter()
             .zip(&g.contacts)
-            .map(|(from, to)| {
-                [
-                    [from[0].radians(), to[0].radians()],
-                    [from[1].radians(), to[1].radians()],
-                ]
-            })
+            .map(|(from, to)| [[from[0], to[0]], [from[1], to[1]]])
             .collect();
-        let fingers = hand.fingers.iter().map(FingerModel::new).collect();
-        let inertia = Matrix3::from_diagonal(&Vector3::from(
-            hand.object.inertia.expect("validation fills the inertia"),
-        ));
-        let names = shared_columns(hand.fingers.len());
+        let inertia = Matrix3::from_diagonal(&Vector3::from(hand.object.inertia));
+        let (columns, names) = SpecialHandColumns::declare(&hand.fingers.len())?;
         let surface = Sphere {
             radius: hand.object.radius,
         };
@@ -1045,25 +578,20 @@ impl SpecialHandStructure {
         Ok(SpecialHandStructure {
             surface,
             hand,
-            fingers,
             profile,
             pose,
             contacts,
             midpoint,
             inertia,
             fixed_contacts,
+            columns,
             names,
         })
     }
 
-    /// The resolved hand description.
-    pub fn hand(&self) -> &SpecialHand {
+    /// The resolved hand.
+    pub fn hand(&self) -> &ResolvedSpecialHand {
         &self.hand
-    }
-
-    /// The resolved finger models.
-    pub fn fingers(&self) -> &[FingerModel] {
-        &self.fingers
     }
 
     /// The object's surface.
@@ -1118,11 +646,7 @@ impl SpecialHandStructure {
     /// As [`SpecialHandStructure::object_state`].
     #[inline]
     fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
-        let [s, s_dot] = self.profile.derivatives::<2>(t);
-        let profile = ProfileValue {
-            s: [s, s_dot, 0.0],
-            tail: t > self.midpoint,
-        };
+        let profile = self.profile_value(t);
         let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
         let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
         let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
@@ -1156,7 +680,7 @@ impl SpecialHandStructure {
         state: &mut FingerState,
         track: &mut SurfaceTrack,
     ) -> Result<()> {
-        let finger = &self.fingers[i];
+        let finger = &self.hand.fingers[i];
         let s1 = object.profile.component(&self.contacts[i][0]);
         let s2 = object.profile.component(&self.contacts[i][1]);
         state.sigma = [
@@ -1194,10 +718,10 @@ impl SpecialHandStructure {
         // (69) in the tangent basis (w1, w2) of n_i: with t_i = r n_i, n × w1 = w2 and
         // n × w2 = −w1, A_i = −W^T [t_i×] Q_i = r [[a·w2, b·w2], [−a·w1, −b·w1]].
         let (w1, w2) = tangent_basis(&normal[0]);
-        let q = &finger.roller_axes;
+        let q = &finger.roller_matrix();
         let (a, b) = (q.column(0), q.column(1));
         let system = radius * Matrix2::new(a.dot(&w2), b.dot(&w2), -a.dot(&w1), -b.dot(&w1));
-        let rank = normal[0].dot(&finger.roller_normal);
+        let rank = normal[0].dot(&finger.roller_normal());
         if rank.is_nan() || rank.abs() < ROLLER_RANK_TOLERANCE {
             return Err(roller_rank_error(i, t, &normal[0], rank));
         }
@@ -1237,7 +761,7 @@ impl SpecialHandStructure {
         object: &ObjectFrame,
         track: &mut SurfaceTrack,
     ) -> Result<Vector2<f64>> {
-        let finger = &self.fingers[i];
+        let finger = &self.hand.fingers[i];
         let rotation = &object.rotation;
         let (n, slip) = match &self.fixed_contacts[i] {
             // a contact that stays put on the object: σ̇ = 0, no glide
@@ -1258,7 +782,7 @@ impl SpecialHandStructure {
                 (n, finger.tip_radius * n_dot - rotation * point_rate)
             }
         };
-        let q = &finger.roller_axes;
+        let q = &finger.roller_matrix();
         let g = q.transpose() * n;
         let det = 1.0 - g.norm_squared();
         if det.is_nan() || det < ROLLER_RANK_TOLERANCE * ROLLER_RANK_TOLERANCE {
@@ -1299,7 +823,7 @@ impl SpecialHandStructure {
     /// (with $r_i$ in $K_b$), the inward normals and the wrench the motion requires.
     pub fn force_samples(&self) -> Result<crate::forces::ForceSamples<6, 3>> {
         let motion = &self.hand.motion;
-        let m = self.fingers.len();
+        let m = self.hand.fingers.len();
         let mut samples = crate::forces::ForceSamples::with_capacity(m, motion.samples);
         let mut state = FingerState::default();
         for t in sample_times(motion.start_time, motion.duration, motion.samples) {
@@ -1333,7 +857,7 @@ impl SpecialHandStructure {
         SVector::<f64, 6>::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
     }
 
-    /// The profile's value (without its derivatives) at time t.
+    /// The profile's value and rate (its acceleration left zero) at time t.
     #[inline]
     fn profile_value(&self, t: f64) -> ProfileValue {
         let [s, s_dot] = self.profile.derivatives::<2>(t);
@@ -1359,7 +883,7 @@ impl SpecialHandStructure {
                 self.surface.inward_normal(&sigma).value
             }
         };
-        (rpy_matrix(&angles) * inward).dot(&self.fingers[i].roller_normal)
+        (rpy_matrix(&angles) * inward).dot(&self.hand.fingers[i].roller_normal())
     }
 
     /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
@@ -1367,9 +891,9 @@ impl SpecialHandStructure {
         self.inertia
     }
 
-    /// One row of the trajectory at time `t` into `row` (in [`columns`] order), from the object state
-    /// `object`, the finger states already in `scratch.states` at that time and the roller angles
-    /// `angles`.
+    /// One row of the trajectory at time `t` into `row` (by the handles of [`SpecialHandColumns`]),
+    /// from the object state `object`, the finger states already in `scratch.states` at that time
+    /// and the roller angles `angles`.
     ///
     /// The contact forces are `forces` when given (computed for all samples beforehand, as the
     /// friction-cone method does), otherwise they are distributed here sample by sample.
@@ -1402,42 +926,29 @@ impl SpecialHandStructure {
                 t,
             )?,
         }
-        let states = &scratch.states;
-        let mut out = RowWriter { rest: row };
-        out.put([t]);
+        let c = &self.columns;
+        row[c.t] = t;
         for order in 0..3 {
-            out.vector(&object.position[order]);
-            out.vector(&object.angles[order]);
+            put(row, c.position[order], object.position[order].into());
+            put(row, c.angles[order], object.angles[order].into());
         }
-        for order in 0..2 {
-            for s in states {
-                out.put([s.sigma[order].x, s.sigma[order].y]);
+        put(row, c.omega, object.omega.into());
+        for (i, (columns, finger)) in c.fingers.iter().zip(&self.hand.fingers).enumerate() {
+            let (s, f, n) = (&scratch.states[i], &scratch.forces[i], &scratch.normals[i]);
+            // the joints (44) from the tip centre, then the roller angles, with their derivatives
+            let bases = [finger.base.into(), Vector3::zeros(), Vector3::zeros()];
+            let rollers = [&angles[i], &s.roller_rates, &s.roller_accelerations];
+            for (order, (base, rollers)) in bases.iter().zip(rollers).enumerate() {
+                put(row, columns.sigma[order], s.sigma[order].into());
+                let d = s.tip[order] - base;
+                put(
+                    row,
+                    columns.joints[order],
+                    [d.z, d.y, d.x, rollers[0], rollers[1]],
+                );
             }
-        }
-        for order in 0..3 {
-            for ((s, finger), angle) in states.iter().zip(&self.fingers).zip(angles) {
-                let d = &s.tip[order];
-                let (base, rollers) = match order {
-                    0 => (finger.base, angle),
-                    1 => (Vector3::zeros(), &s.roller_rates),
-                    _ => (Vector3::zeros(), &s.roller_accelerations),
-                };
-                out.put([
-                    d.z - base.z,
-                    d.y - base.y,
-                    d.x - base.x,
-                    rollers[0],
-                    rollers[1],
-                ]);
-            }
-        }
-        for s in states {
-            out.vector(&s.contact[0]);
-        }
-        for f in &scratch.forces {
-            out.vector(f);
-        }
-        for ((s, finger), f) in states.iter().zip(&self.fingers).zip(&scratch.forces) {
+            put(row, columns.contact, s.contact[0].into());
+            put(row, columns.force, (*f).into());
             let q_ddot = [
                 s.tip[2].z,
                 s.tip[2].y,
@@ -1446,26 +957,14 @@ impl SpecialHandStructure {
                 s.roller_accelerations[1],
             ];
             let lever = s.contact[0] - s.tip[0];
-            out.put(finger.torques(&q_ddot, f, &lever));
-        }
-        for (f, n) in scratch.forces.iter().zip(&scratch.normals) {
+            put(row, columns.torques, finger.torques(&q_ddot, f, &lever));
             let norm = f.norm();
-            out.put([if norm > 0.0 { f.dot(n) / norm } else { 0.0 }]);
+            let cosine = if norm > 0.0 { f.dot(n) / norm } else { 0.0 };
+            put(row, columns.cosine.map(|c| [c]), [cosine]);
+            put(row, columns.tip, s.tip[0].into());
+            put(row, columns.normal, (*n).into());
+            put(row, columns.squared_force.map(|c| [c]), [f.norm_squared()]);
         }
-        for s in states {
-            out.put([s.sigma[2].x, s.sigma[2].y]);
-        }
-        for s in states {
-            out.vector(&s.tip[0]);
-        }
-        for n in &scratch.normals {
-            out.vector(n);
-        }
-        out.vector(&object.omega);
-        for f in &scratch.forces {
-            out.put([f.norm_squared()]);
-        }
-        debug_assert!(out.rest.is_empty());
         Ok(())
     }
 }
@@ -1474,7 +973,7 @@ impl Structure for SpecialHandStructure {
     fn plan(&self) -> Result<Plan> {
         let motion = &self.hand.motion;
         let times = sample_times(motion.start_time, motion.duration, motion.samples);
-        let m = self.fingers.len();
+        let m = self.hand.fingers.len();
         let mut scratch = Scratch {
             states: vec![FingerState::default(); m],
             levers: vec![Vector3::zeros(); m],
@@ -1502,11 +1001,7 @@ impl Structure for SpecialHandStructure {
         // the samples compute anyway (RollerQuadrature).
         let intervals = times.len().saturating_sub(1).max(1);
         let mut rollers = RollerQuadrature::new(
-            self.hand
-                .start
-                .roller_angles
-                .as_ref()
-                .expect("validation fills the roller angles"),
+            &self.hand.start_roller_angles,
             ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
         );
         let mut tracks = Tracks::new(m);
@@ -1524,7 +1019,8 @@ impl Structure for SpecialHandStructure {
             let row = table.push_zeroed_row();
             self.sample(t, &object, rollers.angles(), given, &mut scratch, row)?;
         }
-        Ok(Plan::new(Hand::SpecialHand(self.hand.clone()), table).with_force_solver(counts))
+        let hand = Hand::SpecialHand(self.hand.description());
+        Ok(Plan::new(hand, table).with_force_solver(counts))
     }
 }
 
@@ -1603,8 +1099,8 @@ impl SingularWatch {
             chart_crossing,
             anchor_time: f64::NAN,
             anchor_rate: 0.0,
-            anchor: vec![0.0; structure.fingers.len()],
-            current: vec![0.0; structure.fingers.len()],
+            anchor: vec![0.0; structure.hand.fingers.len()],
+            current: vec![0.0; structure.hand.fingers.len()],
             horizon: f64::NEG_INFINITY,
         }
     }
@@ -1644,10 +1140,13 @@ impl SingularWatch {
         states: &[FingerState],
     ) -> Result<()> {
         let (a, anchor_rate) = (self.anchor_time, self.anchor_rate);
-        for ((current, state), finger) in
-            self.current.iter_mut().zip(states).zip(&structure.fingers)
+        for ((current, state), finger) in self
+            .current
+            .iter_mut()
+            .zip(states)
+            .zip(&structure.hand.fingers)
         {
-            *current = state.normal[0].dot(&finger.roller_normal);
+            *current = state.normal[0].dot(&finger.roller_normal());
         }
         if !a.is_nan() {
             let slack = (t - a)

@@ -15,14 +15,16 @@
 //! the contact coordinates and the joints; where the table has them they are checked against
 //! those values.
 
+use super::columns::vector;
 use super::surface::Surface;
-use super::{tangent_basis, SpecialHandStructure};
+use super::{tangent_basis, SpecialHandColumns, SpecialHandStructure};
 use crate::plan::Table;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
+use crate::schema::{Column, Schema};
 use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
 use crate::verification::{
-    self, column, columns, spatial_material_velocity, spatial_newton_euler, Check, ContactForces,
-    Report, Residual, Standard, GRAVITY,
+    self, spatial_material_velocity, spatial_newton_euler, Check, ContactForces, Report, Residual,
+    Standard, GRAVITY,
 };
 use crate::Result;
 use nalgebra::{SVector, Vector2, Vector3};
@@ -38,65 +40,23 @@ pub const COSINE_TOLERANCE: f64 = 1e-12;
 /// [`crate::Error::Integration`] when the re-integration fails.
 pub fn verify_table(structure: &SpecialHandStructure, table: &Table) -> Result<Report> {
     let grid = LocalTimes::of(table)?;
-    let mut report = verify_columns(structure, table)?;
-    for check in reintegration(structure, table, &grid)? {
+    let columns = SpecialHandColumns::resolve(table.names(), &structure.hand().fingers.len())?;
+    let mut report = verify_columns(structure, table, &columns)?;
+    for check in reintegration(structure, table, &columns, &grid)? {
         report.push(check);
     }
     Ok(report)
 }
 
-/// Columns of one finger, read once.
-struct FingerColumns {
-    sigma: [Vec<f64>; 2],
-    q: [Vec<f64>; 5],
-    q_dot: [Vec<f64>; 5],
-    q_ddot: [Vec<f64>; 5],
-    force: [Vec<f64>; 3],
-    tau: [Vec<f64>; 5],
-    /// Derived columns, where the table has them.
-    contact: Option<[Vec<f64>; 3]>,
-    cosine: Option<Vec<f64>>,
-    tip: Option<[Vec<f64>; 3]>,
-    normal: Option<[Vec<f64>; 3]>,
-}
-
-fn finger_columns(table: &Table, i: usize) -> Result<FingerColumns> {
-    let axes = ["x", "y", "z"];
-    let joints =
-        |suffix: &str| columns(table, [1, 2, 3, 4, 5].map(|j| format!("q{i}_{j}{suffix}")));
-    Ok(FingerColumns {
-        sigma: columns(table, [1, 2].map(|j| format!("sigma{i}_{j}")))?,
-        q: joints("")?,
-        q_dot: joints("_dot")?,
-        q_ddot: joints("_ddot")?,
-        force: columns(table, axes.map(|a| format!("f{i}_{a}")))?,
-        tau: columns(table, [1, 2, 3, 4, 5].map(|j| format!("tau{i}_{j}")))?,
-        contact: columns(table, axes.map(|a| format!("c{i}_{a}"))).ok(),
-        cosine: table.column(&format!("cos_{i}")),
-        tip: columns(table, axes.map(|a| format!("d{i}_{a}"))).ok(),
-        normal: columns(table, axes.map(|a| format!("n{i}_{a}"))).ok(),
-    })
-}
-
-fn vector(columns: &[Vec<f64>; 3], k: usize) -> Vector3<f64> {
-    Vector3::new(columns[0][k], columns[1][k], columns[2][k])
-}
-
 /// The checks computed from the exported columns.
-fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Report> {
+fn verify_columns(
+    structure: &SpecialHandStructure,
+    table: &Table,
+    columns: &SpecialHandColumns,
+) -> Result<Report> {
     let hand = structure.hand();
     let surface = structure.surface();
-    let times = column(table, "t")?;
-    let position = columns(table, ["x_o", "y_o", "z_o"])?;
-    let velocity = columns(table, ["x_o_dot", "y_o_dot", "z_o_dot"])?;
-    let acceleration = columns(table, ["x_o_ddot", "y_o_ddot", "z_o_ddot"])?;
-    let angles = columns(table, ["phi", "theta", "psi"])?;
-    let rates = columns(table, ["phi_dot", "theta_dot", "psi_dot"])?;
-    let accels = columns(table, ["phi_ddot", "theta_ddot", "psi_ddot"])?;
     let m = hand.fingers.len();
-    let fingers = (1..=m)
-        .map(|i| finger_columns(table, i))
-        .collect::<Result<Vec<FingerColumns>>>()?;
 
     let mass = hand.object.mass;
     let inertia = structure.inertia();
@@ -145,57 +105,26 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
         COSINE_TOLERANCE,
     );
     let mut summaries: Vec<ContactForces> = (1..=m).map(ContactForces::new).collect();
-    let mut constraints = verification::ForceConstraints::new(&structure.hand().forces);
+    let mut constraints = verification::ForceConstraints::new(&hand.forces);
     let mut contacts = vec![(Vector3::zeros(), Vector3::zeros()); m];
 
-    // the finger models, written out again from the hand description
-    struct Model {
-        base: Vector3<f64>,
-        radius: f64,
-        carried: [f64; 3],
-        tip_inertia: f64,
-        a: Vector3<f64>,
-        b: Vector3<f64>,
-    }
-    let models: Vec<Model> = hand
-        .fingers
-        .iter()
-        .map(|f| {
-            let [m1, m2, m3] = f.segment_masses;
-            let axes = f.roller_axes.expect("validated");
-            Model {
-                base: Vector3::from(f.base),
-                radius: f.tip_radius,
-                carried: [
-                    m1 + m2 + m3 + f.tip_mass,
-                    m2 + m3 + f.tip_mass,
-                    m3 + f.tip_mass,
-                ],
-                tip_inertia: f.tip_inertia.expect("validated"),
-                a: Vector3::from(axes[0]),
-                b: Vector3::from(axes[1]),
-            }
-        })
-        .collect();
     // Torques of the prismatic joints are forces (N), those of the rollers moments (N m): each kind
     // is relative to its own largest value over the plan.
     let mut torque_scale = [mass * GRAVITY, size * mass * GRAVITY];
-    for fc in &fingers {
-        for (j, column) in fc.tau.iter().enumerate() {
-            let kind = usize::from(j >= 3);
-            for v in column {
-                torque_scale[kind] = torque_scale[kind].max(v.abs());
+    for k in 0..table.rows() {
+        for fc in &columns.fingers {
+            for (j, &column) in fc.torques.iter().enumerate() {
+                let kind = usize::from(j >= 3);
+                torque_scale[kind] = torque_scale[kind].max(table.row(k)[column].abs());
             }
         }
     }
 
-    for (k, &t) in times.iter().enumerate() {
-        let p = vector(&position, k);
-        let v = vector(&velocity, k);
-        let a = vector(&acceleration, k);
-        let x = vector(&angles, k);
-        let x_dot = vector(&rates, k);
-        let x_ddot = vector(&accels, k);
+    for k in 0..table.rows() {
+        let row = table.row(k);
+        let t = row[columns.t];
+        let [p, v, a] = columns.position.map(|c| vector(row, c));
+        let [x, x_dot, x_ddot] = columns.angles.map(|c| vector(row, c));
         let rotation = rpy_matrix(&x);
         let omega = angular_velocity(&x, &x_dot);
         let omega_dot = angular_acceleration(&x, &x_dot, &x_ddot);
@@ -203,13 +132,18 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
         let object_speed = v.norm() + omega.norm() * size;
         force_balance.scale_by(mass * GRAVITY);
         force_balance.scale_by(mass * a.norm());
-        for (i, (fc, model)) in fingers.iter().zip(&models).enumerate() {
-            let sigma = Vector2::new(fc.sigma[0][k], fc.sigma[1][k]);
-            let c = match &fc.contact {
-                Some(contact) => vector(contact, k),
+        for (i, (fc, finger)) in columns.fingers.iter().zip(&hand.fingers).enumerate() {
+            // the finger model, written out again from the hand description
+            let [axis_a, axis_b] = finger.roller_axes.map(Vector3::from);
+            let [m1, m2, m3] = finger.segment_masses;
+            let tip = finger.tip_mass;
+            let (m1, m2, m3) = (m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip);
+            let sigma = Vector2::from(fc.sigma[0].map(|c| row[c]));
+            let c = match fc.contact {
+                Some(contact) => vector(row, contact),
                 None => p + rotation * surface.point(&sigma).value,
             };
-            let f = vector(&fc.force, k);
+            let f = vector(row, fc.force);
             let r = c - p;
             contacts[i] = (r, f);
             force_balance.scale_by(f.norm());
@@ -217,20 +151,19 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
 
             // geometry
             let n = rotation * surface.inward_normal(&sigma).value;
-            let q: [f64; 5] = std::array::from_fn(|j| fc.q[j][k]);
-            let q_dot: [f64; 5] = std::array::from_fn(|j| fc.q_dot[j][k]);
-            let q_ddot: [f64; 5] = std::array::from_fn(|j| fc.q_ddot[j][k]);
-            let d = model.base + Vector3::new(q[2], q[1], q[0]);
+            let [q, q_dot, q_ddot] = fc.joints.map(|c| c.map(|c| row[c]));
+            let tau = fc.torques.map(|c| row[c]);
+            let d = Vector3::from(finger.base) + Vector3::new(q[2], q[1], q[0]);
             geometry.record(
                 t,
                 (rotation.transpose() * r - surface.point(&sigma).value).norm(),
             );
-            geometry.record(t, (d - (c - model.radius * n)).norm());
-            if let Some(tip) = &fc.tip {
-                geometry.record(t, (d - vector(tip, k)).norm());
+            geometry.record(t, (d - (c - finger.tip_radius * n)).norm());
+            if let Some(tip) = fc.tip {
+                geometry.record(t, (d - vector(row, tip)).norm());
             }
-            if let Some(normal) = &fc.normal {
-                geometry.record(t, (n - vector(normal, k)).norm() * size);
+            if let Some(normal) = fc.normal {
+                geometry.record(t, (n - vector(row, normal)).norm() * size);
             }
             let nearest = surface.closest_point(&(rotation.transpose() * (d - p)));
             geometry.record(t, (rotation * nearest - r).norm());
@@ -238,7 +171,7 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
 
             // rolling: material velocities of both bodies at the contact
             let d_dot = Vector3::new(q_dot[2], q_dot[1], q_dot[0]);
-            let tip_omega = q_dot[3] * model.a + q_dot[4] * model.b;
+            let tip_omega = q_dot[3] * axis_a + q_dot[4] * axis_b;
             let lever = c - d;
             let tip_point = d_dot + tip_omega.cross(&lever);
             let object_point = spatial_material_velocity(&v, &omega, &r);
@@ -251,29 +184,28 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
             separation.scale_by(object_speed);
 
             // torques (docs/output-contract.md)
-            let [m1, m2, m3] = model.carried;
             let moment = lever.cross(&f);
             let expected = [
                 m1 * (q_ddot[0] + GRAVITY) + f.z,
                 m2 * q_ddot[1] + f.y,
                 m3 * q_ddot[2] + f.x,
-                model.tip_inertia * q_ddot[3] + model.a.dot(&moment),
-                model.tip_inertia * q_ddot[4] + model.b.dot(&moment),
+                finger.tip_inertia * q_ddot[3] + axis_a.dot(&moment),
+                finger.tip_inertia * q_ddot[4] + axis_b.dot(&moment),
             ];
             for (j, value) in expected.iter().enumerate() {
                 let kind = usize::from(j >= 3);
-                torques.record(t, (fc.tau[j][k] - value) / torque_scale[kind]);
+                torques.record(t, (tau[j] - value) / torque_scale[kind]);
             }
 
             // power balance
-            let actuator: f64 = (0..5).map(|j| fc.tau[j][k] * q_dot[j]).sum();
+            let actuator: f64 = (0..5).map(|j| tau[j] * q_dot[j]).sum();
             let energy_rate = m1 * q_dot[0] * (q_ddot[0] + GRAVITY)
                 + m2 * q_dot[1] * q_ddot[1]
                 + m3 * q_dot[2] * q_ddot[2]
-                + model.tip_inertia * (q_dot[3] * q_ddot[3] + q_dot[4] * q_ddot[4]);
+                + finger.tip_inertia * (q_dot[3] * q_ddot[3] + q_dot[4] * q_ddot[4]);
             let delivered = f.dot(&tip_point);
             power.record(t, actuator - energy_rate - delivered);
-            let terms: f64 = (0..5).map(|j| (fc.tau[j][k] * q_dot[j]).abs()).sum();
+            let terms: f64 = (0..5).map(|j| (tau[j] * q_dot[j]).abs()).sum();
             power.scale_by(terms + energy_rate.abs() + delivered.abs());
 
             // force summaries and Figure 13
@@ -283,8 +215,8 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
             constraints.record(t, normal_force, tangential);
             let norm = f.norm();
             let cosine = if norm > 0.0 { normal_force / norm } else { 0.0 };
-            if let Some(exported) = &fc.cosine {
-                cosines.record(t, exported[k] - cosine);
+            if let Some(exported) = fc.cosine {
+                cosines.record(t, row[exported] - cosine);
             }
         }
         let (force_residual, moment_residual) =
@@ -304,17 +236,21 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
         torques.finish(),
         power.finish(),
         cosines.finish(),
-        boundary(structure, table)?,
+        boundary(structure, table, columns),
         verification::derivative_consistency(table),
     ];
     let mut checks = checks;
     checks.extend(constraints.finish());
-    Ok(Report::new("special_hand", times.len(), checks, summaries))
+    Ok(Report::new("special_hand", table.rows(), checks, summaries))
 }
 
 /// Start and goal against the hand description, and the vanishing derivatives of a rest-to-rest
 /// plan at both ends.
-fn boundary(structure: &SpecialHandStructure, table: &Table) -> Result<Check> {
+fn boundary(
+    structure: &SpecialHandStructure,
+    table: &Table,
+    columns: &SpecialHandColumns,
+) -> Check {
     let hand = structure.hand();
     let surface = structure.surface();
     let mut residual = Residual::standard(
@@ -323,53 +259,48 @@ fn boundary(structure: &SpecialHandStructure, table: &Table) -> Result<Check> {
          coordinates, initial joints), and the vanishing velocities and accelerations of a \
          rest-to-rest plan",
     );
-    let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"];
-    let mut start: Vec<(String, f64)> = Vec::new();
-    let mut goal: Vec<(String, f64)> = Vec::new();
+    let mut start: Vec<(Column, f64)> = Vec::new();
+    let mut goal: Vec<(Column, f64)> = Vec::new();
     for k in 0..3 {
-        start.push((pose[k].into(), hand.start.position[k]));
-        start.push((pose[k + 3].into(), hand.start.orientation[k].radians()));
-        goal.push((pose[k].into(), hand.goal.position[k]));
-        goal.push((pose[k + 3].into(), hand.goal.orientation[k].radians()));
+        start.push((columns.position[0][k], hand.start.position[k]));
+        start.push((columns.angles[0][k], hand.start.orientation[k]));
+        goal.push((columns.position[0][k], hand.goal.position[k]));
+        goal.push((columns.angles[0][k], hand.goal.orientation[k]));
     }
-    let rotation = rpy_matrix(&Vector3::from(hand.start.orientation.map(|a| a.radians())));
+    let rotation = rpy_matrix(&Vector3::from(hand.start.orientation));
     let centre = Vector3::from(hand.start.position);
-    let rollers = hand.start.roller_angles.as_ref().expect("validated");
-    for (i, finger) in hand.fingers.iter().enumerate() {
-        let n = i + 1;
-        for (j, roller) in rollers[i].iter().enumerate() {
-            start.push((
-                format!("sigma{n}_{}", j + 1),
-                hand.start.contacts[i][j].radians(),
-            ));
-            goal.push((
-                format!("sigma{n}_{}", j + 1),
-                hand.goal.contacts[i][j].radians(),
-            ));
-            start.push((format!("q{n}_{}", j + 4), roller.radians()));
+    for (i, (finger, fc)) in hand.fingers.iter().zip(&columns.fingers).enumerate() {
+        for j in 0..2 {
+            start.push((fc.sigma[0][j], hand.start.contacts[i][j]));
+            goal.push((fc.sigma[0][j], hand.goal.contacts[i][j]));
+            start.push((fc.joints[0][j + 3], hand.start_roller_angles[i][j]));
         }
         // the initial joints that put the tip on the object at the start contact (44)
-        let sigma = Vector2::from(hand.start.contacts[i].map(|a| a.radians()));
+        let sigma = Vector2::from(hand.start.contacts[i]);
         let c = centre + rotation * surface.point(&sigma).value;
         let d = c - finger.tip_radius * rotation * surface.inward_normal(&sigma).value;
         let q = d - Vector3::from(finger.base);
-        start.push((format!("q{n}_1"), q.z));
-        start.push((format!("q{n}_2"), q.y));
-        start.push((format!("q{n}_3"), q.x));
+        let joints = fc.joints[0];
+        start.extend([(joints[0], q.z), (joints[1], q.y), (joints[2], q.x)]);
     }
-    let kappa = hand.motion.kappa;
-    for name in table.names() {
-        if (kappa >= 1 && name.ends_with("_dot")) || (kappa >= 2 && name.ends_with("_ddot")) {
-            start.push((name.clone(), 0.0));
-            goal.push((name.clone(), 0.0));
+    for order in 1..=hand.motion.kappa.min(2) {
+        let mut rates: Vec<Column> = [columns.position[order], columns.angles[order]].concat();
+        for fc in &columns.fingers {
+            rates.extend(fc.sigma[order].iter().chain(&fc.joints[order]));
+        }
+        for column in rates {
+            start.push((column, 0.0));
+            goal.push((column, 0.0));
         }
     }
-    fn borrow(list: &[(String, f64)]) -> Vec<(&str, f64)> {
-        list.iter().map(|(n, v)| (n.as_str(), *v)).collect()
+    for (k, expected) in [(0, start), (table.rows() - 1, goal)] {
+        let row = table.row(k);
+        for (column, value) in expected {
+            residual.record(row[columns.t], row[column] - value);
+            residual.scale_by(value.abs().max(1.0));
+        }
     }
-    verification::boundary(table, 0, &borrow(&start), &mut residual)?;
-    verification::boundary(table, table.rows() - 1, &borrow(&goal), &mut residual)?;
-    Ok(residual.finish())
+    residual.finish()
 }
 
 /// Re-integrates the rolling kinematics of every finger with an adaptive Runge–Kutta method
@@ -387,6 +318,7 @@ fn boundary(structure: &SpecialHandStructure, table: &Table) -> Result<Check> {
 fn reintegration(
     structure: &SpecialHandStructure,
     table: &Table,
+    columns: &SpecialHandColumns,
     grid: &LocalTimes,
 ) -> Result<[Check; 2]> {
     let hand = structure.hand();
@@ -406,40 +338,36 @@ fn reintegration(
          the same re-integration, relative to the largest roller angle (at least 1 rad)",
         verification::REINTEGRATION_TOLERANCE,
     );
-    let position = ["x_o", "y_o", "z_o"]
-        .map(|name| Signal::of(table, name))
-        .into_iter()
-        .collect::<Result<Vec<_>>>()?;
-    let angles = ["phi", "theta", "psi"]
-        .map(|name| Signal::of(table, name))
-        .into_iter()
-        .collect::<Result<Vec<_>>>()?;
-    let mut fingers = Vec::with_capacity(hand.fingers.len());
-    for i in 1..=hand.fingers.len() {
-        let q = columns(table, [1, 2, 3, 4, 5].map(|j| format!("q{i}_{j}")))?;
-        let roller_rates = [4, 5]
-            .map(|j| -> Result<Signal> {
-                Ok(Signal::from_samples(
-                    column(table, &format!("q{i}_{j}_dot"))?,
-                    table.column(&format!("q{i}_{j}_ddot")),
-                    None,
-                ))
-            })
-            .into_iter()
-            .collect::<Result<Vec<_>>>()?;
-        fingers.push((q, roller_rates));
-    }
+    // the object's motion with its rates and accelerations, and per finger the joints and the
+    // roller rates with their accelerations
+    let signal = |[value, rate, acceleration]: [Column; 3]| {
+        Signal::from_columns(table, value, Some(rate), Some(acceleration))
+    };
+    let position: [Signal; 3] =
+        std::array::from_fn(|j| signal(columns.position.map(|order| order[j])));
+    let angles: [Signal; 3] = std::array::from_fn(|j| signal(columns.angles.map(|order| order[j])));
+    let fingers: Vec<([Vec<f64>; 5], [Signal; 2])> = columns
+        .fingers
+        .iter()
+        .map(|fc| {
+            let [_, rates, accelerations] = fc.joints;
+            let roller_rates =
+                [3, 4].map(|j| Signal::from_columns(table, rates[j], Some(accelerations[j]), None));
+            (fc.joints[0].map(|c| table.values(c)), roller_rates)
+        })
+        .collect();
     for (q, _) in &fingers {
         for (a, b) in q[3].iter().zip(&q[4]) {
             rollers.scale_by(a.abs().max(b.abs()).max(1.0));
         }
     }
-    for (i, (finger, (q, roller_rates))) in hand.fingers.iter().zip(&fingers).enumerate() {
-        let n = i + 1;
-        let joints = format!("tip of finger {n} (q{n}_1, q{n}_2, q{n}_3)");
-        let roller = [4, 5].map(|j| format!("q{n}_{j}"));
+    let names = table.names();
+    let each = hand.fingers.iter().zip(&columns.fingers).zip(&fingers);
+    for (i, ((finger, fc), (q, roller_rates))) in each.enumerate() {
+        let [q1, q2, q3, q4, q5] = fc.joints[0].map(|c| names[c.index()].as_str());
+        let joints = format!("tip of finger {} ({q1}, {q2}, {q3})", i + 1);
         let base = Vector3::from(finger.base);
-        let axes = finger.roller_axes.expect("validated").map(Vector3::from);
+        let axes = finger.roller_axes.map(Vector3::from);
         let tip_at = |k: usize| base + Vector3::new(q[2][k], q[1][k], q[0][k]);
         let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
             .map(|k| {
@@ -470,8 +398,8 @@ fn reintegration(
             let tip = Vector3::new(state[0], state[1], state[2]);
             let allowance = Vector3::new(spread[0], spread[1], spread[2]).norm();
             tips.record_allowed(t, (tip_at(k) - tip).norm(), allowance, &joints);
-            rollers.record_allowed(t, q[3][k] - state[3], spread[3], &roller[0]);
-            rollers.record_allowed(t, q[4][k] - state[4], spread[4], &roller[1]);
+            rollers.record_allowed(t, q[3][k] - state[3], spread[3], q4);
+            rollers.record_allowed(t, q[4][k] - state[4], spread[4], q5);
             // the defects summed over the plan: a drift too small to see on one interval
             let (drift, allowance) = (&integrated.drift[k], &integrated.drift_spread[k]);
             tips.record_allowed(
@@ -480,8 +408,8 @@ fn reintegration(
                 Vector3::new(allowance[0], allowance[1], allowance[2]).norm(),
                 &joints,
             );
-            rollers.record_allowed(t, drift[3], allowance[3], &roller[0]);
-            rollers.record_allowed(t, drift[4], allowance[4], &roller[1]);
+            rollers.record_allowed(t, drift[3], allowance[3], q4);
+            rollers.record_allowed(t, drift[4], allowance[4], q5);
         }
     }
     Ok([tips.finish(), rollers.finish()])
