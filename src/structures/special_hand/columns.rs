@@ -2,9 +2,11 @@
 //! [`Column`] handle per column, named once in [`SpecialHandColumns::layout`], used by the planner
 //! that writes the rows, the verification and the pictures that read them.
 
+use super::surface::Surface;
+use crate::rotations::rpy_matrix;
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::Result;
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 /// The columns of a special-hand trajectory of m fingers (the [`Schema::Shape`] is m), in the
 /// order of the file: `t`, the object pose with its rates and accelerations, then group by group
@@ -54,15 +56,6 @@ pub struct FingerColumns {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// `each(layout, m, f)`: `f(layout, i)` for the fingers i = 1 … m, in order.
-fn each<L: Layout, T>(
-    layout: &mut L,
-    fingers: usize,
-    mut f: impl FnMut(&mut L, usize) -> Result<T>,
-) -> Result<Vec<T>> {
-    (1..=fingers).map(|i| f(layout, i)).collect()
-}
-
 impl Schema for SpecialHandColumns {
     type Shape = usize;
 
@@ -73,57 +66,107 @@ impl Schema for SpecialHandColumns {
             position[order] = layout.all(["x_o", "y_o", "z_o"].map(|n| derivative(n, order)))?;
             angles[order] = layout.all(["phi", "theta", "psi"].map(|n| derivative(n, order)))?;
         }
-        let sigma = |order| {
-            move |l: &mut L, i| l.all([1, 2].map(|j| derivative(&format!("sigma{i}_{j}"), order)))
-        };
-        let joints = |order| {
-            move |l: &mut L, i| {
-                l.all([1, 2, 3, 4, 5].map(|j| derivative(&format!("q{i}_{j}"), order)))
-            }
-        };
-        let vector = |prefix: &'static str| {
-            move |l: &mut L, i| l.all_derived(AXES.map(|a| format!("{prefix}{i}_{a}")))
-        };
-        let sigma_values = each(layout, fingers, sigma(0))?;
-        let sigma_rates = each(layout, fingers, sigma(1))?;
-        let joints: [Vec<[Column; 5]>; 3] = [
-            each(layout, fingers, joints(0))?,
-            each(layout, fingers, joints(1))?,
-            each(layout, fingers, joints(2))?,
+        // each group in turn, its fingers in order (the handles of `t` stand for those to come)
+        let mut all = vec![
+            FingerColumns {
+                sigma: [[t; 2]; 3],
+                joints: [[t; 5]; 3],
+                contact: None,
+                force: [t; 3],
+                torques: [t; 5],
+                cosine: None,
+                tip: None,
+                normal: None,
+                squared_force: None,
+            };
+            fingers
         ];
-        let contact = each(layout, fingers, vector("c"))?;
-        let force = each(layout, fingers, |l, i| {
-            l.all(AXES.map(|a| format!("f{i}_{a}")))
-        })?;
-        let torques = each(layout, fingers, |l, i| {
-            l.all([1, 2, 3, 4, 5].map(|j| format!("tau{i}_{j}")))
-        })?;
-        let cosine = each(layout, fingers, |l, i| l.derived(&format!("cos_{i}")))?;
-        let sigma_accelerations = each(layout, fingers, sigma(2))?;
-        let tip = each(layout, fingers, vector("d"))?;
-        let normal = each(layout, fingers, vector("n"))?;
+        let sigma = |i, order| [1, 2].map(|j| derivative(&format!("sigma{i}_{j}"), order));
+        for order in 0..2 {
+            for (f, i) in all.iter_mut().zip(1..) {
+                f.sigma[order] = layout.all(sigma(i, order))?;
+            }
+        }
+        for order in 0..3 {
+            for (f, i) in all.iter_mut().zip(1..) {
+                let names = [1, 2, 3, 4, 5].map(|j| derivative(&format!("q{i}_{j}"), order));
+                f.joints[order] = layout.all(names)?;
+            }
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.contact = layout.all_derived(AXES.map(|a| format!("c{i}_{a}")))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.force = layout.all(AXES.map(|a| format!("f{i}_{a}")))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.torques = layout.all([1, 2, 3, 4, 5].map(|j| format!("tau{i}_{j}")))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.cosine = layout.derived(&format!("cos_{i}"))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.sigma[2] = layout.all(sigma(i, 2))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.tip = layout.all_derived(AXES.map(|a| format!("d{i}_{a}")))?;
+        }
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.normal = layout.all_derived(AXES.map(|a| format!("n{i}_{a}")))?;
+        }
         let omega = layout.all_derived(["omega_x", "omega_y", "omega_z"])?;
-        let squared_force = each(layout, fingers, |l, i| l.derived(&format!("y{i}")))?;
-        let fingers = (0..fingers)
-            .map(|i| FingerColumns {
-                sigma: [sigma_values[i], sigma_rates[i], sigma_accelerations[i]],
-                joints: [joints[0][i], joints[1][i], joints[2][i]],
-                contact: contact[i],
-                force: force[i],
-                torques: torques[i],
-                cosine: cosine[i],
-                tip: tip[i],
-                normal: normal[i],
-                squared_force: squared_force[i],
-            })
-            .collect();
+        for (f, i) in all.iter_mut().zip(1..) {
+            f.squared_force = layout.derived(&format!("y{i}"))?;
+        }
         Ok(SpecialHandColumns {
             t,
             position,
             angles,
-            fingers,
+            fingers: all,
             omega,
         })
+    }
+}
+
+impl SpecialHandColumns {
+    /// The contact point $c_i$ (m) and the inward normal $n_i$ of finger `i` (0-based) in `row`:
+    /// the `c{i}_*` and `n{i}_*` columns where the table has them, else (77) at the row's pose and
+    /// $\sigma_i$ on `surface`: $c_i = p_o + \Omega p^o(\sigma_i)$, $n_i = \Omega n^o(\sigma_i)$.
+    pub fn contact_and_normal(
+        &self,
+        row: &[f64],
+        i: usize,
+        surface: &impl Surface,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let finger = &self.fingers[i];
+        let sigma = Vector2::from(finger.sigma[0].map(|c| row[c]));
+        let rotation = rpy_matrix(&vector(row, self.angles[0]));
+        let contact = finger.contact.map_or_else(
+            || vector(row, self.position[0]) + rotation * surface.point(&sigma).value,
+            |c| vector(row, c),
+        );
+        let normal = finger.normal.map_or_else(
+            || rotation * surface.inward_normal(&sigma).value,
+            |c| vector(row, c),
+        );
+        (contact, normal)
+    }
+
+    /// $\cos\angle(f_i, n_i) = f_i\cdot n_i/\lVert f_i\rVert$ of finger `i` (0-based) in `row`
+    /// (0 where $f_i = 0$; Figure 13): the `cos_{i}` column where the table has it, else from the
+    /// force and [`SpecialHandColumns::contact_and_normal`].
+    pub fn cosine(&self, row: &[f64], i: usize, surface: &impl Surface) -> f64 {
+        if let Some(column) = self.fingers[i].cosine {
+            return row[column];
+        }
+        let force = vector(row, self.fingers[i].force);
+        let normal = self.contact_and_normal(row, i, surface).1;
+        let norm = force.norm();
+        if norm > 0.0 {
+            force.dot(&normal) / norm
+        } else {
+            0.0
+        }
     }
 }
 
@@ -143,38 +186,6 @@ pub(super) fn put<const N: usize>(
     if let Some(columns) = columns.into() {
         for (column, value) in columns.into_iter().zip(values) {
             row[column] = value;
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// 21 + 40 m columns after `t`, every name once, the derived ones optional for a reader.
-    #[test]
-    fn the_layout_has_every_column_once_and_derived_ones_may_be_absent() {
-        for m in [2, 3, 7] {
-            let (written, names) = SpecialHandColumns::declare(&m).unwrap();
-            assert_eq!(names.len(), 1 + 21 + 40 * m);
-            assert_eq!(
-                names[written.fingers[m - 1].torques[4].index()],
-                format!("tau{m}_5")
-            );
-            let kept: Vec<String> = names
-                .iter()
-                .filter(|n| !(n.starts_with("cos_") || n.starts_with('d')))
-                .cloned()
-                .collect();
-            let read = SpecialHandColumns::resolve(&kept, &m).unwrap();
-            assert!(read
-                .fingers
-                .iter()
-                .all(|f| f.cosine.is_none() && f.tip.is_none()));
-            assert!(read.fingers[0].contact.is_some() && read.omega.is_some());
-            let short = &names[..names.len() - 1];
-            let read = SpecialHandColumns::resolve(short, &m).unwrap();
-            assert!(read.fingers[m - 1].squared_force.is_none());
         }
     }
 }

@@ -107,7 +107,7 @@ pub struct SpecialStart {
 }
 
 /// A [`SpecialHand`] with every value checked and every default resolved
-/// ([`SpecialHand::resolve`]): what the planner and the checks use. Angles are in radians.
+/// ([`SpecialHand::resolve`]): what the planner and the checks use.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResolvedSpecialHand {
     /// Timing: start time, duration, samples, κ.
@@ -116,12 +116,12 @@ pub struct ResolvedSpecialHand {
     pub object: ResolvedObject,
     /// The fingers (at least two), finger 1 first.
     pub fingers: Vec<ResolvedFinger>,
-    /// Initial configuration (a steady state).
-    pub start: ResolvedPose,
+    /// Initial configuration (a steady state; its roller angles are `start_roller_angles`).
+    pub start: SpecialPose,
     /// Initial roller angles $(q_{i4}, q_{i5})$ at $t_I$, one pair per finger, rad.
-    pub start_roller_angles: Vec<[f64; 2]>,
+    pub start_roller_angles: Vec<[Angle; 2]>,
     /// Final configuration (a steady state).
-    pub goal: ResolvedPose,
+    pub goal: SpecialPose,
     /// Force distribution, with the defaults of a friction cone (weights, references) filled in.
     pub forces: ForceMethod,
 }
@@ -156,36 +156,27 @@ pub struct ResolvedFinger {
     pub roller_axes: [[f64; 3]; 2],
 }
 
-/// A pose of the object and the contact coordinates on it, in a [`ResolvedSpecialHand`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct ResolvedPose {
-    /// Centre $(x_o, y_o, z_o)$, m.
-    pub position: [f64; 3],
-    /// RPY angles $(\varphi, \theta, \psi)$ of (79), rad.
-    pub orientation: [f64; 3],
-    /// Polar contact coordinates $(\sigma_{i1}, \sigma_{i2})$ of (77), one pair per finger, rad.
-    pub contacts: Vec<[f64; 2]>,
-}
-
 impl SpecialHand {
     /// Checks every value against the physics and resolves the description: the defaults computed
     /// from the current values (object inertia $(2/5) m R^2$, tip inertia
     /// $(2/5)\,m_{\mathrm{tip}} r^2$, roller axes $e_x, e_y$, initial roller angles 0, the
     /// friction cone's weights and references), the roller axes normalised (an axis of unit length
-    /// to within 4 ulps is kept as given, so that a resolved description resolves to itself),
-    /// angles in radians.
+    /// to within 4 ulps is kept as given, so that a resolved description resolves to itself).
     ///
     /// # Errors
     /// [`Error::InvalidField`] naming the first field the physics cannot accept, and why.
     pub fn resolve(&self) -> Result<ResolvedSpecialHand> {
         self.motion.validate("motion")?;
         let o = &self.object;
-        checked(positive, &MASS_RANGE, o.mass, || "object.mass".into())?;
-        checked(positive, &LENGTH_RANGE, o.radius, || "object.radius".into())?;
+        checked(positive, &MASS_RANGE, o.mass, "object.mass")?;
+        checked(positive, &LENGTH_RANGE, o.radius, "object.radius")?;
         for (k, &v) in o.inertia.iter().flatten().enumerate() {
-            checked(positive, &INERTIA_RANGE, v, || {
-                format!("object.inertia[{k}]")
-            })?;
+            checked(
+                positive,
+                &INERTIA_RANGE,
+                v,
+                format_args!("object.inertia[{k}]"),
+            )?;
         }
         let object = ResolvedObject {
             mass: o.mass,
@@ -217,38 +208,30 @@ impl SpecialHand {
             .enumerate()
             .map(|(i, finger)| finger.resolve(i))
             .collect::<Result<Vec<_>>>()?;
-        let (s, g) = (&self.start, &self.goal);
-        let start = resolve_pose("start", (&s.position, &s.orientation, &s.contacts), m)?;
-        let goal = resolve_pose("goal", (&g.position, &g.orientation, &g.contacts), m)?;
+        let s = &self.start;
+        let start = SpecialPose {
+            position: s.position,
+            orientation: s.orientation,
+            contacts: s.contacts.clone(),
+        };
+        check_pose("start", &start, m)?;
+        check_pose("goal", &self.goal, m)?;
         let start_roller_angles = match &self.start.roller_angles {
-            None => vec![[0.0; 2]; m],
+            None => vec![[Angle(0.0); 2]; m],
             Some(angles) => {
-                if angles.len() != m {
-                    return Err(Error::field(
-                        "start.roller_angles",
-                        format!(
-                            "has {} pairs (q_i4, q_i5) but the hand has {m} fingers",
-                            angles.len()
-                        ),
-                    ));
-                }
-                for (i, pair) in angles.iter().enumerate() {
-                    for (k, a) in pair.iter().enumerate() {
-                        finite(format_args!("start.roller_angles[{i}][{k}]"), a.radians())?;
-                    }
-                }
-                angles.iter().map(|pair| pair.map(Angle::radians)).collect()
+                check_pairs("start.roller_angles", "(q_i4, q_i5)", angles, m)?;
+                angles.clone()
             }
         };
         check_tips_apart("start", o.radius, &fingers, &start)?;
-        check_tips_apart("goal", o.radius, &fingers, &goal)?;
+        check_tips_apart("goal", o.radius, &fingers, &self.goal)?;
         Ok(ResolvedSpecialHand {
             motion: self.motion.clone(),
             object,
             fingers,
             start,
             start_roller_angles,
-            goal,
+            goal: self.goal.clone(),
             forces,
         })
     }
@@ -265,35 +248,30 @@ impl SpecialHand {
 impl SpecialFinger {
     /// The checked finger `i` (0-based, for the field names) with its defaults.
     fn resolve(&self, i: usize) -> Result<ResolvedFinger> {
-        let field = |name: &str| format!("fingers[{i}].{name}");
-        for (k, &v) in self.base.iter().enumerate() {
-            checked(finite_at, &COORDINATE_RANGE, v, || {
-                field(&format!("base[{k}]"))
-            })?;
-        }
-        checked(positive, &LENGTH_RANGE, self.tip_radius, || {
-            field("tip_radius")
-        })?;
-        for (j, &v) in self.segment_masses.iter().enumerate() {
-            let name = || field(&format!("segment_masses[{j}]"));
-            checked(non_negative, &NON_NEGATIVE_MASS_RANGE, v, name)?;
-        }
-        checked(
-            non_negative,
-            &NON_NEGATIVE_MASS_RANGE,
-            self.tip_mass,
-            || field("tip_mass"),
-        )?;
-        if let Some(v) = self.tip_inertia {
-            checked(non_negative, &NON_NEGATIVE_INERTIA_RANGE, v, || {
-                field("tip_inertia")
-            })?;
+        let (coordinates, masses) = (&COORDINATE_RANGE, &NON_NEGATIVE_MASS_RANGE);
+        let [m1, m2, m3] = self.segment_masses;
+        let scalars: [(&str, f64, Sign, &Range); 8] = [
+            ("base[0]", self.base[0], finite_at, coordinates),
+            ("base[1]", self.base[1], finite_at, coordinates),
+            ("base[2]", self.base[2], finite_at, coordinates),
+            ("tip_radius", self.tip_radius, positive, &LENGTH_RANGE),
+            ("segment_masses[0]", m1, non_negative, masses),
+            ("segment_masses[1]", m2, non_negative, masses),
+            ("segment_masses[2]", m3, non_negative, masses),
+            ("tip_mass", self.tip_mass, non_negative, masses),
+        ];
+        let inertia = &NON_NEGATIVE_INERTIA_RANGE;
+        let tip_inertia =
+            (self.tip_inertia).map(|v| ("tip_inertia", v, non_negative as Sign, inertia));
+        for (name, value, sign, range) in scalars.into_iter().chain(tip_inertia) {
+            checked(sign, range, value, format_args!("fingers[{i}].{name}"))?;
         }
         let axes = self
             .roller_axes
             .unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         let mut unit = [Vector3::zeros(); 2];
         for (k, axis) in axes.iter().enumerate() {
+            let field = || format!("fingers[{i}].roller_axes[{k}]");
             for v in axis {
                 finite(format_args!("fingers[{i}].roller_axes[{k}]"), *v)?;
             }
@@ -301,18 +279,17 @@ impl SpecialFinger {
             let norm = v.norm();
             if norm == 0.0 {
                 return Err(Error::field(
-                    format!("fingers[{i}].roller_axes[{k}]"),
+                    field(),
                     "is the zero vector; give a direction",
                 ));
             }
             // A direction whose length overflows or nearly underflows in f64 cannot be
             // normalised accurately.
             if !(1e-100..=1e100).contains(&norm) {
+                let reason = "give a direction of length between 1e-100 and 1e100";
                 return Err(Error::field(
-                    format!("fingers[{i}].roller_axes[{k}]"),
-                    format!(
-                        "has length {norm:e}; give a direction of length between 1e-100 and 1e100"
-                    ),
+                    field(),
+                    format!("has length {norm:e}; {reason}"),
                 ));
             }
             unit[k] = if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
@@ -344,40 +321,40 @@ impl SpecialFinger {
     }
 }
 
-/// The checked pose (position, orientation, contacts) of the table `table` (`start`, `goal`) of a
-/// hand of `m` fingers.
-fn resolve_pose(
-    table: &str,
-    (position, orientation, contacts): (&[f64; 3], &[Angle; 3], &[[Angle; 2]]),
-    m: usize,
-) -> Result<ResolvedPose> {
-    for (k, &v) in position.iter().enumerate() {
-        checked(finite_at, &COORDINATE_RANGE, v, || {
-            format!("{table}.position[{k}]")
-        })?;
+/// Checks the pose `pose` of the table `table` (`start`, `goal`) of a hand of `m` fingers.
+fn check_pose(table: &str, pose: &SpecialPose, m: usize) -> Result<()> {
+    for (k, &v) in pose.position.iter().enumerate() {
+        let field = format_args!("{table}.position[{k}]");
+        checked(finite_at, &COORDINATE_RANGE, v, field)?;
     }
-    for (k, a) in orientation.iter().enumerate() {
+    for (k, a) in pose.orientation.iter().enumerate() {
         finite(format_args!("{table}.orientation[{k}]"), a.radians())?;
     }
-    if contacts.len() != m {
+    check_pairs(
+        &format!("{table}.contacts"),
+        "(σ_i1, σ_i2)",
+        &pose.contacts,
+        m,
+    )
+}
+
+/// Checks the angle pairs `pairs` of the field `field`, one pair `what` per finger of `m`.
+fn check_pairs(field: &str, what: &str, pairs: &[[Angle; 2]], m: usize) -> Result<()> {
+    if pairs.len() != m {
         return Err(Error::field(
-            format!("{table}.contacts"),
+            field,
             format!(
-                "has {} pairs (σ_i1, σ_i2) but the hand has {m} fingers",
-                contacts.len()
+                "has {} pairs {what} but the hand has {m} fingers",
+                pairs.len()
             ),
         ));
     }
-    for (i, pair) in contacts.iter().enumerate() {
+    for (i, pair) in pairs.iter().enumerate() {
         for (k, a) in pair.iter().enumerate() {
-            finite(format_args!("{table}.contacts[{i}][{k}]"), a.radians())?;
+            finite(format_args!("{field}[{i}][{k}]"), a.radians())?;
         }
     }
-    Ok(ResolvedPose {
-        position: *position,
-        orientation: orientation.map(Angle::radians),
-        contacts: contacts.iter().map(|c| c.map(Angle::radians)).collect(),
-    })
+    Ok(())
 }
 
 /// Refuses a configuration where two fingertips overlap (their centres closer than the sum of
@@ -386,17 +363,17 @@ fn check_tips_apart(
     table: &str,
     radius: f64,
     fingers: &[ResolvedFinger],
-    pose: &ResolvedPose,
+    pose: &SpecialPose,
 ) -> Result<()> {
     let sphere = Sphere { radius };
-    let rotation = rpy_matrix(&Vector3::from(pose.orientation));
+    let rotation = rpy_matrix(&Vector3::from(pose.orientation.map(Angle::radians)));
     let centre = Vector3::from(pose.position);
     let tips: Vec<Vector3<f64>> = pose
         .contacts
         .iter()
         .zip(fingers)
         .map(|(sigma, finger)| {
-            let sigma = Vector2::from(*sigma);
+            let sigma = Vector2::from(sigma.map(Angle::radians));
             let c = centre + rotation * sphere.point(&sigma).value;
             let n = rotation * sphere.inward_normal(&sigma).value;
             c - finger.tip_radius * n
@@ -422,20 +399,18 @@ fn check_tips_apart(
     Ok(())
 }
 
+/// A check of a field's value that names the field: [`positive`], [`non_negative`], [`finite_at`].
+type Sign = fn(&str, f64) -> Result<()>;
+
 /// The field checks `sign` ([`positive`], [`non_negative`], [`finite_at`]) and [`in_range`] of
 /// `value`, in that order, the field's name `field` formatted only when one fails (resolution runs
 /// on every structure built).
 #[inline]
-fn checked(
-    sign: fn(&str, f64) -> Result<()>,
-    range: &Range,
-    value: f64,
-    field: impl FnOnce() -> String,
-) -> Result<()> {
+fn checked(sign: Sign, range: &Range, value: f64, field: impl std::fmt::Display) -> Result<()> {
     if sign("", value).is_ok() && range.contains(value) {
         return Ok(());
     }
-    let field = field();
+    let field = field.to_string();
     sign(&field, value)?;
     in_range(&field, value, range)
 }
@@ -449,12 +424,6 @@ impl ResolvedSpecialHand {
     /// The hand description with every default written out (what `plan.json` holds): its
     /// [`SpecialHand::resolve`] gives back this resolved hand.
     pub fn description(&self) -> SpecialHand {
-        let pose = |p: &ResolvedPose| SpecialPose {
-            position: p.position,
-            orientation: p.orientation.map(Angle),
-            contacts: p.contacts.iter().map(|c| c.map(Angle)).collect(),
-        };
-        let start = pose(&self.start);
         SpecialHand {
             motion: self.motion.clone(),
             object: SphereObject {
@@ -475,17 +444,12 @@ impl ResolvedSpecialHand {
                 })
                 .collect(),
             start: SpecialStart {
-                position: start.position,
-                orientation: start.orientation,
-                contacts: start.contacts,
-                roller_angles: Some(
-                    self.start_roller_angles
-                        .iter()
-                        .map(|a| a.map(Angle))
-                        .collect(),
-                ),
+                position: self.start.position,
+                orientation: self.start.orientation,
+                contacts: self.start.contacts.clone(),
+                roller_angles: Some(self.start_roller_angles.clone()),
             },
-            goal: pose(&self.goal),
+            goal: self.goal.clone(),
             forces: self.forces.clone(),
         }
     }

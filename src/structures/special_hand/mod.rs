@@ -63,36 +63,28 @@
 //! So the pole is no singularity of the plan (Example 6 keeps finger 3 on it throughout); it would
 //! matter only to recover σ from a contact point, which flathand never does.
 
+pub mod columns;
 pub mod distribution;
 pub mod surface;
 
-mod columns;
 mod description;
 mod singular;
 mod verify;
 
 pub use columns::{FingerColumns, SpecialHandColumns};
 pub use description::{
-    ResolvedFinger, ResolvedObject, ResolvedPose, ResolvedSpecialHand, SpecialFinger, SpecialHand,
-    SpecialPose, SpecialStart, SphereObject,
+    ResolvedFinger, ResolvedObject, ResolvedSpecialHand, SpecialFinger, SpecialHand, SpecialPose,
+    SpecialStart, SphereObject,
 };
+pub use verify::verify_table;
 
-/// Every check of a special-hand plan from its columns and the hand description alone (the model —
-/// surface, inertia — is built from the description; the planner is never evaluated).
-///
-/// # Errors
-/// As [`crate::verification::verify`].
-pub fn verify_table(hand: &SpecialHand, table: &crate::plan::Table) -> Result<Report> {
-    verify::verify_table(&SpecialHandStructure::new(hand)?, table)
-}
-
-use crate::hand::{ForceMethod, Hand};
+use crate::hand::{Angle, ForceMethod, Hand};
 use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
 use crate::schema::Schema;
-use crate::verification::{Report, GRAVITY};
+use crate::verification::GRAVITY;
 use crate::{Error, Result};
 use columns::put;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, SVector, Vector2, Vector3};
@@ -239,8 +231,6 @@ pub struct SpecialHandStructure {
     contacts: Vec<[[f64; 2]; 2]>,
     /// Middle of the motion, $t_I + T/2$.
     midpoint: f64,
-    /// The object's inertia in its own frame.
-    inertia: Matrix3<f64>,
     /// Per finger, the point and inward normal (object frame) of a contact that stays put on the
     /// object (start and goal coordinates equal, so σ is constant): evaluated once, not per sample
     /// and node. `None` for a moving contact.
@@ -302,7 +292,7 @@ struct RollerQuadrature {
     next: Vec<[Vector2<f64>; 2]>,
     /// Per finger, the rates at the midpoint node.
     middle: Vec<Vector2<f64>>,
-    /// Per finger, the angles at `time`.
+    /// Per finger, the roller angles at `time` (the last sample reached).
     angles: Vec<Vector2<f64>>,
 }
 
@@ -318,9 +308,11 @@ struct RollerSum {
 impl RollerQuadrature {
     /// Starts from the initial roller angles (one pair per finger) with `split` sub-intervals per
     /// sample interval (at least 1).
-    fn new(initial: &[[f64; 2]], split: usize) -> Self {
+    fn new(initial: &[[Angle; 2]], split: usize) -> Self {
         let m = initial.len();
-        let angles: Vec<Vector2<f64>> = initial.iter().copied().map(Vector2::from).collect();
+        let angles: Vec<Vector2<f64>> = (initial.iter())
+            .map(|a| Vector2::from(a.map(Angle::radians)))
+            .collect();
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
@@ -398,23 +390,6 @@ impl RollerQuadrature {
         }
         self.time = b;
     }
-
-    /// The roller angles of every finger at the last sample reached.
-    fn angles(&self) -> &[Vector2<f64>] {
-        &self.angles
-    }
-}
-
-/// The object's orientation and angular velocity at a quadrature node ([`ObjectState`] without
-/// the position and the accelerations).
-#[derive(Debug, Clone, Copy)]
-struct ObjectFrame {
-    /// $\Omega(\varphi_o)$.
-    rotation: Matrix3<f64>,
-    /// $\omega_o$ (10), rad/s, $K_b$.
-    omega: Vector3<f64>,
-    /// The profile value and rate (its acceleration is left zero).
-    profile: ProfileValue,
 }
 
 /// The sines and cosines of the RPY angles, computed once for $\Omega$ (79), $\omega$ (10) and
@@ -550,15 +525,14 @@ impl SpecialHandStructure {
         let (s, g) = (&hand.start, &hand.goal);
         let pose = std::array::from_fn(|k| match k {
             0..3 => [s.position[k], g.position[k]],
-            _ => [s.orientation[k - 3], g.orientation[k - 3]],
+            _ => [s.orientation[k - 3], g.orientation[k - 3]].map(Angle::radians),
         });
         let contacts: Vec<[[f64; 2]; 2]> = s
             .contacts
             .iter()
             .zip(&g.contacts)
-            .map(|(from, to)| [[from[0], to[0]], [from[1], to[1]]])
+            .map(|(from, to)| [0, 1].map(|j| [from[j].radians(), to[j].radians()]))
             .collect();
-        let inertia = Matrix3::from_diagonal(&Vector3::from(hand.object.inertia));
         let (columns, names) = SpecialHandColumns::declare(&hand.fingers.len())?;
         let surface = Sphere {
             radius: hand.object.radius,
@@ -582,7 +556,6 @@ impl SpecialHandStructure {
             pose,
             contacts,
             midpoint,
-            inertia,
             fixed_contacts,
             columns,
             names,
@@ -634,26 +607,6 @@ impl SpecialHandStructure {
             rotation: rpy.rotation(),
             omega: rpy.omega(&angles[1]),
             omega_dot: rpy.omega_dot(&angles[1], &angles[2]),
-            profile,
-        })
-    }
-
-    /// What the roller rates need of the object at time t: $\Omega$, $\omega_o$ and the profile
-    /// value (for the contact coordinates) — first order only, for the quadrature nodes, with the
-    /// RPY trigonometry of `rpy` (the plan's, [`RpyAnchors`]).
-    ///
-    /// # Errors
-    /// As [`SpecialHandStructure::object_state`].
-    #[inline]
-    fn object_frame(&self, t: f64, rpy: &mut RpyAnchors) -> Result<ObjectFrame> {
-        let profile = self.profile_value(t);
-        let d: [[f64; 3]; 3] = std::array::from_fn(|k| profile.component(&self.pose[3 + k]));
-        let angles = Vector3::new(d[0][0], d[1][0], d[2][0]);
-        let rates = Vector3::new(d[0][1], d[1][1], d[2][1]);
-        let rpy = rpy.kinematics(&angles, t)?;
-        Ok(ObjectFrame {
-            rotation: rpy.rotation(),
-            omega: rpy.omega(&rates),
             profile,
         })
     }
@@ -758,7 +711,7 @@ impl SpecialHandStructure {
         &self,
         i: usize,
         t: f64,
-        object: &ObjectFrame,
+        object: &ObjectState,
         track: &mut SurfaceTrack,
     ) -> Result<Vector2<f64>> {
         let finger = &self.hand.fingers[i];
@@ -797,24 +750,9 @@ impl SpecialHandStructure {
     /// The rates $\dot\xi_i$ of every finger at the quadrature node `t` (first order, one object
     /// evaluation shared by the fingers), into `out`, with the plan's `tracks`.
     fn node_rates(&self, t: f64, tracks: &mut Tracks, out: &mut [Vector2<f64>]) -> Result<()> {
-        let object = self.object_frame(t, &mut tracks.rpy)?;
+        let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
         for (i, (rates, track)) in out.iter_mut().zip(&mut tracks.contacts).enumerate() {
             *rates = self.roller_rates_first_order(i, t, &object, track)?;
-        }
-        Ok(())
-    }
-
-    /// Every finger's kinematics at time `t` into `states` (finger order; the first finger whose
-    /// rolling system loses rank is reported), with the plan's surface tracks `tracks`.
-    fn finger_states(
-        &self,
-        t: f64,
-        object: &ObjectState,
-        states: &mut [FingerState],
-        tracks: &mut [SurfaceTrack],
-    ) -> Result<()> {
-        for (i, (state, track)) in states.iter_mut().zip(tracks).enumerate() {
-            self.finger_state_into(i, t, object, state, track)?;
         }
         Ok(())
     }
@@ -849,7 +787,7 @@ impl SpecialHandStructure {
     pub fn required_wrench(&self, object: &ObjectState) -> SVector<f64, 6> {
         let mass = self.hand.object.mass;
         let force = mass * (object.position[2] + Vector3::new(0.0, 0.0, GRAVITY));
-        let principal = self.inertia.diagonal();
+        let principal = Vector3::from(self.hand.object.inertia);
         let omega = object.rotation.tr_mul(&object.omega);
         let omega_dot = object.rotation.tr_mul(&object.omega_dot);
         let moment = object.rotation
@@ -888,7 +826,7 @@ impl SpecialHandStructure {
 
     /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
     pub fn inertia(&self) -> Matrix3<f64> {
-        self.inertia
+        Matrix3::from_diagonal(&Vector3::from(self.hand.object.inertia))
     }
 
     /// One row of the trajectory at time `t` into `row` (by the handles of [`SpecialHandColumns`]),
@@ -906,14 +844,9 @@ impl SpecialHandStructure {
         scratch: &mut Scratch,
         row: &mut [f64],
     ) -> Result<()> {
-        for ((lever, normal), state) in scratch
-            .levers
-            .iter_mut()
-            .zip(scratch.normals.iter_mut())
-            .zip(&scratch.states)
-        {
-            *lever = state.contact[0] - object.position[0];
-            *normal = state.normal[0];
+        for (i, state) in scratch.states.iter().enumerate() {
+            scratch.levers[i] = state.contact[0] - object.position[0];
+            scratch.normals[i] = state.normal[0];
         }
         match forces {
             Some(given) => scratch.forces.copy_from_slice(given),
@@ -938,26 +871,17 @@ impl SpecialHandStructure {
             // the joints (44) from the tip centre, then the roller angles, with their derivatives
             let bases = [finger.base.into(), Vector3::zeros(), Vector3::zeros()];
             let rollers = [&angles[i], &s.roller_rates, &s.roller_accelerations];
+            let mut q = [[0.0; 5]; 3];
             for (order, (base, rollers)) in bases.iter().zip(rollers).enumerate() {
                 put(row, columns.sigma[order], s.sigma[order].into());
                 let d = s.tip[order] - base;
-                put(
-                    row,
-                    columns.joints[order],
-                    [d.z, d.y, d.x, rollers[0], rollers[1]],
-                );
+                q[order] = [d.z, d.y, d.x, rollers[0], rollers[1]];
+                put(row, columns.joints[order], q[order]);
             }
             put(row, columns.contact, s.contact[0].into());
             put(row, columns.force, (*f).into());
-            let q_ddot = [
-                s.tip[2].z,
-                s.tip[2].y,
-                s.tip[2].x,
-                s.roller_accelerations[0],
-                s.roller_accelerations[1],
-            ];
             let lever = s.contact[0] - s.tip[0];
-            put(row, columns.torques, finger.torques(&q_ddot, f, &lever));
+            put(row, columns.torques, finger.torques(&q[2], f, &lever));
             let norm = f.norm();
             let cosine = if norm > 0.0 { f.dot(n) / norm } else { 0.0 };
             put(row, columns.cosine.map(|c| [c]), [cosine]);
@@ -1008,7 +932,11 @@ impl Structure for SpecialHandStructure {
         let mut watch = SingularWatch::new(self);
         for (k, &t) in times.iter().enumerate() {
             let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
-            self.finger_states(t, &object, &mut scratch.states, &mut tracks.contacts)?;
+            // every finger's kinematics (the first whose rolling system loses rank is reported)
+            let fingers = scratch.states.iter_mut().zip(&mut tracks.contacts);
+            for (i, (state, track)) in fingers.enumerate() {
+                self.finger_state_into(i, t, &object, state, track)?;
+            }
             watch.sample(self, t, object.profile.s[1], &scratch.states)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
@@ -1017,7 +945,7 @@ impl Structure for SpecialHandStructure {
             }
             let given = all_forces.as_ref().map(|f| &f[k * m..(k + 1) * m]);
             let row = table.push_zeroed_row();
-            self.sample(t, &object, rollers.angles(), given, &mut scratch, row)?;
+            self.sample(t, &object, &rollers.angles, given, &mut scratch, row)?;
         }
         let hand = Hand::SpecialHand(self.hand.description());
         Ok(Plan::new(hand, table).with_force_solver(counts))
@@ -1140,12 +1068,8 @@ impl SingularWatch {
         states: &[FingerState],
     ) -> Result<()> {
         let (a, anchor_rate) = (self.anchor_time, self.anchor_rate);
-        for ((current, state), finger) in self
-            .current
-            .iter_mut()
-            .zip(states)
-            .zip(&structure.hand.fingers)
-        {
+        let fingers = states.iter().zip(&structure.hand.fingers);
+        for (current, (state, finger)) in self.current.iter_mut().zip(fingers) {
             *current = state.normal[0].dot(&finger.roller_normal());
         }
         if !a.is_nan() {

@@ -17,7 +17,7 @@
 
 use super::columns::vector;
 use super::surface::Surface;
-use super::{tangent_basis, SpecialHandColumns, SpecialHandStructure};
+use super::{tangent_basis, SpecialHand, SpecialHandColumns, SpecialHandStructure};
 use crate::plan::Table;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
 use crate::schema::{Column, Schema};
@@ -32,13 +32,14 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// Tolerance of the cosine columns against the exported forces and normals (dimensionless).
 pub const COSINE_TOLERANCE: f64 = 1e-12;
 
-/// Every check of a special-hand plan from its columns alone (`structure` is the model of the hand
-/// description; its planner is not used).
+/// Every check of a special-hand plan from its columns and the hand description alone (the model —
+/// surface, inertia — is built from the description; the planner is never evaluated).
 ///
 /// # Errors
-/// [`crate::Error::Column`] for a column the checks need that the table lacks;
-/// [`crate::Error::Integration`] when the re-integration fails.
-pub fn verify_table(structure: &SpecialHandStructure, table: &Table) -> Result<Report> {
+/// The errors of [`SpecialHand::resolve`]; [`crate::Error::Column`] for a column the checks need
+/// that the table lacks; [`crate::Error::Integration`] when the re-integration fails.
+pub fn verify_table(hand: &SpecialHand, table: &Table) -> Result<Report> {
+    let structure = &SpecialHandStructure::new(hand)?;
     let grid = LocalTimes::of(table)?;
     let columns = SpecialHandColumns::resolve(table.names(), &structure.hand().fingers.len())?;
     let mut report = verify_columns(structure, table, &columns)?;
@@ -112,11 +113,13 @@ fn verify_columns(
     // is relative to its own largest value over the plan.
     let mut torque_scale = [mass * GRAVITY, size * mass * GRAVITY];
     for k in 0..table.rows() {
-        for fc in &columns.fingers {
-            for (j, &column) in fc.torques.iter().enumerate() {
-                let kind = usize::from(j >= 3);
-                torque_scale[kind] = torque_scale[kind].max(table.row(k)[column].abs());
-            }
+        for (j, &column) in columns
+            .fingers
+            .iter()
+            .flat_map(|f| f.torques.iter().enumerate())
+        {
+            let kind = usize::from(j >= 3);
+            torque_scale[kind] = torque_scale[kind].max(table.row(k)[column].abs());
         }
     }
 
@@ -154,10 +157,8 @@ fn verify_columns(
             let [q, q_dot, q_ddot] = fc.joints.map(|c| c.map(|c| row[c]));
             let tau = fc.torques.map(|c| row[c]);
             let d = Vector3::from(finger.base) + Vector3::new(q[2], q[1], q[0]);
-            geometry.record(
-                t,
-                (rotation.transpose() * r - surface.point(&sigma).value).norm(),
-            );
+            let on_surface = rotation.transpose() * r - surface.point(&sigma).value;
+            geometry.record(t, on_surface.norm());
             geometry.record(t, (d - (c - finger.tip_radius * n)).norm());
             if let Some(tip) = fc.tip {
                 geometry.record(t, (d - vector(row, tip)).norm());
@@ -227,7 +228,7 @@ fn verify_columns(
     torques.scale_by(1.0);
     cosines.scale_by(1.0);
 
-    let checks = vec![
+    let mut checks = vec![
         force_balance.finish(),
         moment_balance.finish(),
         rolling.finish(),
@@ -239,7 +240,6 @@ fn verify_columns(
         boundary(structure, table, columns),
         verification::derivative_consistency(table),
     ];
-    let mut checks = checks;
     checks.extend(constraints.finish());
     Ok(Report::new("special_hand", table.rows(), checks, summaries))
 }
@@ -263,20 +263,23 @@ fn boundary(
     let mut goal: Vec<(Column, f64)> = Vec::new();
     for k in 0..3 {
         start.push((columns.position[0][k], hand.start.position[k]));
-        start.push((columns.angles[0][k], hand.start.orientation[k]));
+        start.push((columns.angles[0][k], hand.start.orientation[k].radians()));
         goal.push((columns.position[0][k], hand.goal.position[k]));
-        goal.push((columns.angles[0][k], hand.goal.orientation[k]));
+        goal.push((columns.angles[0][k], hand.goal.orientation[k].radians()));
     }
-    let rotation = rpy_matrix(&Vector3::from(hand.start.orientation));
+    let rotation = rpy_matrix(&Vector3::from(hand.start.orientation.map(|a| a.radians())));
     let centre = Vector3::from(hand.start.position);
     for (i, (finger, fc)) in hand.fingers.iter().zip(&columns.fingers).enumerate() {
         for j in 0..2 {
-            start.push((fc.sigma[0][j], hand.start.contacts[i][j]));
-            goal.push((fc.sigma[0][j], hand.goal.contacts[i][j]));
-            start.push((fc.joints[0][j + 3], hand.start_roller_angles[i][j]));
+            start.push((fc.sigma[0][j], hand.start.contacts[i][j].radians()));
+            goal.push((fc.sigma[0][j], hand.goal.contacts[i][j].radians()));
+            start.push((
+                fc.joints[0][j + 3],
+                hand.start_roller_angles[i][j].radians(),
+            ));
         }
         // the initial joints that put the tip on the object at the start contact (44)
-        let sigma = Vector2::from(hand.start.contacts[i]);
+        let sigma = Vector2::from(hand.start.contacts[i].map(|a| a.radians()));
         let c = centre + rotation * surface.point(&sigma).value;
         let d = c - finger.tip_radius * rotation * surface.inward_normal(&sigma).value;
         let q = d - Vector3::from(finger.base);
@@ -284,11 +287,13 @@ fn boundary(
         start.extend([(joints[0], q.z), (joints[1], q.y), (joints[2], q.x)]);
     }
     for order in 1..=hand.motion.kappa.min(2) {
-        let mut rates: Vec<Column> = [columns.position[order], columns.angles[order]].concat();
-        for fc in &columns.fingers {
-            rates.extend(fc.sigma[order].iter().chain(&fc.joints[order]));
-        }
-        for column in rates {
+        let fingers =
+            (columns.fingers.iter()).flat_map(|f| f.sigma[order].iter().chain(&f.joints[order]));
+        for &column in columns.position[order]
+            .iter()
+            .chain(&columns.angles[order])
+            .chain(fingers)
+        {
             start.push((column, 0.0));
             goal.push((column, 0.0));
         }
@@ -338,34 +343,27 @@ fn reintegration(
          the same re-integration, relative to the largest roller angle (at least 1 rad)",
         verification::REINTEGRATION_TOLERANCE,
     );
-    // the object's motion with its rates and accelerations, and per finger the joints and the
-    // roller rates with their accelerations
+    // the object's motion with its rates and accelerations
     let signal = |[value, rate, acceleration]: [Column; 3]| {
         Signal::from_columns(table, value, Some(rate), Some(acceleration))
     };
     let position: [Signal; 3] =
         std::array::from_fn(|j| signal(columns.position.map(|order| order[j])));
     let angles: [Signal; 3] = std::array::from_fn(|j| signal(columns.angles.map(|order| order[j])));
-    let fingers: Vec<([Vec<f64>; 5], [Signal; 2])> = columns
-        .fingers
-        .iter()
-        .map(|fc| {
-            let [_, rates, accelerations] = fc.joints;
-            let roller_rates =
-                [3, 4].map(|j| Signal::from_columns(table, rates[j], Some(accelerations[j]), None));
-            (fc.joints[0].map(|c| table.values(c)), roller_rates)
-        })
-        .collect();
-    for (q, _) in &fingers {
-        for (a, b) in q[3].iter().zip(&q[4]) {
+    for k in 0..table.rows() {
+        for fc in &columns.fingers {
+            let [_, _, _, a, b] = fc.joints[0].map(|c| table.row(k)[c]);
             rollers.scale_by(a.abs().max(b.abs()).max(1.0));
         }
     }
     let names = table.names();
-    let each = hand.fingers.iter().zip(&columns.fingers).zip(&fingers);
-    for (i, ((finger, fc), (q, roller_rates))) in each.enumerate() {
-        let [q1, q2, q3, q4, q5] = fc.joints[0].map(|c| names[c.index()].as_str());
+    for (i, (finger, fc)) in hand.fingers.iter().zip(&columns.fingers).enumerate() {
+        let [q, rates, accelerations] = fc.joints;
+        let roller_rates =
+            [3, 4].map(|j| Signal::from_columns(table, rates[j], Some(accelerations[j]), None));
+        let [q1, q2, q3, q4, q5] = q.map(|c| names[c.index()].as_str());
         let joints = format!("tip of finger {} ({q1}, {q2}, {q3})", i + 1);
+        let q = q.map(|c| table.values(c));
         let base = Vector3::from(finger.base);
         let axes = finger.roller_axes.map(Vector3::from);
         let tip_at = |k: usize| base + Vector3::new(q[2][k], q[1][k], q[0][k]);
