@@ -144,7 +144,7 @@ fn contract_columns(structure: &str) -> Vec<String> {
                 .flat_map(|i| (1..=2).map(move |j| format!("sigma{i}_{j}")))
                 .collect();
             let sigma_refs: Vec<&str> = sigmas.iter().map(String::as_str).collect();
-            c.extend(with_suffixes(&sigma_refs, &["", "_dot"]));
+            c.extend(with_suffixes(&sigma_refs, &["", "_dot", "_ddot"]));
             let joints: Vec<String> = (1..=3)
                 .flat_map(|i| (1..=5).map(move |j| format!("q{i}_{j}")))
                 .collect();

@@ -22,6 +22,8 @@
 
 use super::PlanFiles;
 use crate::rotations::rpy_matrix;
+use crate::schema::Schema;
+use crate::structures::special_hand::{columns::vector, surface::Sphere, SpecialHandColumns};
 use crate::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
@@ -587,53 +589,54 @@ fn sphere_three_planes(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Ite
     Ok(scenes)
 }
 
+/// The columns of a `special_hand` plan ([`SpecialHandColumns`], as many fingers as `plan.json`
+/// has) and its object's surface.
+///
+/// # Errors
+/// [`Error::Figure`] naming `plan.json` (no `fingers` list, no `object.radius`) or
+/// `trajectory.csv` (a column missing or named twice).
+pub(super) fn special_hand_columns(plan: &PlanFiles) -> Result<(SpecialHandColumns, Sphere)> {
+    let radius = plan.require("object.radius")?;
+    let fingers = (plan.lookup("fingers").and_then(|f| f.as_array())).filter(|f| !f.is_empty());
+    let fingers = fingers.ok_or_else(|| Error::Figure {
+        path: plan.dir.join("plan.json"),
+        reason: "has no `fingers` list, which the special_hand pictures need".into(),
+    })?;
+    let columns = SpecialHandColumns::resolve(plan.trajectory.names(), &fingers.len());
+    let columns = columns.map_err(|e| Error::Figure {
+        path: plan.dir.join("trajectory.csv"),
+        reason: e.to_string(),
+    })?;
+    Ok((columns, Sphere { radius }))
+}
+
 /// `special_hand`: the sphere, the spherical fingertips at $c_i + r (c_i - p_o)/R$, the contact points
 /// and the contact forces.
 fn special_hand(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
-    let radius = plan.require("object.radius")?;
-    let [x_o, y_o, z_o] = columns(plan, ["x_o", "y_o", "z_o"], frames)?;
-    let omegas = orientations(plan, frames)?;
-    let fingers = plan.indexed("c", "_x");
-    if fingers.is_empty() {
-        return Err(plan.column("c1_x").unwrap_err());
-    }
-    let mut data = Vec::new();
-    let mut all_forces = Vec::new();
-    for &i in &fingers {
-        let contact = columns(
-            plan,
-            [&format!("c{i}_x"), &format!("c{i}_y"), &format!("c{i}_z")],
-            frames,
-        )?;
-        let force = columns(
-            plan,
-            [&format!("f{i}_x"), &format!("f{i}_y"), &format!("f{i}_z")],
-            frames,
-        )
-        .ok();
-        if let Some(f) = &force {
-            all_forces.extend(f.iter().cloned());
-        }
-        // The hand file's tip radius when it has one; otherwise a quarter of the object's.
-        let tip_radius = plan
-            .parameter(&format!("fingers[{}].tip_radius", i - 1))
-            .unwrap_or(0.25 * radius);
-        data.push((contact, force, tip_radius));
-    }
-    let scale = force_scale(&all_forces, 0.9 * radius);
+    let (columns, sphere) = special_hand_columns(plan)?;
+    let radius = sphere.radius;
+    let rows: Vec<&[f64]> = frames.iter().map(|&k| plan.trajectory.row(k)).collect();
+    let forces: Vec<f64> = (rows.iter())
+        .flat_map(|row| columns.fingers.iter().flat_map(|f| f.force.map(|c| row[c])))
+        .collect();
+    let scale = force_scale(&[forces], 0.9 * radius);
     let view = View::new();
     let mut scenes = Vec::with_capacity(frames.len());
-    for k in 0..frames.len() {
-        let centre = Vector3::new(x_o[k], y_o[k], z_o[k]);
-        let mut scene = view.sphere(&centre, radius, &omegas[k]);
-        for (n, (contact, force, tip_radius)) in data.iter().enumerate() {
-            let c = Vector3::new(contact[0][k], contact[1][k], contact[2][k]);
+    for row in rows {
+        let centre = vector(row, columns.position[0]);
+        let rotation = rpy_matrix(&vector(row, columns.angles[0]));
+        let mut scene = view.sphere(&centre, radius, &rotation);
+        for (n, finger) in columns.fingers.iter().enumerate() {
+            // the hand file's tip radius when it has one; otherwise a quarter of the object's
+            let tip_radius = plan.parameter(&format!("fingers[{n}].tip_radius"));
+            let tip_radius = tip_radius.unwrap_or(0.25 * radius);
+            let (c, _) = columns.contact_and_normal(row, n, &sphere);
             let outward = (c - centre).try_normalize(1e-12).unwrap_or_else(Vector3::z);
-            let tip = c + outward * *tip_radius;
+            let tip = c + outward * tip_radius;
             scene.push(Item {
                 shape: Shape::Circle {
                     centre: view.project(&tip),
-                    radius: *tip_radius,
+                    radius: tip_radius,
                 },
                 style: TIP_STYLES[n % TIP_STYLES.len()],
                 opacity: if (tip - centre).dot(&view.towards_viewer) >= 0.0 {
@@ -649,16 +652,14 @@ fn special_hand(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
                 },
                 CONTACT_STYLE,
             ));
-            if let Some(f) = force {
-                let f = Vector3::new(f[0][k], f[1][k], f[2][k]);
-                scene.push(item(
-                    Shape::Line {
-                        from: view.project(&c),
-                        to: view.project(&(c + f * scale)),
-                    },
-                    FORCE_STYLE,
-                ));
-            }
+            let f = vector(row, finger.force);
+            scene.push(item(
+                Shape::Line {
+                    from: view.project(&c),
+                    to: view.project(&(c + f * scale)),
+                },
+                FORCE_STYLE,
+            ));
         }
         scenes.push(scene);
     }

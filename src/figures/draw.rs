@@ -712,25 +712,23 @@ fn force_normal_cosines<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -
 where
     DB::ErrorType: 'static,
 {
-    let times = plan.times()?;
-    let contacts = plan.indexed("cos_", "");
-    if contacts.is_empty() {
-        return Err(plan.column("cos_1").unwrap_err());
-    }
-    let mut series = Vec::new();
-    for (k, &i) in contacts.iter().enumerate() {
-        series.push(Series {
-            label: format!("cos(f{i}, n{i})"),
-            values: plan.column(&format!("cos_{i}"))?,
+    let (columns, sphere) = super::animate::special_hand_columns(plan)?;
+    let table = &plan.trajectory;
+    let series: Vec<Series> = (0..columns.fingers.len())
+        .map(|k| Series {
+            label: format!("cos(f{i}, n{i})", i = k + 1),
+            values: (0..table.rows())
+                .map(|row| columns.cosine(table.row(row), k, &sphere))
+                .collect(),
             color: FINGER_COLORS[k % FINGER_COLORS.len()],
             dashed: false,
-        });
-    }
+        })
+        .collect();
     time_panel(
         plan,
         area,
         "constraint (25) f·n > 0 holds above the zero line",
-        &times,
+        &table.values(columns.t),
         &series,
         "cosine [–]",
         Some((-1.05, 1.05)),
