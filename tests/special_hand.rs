@@ -5,7 +5,10 @@
 mod common;
 
 use common::*;
+use flathand::figures::{self, Format, PlanFiles};
 use flathand::forces::{min_norm, spatial_block};
+use flathand::schema::Schema;
+use flathand::structures::special_hand::{verify_table, SpecialHand, SpecialHandColumns};
 use flathand::{Error, Hand, Plan};
 use nalgebra::{SMatrix, SVector, Vector3};
 use std::f64::consts::PI;
@@ -116,6 +119,9 @@ fn columns_follow_the_contract_and_torques_csv_has_15_torques() {
     contract.extend(torques.iter().cloned());
     contract.extend((1..=3).map(|i| format!("cos_{i}")));
     assert_eq!(&plan.trajectory.names()[..contract.len()], &contract[..]);
+    // the schema declares exactly the planner's header
+    let (_, declared) = SpecialHandColumns::declare(&3).unwrap();
+    assert_eq!(&declared[..], plan.trajectory.names());
     assert_eq!(plan.torque_columns(), torques);
     let csv = flathand::output::torques_csv(&plan.trajectory).unwrap();
     let text = String::from_utf8(csv).unwrap();
@@ -621,4 +627,154 @@ fn a_coarse_plan_keeps_accurate_roller_angles() {
     ] {
         assert!(report.check(name).unwrap().passed, "{name}");
     }
+}
+
+/// The schema: 1 + 21 + 40 m columns, each named once; a reader of a table without the derived
+/// columns (or the not-checked ones) gets `None` for them, and a missing required column is an
+/// error naming it.
+#[test]
+fn the_schema_resolves_tables_without_their_derived_columns() {
+    for m in [2, 3, 7] {
+        let (written, names) = SpecialHandColumns::declare(&m).unwrap();
+        assert_eq!(names.len(), 22 + 40 * m);
+        let last = written.fingers[m - 1].torques[4];
+        assert_eq!(names[last.index()], format!("tau{m}_5"));
+        let derived = |n: &str| n.starts_with("cos_") || n.starts_with('d') || n.starts_with('n');
+        let kept: Vec<String> = names.iter().filter(|n| !derived(n)).cloned().collect();
+        let read = SpecialHandColumns::resolve(&kept, &m).unwrap();
+        for f in &read.fingers {
+            assert!(f.cosine.is_none() && f.tip.is_none() && f.normal.is_none());
+            assert!(f.contact.is_some() && f.squared_force.is_some());
+        }
+        assert_eq!(read.fingers[0].force, written.fingers[0].force);
+        let without_y = &names[..names.len() - 1];
+        let read = SpecialHandColumns::resolve(without_y, &m).unwrap();
+        assert!(read.fingers[m - 1].squared_force.is_none());
+        let without_sigma: Vec<String> =
+            names.iter().filter(|n| *n != "sigma2_1").cloned().collect();
+        let error = SpecialHandColumns::resolve(&without_sigma, &m).unwrap_err();
+        assert!(
+            matches!(&error, Error::Column { column, .. } if column == "sigma2_1"),
+            "{error}"
+        );
+    }
+}
+
+/// The defaults are resolved from the current values: a hand loaded from its file and then given
+/// twice the mass is planned with the inertia (2/5)(2m)R² of the new mass. Checked from the
+/// columns: the plan balances the moments with that inertia, and the same columns checked with the
+/// inertia of the old mass (what a default filled in at loading would give) fail the moment
+/// balance while the forces still balance.
+#[test]
+fn a_loaded_hand_edited_in_code_uses_the_defaults_of_its_new_values() {
+    let Hand::SpecialHand(mut hand) = hand_file("special_hand.toml") else {
+        panic!("a special hand")
+    };
+    assert_eq!(hand.object.inertia, None, "loading fills no default in");
+    let (mass, radius) = (hand.object.mass, hand.object.radius);
+    hand.object.mass = 2.0 * mass;
+    let resolved = hand.resolve().unwrap();
+    let expected = 0.4 * (2.0 * mass) * radius * radius;
+    assert_eq!(resolved.object.inertia, [expected; 3]);
+    let hand = Hand::SpecialHand(hand);
+    let (structure, plan, report) = plan_and_report(&hand);
+    assert_checks(&report, DYNAMIC_CHECKS);
+    let Hand::SpecialHand(written) = &plan.hand else {
+        panic!("a special hand")
+    };
+    assert_eq!(written.object.inertia, Some([expected; 3]));
+    assert_eq!(written.object.mass, 2.0 * mass);
+    // the same plan held to the old mass's inertia
+    let mut stale = written.clone();
+    stale.object.inertia = Some([0.4 * mass * radius * radius; 3]);
+    let report = verify_table(&stale, &plan.trajectory).unwrap();
+    assert_fails(&report, "newton_euler_moment");
+    assert!(report.check("newton_euler_force").unwrap().passed);
+    // and the structure's own check of it passes
+    assert!(structure.verify(&plan).unwrap().passed);
+}
+
+/// `description()` writes every default out, and resolving it gives the same resolved hand,
+/// also for roller axes that are normalised on reading.
+#[test]
+fn a_resolved_description_resolves_to_itself() {
+    let tilted = example_6_text().replacen(
+        "roller_axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]   # MODEL",
+        "roller_axes = [[1.0, 1.0, 0.0], [-3.0, 3.0, 0.5]]   #",
+        1,
+    );
+    assert_ne!(tilted, example_6_text());
+    for hand in [
+        hand_file("special_hand.toml"),
+        hand_file("special_hand_four_fingers.toml"),
+        hand_file("special_hand_friction.toml"),
+        common::hand(&tilted),
+    ] {
+        let Hand::SpecialHand(hand) = hand else {
+            panic!("a special hand")
+        };
+        let resolved = hand.resolve().unwrap();
+        let description = resolved.description();
+        assert!(description.object.inertia.is_some());
+        assert!(description.fingers.iter().all(|f| f.tip_inertia.is_some()));
+        assert!(description.start.roller_angles.is_some());
+        assert_eq!(description.resolve().unwrap(), resolved);
+        // through plan.json's text too
+        let json = Hand::SpecialHand(description).to_json();
+        let value: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let mut value = value.as_object().unwrap().clone();
+        value.remove("structure");
+        let read: SpecialHand = serde_json::from_value(value.into()).unwrap();
+        assert_eq!(read.resolve().unwrap(), resolved);
+    }
+    let Hand::SpecialHand(hand) = common::hand(&tilted) else {
+        panic!("a special hand")
+    };
+    let axes = hand.resolve().unwrap().fingers[0].roller_axes;
+    let half = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((axes[0][0] - half).abs() < 1e-15 && (axes[0][1] - half).abs() < 1e-15);
+    for axis in axes {
+        let length = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!((length - 1.0).abs() <= 4.0 * f64::EPSILON);
+    }
+}
+
+/// Figure 13 and the animation of a plan whose table lacks the derived columns (contact points,
+/// cosines, normals, tip centres) recompute them: the pictures are those of the full plan.
+#[test]
+fn pictures_of_a_plan_without_its_derived_columns_are_the_same() {
+    let (_, plan, _) = plan_and_report(&hand_file("special_hand.toml"));
+    let parameters: serde_json::Value = serde_json::from_str(&plan.hand.to_json()).unwrap();
+    let full = &plan.trajectory;
+    let derived = |n: &str| {
+        ["c", "cos_", "n", "d"].iter().any(|p| {
+            n.strip_prefix(p)
+                .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+        })
+    };
+    let keep: Vec<usize> = (0..full.columns())
+        .filter(|&j| !derived(&full.names()[j]))
+        .collect();
+    assert_eq!(keep.len(), full.columns() - 30);
+    let names = keep.iter().map(|&j| full.names()[j].clone()).collect();
+    let mut thin = flathand::Table::with_capacity(names, full.rows());
+    for k in 0..full.rows() {
+        thin.push_row(&keep.iter().map(|&j| full.row(k)[j]).collect::<Vec<_>>());
+    }
+    let dir = std::path::Path::new("special_hand");
+    let [full, thin] =
+        [full.clone(), thin].map(|table| PlanFiles::new(dir, parameters.clone(), table).unwrap());
+    let list = figures::figures(&full).unwrap();
+    let cosines = list
+        .iter()
+        .find(|f| f.name == "figure13_force_normal_cosines")
+        .unwrap();
+    assert_eq!(
+        figures::render(&thin, cosines, Format::Svg).unwrap(),
+        figures::render(&full, cosines, Format::Svg).unwrap()
+    );
+    assert_eq!(
+        figures::animation_svg(&thin).unwrap(),
+        figures::animation_svg(&full).unwrap()
+    );
 }
