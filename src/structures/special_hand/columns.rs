@@ -7,6 +7,7 @@ use crate::rotations::rpy_matrix;
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::Result;
 use nalgebra::{Vector2, Vector3};
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// The columns of a special-hand trajectory of m fingers (the [`Schema::Shape`] is m), in the
 /// order of the file: `t`, the object pose with its rates and accelerations, then group by group
@@ -129,6 +130,22 @@ impl Schema for SpecialHandColumns {
 }
 
 impl SpecialHandColumns {
+    /// [`Schema::declare`] for `fingers` fingers, once per process: the handles and the header are
+    /// the same for every structure and plan with that many fingers, which share them.
+    ///
+    /// # Errors
+    /// As [`Schema::declare`].
+    pub fn shared(fingers: usize) -> Result<(Self, Arc<[String]>)> {
+        static DECLARED: Mutex<Vec<(SpecialHandColumns, Arc<[String]>)>> = Mutex::new(Vec::new());
+        let mut declared = DECLARED.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some((columns, names)) = declared.iter().find(|(c, _)| c.fingers.len() == fingers) {
+            return Ok((columns.clone(), Arc::clone(names)));
+        }
+        let (columns, names) = Self::declare(&fingers)?;
+        declared.push((columns.clone(), Arc::clone(&names)));
+        Ok((columns, names))
+    }
+
     /// The contact point $c_i$ (m) and the inward normal $n_i$ of finger `i` (0-based) in `row`:
     /// the `c{i}_*` and `n{i}_*` columns where the table has them, else (77) at the row's pose and
     /// $\sigma_i$ on `surface`: $c_i = p_o + \Omega p^o(\sigma_i)$, $n_i = \Omega n^o(\sigma_i)$.

@@ -10,7 +10,6 @@ use crate::hand::{
     NON_NEGATIVE_MASS_RANGE,
 };
 use crate::rotations::rpy_matrix;
-use crate::schema::Schema;
 use crate::{Error, Result};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -200,7 +199,7 @@ impl SpecialHand {
                 format!("has {m} entries; at most {MAX_FINGERS} fingers are supported"),
             ));
         }
-        let columns = SpecialHandColumns::declare(&m)?.1.len();
+        let columns = SpecialHandColumns::shared(m)?.1.len();
         self.motion.check_memory("motion", columns)?;
         let fingers = self
             .fingers
@@ -236,10 +235,7 @@ impl SpecialHand {
         })
     }
 
-    /// Checks the description ([`SpecialHand::resolve`], the resolved hand dropped).
-    ///
-    /// # Errors
-    /// As [`SpecialHand::resolve`].
+    /// Checks the description: [`SpecialHand::resolve`] without its result (the same errors).
     pub fn validate(&self) -> Result<()> {
         self.resolve().map(|_| ())
     }
@@ -251,9 +247,9 @@ impl SpecialFinger {
         let (coordinates, masses) = (&COORDINATE_RANGE, &NON_NEGATIVE_MASS_RANGE);
         let [m1, m2, m3] = self.segment_masses;
         let scalars: [(&str, f64, Sign, &Range); 8] = [
-            ("base[0]", self.base[0], finite_at, coordinates),
-            ("base[1]", self.base[1], finite_at, coordinates),
-            ("base[2]", self.base[2], finite_at, coordinates),
+            ("base[0]", self.base[0], FINITE, coordinates),
+            ("base[1]", self.base[1], FINITE, coordinates),
+            ("base[2]", self.base[2], FINITE, coordinates),
             ("tip_radius", self.tip_radius, positive, &LENGTH_RANGE),
             ("segment_masses[0]", m1, non_negative, masses),
             ("segment_masses[1]", m2, non_negative, masses),
@@ -292,11 +288,8 @@ impl SpecialFinger {
                     format!("has length {norm:e}; {reason}"),
                 ));
             }
-            unit[k] = if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
-                v
-            } else {
-                v.normalize()
-            };
+            let unit_length = (norm - 1.0).abs() <= 4.0 * f64::EPSILON;
+            unit[k] = v / if unit_length { 1.0 } else { norm };
         }
         let cosine = unit[0].dot(&unit[1]);
         if cosine.abs() > 1e-9 {
@@ -325,7 +318,7 @@ impl SpecialFinger {
 fn check_pose(table: &str, pose: &SpecialPose, m: usize) -> Result<()> {
     for (k, &v) in pose.position.iter().enumerate() {
         let field = format_args!("{table}.position[{k}]");
-        checked(finite_at, &COORDINATE_RANGE, v, field)?;
+        checked(FINITE, &COORDINATE_RANGE, v, field)?;
     }
     for (k, a) in pose.orientation.iter().enumerate() {
         finite(format_args!("{table}.orientation[{k}]"), a.radians())?;
@@ -399,10 +392,13 @@ fn check_tips_apart(
     Ok(())
 }
 
-/// A check of a field's value that names the field: [`positive`], [`non_negative`], [`finite_at`].
+/// A check of a field's value that names the field: [`positive`], [`non_negative`], [`FINITE`].
 type Sign = fn(&str, f64) -> Result<()>;
 
-/// The field checks `sign` ([`positive`], [`non_negative`], [`finite_at`]) and [`in_range`] of
+/// [`finite`] as a [`Sign`].
+const FINITE: Sign = |field, value| finite(field, value);
+
+/// The field checks `sign` ([`positive`], [`non_negative`], [`FINITE`]) and [`in_range`] of
 /// `value`, in that order, the field's name `field` formatted only when one fails (resolution runs
 /// on every structure built).
 #[inline]
@@ -413,11 +409,6 @@ fn checked(sign: Sign, range: &Range, value: f64, field: impl std::fmt::Display)
     let field = field.to_string();
     sign(&field, value)?;
     in_range(&field, value, range)
-}
-
-/// [`finite`] for [`checked`].
-fn finite_at(field: &str, value: f64) -> Result<()> {
-    finite(field, value)
 }
 
 impl ResolvedSpecialHand {

@@ -83,7 +83,6 @@ use crate::interpolation::{rest_to_rest_coefficients, sample_times, Polynomial};
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
-use crate::schema::Schema;
 use crate::verification::GRAVITY;
 use crate::{Error, Result};
 use columns::put;
@@ -123,25 +122,19 @@ impl ResolvedFinger {
         a.cross(&b)
     }
 
-    /// The masses carried by joints 1, 2, 3 (z, y, x), kg: $M_{i1} = m_{i1} + m_{i2} + m_{i3} +
-    /// m_{\mathrm{tip}}$, $M_{i2} = m_{i2} + m_{i3} + m_{\mathrm{tip}}$,
-    /// $M_{i3} = m_{i3} + m_{\mathrm{tip}}$ (docs/output-contract.md).
-    pub fn carried_masses(&self) -> [f64; 3] {
-        let [m1, m2, m3] = self.segment_masses;
-        let tip = self.tip_mass;
-        [m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip]
-    }
-
     /// The joint torques (docs/output-contract.md) from the joint accelerations `q_ddot` (five
     /// joints), the force `force` the finger applies to the object (N) and the lever
-    /// $t_i = c_i - d_i$ (m): N for joints 1–3, N m for the rollers.
+    /// $t_i = c_i - d_i$ (m): N for joints 1–3, N m for the rollers. Joint j carries the masses
+    /// $M_{i1} = m_{i1} + m_{i2} + m_{i3} + m_{\mathrm{tip}}$, $M_{i2} = m_{i2} + m_{i3} +
+    /// m_{\mathrm{tip}}$, $M_{i3} = m_{i3} + m_{\mathrm{tip}}$.
     pub fn torques(
         &self,
         q_ddot: &[f64; 5],
         force: &Vector3<f64>,
         lever: &Vector3<f64>,
     ) -> [f64; 5] {
-        let [m1, m2, m3] = self.carried_masses();
+        let ([m1, m2, m3], tip) = (self.segment_masses, self.tip_mass);
+        let [m1, m2, m3] = [m1 + m2 + m3 + tip, m2 + m3 + tip, m3 + tip];
         let [a, b] = self.roller_axes.map(Vector3::from);
         let moment = lever.cross(force);
         [
@@ -533,7 +526,7 @@ impl SpecialHandStructure {
             .zip(&g.contacts)
             .map(|(from, to)| [0, 1].map(|j| [from[j].radians(), to[j].radians()]))
             .collect();
-        let (columns, names) = SpecialHandColumns::declare(&hand.fingers.len())?;
+        let (columns, names) = SpecialHandColumns::shared(hand.fingers.len())?;
         let surface = Sphere {
             radius: hand.object.radius,
         };
