@@ -252,7 +252,7 @@ impl Description for SpecialHand {
 
 impl Plannable for SpecialHand {
     fn validate(&self) -> Result<()> {
-        SpecialHand::validate(&mut self.clone())
+        SpecialHand::validate(self)
     }
     fn build(&self) -> Result<Box<dyn Structure>> {
         Ok(Box::new(special_hand::SpecialHandStructure::new(self)?))
