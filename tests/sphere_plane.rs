@@ -639,3 +639,267 @@ fn the_description_resolves_to_the_same_hand() {
         assert_eq!(resolved.description().resolve().unwrap(), resolved);
     }
 }
+
+// ---- a plan is a function of time (issue 21, item 11) ----
+
+/// ω of (10) for Ω = R_z(φ) R_y(θ) R_x(ψ), written out here (not the library's): ω = φ̇ e_z +
+/// θ̇ R_z(φ) e_y + ψ̇ R_z(φ) R_y(θ) e_x.
+fn omega_of(angles: [f64; 3], rates: [f64; 3]) -> [f64; 3] {
+    let ([phi, theta, _], [df, dt, dp]) = (angles, rates);
+    [
+        -dt * phi.sin() + dp * phi.cos() * theta.cos(),
+        dt * phi.cos() + dp * phi.sin() * theta.cos(),
+        df - dp * theta.sin(),
+    ]
+}
+
+/// ∫_a^b f by an n-point Gauss–Legendre rule (exact to rounding for the smooth integrands here
+/// on a sample interval).
+fn gauss(n: usize, a: f64, b: f64, mut f: impl FnMut(f64) -> [f64; 2]) -> [f64; 2] {
+    let rule = flathand::quadrature::GaussLegendre::new(n);
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut sum = [0.0; 2];
+    for (x, w) in rule.nodes().iter().zip(rule.weights()) {
+        let v = f(mid + half * x);
+        sum[0] += w * v[0];
+        sum[1] += w * v[1];
+    }
+    [sum[0] * half, sum[1] * half]
+}
+
+/// A plan is a function of time (issue 21, item 11), for every sphere-on-a-plane planner (the
+/// shipped `no_pivoting` and `flat_output` hands, `rest_to_rest` on the first, and the integral
+/// planners on an 11-sample grid, where the quadrature takes 100 sub-intervals per sample
+/// interval):
+/// * `Plan::at(t_k)` is row k of the table in every column, bit for bit (the same code at the
+///   same time; the contact point is row k's);
+/// * between samples the flat output is its polynomial, evaluated here with `Polynomial`: θ (and
+///   for `rest_to_rest` φ, ψ) the rest-to-rest polynomial (70); for `no_pivoting` ψ the cubic (75)
+///   in θ through four rows of the table and φ − φ_I = ∫ sin s ψ′(s) ds (76) by Gauss–Legendre;
+///   for `flat_output` (φ, θ, ζ) the Hermite polynomials of the boundary derivatives, and ζ of the
+///   inverse map (58) of the row;
+/// * the inputs are (62) of the row's angles and rates, the plane (x_d, y_d) = −(x_C, y_C);
+/// * the contact point between samples is row k's plus a 16-point Gauss–Legendre quadrature of
+///   R(ω_y, −ω_x) (ω from the rows at its nodes by (10) written out here) over [t_k, t], to
+///   1e-14 max(R, |x_C|): the planner's Hermite rule is of order six on sub-intervals of at most
+///   T/1000 (`quadrature::hermite_substeps`), whose truncation is far below that, so the figure
+///   is rounding; the increment itself is ≥ 1e3 times the tolerance mid-plan (a flipped sign
+///   fails);
+/// * t outside [t_I, t_F] is `Error::OutsidePlan` (exit 2), NaN is refused, and a table that is
+///   not a plan of the hand is `Error::Column`.
+#[test]
+fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
+    use flathand::interpolation::Polynomial;
+    use flathand::structures::sphere_plane::inputs_from_rates;
+    let no_pivoting = text("sphere_plane.toml");
+    let rest_to_rest = no_pivoting.replace("\"no_pivoting\"", "\"rest_to_rest\"");
+    let cases = [
+        ("no_pivoting", no_pivoting.clone()),
+        ("rest_to_rest", rest_to_rest.clone()),
+        ("flat_output", text("sphere_plane_three_inputs.toml")),
+        ("no_pivoting, 11 samples", with_samples(&no_pivoting, 11)),
+        ("rest_to_rest, 11 samples", with_samples(&rest_to_rest, 11)),
+    ];
+    let mut worst_quadrature = 0.0_f64;
+    for (name, text) in cases {
+        let (_, plan, _) = plan_and_report(&hand(&text));
+        let table = &plan.trajectory;
+        let evaluator = plan.evaluator().unwrap();
+        let column = |n: &str| table.index(n).unwrap();
+        for k in 0..table.rows() {
+            let row = evaluator.at(table.row(k)[0]).unwrap();
+            for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{name} {} at row {k}",
+                    table.names()[j]
+                );
+            }
+        }
+        let Hand::SpherePlane(description) = &plan.hand else {
+            unreachable!()
+        };
+        let resolved = description.resolve().unwrap();
+        let (m, radius) = (&resolved.motion, resolved.radius);
+        let (t0, duration) = (m.start_time, m.duration);
+        let h = duration / (m.samples - 1) as f64;
+        let angles = ["phi", "theta", "psi"].map(column);
+        let rates = ["phi_dot", "theta_dot", "psi_dot"].map(column);
+        let at = |t: f64| evaluator.at(t).unwrap();
+        let get = |row: &[f64], c: [usize; 3]| c.map(|j| row[j]);
+        let flat = matches!(resolved.ends, SpherePlaneEnds::FlatOutput(_));
+        // the scale of the contact point, m
+        let scale = ["x_c", "y_c"]
+            .iter()
+            .flat_map(|n| table.expect(n))
+            .fold(radius, |m, v| m.max(v.abs()));
+        for fraction in [0.137, 0.5, 0.861] {
+            for interval in [1, (m.samples - 1) / 3, (m.samples - 1) / 2, m.samples - 2] {
+                let k = interval;
+                let t_k = table.row(k)[0];
+                let t = t_k + fraction * h;
+                let row = at(t);
+                assert_eq!(row[0], t, "{name}: t");
+                let (phi, theta, psi) = (row[angles[0]], row[angles[1]], row[angles[2]]);
+                // the flat output and its rates against their polynomials
+                match &resolved.ends {
+                    SpherePlaneEnds::RestToRest(e) | SpherePlaneEnds::NoPivoting(e) => {
+                        let polynomial = |i: usize| {
+                            Polynomial::rest_to_rest(t0, duration, e.start[i], e.goal[i], m.kappa)
+                                .unwrap()
+                        };
+                        let independent: Vec<usize> = if name.starts_with("rest_to_rest") {
+                            vec![0, 1, 2]
+                        } else {
+                            vec![1]
+                        };
+                        for i in independent {
+                            let p = polynomial(i);
+                            let (value, rate) = (row[angles[i]], row[rates[i]]);
+                            assert!(
+                                (value - p.value(t)).abs() <= 1e-14,
+                                "{name} angle {i} at {t}"
+                            );
+                            assert!(
+                                (rate - p.derivative(t, 1)).abs() <= 1e-14,
+                                "{name} rate {i}"
+                            );
+                        }
+                        if name.starts_with("no_pivoting") {
+                            // ψ = P(θ), the cubic (75) through four rows of the table, and
+                            // φ − φ_I = ∫ sin s P′(s) ds from θ_I (76) by Gauss–Legendre
+                            let rows = [0, m.samples / 4, m.samples / 2, m.samples - 1];
+                            let nodes =
+                                rows.map(|r| (table.row(r)[angles[1]], table.row(r)[angles[2]]));
+                            let vandermonde = Matrix4::from_fn(|i, j| nodes[i].0.powi(j as i32));
+                            let a = vandermonde
+                                .lu()
+                                .solve(&Vector4::from(nodes.map(|n| n.1)))
+                                .unwrap();
+                            let cubic = |x: f64| a[0] + x * (a[1] + x * (a[2] + x * a[3]));
+                            let slope = |x: f64| a[1] + x * (2.0 * a[2] + x * 3.0 * a[3]);
+                            assert!((psi - cubic(theta)).abs() <= 1e-12, "{name} ψ(θ) at {t}");
+                            let [increment, _] =
+                                gauss(24, e.start[1], theta, |s| [s.sin() * slope(s), 0.0]);
+                            assert!(
+                                (phi - e.start[0] - increment).abs() <= 1e-12,
+                                "{name} φ(θ) at {t}: {} vs {increment}",
+                                phi - e.start[0]
+                            );
+                            // no pivoting (12): ω_z = φ̇ − ψ̇ sin θ = 0
+                            let omega = omega_of(get(&row, angles), get(&row, rates));
+                            assert!(omega[2].abs() <= 1e-15, "{name} ω_z at {t}");
+                        }
+                    }
+                    SpherePlaneEnds::FlatOutput(states) => {
+                        let y = states.clone().map(|s| {
+                            let angles = Vector3::from(s.angles);
+                            let u = inputs_from_rates(&angles, &Vector3::from(s.rates), radius);
+                            let x = [
+                                s.angles[0],
+                                s.angles[1],
+                                s.angles[2],
+                                s.contact[0],
+                                s.contact[1],
+                            ];
+                            flat_output_derivatives(&x, &u, radius)
+                        });
+                        let hermite = |i: usize, n: usize| {
+                            Polynomial::hermite(t0, duration, &y[0][i][..n], &y[1][i][..n]).unwrap()
+                        };
+                        let (p_phi, p_theta, p_zeta) =
+                            (hermite(0, 5), hermite(1, 5), hermite(2, 4));
+                        assert!((phi - p_phi.value(t)).abs() <= 1e-14, "{name} φ at {t}");
+                        assert!((theta - p_theta.value(t)).abs() <= 1e-14, "{name} θ at {t}");
+                        let zeta = row[column("zeta")];
+                        assert!(
+                            (zeta - p_zeta.value(t)).abs() <= 1e-14 * (1.0 + zeta.abs()),
+                            "{name} ζ"
+                        );
+                        let zeta_dot = row[column("zeta_dot")];
+                        assert!(
+                            (zeta_dot - p_zeta.derivative(t, 1)).abs()
+                                <= 1e-13 * (1.0 + zeta_dot.abs()),
+                            "{name} ζ̇"
+                        );
+                        // the inverse map (58) of the row's state and inputs gives the same ζ
+                        let state = [phi, theta, psi, row[column("x_c")], row[column("y_c")]];
+                        let u =
+                            Vector3::new(row[column("u1")], row[column("u2")], row[column("u3")]);
+                        let back = flat_output(&state, &u, radius, t).unwrap()[2];
+                        assert!(
+                            (back - zeta).abs() <= 1e-9 * zeta.abs().max(1.0),
+                            "{name} ζ of (58): {back} vs {zeta}"
+                        );
+                    }
+                }
+                // the inputs are (62) of the row's angles and rates, the plane −(x_C, y_C)
+                let omega = omega_of(get(&row, angles), get(&row, rates));
+                let (u1, u2) = (row[column("u1")], row[column("u2")]);
+                assert!((u1 - radius * omega[1]).abs() <= 1e-15, "{name} u1 at {t}");
+                assert!((u2 + radius * omega[0]).abs() <= 1e-15, "{name} u2 at {t}");
+                assert_eq!(row[column("x_d")], -row[column("x_c")]);
+                assert_eq!(row[column("y_d")], -row[column("y_c")]);
+                if flat {
+                    continue;
+                }
+                // the contact point: row k's plus a fine quadrature of the rolling velocity
+                let [dx, dy] = gauss(16, t_k, t, |tau| {
+                    let r = at(tau);
+                    let w = omega_of(get(&r, angles), get(&r, rates));
+                    [radius * w[1], -radius * w[0]]
+                });
+                let from = table.row(k);
+                let (x_c, y_c) = (row[column("x_c")], row[column("y_c")]);
+                let errors = [
+                    x_c - (from[column("x_c")] + dx),
+                    y_c - (from[column("y_c")] + dy),
+                ];
+                // the rule's truncation on a sub-interval of h ≤ 0.01 s is h⁷ max|f⁽⁶⁾|/100800
+                // (order six), below 1e-20 m for these plans: what remains is rounding, and
+                // 1e-14 of the scale is ~45 ulp of it
+                let tolerance = 1e-14 * scale;
+                for (error, increment) in errors.into_iter().zip([dx, dy]) {
+                    worst_quadrature = worst_quadrature.max(error.abs() / scale);
+                    assert!(
+                        error.abs() <= tolerance,
+                        "{name}: contact at {t}: {error:e} m"
+                    );
+                    // (near the ends the sphere is nearly at rest: the increment vanishes)
+                    let moving = interval == (m.samples - 1) / 3 || interval == (m.samples - 1) / 2;
+                    assert!(
+                        !moving || increment.abs() >= 1e3 * tolerance,
+                        "{name}: increment {increment:e} m"
+                    );
+                }
+            }
+        }
+        let end = m.end_time();
+        for outside in [end + 1e-3, t0 - 1e-3, f64::INFINITY] {
+            let error = plan.at(outside).unwrap_err();
+            assert!(
+                matches!(error, Error::OutsidePlan { .. }),
+                "{name}: {error}"
+            );
+            assert_eq!(error.exit_code(), 2);
+        }
+        assert!(plan.at(f64::NAN).is_err());
+        assert_eq!(plan.at(end).unwrap(), table.row(table.rows() - 1));
+        // integral variables continue from the table: one that is not this hand's plan is refused
+        // (flat_output reads nothing from it)
+        let mut other = plan.clone();
+        other.trajectory = flathand::Table::with_capacity(vec!["t".into(), "phi".into()], 1);
+        match other.at(0.5 * (t0 + end)) {
+            Ok(row) => {
+                assert!(flat, "{name}");
+                assert_eq!(row, evaluator.at(0.5 * (t0 + end)).unwrap());
+            }
+            Err(error) => {
+                assert!(matches!(error, Error::Column { .. }), "{name}: {error}");
+                assert_eq!(error.exit_code(), 2);
+            }
+        }
+    }
+    println!("contact point between samples: worst {worst_quadrature:.2e} of max(R, |x_C|)");
+}

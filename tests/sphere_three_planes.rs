@@ -229,3 +229,163 @@ fn a_hand_edited_after_loading_plans_with_its_new_values() {
     };
     assert_eq!(description, &h);
 }
+
+/// A plan is a function of time (issue 21, item 11), on the shipped hand and on an 11-sample grid
+/// (100 quadrature sub-intervals per sample interval):
+/// * `Plan::at(t_k)` is row k of the table in every column, bit for bit;
+/// * between samples the centre and the angles (with their rates) are the rest-to-rest
+///   polynomials (70), evaluated here with `Polynomial`; the inputs are u = (ω_z, −ω_y, −ω_x)
+///   (misprint 2) with ω of (10) written out here; (18) and (15) hold;
+/// * the integral variables (y_C1, z_C1, z_C2) are row k's plus a 16-point Gauss–Legendre
+///   quadrature of R u (u from the rows at its nodes) over [t_k, t], to 1e-14 of
+///   max(R, |contact|): the planner's Hermite rule is of order six on sub-intervals of at most
+///   T/1000, whose truncation is far below that, so the figure is rounding; mid-plan the
+///   increment is ≥ 1e3 times the tolerance (a flipped sign fails);
+/// * t outside [t_I, t_F] is `Error::OutsidePlan` (exit 2), NaN is refused, and a table that is
+///   not a plan of the hand is `Error::Column`.
+#[test]
+fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
+    use flathand::interpolation::Polynomial;
+    let coarse = text().replace("samples = 1001", "samples = 11");
+    let mut worst = 0.0_f64;
+    for (name, text) in [("shipped", text()), ("11 samples", coarse)] {
+        let (_, plan, _) = plan_and_report(&hand(&text));
+        let table = &plan.trajectory;
+        let evaluator = plan.evaluator().unwrap();
+        let column = |n: &str| table.index(n).unwrap();
+        for k in 0..table.rows() {
+            let row = evaluator.at(table.row(k)[0]).unwrap();
+            for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{name} {} at row {k}",
+                    table.names()[j]
+                );
+            }
+        }
+        let Hand::SphereThreePlanes(description) = &plan.hand else {
+            unreachable!()
+        };
+        let resolved = description.resolve().unwrap();
+        let (m, radius) = (&resolved.motion, resolved.radius);
+        let (t0, duration, samples) = (m.start_time, m.duration, m.samples);
+        let h = duration / (samples - 1) as f64;
+        let pose = ["x_o", "y_o", "z_o", "phi", "theta", "psi"].map(column);
+        let pose_rates = [
+            "x_o_dot",
+            "y_o_dot",
+            "z_o_dot",
+            "phi_dot",
+            "theta_dot",
+            "psi_dot",
+        ]
+        .map(column);
+        let contacts = ["y_c1", "z_c1", "x_c2", "z_c2", "x_c3", "y_c3"].map(column);
+        let at = |t: f64| evaluator.at(t).unwrap();
+        // R u with u = (ω_z, −ω_y, −ω_x), ω of (10) for Ω = R_z(φ) R_y(θ) R_x(ψ)
+        let rolling = |row: &[f64]| {
+            let [phi, theta] = [row[pose[3]], row[pose[4]]];
+            let [df, dt, dp] = [row[pose_rates[3]], row[pose_rates[4]], row[pose_rates[5]]];
+            let omega = [
+                -dt * phi.sin() + dp * phi.cos() * theta.cos(),
+                dt * phi.cos() + dp * phi.sin() * theta.cos(),
+                df - dp * theta.sin(),
+            ];
+            [radius * omega[2], -radius * omega[1], -radius * omega[0]]
+        };
+        let scale = contacts
+            .iter()
+            .flat_map(|&c| (0..table.rows()).map(move |k| table.row(k)[c]))
+            .fold(radius, |m, v| m.max(v.abs()));
+        let c0 = table.row(0);
+        let rule = flathand::quadrature::GaussLegendre::new(16);
+        for fraction in [0.137, 0.5, 0.861] {
+            for k in [1, (samples - 1) / 3, (samples - 1) / 2, samples - 2] {
+                let t_k = table.row(k)[0];
+                let t = t_k + fraction * h;
+                let row = at(t);
+                assert_eq!(row[0], t);
+                for i in 0..6 {
+                    let p = Polynomial::rest_to_rest(
+                        t0,
+                        duration,
+                        resolved.start[i],
+                        resolved.goal[i],
+                        m.kappa,
+                    )
+                    .unwrap();
+                    assert!(
+                        (row[pose[i]] - p.value(t)).abs() <= 1e-14,
+                        "{name} pose {i} at {t}"
+                    );
+                    assert!(
+                        (row[pose_rates[i]] - p.derivative(t, 1)).abs() <= 1e-14,
+                        "{name} rate {i}"
+                    );
+                }
+                let ru = rolling(&row);
+                for (i, input) in ["u1", "u2", "u3"].into_iter().enumerate() {
+                    assert!(
+                        (radius * row[column(input)] - ru[i]).abs() <= 1e-15,
+                        "{name} {input} at {t}"
+                    );
+                }
+                // (18), misprint 1
+                let c = contacts.map(|j| row[j]);
+                let d = |i: usize| c[i] - c0[contacts[i]];
+                assert!((d(2) - d(0)).abs() <= 1e-17, "{name} x_c2 at {t}");
+                assert!((d(4) + d(1)).abs() <= 1e-17, "{name} x_c3 at {t}");
+                assert!((d(5) - d(3)).abs() <= 1e-17, "{name} y_c3 at {t}");
+                // (15), misprint 8: plane 1 at p_o − (R, y_C1, z_C1)
+                let plane_1 = ["x_d1", "y_d1", "z_d1"].map(|n| row[column(n)]);
+                let centre = [row[pose[0]], row[pose[1]], row[pose[2]]];
+                assert_eq!(
+                    plane_1,
+                    [centre[0] - radius, centre[1] - c[0], centre[2] - c[1]]
+                );
+                // the integral variables: row k's plus a fine quadrature of R u
+                let (mid, half) = (0.5 * (t_k + t), 0.5 * (t - t_k));
+                let mut increment = [0.0; 3];
+                for (x, w) in rule.nodes().iter().zip(rule.weights()) {
+                    let r = rolling(&at(mid + half * x));
+                    for i in 0..3 {
+                        increment[i] += w * r[i] * half;
+                    }
+                }
+                let tolerance = 1e-14 * scale;
+                let moving = k == (samples - 1) / 3 || k == (samples - 1) / 2;
+                for (i, j) in [0, 1, 3].into_iter().enumerate() {
+                    let error = c[j] - (table.row(k)[contacts[j]] + increment[i]);
+                    worst = worst.max(error.abs() / scale);
+                    assert!(
+                        error.abs() <= tolerance,
+                        "{name} {} at {t}: {error:e} m",
+                        table.names()[contacts[j]]
+                    );
+                    assert!(
+                        !moving || increment[i].abs() >= 1e3 * tolerance,
+                        "{name}: increment {i} is {:e} m",
+                        increment[i]
+                    );
+                }
+            }
+        }
+        let end = m.end_time();
+        for outside in [end + 1e-3, t0 - 1e-3, f64::NEG_INFINITY] {
+            let error = plan.at(outside).unwrap_err();
+            assert!(
+                matches!(error, Error::OutsidePlan { .. }),
+                "{name}: {error}"
+            );
+            assert_eq!(error.exit_code(), 2);
+        }
+        assert!(plan.at(f64::NAN).is_err());
+        let mut other = plan.clone();
+        other.trajectory = flathand::Table::with_capacity(vec!["t".into()], 1);
+        let error = other.at(0.5 * (t0 + end)).unwrap_err();
+        assert!(matches!(error, Error::Column { .. }), "{name}: {error}");
+        assert_eq!(error.exit_code(), 2);
+    }
+    println!("integral variables between samples: worst {worst:.2e} of max(R, |contact|)");
+}

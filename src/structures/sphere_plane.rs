@@ -41,7 +41,9 @@
 //!
 //! The derivatives of the flat output's maps are computed exactly with truncated Taylor series
 //! ([`crate::jet`]), never by finite differences. Every planner makes one pass over the samples; a
-//! row is the planner's evaluation at its time ([`SpherePlane::kinematics`]).
+//! row is the planner's evaluation at its time ([`SpherePlane::kinematics`]). Between samples the
+//! plan is the same evaluation at any time ([`crate::Plan::at`]), the contact point continued from
+//! the sample before by the planner's quadrature rule.
 //!
 //! # Singular sets between samples
 //! Each sample is checked where it is computed; between two samples (docs/spheres.md, "Singular
@@ -795,44 +797,109 @@ impl SpherePlane {
         let mut contact = quadrature::HermiteIntegral::new(start, times.len(), planner.travel);
         let mut previous = f64::NEG_INFINITY;
         for &t in times {
-            let (mut sample, integrand) = planner.sample(t, radius);
-            let x_c = contact.advance(t, integrand, |t| planner.sample(t, radius).1);
-            let theta = (sample.kinematics.angles[1], sample.cos_theta);
-            check_monotone_chart(theta, planner.chart_crossing, previous, t)?;
+            let row = table.push_zeroed_row();
+            self.integral_row(planner, t, previous, row, |integrand| {
+                contact.advance(t, integrand, |t| planner.sample(t, radius).1)
+            })?;
             previous = t;
-            sample.kinematics.contact = x_c;
-            self.write_row(table.push_zeroed_row(), t, &sample);
         }
         Ok(())
+    }
+
+    /// One row of a plan with integral variables at t: the sample ([`Integral::sample`]), the
+    /// contact point that `contact` integrates up to t from the integrand at t, the chart at t and
+    /// since `previous` ([`check_monotone_chart`]), the row written into `row`.
+    #[inline(always)]
+    fn integral_row<P: AlongProfile>(
+        &self,
+        planner: &Integral<P>,
+        t: f64,
+        previous: f64,
+        row: &mut [f64],
+        contact: impl FnOnce(quadrature::HermiteSample<2>) -> SVector<f64, 2>,
+    ) -> Result<()> {
+        let (mut sample, integrand) = planner.sample(t, self.resolved.radius);
+        let x_c = contact(integrand);
+        let theta = (sample.kinematics.angles[1], sample.cos_theta);
+        check_monotone_chart(theta, planner.chart_crossing, previous, t)?;
+        sample.kinematics.contact = x_c;
+        self.write_row(row, t, &sample);
+        Ok(())
+    }
+
+    /// [`Structure::row_at`] for the planners with integral variables: the row at t as
+    /// [`SpherePlane::integral_row`] writes a sample, with the contact point continued from the
+    /// last sample $t_k \le t$ of `plan` by the planner's Hermite rule over $[t_k, t]$
+    /// ([`continue_quadrature`]).
+    fn integral_row_at<P: AlongProfile>(
+        &self,
+        planner: &Integral<P>,
+        t: f64,
+        plan: &Table,
+    ) -> Result<Vec<f64>> {
+        let radius = self.resolved.radius;
+        let k = last_sample_at_or_before(plan, &self.names, self.columns.t, t)?;
+        let (t_k, from) = (plan.value(k, self.columns.t), plan.row(k));
+        let start = SVector::<f64, 2>::from(self.columns.contact.map(|c| from[c]));
+        let samples = self.resolved.motion.samples;
+        let mut row = vec![0.0; self.names.len()];
+        self.integral_row(planner, t, t_k, &mut row, |integrand| {
+            let from = (t_k, planner.sample(t_k, radius).1);
+            let sample = |t| planner.sample(t, radius).1;
+            continue_quadrature(
+                start,
+                from,
+                (t, integrand),
+                (samples, planner.travel),
+                sample,
+            )
+        })?;
+        Ok(row)
     }
 
     /// The rows of a `flat_output` plan, sample by sample ([`FlatOutput::values`]): the chart and
     /// the distance to the flat output's singular set at the sample and since the previous one
     /// ([`FlatOutput::check_between`]), the row.
     fn flat_rows(&self, planner: &FlatOutput, times: &[f64], table: &mut Table) -> Result<()> {
-        let radius = self.resolved.radius;
         let mut previous: Option<(f64, Watched)> = None;
         for &t in times {
-            let values = planner.values(t, radius);
-            if values.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
-                check_chart(values.kinematics.angles[1], t)?;
-            }
-            let watched = Watched::of(&values);
-            if !watched.distance.is_regular() {
-                values.check_regular(t)?;
-            }
-            if let Some(previous) = previous {
-                planner.check_between(radius, previous, (t, watched))?;
-            }
+            let watched = self.flat_row(planner, t, previous, table.push_zeroed_row())?;
             previous = Some((t, watched));
-            let sample = Sample {
-                kinematics: values.kinematics,
-                omega: values.omega,
-                cos_theta: values.cos_theta,
-            };
-            self.write_row(table.push_zeroed_row(), t, &sample);
         }
         Ok(())
+    }
+
+    /// One row of a `flat_output` plan at t ([`FlatOutput::values`]): the chart and the distance
+    /// to the flat output's singular set at t and, when `previous` is given, since that sample
+    /// ([`FlatOutput::check_between`]); the row is written into `row`, and what the checks watch
+    /// at t is returned.
+    #[inline(always)]
+    fn flat_row(
+        &self,
+        planner: &FlatOutput,
+        t: f64,
+        previous: Option<(f64, Watched)>,
+        row: &mut [f64],
+    ) -> Result<Watched> {
+        let radius = self.resolved.radius;
+        let values = planner.values(t, radius);
+        if values.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
+            check_chart(values.kinematics.angles[1], t)?;
+        }
+        let watched = Watched::of(&values);
+        if !watched.distance.is_regular() {
+            values.check_regular(t)?;
+        }
+        if let Some(previous) = previous {
+            planner.check_between(radius, previous, (t, watched))?;
+        }
+        let sample = Sample {
+            kinematics: values.kinematics,
+            omega: values.omega,
+            cos_theta: values.cos_theta,
+        };
+        self.write_row(row, t, &sample);
+        Ok(watched)
     }
 }
 
@@ -850,6 +917,97 @@ impl Structure for SpherePlane {
         let hand = Hand::SpherePlane(self.resolved.description());
         Ok(Plan::new(hand, table))
     }
+
+    /// The row at t as the planner writes a sample at t. `flat_output` has no integral variable:
+    /// every column is the forward map of Proposition 3 at t, checked at t (the chart and the
+    /// distance to the singular set; the sample intervals were screened when the plan was made),
+    /// so at a sample time it is that row bit for bit. `no_pivoting` and `rest_to_rest` continue
+    /// the contact point $(x_C, y_C)$ (and the plane's position $-(x_C, y_C)$) from the last
+    /// sample $t_k \le t$ of `plan` by the planner's two-point Hermite rule of order six over
+    /// $[t_k, t]$, with the planner's number of sub-intervals ([`quadrature::HermiteIntegral`]):
+    /// at $t = t_k$ it is row k bit for bit, between samples the rule's error on a shorter
+    /// interval ($h^7 \max|f^{(6)}|/100800$ per sub-interval of length h).
+    ///
+    /// # Errors
+    /// [`Error::Column`] when `plan` does not have this planner's columns or no sample at or
+    /// before t; [`Error::Singular`] at a t outside the RPY chart or on the flat output's singular
+    /// set.
+    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
+        match &self.planner {
+            Planner::NoPivoting(p) => self.integral_row_at(p, t, plan),
+            Planner::RestToRest(p) => self.integral_row_at(p, t, plan),
+            Planner::FlatOutput(p) => {
+                let mut row = vec![0.0; self.names.len()];
+                self.flat_row(p, t, None, &mut row)?;
+                Ok(row)
+            }
+        }
+    }
+}
+
+/// The index k of the last row of `plan` whose time (column `t`) is at or before `t`, for
+/// [`Structure::row_at`] of a structure whose columns are `names`.
+///
+/// # Errors
+/// [`Error::Column`] naming the first column of `plan` that differs from `names` (a table that is
+/// not a plan of this hand), or `t` when no sample is at or before `t`.
+pub(crate) fn last_sample_at_or_before(
+    plan: &Table,
+    names: &[String],
+    t_column: Column,
+    t: f64,
+) -> Result<usize> {
+    if plan.names() != names {
+        let differs = (0..names.len().max(plan.names().len()))
+            .find(|&i| names.get(i) != plan.names().get(i))
+            .unwrap_or(0);
+        let column = names
+            .get(differs)
+            .or(plan.names().get(differs))
+            .cloned()
+            .unwrap_or_default();
+        return Err(Error::Column {
+            column,
+            reason: format!(
+                "is not column {differs} of the table: the table is not a plan of this hand, \
+                 whose integral variables continue from its rows"
+            ),
+        });
+    }
+    // the times increase: the first row after t, by bisection
+    let (mut low, mut high) = (0, plan.rows());
+    while low < high {
+        let middle = low + (high - low) / 2;
+        if plan.value(middle, t_column) <= t {
+            low = middle + 1;
+        } else {
+            high = middle;
+        }
+    }
+    low.checked_sub(1).ok_or_else(|| Error::Column {
+        column: "t".into(),
+        reason: format!("has no sample at or before t = {t} s to continue the integrals from"),
+    })
+}
+
+/// The integral variables at t continued from their value `start` at the sample $t_k$ (`from`: the
+/// time and the integrand there) by the planner's Hermite rule ([`quadrature::HermiteIntegral`],
+/// the same sub-intervals as on a sample interval of a plan of `samples` samples whose angles
+/// travel `travel` rad) up to `to` (t and the integrand there); `integrand` evaluates it between.
+/// At $t = t_k$ it is `start` itself.
+pub(crate) fn continue_quadrature<const N: usize>(
+    start: SVector<f64, N>,
+    from: (f64, quadrature::HermiteSample<N>),
+    to: (f64, quadrature::HermiteSample<N>),
+    (samples, travel): (usize, f64),
+    mut integrand: impl FnMut(f64) -> quadrature::HermiteSample<N>,
+) -> SVector<f64, N> {
+    if to.0 == from.0 {
+        return start;
+    }
+    let mut integral = quadrature::HermiteIntegral::new(start, samples, travel);
+    integral.advance(from.0, from.1, &mut integrand);
+    integral.advance(to.0, to.1, integrand)
 }
 
 /// Number of equal pieces of the motion on which [`FlatOutput`] bounds the derivatives of φ and θ

@@ -32,7 +32,9 @@
 //! sample grid ([`quadrature::HermiteIntegral`]): one pass over the samples, no evaluation between
 //! them on grids of 1001 samples or more (while the angles travel at most 10 rad;
 //! [`quadrature::hermite_substeps`]), one sample at a time: a row is
-//! [`SphereThreePlanes::kinematics`] at its time.
+//! [`SphereThreePlanes::kinematics`] at its time. Between samples the plan is the same evaluation
+//! at any time ([`crate::Plan::at`]), the integral variables continued from the sample before by
+//! the same rule.
 //!
 //! # The RPY chart between samples
 //! θ(t) = θ_I + Δθ s(t) with s increasing from 0 to 1, so θ passes every value between θ_I and
@@ -57,7 +59,8 @@ use crate::rotations::{self, angular_velocity};
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::singular;
 use crate::structures::sphere_plane::{
-    boundary, check_monotone_chart, check_pitch, put, reintegration_checks, vector, Sphere,
+    boundary, check_monotone_chart, check_pitch, continue_quadrature, last_sample_at_or_before,
+    put, reintegration_checks, vector, Sphere,
 };
 use crate::verification::sampled::{LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
@@ -485,6 +488,37 @@ impl SphereThreePlanes {
     }
 }
 
+impl SphereThreePlanes {
+    /// The largest travel of the three angles, rad: the integrand oscillates with them, and the
+    /// quadrature is sized by it ([`quadrature::hermite_substeps`]).
+    fn travel(&self) -> f64 {
+        self.angles
+            .travel()
+            .iter()
+            .fold(0.0_f64, |m, d| m.max(d.abs()))
+    }
+
+    /// One row at t: the sample ([`SphereThreePlanes::sample`]), the integral variables that
+    /// `integral` gives at t from the integrand at t, the chart at t and since `previous`
+    /// ([`check_monotone_chart`]), the row written into `row`.
+    #[inline(always)]
+    fn row(
+        &self,
+        t: f64,
+        previous: f64,
+        row: &mut [f64],
+        integral: impl FnOnce(HermiteSample<3>) -> SVector<f64, 3>,
+    ) -> Result<()> {
+        let sample = self.sample(t);
+        let integral = integral(sample.integrand);
+        let k = &sample.kinematics;
+        let theta = (k.angles[1], sample.cos_theta);
+        check_monotone_chart(theta, self.chart_crossing, previous, t)?;
+        self.write_row(row, t, k, integral.into());
+        Ok(())
+    }
+}
+
 /// One sample of [`SphereThreePlanes::sample`].
 #[derive(Debug, Clone, Copy)]
 struct ThreePlanesSample {
@@ -507,25 +541,46 @@ impl Structure for SphereThreePlanes {
         let c0 = self.resolved.contacts;
         let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         let start = SVector::<f64, 3>::new(c0[0], c0[1], c0[3]);
-        // the integrand oscillates with the angles: size the quadrature by their travel
-        let travel = self
-            .angles
-            .travel()
-            .iter()
-            .fold(0.0_f64, |m, d| m.max(d.abs()));
-        let mut integral = quadrature::HermiteIntegral::new(start, times.len(), travel);
+        let mut integral = quadrature::HermiteIntegral::new(start, times.len(), self.travel());
         let mut previous = f64::NEG_INFINITY;
         for &t in &times {
-            let sample = self.sample(t);
-            let integral = integral.advance(t, sample.integrand, |t| self.sample(t).integrand);
-            let k = &sample.kinematics;
-            let theta = (k.angles[1], sample.cos_theta);
-            check_monotone_chart(theta, self.chart_crossing, previous, t)?;
+            self.row(t, previous, table.push_zeroed_row(), |integrand| {
+                integral.advance(t, integrand, |t| self.sample(t).integrand)
+            })?;
             previous = t;
-            self.write_row(table.push_zeroed_row(), t, k, integral.into());
         }
         let hand = Hand::SphereThreePlanes(self.resolved.description());
         Ok(Plan::new(hand, table))
+    }
+
+    /// The row at t as the planner writes a sample at t (the body of its loop), with the
+    /// integral variables $(y_{C1}, z_{C1}, z_{C2})$ continued from the last sample $t_k \le t$
+    /// of `plan` by the planner's two-point Hermite rule of order six over $[t_k, t]$, with the
+    /// planner's number of sub-intervals ([`quadrature::HermiteIntegral`]); the other contact
+    /// coordinates (18) and the planes (15) follow from them as in a sample. At $t = t_k$ it is
+    /// row k bit for bit; between samples the error is the rule's on a shorter interval
+    /// ($h^7 \max|f^{(6)}|/100800$ per sub-interval of length h).
+    ///
+    /// # Errors
+    /// [`crate::Error::Column`] when `plan` does not have this structure's columns or no sample at
+    /// or before t; [`crate::Error::Singular`] at a t outside the RPY chart.
+    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
+        let c = &self.columns;
+        let k = last_sample_at_or_before(plan, &self.names, c.t, t)?;
+        let (t_k, from) = (plan.value(k, c.t), plan.row(k));
+        let start = SVector::<f64, 3>::new(
+            from[c.contacts[0]],
+            from[c.contacts[1]],
+            from[c.contacts[3]],
+        );
+        let quadrature = (self.resolved.motion.samples, self.travel());
+        let mut row = vec![0.0; self.names.len()];
+        self.row(t, t_k, &mut row, |integrand| {
+            let from = (t_k, self.sample(t_k).integrand);
+            let sample = |t| self.sample(t).integrand;
+            continue_quadrature(start, from, (t, integrand), quadrature, sample)
+        })?;
+        Ok(row)
     }
 }
 
