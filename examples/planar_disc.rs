@@ -27,7 +27,7 @@ fn run(path: &str) -> flathand::Result<()> {
     let hand = Hand::from_file(path)?;
     let verified = plan_and_verify(&hand)?;
     let (plan, report) = (&verified.plan, &verified.report);
-    let times = plan.trajectory.times();
+    let times = plan.trajectory.column("t").expect("the sample times");
     println!(
         "{}: {} samples over [{}, {}] s",
         report.structure,
@@ -54,7 +54,10 @@ fn run(path: &str) -> flathand::Result<()> {
     }
     println!("peak joint torques |τ| (prismatic joints: N):");
     for name in plan.torque_columns() {
-        let values = plan.trajectory.expect(name);
+        let values = plan
+            .trajectory
+            .column(name)
+            .expect("a column of the output contract");
         let (at, peak) = values
             .iter()
             .enumerate()

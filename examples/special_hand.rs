@@ -12,7 +12,7 @@ fn main() -> flathand::Result<()> {
         let verified = plan_and_verify(&Hand::from_file(&path)?)?;
         let table = &verified.plan.trajectory;
         println!("{file}:");
-        let at_start = |name: &str| table.expect(name)[0];
+        let at_start = |name: &str| table.column(name).expect("a column of the output contract")[0];
         for i in 1..=3 {
             println!(
                 "  f{i}(0) = ({:+.4}, {:+.4}, {:+.4}) N, cos_{i}(0) = {:+.4}",

@@ -11,7 +11,13 @@ fn main() -> flathand::Result<()> {
         let path = format!("{}/hands/{file}", env!("CARGO_MANIFEST_DIR"));
         let verified = plan_and_verify(&Hand::from_file(&path)?)?;
         let table = &verified.plan.trajectory;
-        let last = |name: &str| *table.expect(name).last().unwrap();
+        let last = |name: &str| {
+            *table
+                .column(name)
+                .expect("a column of the output contract")
+                .last()
+                .unwrap()
+        };
         println!("{file}:");
         println!(
             "  final orientation (φ, θ, ψ) = ({:.6}, {:.6}, {:.6}) rad",

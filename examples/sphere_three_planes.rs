@@ -13,7 +13,13 @@ fn main() -> flathand::Result<()> {
     );
     let verified = plan_and_verify(&Hand::from_file(path)?)?;
     let table = &verified.plan.trajectory;
-    let last = |name: &str| *table.expect(name).last().unwrap();
+    let last = |name: &str| {
+        *table
+            .column(name)
+            .expect("a column of the output contract")
+            .last()
+            .unwrap()
+    };
     println!("contact points in the planes' frames at t_F (m):");
     for (a, b) in [("y_c1", "z_c1"), ("x_c2", "z_c2"), ("x_c3", "y_c3")] {
         println!("  ({a}, {b}) = ({:+.6e}, {:+.6e})", last(a), last(b));

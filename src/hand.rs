@@ -8,8 +8,10 @@
 //! Angles may be written as numbers (radians) or as short expressions in the paper's style: `"7pi/6"`,
 //! `"-π/3"`, `"pi"`, `"30 deg"`, `"45°"` (see [`Angle`]).
 //!
-//! After [`Hand::validate`] every optional field holds its default, so that serialising the [`Hand`]
-//! gives the resolved description written to `plan.json`.
+//! A [`Hand`] holds what the file says: an optional field left out stays `None`, and nothing in it is
+//! ever changed by flathand. Each structure's `resolve` computes the defaults from the current
+//! values (so a hand edited in code resolves anew) into a resolved type with no `Option` left, and
+//! its `description()` writes every default out — what `plan.json` holds (`Plan::hand` is that description).
 
 use crate::{Error, Result};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -41,7 +43,8 @@ pub enum Hand {
 
 impl Hand {
     /// Parses a hand description from TOML text; `origin` names the text in error messages (a path or
-    /// `<string>`). The result is validated and its defaults are filled in.
+    /// `<string>`). The result is checked against the physics ([`Hand::validate`]); its optional
+    /// fields stay as the text gives them.
     ///
     /// A text longer than [`MAX_HAND_FILE_BYTES`] is refused before it is parsed.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Hand> {
@@ -88,7 +91,7 @@ impl Hand {
                 ),
             )
         })?;
-        let mut hand = (entry.parse_toml)(&body).map_err(parse)?;
+        let hand = (entry.parse_toml)(&body).map_err(parse)?;
         hand.validate()?;
         Ok(hand)
     }
@@ -104,14 +107,10 @@ impl Hand {
         Self::from_toml_str(&text, &path.as_ref().display().to_string())
     }
 
-    /// Checks every value against the physics and fills in defaults (idempotent).
-    pub fn validate(&mut self) -> Result<()> {
-        match self {
-            Hand::PlanarDisc(h) => h.validate(),
-            Hand::SpherePlane(h) => h.validate(),
-            Hand::SphereThreePlanes(h) => h.validate(),
-            Hand::SpecialHand(h) => h.validate(),
-        }
+    /// Checks every value against the physics (by resolving the description; the hand itself is
+    /// not changed).
+    pub fn validate(&self) -> Result<()> {
+        self.description().validate()
     }
 
     /// The structure's name as written in the hand file (`planar_disc`, …).

@@ -345,7 +345,7 @@ fn run_plan(
 fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
     let mut text = String::new();
     let table = &verified.plan.trajectory;
-    let times = table.times();
+    let times = table.column("t").unwrap_or_default();
     let _ = writeln!(
         text,
         "{name}: {} — {} samples over [{}, {}] s, {} columns",
@@ -393,7 +393,7 @@ fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
     if !torques.is_empty() {
         let mut peak = 0.0_f64;
         for name in &torques {
-            for v in table.expect(name) {
+            for v in table.column(name).unwrap_or_default() {
                 peak = peak.max(v.abs());
             }
         }

@@ -112,20 +112,6 @@ impl Table {
         let n = self.names.len();
         Some(self.data.iter().skip(j).step_by(n).copied().collect())
     }
-
-    /// The column called `name`.
-    ///
-    /// # Panics
-    /// If it is absent: for verification code that reads the columns its own structure writes.
-    pub fn expect(&self, name: &str) -> Vec<f64> {
-        self.column(name)
-            .unwrap_or_else(|| panic!("the plan has no column `{name}`"))
-    }
-
-    /// The sample times (the `t` column).
-    pub fn times(&self) -> Vec<f64> {
-        self.expect("t")
-    }
 }
 
 /// The result of planning a hand description: the resolved hand and the sampled trajectory.
@@ -269,7 +255,7 @@ mod tests {
         t.push_row(&[0.5, 2.0]);
         assert_eq!(t.rows(), 2);
         assert_eq!(t.column("x").unwrap(), vec![1.0, 2.0]);
-        assert_eq!(t.times(), vec![0.0, 0.5]);
+        assert_eq!(t.column("t").unwrap(), vec![0.0, 0.5]);
         assert_eq!(t.row(1), &[0.5, 2.0]);
         t.push_zeroed_row()[1] = 3.0;
         assert_eq!(t.rows(), 3);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{assert_fails, hand, plan_and_report, with_column};
+use common::{assert_fails, hand, plan_and_report, with_column, ByName};
 
 /// The hand file's text with `samples = n`.
 fn with_samples(text: &str, samples: usize) -> String {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{assert_fails, hand, plan_and_report, with_column};
+use common::{assert_fails, hand, plan_and_report, with_column, ByName};
 
 fn shipped(name: &str) -> String {
     std::fs::read_to_string(format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()

@@ -64,7 +64,7 @@ impl Hand {
                 crate::error::one_line(name, crate::error::MAX_VALUE_CHARS)
             ))
         })?;
-        let mut hand = (entry.parse_json)(value).map_err(|e| parse(e.to_string()))?;
+        let hand = (entry.parse_json)(value).map_err(|e| parse(e.to_string()))?;
         hand.validate()?;
         Ok(hand)
     }

@@ -110,3 +110,20 @@ pub fn profile_inverse(value: f64) -> f64 {
     }
     0.5 * (lo + hi)
 }
+
+/// Columns of a plan's table by name, for tests (a missing column fails the test).
+pub trait ByName {
+    /// The column `name`.
+    fn expect(&self, name: &str) -> Vec<f64>;
+    /// The `t` column.
+    fn times(&self) -> Vec<f64> {
+        self.expect("t")
+    }
+}
+
+impl ByName for flathand::Table {
+    fn expect(&self, name: &str) -> Vec<f64> {
+        self.column(name)
+            .unwrap_or_else(|| panic!("the plan has no column `{name}`"))
+    }
+}
