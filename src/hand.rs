@@ -356,7 +356,12 @@ impl Motion {
     /// than 2 or more than [`MAX_SAMPLES`] samples, a sample spacing below
     /// [`TIME_RESOLUTION_FACTOR`] times the time resolution at the ends, κ above
     /// [`crate::interpolation::MAX_KAPPA`].
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    ///
+    /// An accepted duration is rounded to the grid of f64 times at the end: T becomes
+    /// $\mathrm{fl}(t_I + T) - t_I$, so that $t_I + T$ is exactly the last sample time and the
+    /// planners reach the goal there (a change of at most ε|t_F|/2, below 10⁻³ of the sample
+    /// spacing by the time-resolution condition; none when t_I = 0).
+    pub fn validate(&mut self, prefix: &str) -> Result<()> {
         finite(format_args!("{prefix}.start_time"), self.start_time)?;
         if self.start_time.abs() > MAX_START_TIME {
             return Err(Error::field(
@@ -413,6 +418,12 @@ impl Motion {
                     crate::interpolation::MAX_KAPPA
                 ),
             ));
+        }
+        // fl(t_I + T) − t_I is exact when t_I and t_F are within a factor of two (Sterbenz);
+        // otherwise |t_I| is small against T and the end time is represented to ε T already
+        let rounded = (self.start_time + self.duration) - self.start_time;
+        if self.start_time + rounded == self.start_time + self.duration {
+            self.duration = rounded;
         }
         Ok(())
     }

@@ -1,0 +1,70 @@
+//! Reproducers of the false refusals the random-hand properties (`tests/properties.rs`) found: valid
+//! hands whose plans failed their own verification (exit code 1). Each test fails on the flathand
+//! before its fix.
+
+use flathand::{plan_and_verify, Hand};
+
+fn plan(text: &str) -> flathand::VerifiedPlan {
+    let hand = Hand::from_toml_str(text, "<finding>").unwrap_or_else(|e| panic!("refused: {e}"));
+    plan_and_verify(&hand).unwrap_or_else(|e| panic!("exit {}: {e}", e.exit_code()))
+}
+
+/// The value of column `name` at the last sample.
+fn last(verified: &flathand::VerifiedPlan, name: &str) -> f64 {
+    let column = verified.plan.trajectory.expect(name);
+    column[column.len() - 1]
+}
+
+/// A `flat_output` plan whose end time t_I + T is not an f64 (t_I ≈ −9.9·10⁵ s): the last sample is
+/// at fl(t_I + T), where the planner evaluated its polynomials 6·10⁻¹¹ s before the goal; with rates
+/// of 0.4 rad/s and accelerations of 10² rad/s² at the end, the goal was missed by 2·10⁻⁸ (before:
+/// exit 1, `boundary = 7.6e-9`). The duration is now rounded to fl(t_I + T) − t_I, and the last
+/// sample *is* the goal.
+#[test]
+fn a_flat_output_plan_whose_end_time_is_not_an_f64_meets_its_goal() {
+    let verified = plan(
+        "structure = \"sphere_plane\"\nplanner = \"flat_output\"\n\
+         [motion]\nduration = 1.125277998367456\nstart_time = -9.885830643291736e5\nsamples = 51\n\
+         [object]\nradius = 1.0\n\
+         [start]\nphi = 0.0\ntheta = 0.9861219629816611\npsi = 0.0\n\
+         rates = [2.658496160529267, -1.3531028311782147, 0.0]\n\
+         [goal]\nphi = 2.4730621707616267\ntheta = 0.0\npsi = 0.0\nx_c = 0.0\ny_c = 0.0\n\
+         rates = [0.43954688074405174, 0.0, 0.0]\n",
+    );
+    assert!(verified.report.passed);
+    let boundary = verified.report.check("boundary").unwrap();
+    assert!(boundary.relative < 1e-14, "{boundary}");
+    assert!((last(&verified, "phi") - 2.4730621707616267).abs() < 1e-15);
+    assert!((last(&verified, "phi_dot") - 0.43954688074405174).abs() < 1e-15);
+    assert!(last(&verified, "psi_dot").abs() < 1e-13);
+    // the last sample time is the hand's t_I + T, the duration rounded to the time grid
+    let Hand::SpherePlane(hand) = &verified.plan.hand else {
+        panic!("a sphere-plane hand")
+    };
+    let motion = &hand.motion;
+    assert_eq!(last(&verified, "t"), motion.start_time + motion.duration);
+    assert!((motion.duration - 1.125277998367456).abs() < 1e-10);
+}
+
+/// The same with κ = 0 (a linear ramp, rates not zero at the goal) for the structures whose plans
+/// are rest-to-rest otherwise: the planar disc and the special hand at t_I = 987654.321 s with a
+/// duration of 1.0317 s (before: exit 1, `boundary = 1.1e-11` and `6.7e-12`).
+#[test]
+fn kappa_zero_plans_at_a_large_start_time_meet_their_goal() {
+    for (name, goal_column, goal) in [
+        ("planar_disc.toml", "z_o", 0.13),
+        ("special_hand.toml", "z_o", 0.2),
+    ] {
+        let text = std::fs::read_to_string(format!("{}/hands/{name}", env!("CARGO_MANIFEST_DIR")))
+            .unwrap()
+            .replace(
+                "duration = 1.0",
+                "duration = 1.0317\nstart_time = 987654.321",
+            )
+            .replace("kappa = 4", "kappa = 0")
+            .replace("samples = 1001", "samples = 101");
+        let verified = plan(&text);
+        assert!(verified.report.passed, "{name}");
+        assert_eq!(last(&verified, goal_column), goal, "{name}");
+    }
+}
