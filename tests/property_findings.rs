@@ -68,3 +68,47 @@ fn kappa_zero_plans_at_a_large_start_time_meet_their_goal() {
         assert_eq!(last(&verified, goal_column), goal, "{name}");
     }
 }
+
+/// `no_pivoting` with a small pitch change: θ from 0 to −0.01 rad while φ turns by −2.2 rad. The
+/// cubic ψ(θ) then turns ψ by 340 rad and back; the seed's closed form F(θ) − F(θ_I) of φ(θ)
+/// cancelled to 3·10⁹ and missed φ_F by 1.8·10⁻⁷ rad (before: exit 1, `boundary = 7.9e-8`). In the
+/// pitch travelled, φ_F is met to rounding.
+#[test]
+fn no_pivoting_with_a_small_pitch_change_meets_its_goal() {
+    let text = "structure = \"sphere_plane\"\nplanner = \"no_pivoting\"\n\
+                [motion]\nduration = 1.0\nsamples = 51\nkappa = 2\n\
+                [object]\nradius = 1.0\n\
+                [start]\nphi = 0.0\ntheta = 0.0\npsi = 0.0\n\
+                [goal]\nphi = -2.204949203787475\ntheta = -1e-2\npsi = 0.0\n";
+    let verified = plan(text);
+    assert!(verified.report.passed);
+    assert_eq!(verified.report.check("boundary").unwrap().relative, 0.0);
+    assert!((last(&verified, "phi") + 2.204949203787475).abs() < 1e-15);
+    let psi = verified.plan.trajectory.expect("psi");
+    let travel = psi.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(travel > 300.0 && travel < 400.0, "ψ travels {travel} rad");
+}
+
+/// A pitch change too small for the yaw change asked: the cubic would turn ψ by more than the
+/// 1000 rad any angle may have (here 3.4·10³ to 3.4·10¹² rad), and the plan is refused with exit
+/// code 2 naming `goal.theta` and the turn (before: exit 1 at the boundary check, or a plan of
+/// angles that sin and cos no longer resolve).
+#[test]
+fn no_pivoting_with_too_small_a_pitch_change_is_refused_naming_goal_theta() {
+    for delta in ["1e-3", "1e-6", "1e-12"] {
+        let text = format!(
+            "structure = \"sphere_plane\"\nplanner = \"no_pivoting\"\n\
+             [motion]\nduration = 1.0\nsamples = 51\n\
+             [object]\nradius = 1.0\n\
+             [start]\nphi = 0.0\ntheta = 0.0\npsi = 0.0\n\
+             [goal]\nphi = -2.2\ntheta = -{delta}\npsi = 0.0\n"
+        );
+        let hand = Hand::from_toml_str(&text, "<finding>").unwrap();
+        let error = plan_and_verify(&hand).unwrap_err();
+        let message = error.to_string();
+        assert_eq!(error.exit_code(), 2, "{message}");
+        assert!(message.contains("goal.theta"), "{message}");
+        assert!(message.contains("would turn ψ by about"), "{message}");
+        assert!(!message.contains('\n'));
+    }
+}

@@ -72,7 +72,7 @@ use crate::verification::{
     self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
 };
 use crate::{Error, Result};
-use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
+use nalgebra::{SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Hand description of the sphere on a plane (`structure = "sphere_plane"`); see
@@ -321,12 +321,8 @@ enum Planned {
     NoPivoting {
         /// θ(t) of (70).
         theta: RestToRestProfile<1>,
-        /// $a_0..a_3$ of (75).
-        psi: [f64; 4],
-        /// $\varphi_I$.
-        phi_start: f64,
-        /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
-        antiderivative_start: f64,
+        /// ψ(θ) of (75) and φ(θ) of (76).
+        cubic: NoPivotingCubic,
     },
     FlatOutput {
         phi: Polynomial,
@@ -361,17 +357,9 @@ impl SpherePlane {
         let planned = match hand.planner {
             SpherePlanePlanner::NoPivoting => {
                 let (start, goal) = (hand.start.angles(), hand.goal.angles());
-                let psi = no_pivoting_coefficients(&start, &goal)?;
+                let cubic = NoPivotingCubic::new(&start, &goal)?;
                 let theta = RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?;
-                Planned::NoPivoting {
-                    theta,
-                    psi,
-                    phi_start: start[0],
-                    antiderivative_start: {
-                        let (si, ci) = start[1].sin_cos();
-                        phi_antiderivative(&psi, start[1], si, ci)
-                    },
-                }
+                Planned::NoPivoting { theta, cubic }
             }
             SpherePlanePlanner::RestToRest => {
                 let (start, goal) = (hand.start.angles(), hand.goal.angles());
@@ -450,21 +438,12 @@ impl SpherePlane {
         let radius = self.hand.object.radius;
         // the angles and their s-derivatives X′(s), as jets in s
         let (s, angles, rates, cos_theta, g) = match &self.planned {
-            Planned::NoPivoting {
-                theta,
-                psi,
-                phi_start,
-                antiderivative_start,
-            } => {
+            Planned::NoPivoting { theta, cubic } => {
                 let s = theta.profile_derivatives(t);
                 let [[th]] = theta.derivatives_from_profile::<1>(t, &s);
                 let travel = theta.travel()[0];
-                let [a0, a1, a2, a3] = *psi;
-                // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
-                let p = th * (th * (th * a3 + a2) + a1) + a0;
-                let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
-                let p2 = th * 6.0 * a3 + 2.0 * a2;
-                let p3 = 6.0 * a3;
+                // (75) and its θ-derivatives; dψ/ds = ψ′(θ) Δθ and so on
+                let (phi_value, p, [p1, p2, p3]) = cubic.at(th);
                 let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
                 let (st, ct) = theta_jet.sin_cos();
                 let psi_slope = Jet::from_derivatives(&[
@@ -473,9 +452,6 @@ impl SpherePlane {
                     p3 * travel * travel * travel,
                 ]);
                 let phi_slope = st * psi_slope; // (76)
-                let phi_value = (phi_antiderivative(psi, th, st.value(), ct.value())
-                    - *antiderivative_start)
-                    + *phi_start;
                 let phi = phi_slope.antiderivative(phi_value);
                 let slopes = [phi_slope, Jet::from(travel), psi_slope];
                 let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
@@ -706,63 +682,176 @@ pub fn kinematics_rhs(
     )
 }
 
-/// $\varphi(\theta) - \varphi_I$ of Section 4.2: the closed-form integral of (76) from $\theta_I$.
-fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
-    let (ss, cs) = theta.sin_cos();
-    let (si, ci) = theta_start.sin_cos();
-    phi_antiderivative(a, theta, ss, cs) - phi_antiderivative(a, theta_start, si, ci)
+/// The cubic ψ(θ) of Section 4.2 (75) and the yaw φ(θ) it gives by (76), written in the pitch
+/// travelled $v = \theta - \theta_I$ so that no formula cancels for a small pitch change
+/// $\Delta = \theta_F - \theta_I$.
+///
+/// The four conditions $\psi(\theta_I) = \psi_I$, $\psi(\theta_F) = \psi_F$,
+/// $\psi''(\theta_F) = 0$ and $\varphi(\theta_F) = \varphi_F$ leave the cubic
+/// $$\psi = \psi_I + \frac{\Delta\psi}{\Delta}\,v + c_3\,P(v),\qquad P(v) = v(v - \Delta)(v - 2\Delta),$$
+/// whose slope is $\psi'(\theta) = \Delta\psi/\Delta + c_3\,p(v)$ with
+/// $p = P' = 3v^2 - 6\Delta v + 2\Delta^2$ (a cubic (75) with $a$ re-expanded about $\theta_I$).
+/// Then $\varphi - \varphi_I = \int_0^v \sin(\theta_I + w)\,\psi'\,dw = \sin\theta_I\,A(v) +
+/// \cos\theta_I\,B(v)$ with
+/// $$A = \tfrac{\Delta\psi}{\Delta}\sin v + c_3\Big(P(v) - \int_0^v p\,(1 - \cos w)\,dw\Big),\qquad
+/// B = \tfrac{\Delta\psi}{\Delta}(1 - \cos v) + c_3\int_0^v p \sin w\,dw,$$
+/// from the moments $\int_0^v w^k \sin w\,dw$ and $\int_0^v w^k (1 - \cos w)\,dw$, $k \le 2$
+/// ([`pitch_moments`]); $c_3$ solves the condition on $\varphi_F$. Since $\int_0^\Delta p = 0$, the
+/// factor of $c_3$ at $\theta_F$ is of order $\cos\theta_I\,\Delta^4/4$ (the pitch change is what
+/// lets the cubic steer φ), where the antiderivative form $F(\theta) - F(\theta_I)$ of the seed
+/// cancels to a few digits for $\Delta \lesssim 0.1$ rad; in the form above every term is of the
+/// size of the motion, and $\varphi(\theta_F) = \varphi_F$, $\psi(\theta_F) = \psi_F$,
+/// $\psi''(\theta_F) = 0$ hold to rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NoPivotingCubic {
+    /// $\theta_I$ and its sine and cosine.
+    theta_start: f64,
+    sin_start: f64,
+    cos_start: f64,
+    /// $\Delta = \theta_F - \theta_I$, rad.
+    delta: f64,
+    /// $\Delta\psi/\Delta$.
+    slope: f64,
+    /// $c_3$, rad⁻².
+    c3: f64,
+    /// $\varphi_I$, $\psi_I$.
+    phi_start: f64,
+    psi_start: f64,
 }
 
-/// An antiderivative of $\sin s\,\psi'(s)$ for the cubic (75), at $s$ with $(\sin s, \cos s)$ given.
-#[inline(always)]
-fn phi_antiderivative(a: &[f64; 4], s: f64, ss: f64, cs: f64) -> f64 {
-    -cs * a[1]
-        + (ss - s * cs) * (2.0 * a[2])
-        + (-(s * s * cs) + s * ss * 2.0 + cs * 2.0) * (3.0 * a[3])
-}
+/// Largest turn of ψ about its start the cubic of Section 4.2 may need (rad): the range of every
+/// angle of a hand file (docs/hand-format.md, "Accepted ranges"), beyond which sin and cos lose
+/// digits.
+const MAX_PSI_TRAVEL: f64 = 1e3;
 
-/// The coefficients $a_0..a_3$ of (75) from the four linear conditions of Section 4.2.
-fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result<[f64; 4]> {
-    let (ti, tf) = (start[1], goal[1]);
-    // φ(θ_F) − φ_I is linear in a: the coefficient of a_j is phi_of_theta with a = e_j
-    let unit = |j: usize| {
-        let mut e = [0.0; 4];
-        e[j] = 1.0;
-        phi_of_theta(&e, ti, tf)
-    };
-    let matrix = Matrix4::new(
-        0.0,
-        unit(1),
-        unit(2),
-        unit(3),
-        1.0,
-        ti,
-        ti * ti,
-        ti.powi(3),
-        1.0,
-        tf,
-        tf * tf,
-        tf.powi(3),
-        0.0,
-        0.0,
-        1.0,
-        3.0 * tf,
-    );
-    let rhs = Vector4::new(goal[0] - start[0], start[2], goal[2], 0.0);
-    let solution = matrix
-        .lu()
-        .solve(&rhs)
-        .filter(|s| s.iter().all(|v| v.is_finite()));
-    match solution {
-        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => Ok([a[0], a[1], a[2], a[3]]),
-        _ => Err(Error::field(
-            "goal",
-            format!(
-                "gives a singular system for the cubic ψ(θ) of Section 4.2 (θ from {ti} to {tf} \
-                 rad): φ(θ_F) does not depend on the cubic's coefficients; choose another goal pitch"
-            ),
-        )),
+impl NoPivotingCubic {
+    /// Solves the conditions of Section 4.2 between `start` and `goal` (φ, θ, ψ).
+    ///
+    /// # Errors
+    /// A field error on `goal` when the condition on φ_F does not fix $c_3$ (its coefficient is
+    /// zero), or when the cubic would turn ψ by more than [`MAX_PSI_TRAVEL`] (a pitch change too
+    /// small for the yaw change asked).
+    fn new(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result<Self> {
+        let (theta_start, delta) = (start[1], goal[1] - start[1]);
+        let (sin_start, cos_start) = theta_start.sin_cos();
+        let mut cubic = NoPivotingCubic {
+            theta_start,
+            sin_start,
+            cos_start,
+            delta,
+            slope: (goal[2] - start[2]) / delta,
+            c3: 0.0,
+            phi_start: start[0],
+            psi_start: start[2],
+        };
+        let (linear, coefficient) = cubic.phi_parts(delta);
+        let c3 = (goal[0] - start[0] - linear) / coefficient;
+        // max |P| on [0, Δ] is 2|Δ|³/(3√3), at v = Δ(1 − 1/√3)
+        let travel = (goal[2] - start[2]).abs() + c3.abs() * 0.385 * delta.abs().powi(3);
+        if !c3.is_finite() || !travel.is_finite() {
+            return Err(Error::field(
+                "goal",
+                format!(
+                    "gives a singular system for the cubic ψ(θ) of Section 4.2 (θ from {} to {} \
+                     rad): φ(θ_F) does not depend on the cubic's coefficients; choose another goal \
+                     pitch",
+                    start[1], goal[1]
+                ),
+            ));
+        }
+        if travel > MAX_PSI_TRAVEL {
+            return Err(Error::field(
+                "goal.theta",
+                format!(
+                    "changes the pitch by {delta:.3e} rad only: to turn φ by {:.3e} rad the cubic \
+                     ψ(θ) of Section 4.2 would turn ψ by about {travel:.3e} rad, more than \
+                     {MAX_PSI_TRAVEL:e} rad; give a larger pitch change or a smaller yaw change",
+                    goal[0] - start[0]
+                ),
+            ));
+        }
+        cubic.c3 = c3;
+        Ok(cubic)
     }
+
+    /// φ − φ_I at the pitch travelled `v`, as (the part of ψ's linear term, the factor of $c_3$).
+    #[inline]
+    fn phi_parts(&self, v: f64) -> (f64, f64) {
+        let [sine, one_minus_cosine, sin_v] = pitch_moments(v);
+        let d = self.delta;
+        let p_cosine = 3.0 * one_minus_cosine[2] - 6.0 * d * one_minus_cosine[1]
+            + 2.0 * d * d * one_minus_cosine[0];
+        let p_sine = 3.0 * sine[2] - 6.0 * d * sine[1] + 2.0 * d * d * sine[0];
+        let big_p = v * (v - d) * (v - 2.0 * d);
+        (
+            self.slope * (self.sin_start * sin_v[0] + self.cos_start * sine[0]),
+            self.sin_start * (big_p - p_cosine) + self.cos_start * p_sine,
+        )
+    }
+
+    /// φ, ψ and the θ-derivatives ψ′, ψ″, ψ‴ at pitch θ.
+    #[inline]
+    fn at(&self, theta: f64) -> (f64, f64, [f64; 3]) {
+        let v = theta - self.theta_start;
+        let d = self.delta;
+        let (linear, coefficient) = self.phi_parts(v);
+        let phi = self.phi_start + (linear + self.c3 * coefficient);
+        let psi = self.psi_start + (self.slope * v + self.c3 * (v * (v - d) * (v - 2.0 * d)));
+        let slopes = [
+            self.slope + self.c3 * (3.0 * v * v - 6.0 * d * v + 2.0 * d * d),
+            self.c3 * (6.0 * v - 6.0 * d),
+            6.0 * self.c3,
+        ];
+        (phi, psi, slopes)
+    }
+}
+
+/// The moments $\int_0^v w^k \sin w\,dw$ and $\int_0^v w^k(1 - \cos w)\,dw$, $k = 0, 1, 2$, and
+/// $\sin v$ (in the first entry of the third array): by their power series
+/// $\sum_n (-1)^n v^{2n+k+2}/((2n+1)!\,(2n+k+2))$ and
+/// $\sum_{n\ge1} (-1)^{n+1} v^{2n+k+1}/((2n)!\,(2n+k+1))$ for $|v| \le 1$ (ten terms: the next
+/// is below 10⁻²⁰ of the first), where the closed forms cancel, and in closed form beyond.
+#[inline]
+fn pitch_moments(v: f64) -> [[f64; 3]; 3] {
+    let (sv, cv) = v.sin_cos();
+    if v.abs() > 1.0 {
+        let cosine = [sv, v * sv + cv - 1.0, v * v * sv + 2.0 * v * cv - 2.0 * sv];
+        return [
+            [
+                1.0 - cv,
+                sv - v * cv,
+                -v * v * cv + 2.0 * v * sv + 2.0 * cv - 2.0,
+            ],
+            [
+                v - cosine[0],
+                v * v / 2.0 - cosine[1],
+                v * v * v / 3.0 - cosine[2],
+            ],
+            [sv, 0.0, 0.0],
+        ];
+    }
+    let v2 = v * v;
+    let mut sine = [0.0; 3];
+    let mut one_minus_cosine = [0.0; 3];
+    // term n of the sine series without its power: (−1)^n / (2n+1)!; of the cosine series: (−1)^(n+1)/(2n)!
+    let mut sine_factor = 1.0;
+    let mut cosine_factor = 0.5;
+    let mut sine_power = v2; // v^(2n+2)
+    let mut cosine_power = v2 * v; // v^(2n+1), from n = 1
+    for n in 0..10 {
+        let m = 2.0 * n as f64;
+        for k in 0..3 {
+            let kf = k as f64;
+            let vk = [1.0, v, v2][k];
+            sine[k] += sine_factor * sine_power * vk / (m + kf + 2.0);
+            one_minus_cosine[k] += cosine_factor * cosine_power * vk / (m + kf + 3.0);
+        }
+        sine_factor /= -(m + 2.0) * (m + 3.0);
+        cosine_factor /= -(m + 3.0) * (m + 4.0);
+        sine_power *= v2;
+        cosine_power *= v2;
+    }
+    [sine, one_minus_cosine, [sv, 0.0, 0.0]]
 }
 
 // ---------------------------------------------------------------------------------------------
