@@ -112,3 +112,24 @@ fn no_pivoting_with_too_small_a_pitch_change_is_refused_naming_goal_theta() {
         assert!(!message.contains('\n'));
     }
 }
+
+/// `no_pivoting` with a pitch change of 0.03 rad: ψ turns by 65 rad, the inputs u1, u2 reach
+/// 175 m/s while θ̇ = (u1 cos φ + u2 sin φ)/R stays below 0.01 rad/s. The interpolation errors of
+/// u1 and u2 cancel in θ̇ for the lower-order interpolant, so the allowance of the re-integration
+/// (the difference of the two interpolants' right-hand sides) missed the higher-order one's error
+/// (before: exit 1, `reintegration = 1.151e-9` at θ, 101 samples). The allowance now adds the
+/// inputs' effects one by one (`verification::sampled::reintegrate_inputs`).
+#[test]
+fn no_pivoting_whose_inputs_cancel_in_the_pitch_rate_verifies() {
+    let verified = plan(
+        "structure = \"sphere_plane\"\nplanner = \"no_pivoting\"\n\
+         [motion]\nduration = 9.585242435067888\nsamples = 101\nkappa = 4\n\
+         [object]\nradius = 6.0880598930222\n\
+         [start]\nphi = -2.0594063894220476\ntheta = -0.3260650972563081\n\
+         psi = 1.8667194747273224\nx_c = 0.2057661800917381\ny_c = 6.022850282555332\n\
+         [goal]\nphi = -2.204949203787475\ntheta = -0.2944634029011434\n\
+         psi = -1.7886668586164303\n",
+    );
+    let check = verified.report.check("reintegration").unwrap();
+    assert!(check.passed, "{check}");
+}

@@ -67,7 +67,7 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart};
-use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::verification::sampled::{reintegrate_inputs, LocalTimes, Signal};
 use crate::verification::{
     self, column, columns, spatial_material_velocity, Check, Report, Residual, Standard,
 };
@@ -720,9 +720,8 @@ struct NoPivotingCubic {
 }
 
 /// Largest turn of ψ about its start the cubic of Section 4.2 may need (rad): the range of every
-/// angle of a hand file (docs/hand-format.md, "Accepted ranges"), beyond which sin and cos lose
-/// digits.
-const MAX_PSI_TRAVEL: f64 = 1e3;
+/// angle of a hand file ([`crate::hand::MAX_ANGLE`]), beyond which sin and cos lose digits.
+const MAX_PSI_TRAVEL: f64 = crate::hand::MAX_ANGLE;
 
 impl NoPivotingCubic {
     /// Solves the conditions of Section 4.2 between `start` and `goal` (φ, θ, ψ).
@@ -1262,11 +1261,15 @@ fn reintegration(hand: &SpherePlaneHand, table: &Table) -> Result<(Check, Option
     let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
         .map(|k| SVector::<f64, 5>::from(columns.each_ref().map(|c| c[k])))
         .collect();
-    let integrated = reintegrate(&grid, &exported, radius, |interpolant, tau, x| {
-        let u = |s: &Signal| s.at(&grid, interpolant, tau)[0];
-        let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
-        kinematics_rhs(x, &inputs, radius)
-    })?;
+    // the allowance of each input separately: θ̇ = (u1 cos φ + u2 sin φ)/R cancels large inputs
+    let integrated = match &u3 {
+        Some(u3) => reintegrate_inputs(&grid, &exported, radius, [&u1, &u2, u3], |u, _, x| {
+            kinematics_rhs(x, &Vector3::from(*u), radius)
+        })?,
+        None => reintegrate_inputs(&grid, &exported, radius, [&u1, &u2], |u, _, x| {
+            kinematics_rhs(x, &Vector3::new(u[0], u[1], 0.0), radius)
+        })?,
+    };
     let mut residual = Residual::standard(
         Standard::Reintegration,
         "state (φ, θ, ψ, x_C/R, y_C/R) re-integrated by (64) or (63) (DOP853) over each sample \

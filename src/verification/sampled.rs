@@ -344,6 +344,81 @@ pub fn reintegrate<const N: usize>(
     scale: f64,
     mut rhs: impl FnMut(Interpolant, f64, &SVector<f64, N>) -> SVector<f64, N>,
 ) -> Result<Reintegrated<N>> {
+    reintegrate_with(
+        grid,
+        exported,
+        scale,
+        |evaluation, tau, x| match evaluation {
+            Evaluation::Rate(interpolant) => rhs(interpolant, tau, x),
+            Evaluation::Allowance => {
+                (rhs(Interpolant::Primary, tau, x) - rhs(Interpolant::Secondary, tau, x)).abs()
+            }
+        },
+    )
+}
+
+/// [`reintegrate`] for kinematics $\dot x = f(u, \tau, x)$ driven by `M` exported input signals
+/// $u_j$ (interpolated here, [`Signal::at`]), with an allowance that cannot cancel between the
+/// inputs: along each interval it integrates $\sum_j |f(u^{(j)}) - f(u)|$, where $u$ are the
+/// primary interpolants and $u^{(j)}$ has the secondary one in input j (at least
+/// $|f(u_{\text{secondary}}) - f(u)|$). A state component driven by a combination of inputs whose
+/// secondary errors cancel — θ̇ = (u₁ cos φ + u₂ sin φ)/R of the sphere on a plane, where the
+/// inputs are large and θ̇ small — then keeps the allowance of each input; with the difference of
+/// the combined right-hand sides alone, the primary interpolants' error exceeded three times the
+/// allowance at 51 samples.
+///
+/// # Errors
+/// [`Error::Integration`] (with the time of the plan, $t_0 + \tau$) when an integration fails.
+pub fn reintegrate_inputs<const N: usize, const M: usize>(
+    grid: &LocalTimes,
+    exported: &[SVector<f64, N>],
+    scale: f64,
+    inputs: [&Signal; M],
+    mut rhs: impl FnMut(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> Result<Reintegrated<N>> {
+    let values = |interpolant: Interpolant, tau: f64| -> [f64; M] {
+        inputs.map(|signal| signal.at(grid, interpolant, tau)[0])
+    };
+    reintegrate_with(
+        grid,
+        exported,
+        scale,
+        |evaluation, tau, x| match evaluation {
+            Evaluation::Rate(interpolant) => rhs(&values(interpolant, tau), tau, x),
+            Evaluation::Allowance => {
+                let primary = values(Interpolant::Primary, tau);
+                let secondary = values(Interpolant::Secondary, tau);
+                let rate = rhs(&primary, tau, x);
+                let combined = (rhs(&secondary, tau, x) - rate).abs();
+                let mut each = SVector::<f64, N>::zeros();
+                for j in 0..M {
+                    let mut mixed = primary;
+                    mixed[j] = secondary[j];
+                    each += (rhs(&mixed, tau, x) - rate).abs();
+                }
+                combined.sup(&each)
+            }
+        },
+    )
+}
+
+/// What [`reintegrate_with`] asks of a structure's kinematics at a time and state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Evaluation {
+    /// The rate $\dot x$ with the inputs of one interpolant.
+    Rate(Interpolant),
+    /// The integrand of the allowance: the size of the change of $\dot x$ between the
+    /// interpolants, per component.
+    Allowance,
+}
+
+/// The integrations of [`reintegrate`] and [`reintegrate_inputs`].
+fn reintegrate_with<const N: usize>(
+    grid: &LocalTimes,
+    exported: &[SVector<f64, N>],
+    scale: f64,
+    mut evaluate: impl FnMut(Evaluation, f64, &SVector<f64, N>) -> SVector<f64, N>,
+) -> Result<Reintegrated<N>> {
     // three Gauss–Legendre nodes and weights on [0, 1]
     const NODES: [(f64, f64); 3] = [
         (0.112_701_665_379_258_3, 5.0 / 18.0),
@@ -375,7 +450,7 @@ pub fn reintegrate<const N: usize>(
         };
         let mut end = |interpolant: Interpolant| -> Result<SVector<f64, N>> {
             integrate(
-                |tau, x| rhs(interpolant, tau, x),
+                |tau, x| evaluate(Evaluation::Rate(interpolant), tau, x),
                 &[a, b],
                 exported[k - 1],
                 &settings,
@@ -393,9 +468,7 @@ pub fn reintegrate<const N: usize>(
         for (node, weight) in NODES {
             let tau = a + node * (b - a);
             let x = exported[k - 1] * (1.0 - node) + primary * node;
-            let difference =
-                rhs(Interpolant::Primary, tau, &x) - rhs(Interpolant::Secondary, tau, &x);
-            allowance += difference.abs() * (weight * (b - a));
+            allowance += evaluate(Evaluation::Allowance, tau, &x) * (weight * (b - a));
         }
         states.push(primary);
         spread.push(allowance);
@@ -563,6 +636,51 @@ mod tests {
         assert!(largest_defect < delta / 100.0, "{largest_defect:e}");
         let drift = x.drift.last().unwrap()[0];
         assert!((drift + delta).abs() < 1e-3 * delta, "{drift:e}");
+    }
+
+    /// Two inputs whose interpolation errors cancel in the rate of a state component: with
+    /// ẋ = u1 − u2, u1 = 1 + g, u2 = g and g = 50 τ⁶ (steep, badly interpolated on 11
+    /// samples), the difference of the combined right-hand sides is the same for both
+    /// interpolants and the allowance of [`reintegrate`] is rounding; [`reintegrate_inputs`] keeps
+    /// each input's, at least as large as the lower-order interpolant's error in g alone.
+    #[test]
+    fn the_allowance_of_each_input_does_not_cancel() {
+        let steep = |t: f64| 50.0 * t.powi(6);
+        let u1 = table(|t| [1.0 + steep(t), 0.0, 0.0], 11, 0.0, 0);
+        let u2 = table(|t| [steep(t), 0.0, 0.0], 11, 0.0, 0);
+        let grid = LocalTimes::of(&u1).unwrap();
+        let (u1, u2) = (Signal::of(&u1, "x").unwrap(), Signal::of(&u2, "x").unwrap());
+        let exported: Vec<_> = grid
+            .tau
+            .iter()
+            .map(|t| SVector::<f64, 1>::new(*t))
+            .collect();
+        let combined = reintegrate(&grid, &exported, 1.0, |i, tau, _| {
+            SVector::<f64, 1>::new(u1.at(&grid, i, tau)[0] - u2.at(&grid, i, tau)[0])
+        })
+        .unwrap();
+        let each = reintegrate_inputs(&grid, &exported, 1.0, [&u1, &u2], |u, _, _| {
+            SVector::<f64, 1>::new(u[0] - u[1])
+        })
+        .unwrap();
+        let last = exported.len() - 1;
+        let (a, b) = (grid.tau[last - 1], grid.tau[last]);
+        // the linear interpolant's error in ∫ g over the last interval
+        let exact = 50.0 * (b.powi(7) - a.powi(7)) / 7.0;
+        let linear = (steep(a) + steep(b)) / 2.0 * (b - a);
+        assert!(
+            combined.spread[last][0] < 1e-9,
+            "{}",
+            combined.spread[last][0]
+        );
+        assert!(
+            each.spread[last][0] >= (linear - exact).abs(),
+            "{} < {}",
+            each.spread[last][0],
+            (linear - exact).abs()
+        );
+        // the states are the same: only the allowance differs
+        assert_eq!(combined.states, each.states);
     }
 
     #[test]
