@@ -133,3 +133,34 @@ fn no_pivoting_whose_inputs_cancel_in_the_pitch_rate_verifies() {
     let check = verified.report.check("reintegration").unwrap();
     assert!(check.passed, "{check}");
 }
+
+/// A `flat_output` plan that passes near the flat output's singular set (|ḣ| small): ψ of (61)
+/// turns by 1.3·10⁴ rad with rates of 10⁸ rad/s between two samples, which the verification's
+/// integrator could not follow (before: exit 1, `integration failed … more than 100000 steps`).
+/// A plan whose ψ turns by more than the 1000 rad of any angle is refused with exit code 2, naming
+/// the time and ψ.
+#[test]
+fn flat_output_near_its_singular_set_is_refused_naming_psi() {
+    let text = "structure = \"sphere_plane\"\nplanner = \"flat_output\"\n\
+                [motion]\nduration = 1.1351091977788526e-2\nsamples = 101\n\
+                [object]\nradius = 0.2115267129851016\n\
+                [start]\nphi = -2.2702138464659116\ntheta = -0.16528607648692004\n\
+                psi = 1.9739119067943514\n\
+                rates = [326.43730997469856, 82.25214328104866, 127.09356619668665]\n\
+                [goal]\nphi = 0.17244158520167296\ntheta = 0.9116423522651182\n\
+                psi = -1.2761753793412298\nx_c = 1.4530658717535272\ny_c = 1.0700507150572445\n\
+                rates = [309.3536914756832, 70.6663957735678, 55.752540425951814]\n";
+    let hand = Hand::from_toml_str(text, "<finding>").unwrap();
+    let error = plan_and_verify(&hand).unwrap_err();
+    let message = error.to_string();
+    assert_eq!(error.exit_code(), 2, "{message}");
+    assert!(
+        matches!(error, flathand::Error::Singular { .. }),
+        "{message}"
+    );
+    assert!(message.contains("ψ of (61) has turned by"), "{message}");
+    assert!(
+        message.contains("singular set of the flat output"),
+        "{message}"
+    );
+}

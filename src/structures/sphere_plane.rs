@@ -565,6 +565,19 @@ impl SpherePlane {
             let values = self.flat_values(t);
             chart.check_with_cos(values.angles[1], values.cos_theta, t)?;
             values.sample().check_regular(t)?;
+            let turn = values.angles[2] - self.hand.start.psi.radians();
+            if turn.is_nan() || turn.abs() > MAX_PSI_TRAVEL {
+                return Err(Error::Singular {
+                    time: t,
+                    reason: format!(
+                        "ψ of (61) has turned by {turn:.3e} rad, more than the {MAX_PSI_TRAVEL:e} \
+                         rad of any angle (where sin and cos lose digits): the plan passes near \
+                         the singular set of the flat output (58), where |ḣ|² = φ̇² cos²θ + \
+                         θ̇² sin²θ is small and ψ grows without bound; change the boundary rates \
+                         or the duration"
+                    ),
+                });
+            }
             let determinant = values.determinant;
             if previous.is_some_and(|d| d.signum() != determinant.signum()) {
                 return Err(Error::Singular {
