@@ -164,3 +164,25 @@ fn flat_output_near_its_singular_set_is_refused_naming_psi() {
         "{message}"
     );
 }
+
+/// Not yet right: a `no_pivoting` plan (κ = 5, ψ turned by 2 rad while θ changes by 0.15 rad) on 51
+/// samples is refused with exit code 1 (`reintegration = 3.1e-9` at y_c, t = 0.06 s) although it
+/// verifies at 101 samples (4e-10) and its quadrature is exact. The input u2 grows tenfold from one
+/// sample to the next near the start; there the six-point Lagrange interpolant (primary) and the
+/// linear one (secondary) miss ∫ u2 by about the same 5·10⁻⁶, so their difference, the allowance,
+/// is ten times too small and the grid's failure to resolve the input is not detected. A remedy
+/// needs a second error estimate that does not share the secondary's blind spot (another window,
+/// or the primary against a Lagrange interpolant of four points); see docs/reliability.md.
+#[test]
+#[ignore = "known false refusal of the re-integration check on coarse grids (docs/reliability.md)"]
+fn no_pivoting_at_51_samples_whose_inputs_the_grid_does_not_resolve() {
+    let verified = plan(
+        "structure = \"sphere_plane\"\nplanner = \"no_pivoting\"\n\
+         [motion]\nduration = 1.0\nsamples = 51\nkappa = 5\n\
+         [object]\nradius = 1.0\n\
+         [start]\nphi = -1.5759730153892069\ntheta = -0.977212934315017\npsi = 0.0\n\
+         [goal]\nphi = -1.3833994033582226\ntheta = -1.1245953903583406\n\
+         psi = 2.029574384671595\n",
+    );
+    assert!(verified.report.passed);
+}
