@@ -256,6 +256,7 @@ mod tests {
 // Friction cones: a second-order-cone program per sample, solved with Clarabel.
 // ---------------------------------------------------------------------------------------------------
 
+use crate::hand::{in_range, Range};
 use crate::{Error, Result};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -291,12 +292,43 @@ pub struct FrictionCone {
     pub report_all_infeasible: bool,
 }
 
+/// Friction coefficients μ accepted (dimensionless): from 0 (no tangential force) to 100, a cone of
+/// half-angle 89.4° (beyond it the cone is a half-space to within 0.01 rad, and the cone
+/// constraints lose their scale against the normal force).
+pub const FRICTION_RANGE: Range = Range::new(0.0, 1e2, "");
+
+/// Components of a reference force accepted in `[forces]`, newtons: up to 10⁶ N, ten times the
+/// weight of the heaviest object (10⁴ kg).
+pub const FORCE_RANGE: Range = Range::new(-1e6, 1e6, "N");
+
+/// The smallest normal force accepted, newtons: 0 to 10⁶ N, as [`FORCE_RANGE`].
+pub const NORMAL_FORCE_RANGE: Range = Range::new(0.0, 1e6, "N");
+
+/// Weights of the contacts in the objective accepted (dimensionless): 10⁻⁶ to 10⁶, so that their
+/// ratio stays below 10¹².
+pub const WEIGHT_RANGE: Range = Range::new(1e-6, 1e6, "");
+
 impl FrictionCone {
     /// Validates the settings for `contacts` contacts with `components` force components each,
     /// filling the default weights and reference; `prefix` names the table in errors.
+    ///
+    /// Every number must be finite and within its range: μ in [`FRICTION_RANGE`],
+    /// `min_normal_force` in [`NORMAL_FORCE_RANGE`], each weight in [`WEIGHT_RANGE`], each
+    /// component of a reference force in [`FORCE_RANGE`] (docs/hand-format.md, "Accepted
+    /// ranges").
     pub fn validate(&mut self, prefix: &str, contacts: usize, components: usize) -> Result<()> {
         crate::hand::non_negative(&format!("{prefix}.friction"), self.friction)?;
+        in_range(
+            format_args!("{prefix}.friction"),
+            self.friction,
+            &FRICTION_RANGE,
+        )?;
         crate::hand::non_negative(&format!("{prefix}.min_normal_force"), self.min_normal_force)?;
+        in_range(
+            format_args!("{prefix}.min_normal_force"),
+            self.min_normal_force,
+            &NORMAL_FORCE_RANGE,
+        )?;
         if self.weights.is_empty() {
             self.weights = vec![1.0; contacts];
         }
@@ -311,6 +343,7 @@ impl FrictionCone {
         }
         for (i, w) in self.weights.iter().enumerate() {
             crate::hand::positive(&format!("{prefix}.weights[{i}]"), *w)?;
+            in_range(format_args!("{prefix}.weights[{i}]"), *w, &WEIGHT_RANGE)?;
         }
         if self.reference.is_empty() {
             self.reference = vec![vec![0.0; components]; contacts];
@@ -333,6 +366,11 @@ impl FrictionCone {
             }
             for (j, v) in f.iter().enumerate() {
                 crate::hand::finite(format_args!("{prefix}.reference[{i}][{j}]"), *v)?;
+                in_range(
+                    format_args!("{prefix}.reference[{i}][{j}]"),
+                    *v,
+                    &FORCE_RANGE,
+                )?;
             }
         }
         Ok(())

@@ -715,12 +715,17 @@ pub fn in_range(field: impl std::fmt::Display, value: f64, range: &Range) -> Res
         Err(Error::field(
             field.to_string(),
             format!(
-                "is {} {unit}, outside the accepted range [{}, {}] {unit} (docs/hand-format.md, \
+                "is {}{unit}, outside the accepted range [{}, {}]{unit} (docs/hand-format.md, \
                  \"Accepted ranges\")",
                 short(value),
                 short(range.low),
                 short(range.high),
-                unit = range.unit,
+                // a dimensionless range has no unit
+                unit = if range.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", range.unit)
+                },
             ),
         ))
     }

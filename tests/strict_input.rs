@@ -380,6 +380,101 @@ fn lengths_and_positions_outside_their_range() {
     refused(&text, &["start.y_c3", "[-1e3, 1e3] m"]);
 }
 
+/// `[forces]` numbers outside their ranges (docs/hand-format.md, "Accepted ranges") are refused at
+/// validation naming the field and the range: μ above 100, a smallest normal force or a reference
+/// force component beyond 10⁶ N, a weight outside [10⁻⁶, 10⁶] (before: accepted, and handed to the
+/// cone program); non-finite ones are refused as before. The ends of the ranges are accepted.
+#[test]
+fn forces_outside_their_ranges_are_refused_naming_the_field() {
+    let planar = hand_text("planar_disc_friction.toml");
+    let special = hand_text("special_hand_friction.toml");
+    let weights = "# weights = [1.0, 1.0]";
+    let reference = "# reference = [[0.0, 0.0], [0.0, 0.0]]";
+    for (text, from, to, fragments) in [
+        (
+            &planar,
+            "friction = 0.8",
+            "friction = 100.1",
+            &["forces.friction", "[0, 1e2]"][..],
+        ),
+        (
+            &special,
+            "friction = 0.5",
+            "friction = 1e3",
+            &["forces.friction", "[0, 1e2]"],
+        ),
+        (
+            &planar,
+            "friction = 0.8",
+            "friction = inf",
+            &["forces.friction", "finite"],
+        ),
+        (
+            &special,
+            "friction = 0.5",
+            "friction = nan",
+            &["forces.friction", "finite"],
+        ),
+        (
+            &planar,
+            "min_normal_force = 1.0",
+            "min_normal_force = 2e6",
+            &["forces.min_normal_force", "[0, 1e6] N"],
+        ),
+        (
+            &special,
+            "min_normal_force = 0.5",
+            "min_normal_force = 1e300",
+            &["forces.min_normal_force", "[0, 1e6] N"],
+        ),
+        (
+            &planar,
+            weights,
+            "weights = [1.0, 1e7]",
+            &["forces.weights[1]", "[1e-6, 1e6]"],
+        ),
+        (
+            &planar,
+            weights,
+            "weights = [1e-7, 1.0]",
+            &["forces.weights[0]", "[1e-6, 1e6]"],
+        ),
+        (
+            &planar,
+            weights,
+            "weights = [1.0, inf]",
+            &["forces.weights[1]", "finite"],
+        ),
+        (
+            &planar,
+            reference,
+            "reference = [[0.0, 0.0], [0.0, -1e7]]",
+            &["forces.reference[1][1]", "[-1e6, 1e6] N"],
+        ),
+        (
+            &planar,
+            reference,
+            "reference = [[nan, 0.0], [0.0, 0.0]]",
+            &["forces.reference[0][0]", "finite"],
+        ),
+    ] {
+        refused(&replaced(text, from, to), fragments);
+    }
+    // the ends of the ranges are accepted and plan
+    let text = replaced(
+        &replaced(&planar, "friction = 0.8", "friction = 100"),
+        weights,
+        "weights = [1e-6, 1e6]",
+    )
+    .replace("samples = 1001", "samples = 51");
+    let hand = Hand::from_toml_str(&text, "hand.toml").unwrap();
+    assert!(plan_and_verify(&hand).unwrap().report.passed);
+    let text = replaced(&planar, "min_normal_force = 1.0", "min_normal_force = 0")
+        .replace(reference, "reference = [[1e6, -1e6], [-1e6, 1e6]]")
+        .replace("samples = 1001", "samples = 51");
+    Hand::from_toml_str(&text, "hand.toml").unwrap();
+}
+
 #[test]
 fn every_shipped_hand_is_within_the_ranges() {
     for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/hands")).unwrap() {
