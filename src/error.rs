@@ -49,7 +49,7 @@ pub enum Error {
     /// system (69), cos θ of the RPY chart) changes sign, or comes within its tolerance of zero,
     /// although it is above the tolerance at every sample. Found by bounding the function along the
     /// whole interval (`docs/special-hand.md`, "Singular sets between samples").
-    #[error("singular configuration at t = {time:.9} s: {reason}")]
+    #[error("singular configuration at t = {} s: {}", Time(*.time, 9), one_line(.reason, MAX_MESSAGE_CHARS))]
     SingularSet {
         /// Where the function vanishes (the crossing, to the resolution of f64) or is below its
         /// tolerance, seconds.
@@ -104,7 +104,7 @@ pub enum Error {
     },
     /// A column of a plan (in memory or read from a plan directory) is missing, duplicated or
     /// unusable for the checks.
-    #[error("column `{column}` {reason}")]
+    #[error("column `{}` {}", one_line(.column, MAX_VALUE_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     Column {
         /// The column's name as in the output contract (`docs/output-contract.md`).
         column: String,
@@ -113,7 +113,7 @@ pub enum Error {
     },
     /// A plan directory given to `flathand verify` cannot be used: a file is missing or does not
     /// follow the output contract.
-    #[error("{path}: {reason}")]
+    #[error("{}: {}", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     PlanDirectory {
         /// The directory or file concerned.
         path: PathBuf,
@@ -131,7 +131,7 @@ pub enum Error {
     /// The output directory is refused before anything was written: a protected directory (`/`,
     /// `$HOME`, the current directory or a parent of it, the hand file's directory or a parent of it),
     /// or a non-empty directory that flathand did not write (without `--force`).
-    #[error("refusing to write {path}: it {reason}")]
+    #[error("refusing to write {}: it {}", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     OutputRefused {
         /// The output directory as given.
         path: PathBuf,
@@ -141,7 +141,7 @@ pub enum Error {
     /// Writing the output failed after the directory had started to change (a rename failed between
     /// two files): every file there is whole, some are of the new plan and some of the old one, and
     /// the marker lists them all; running the command again completes it.
-    #[error("output {path} left incomplete: {reason} (every file is whole; run again)")]
+    #[error("output {} left incomplete: {} (every file is whole; run again)", one_line(&.path.display().to_string(), MAX_PATH_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]
     OutputIncomplete {
         /// The file whose rename failed.
         path: PathBuf,

@@ -264,7 +264,10 @@ fn verify_command(dir: &Path, tolerance_scale: f64) -> ExitCode {
             let _ = writeln!(
                 std::io::stderr().lock(),
                 "flathand: verify: {} fails: {}",
-                dir.display(),
+                flathand::error::one_line(
+                    &dir.display().to_string(),
+                    flathand::error::MAX_PATH_CHARS
+                ),
                 failed.join("; ")
             );
             ExitCode::from(1)
@@ -323,7 +326,10 @@ fn plan_command(
                 | Error::Output { .. }
                 | Error::OutputRefused { .. }
                 | Error::OutputIncomplete { .. } => print_error(&e.to_string()),
-                _ => print_error(&format!("{name}: {e}")),
+                _ => print_error(&format!(
+                    "{}: {e}",
+                    flathand::error::one_line(name, flathand::error::MAX_PATH_CHARS)
+                )),
             }
             ExitCode::from(e.exit_code() as u8)
         }

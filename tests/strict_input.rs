@@ -615,6 +615,81 @@ fn newlines_in_names_stay_on_one_line() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
 }
 
+/// A hand file, an output directory or a plan directory whose name holds a newline and an escape
+/// sequence is named on one line, escaped: the hand-file prefix of a validation error (before: the
+/// name printed raw over two lines), a refused `--out`, a plan directory `flathand verify` cannot
+/// read, and the failure line of `flathand verify` (exit code 1).
+#[test]
+fn file_and_directory_names_with_newlines_stay_on_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let odd = r"bad\nname\u{1b}[2J";
+    let hand = write(
+        dir.path(),
+        "bad\nname\u{1b}[2J.toml",
+        &replaced(&hand_text("planar_disc.toml"), "mass = 0.2 ", "mass = -1 "),
+    );
+    let out = dir.path().join("out");
+    cli_refuses(
+        flathand().arg("plan").arg(&hand).arg("--out").arg(&out),
+        &[&format!("{odd}.toml: invalid `object.mass`")],
+        Duration::from_secs(10),
+    );
+    // a foreign, non-empty --out
+    let foreign = dir.path().join("d\nx");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("thesis.tex"), "x").unwrap();
+    cli_refuses(
+        flathand()
+            .arg("plan")
+            .arg(format!(
+                "{}/hands/sphere_plane.toml",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .arg("--out")
+            .arg(&foreign),
+        &["refusing to write", "d\\nx"],
+        Duration::from_secs(10),
+    );
+    // a plan directory without plan.json
+    cli_refuses(
+        flathand().arg("verify").arg(&foreign),
+        &["d\\nx/plan.json"],
+        Duration::from_secs(10),
+    );
+    // a plan whose velocity column is off by 1 %: verify fails with exit code 1, on one line
+    let plan = dir.path().join("p\nq");
+    let status = flathand()
+        .arg("plan")
+        .arg(format!(
+            "{}/hands/sphere_plane.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .arg("--out")
+        .arg(&plan)
+        .output()
+        .unwrap()
+        .status;
+    assert!(status.success());
+    let csv = std::fs::read_to_string(plan.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    let column = header.split(',').position(|c| c == "theta_dot").unwrap();
+    let mut corrupted = format!("{header}\n");
+    for line in lines {
+        let mut values: Vec<String> = line.split(',').map(str::to_string).collect();
+        let v: f64 = values[column].parse().unwrap();
+        values[column] = format!("{:e}", v * 1.01);
+        corrupted += &values.join(",");
+        corrupted.push('\n');
+    }
+    std::fs::write(plan.join("trajectory.csv"), corrupted).unwrap();
+    let output = flathand().arg("verify").arg(&plan).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("p\\nq fails"), "{stderr}");
+}
+
 #[test]
 fn clap_usage_errors_are_one_line_with_exit_code_2() {
     cli_refuses(
