@@ -165,6 +165,51 @@ fn flat_output_near_its_singular_set_is_refused_naming_psi() {
     );
 }
 
+/// The planar disc far from the origin of its coordinates: the disc at x = 999 m, or the fingers
+/// 999 m apart, or a tip of radius 1000 m (found by `tests/fuzz.rs`). The contact geometry's
+/// residuals are differences of coordinates of 10³ m, rounded to 10⁻¹³ m, against a tolerance of
+/// 10⁻¹² of R = 5 cm (before: exit 1, `contact_geometry = 2.0e-12`). The check's scale is now at
+/// least 16 ulps of the coordinates over the tolerance; a contact angle off by 10⁻⁹ rad (5·10⁻¹¹ m
+/// at the contact) still fails.
+#[test]
+fn the_planar_disc_far_from_its_origin_verifies_and_a_wrong_contact_angle_still_fails() {
+    let text = std::fs::read_to_string(format!(
+        "{}/hands/planar_disc.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("samples = 1001", "samples = 51");
+    for (from, to) in [
+        ("x_o = 0.10 ", "x_o = 999.0 "),
+        ("finger_spacing = 0.2 ", "finger_spacing = 999.0 "),
+    ] {
+        assert!(text.contains(from));
+        let mut text = text.replacen(from, to, 1);
+        if from.starts_with("x_o") {
+            text = text.replacen("x_o = 0.12", "x_o = 999.02", 1);
+        }
+        let verified = plan(&text);
+        assert!(verified.report.passed, "{to}");
+        // the same plan with ξ_1 off by 1e-9 rad
+        let mut plan = verified.plan.clone();
+        let column = plan.trajectory.index("xi_1").unwrap();
+        for k in 0..plan.trajectory.rows() {
+            plan.trajectory.row_mut(k)[column] += 1e-9;
+        }
+        let report = flathand::verification::verify_plan(&plan).unwrap();
+        let geometry = report.check("contact_geometry").unwrap();
+        assert!(!geometry.passed, "{to}: {geometry}");
+    }
+    let friction = std::fs::read_to_string(format!(
+        "{}/hands/planar_disc_friction.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("samples = 1001", "samples = 51")
+    .replacen("tip_radius = 0.01", "tip_radius = 1000.0", 1);
+    assert!(plan(&friction).report.passed);
+}
+
 /// Not yet right: a `no_pivoting` plan (κ = 5, ψ turned by 2 rad while θ changes by 0.15 rad) on 51
 /// samples is refused with exit code 1 (`reintegration = 3.1e-9` at y_c, t = 0.06 s) although it
 /// verifies at 101 samples (4e-10) and its quadrature is exact. The input u2 grows tenfold from one

@@ -867,7 +867,8 @@ fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
     let mut geometry = Residual::standard(
         Standard::ContactGeometry,
         "| |c_i − p_o| − R |, | |c_i − d_i| − r_i |, the tangency of the two circles at c_i and \
-         the agreement of ξ_i with c_i, relative to R",
+         the agreement of ξ_i with c_i, relative to R (at least the rounding of the coordinates, \
+         16 ε max(|p_o|, |c_i|, |d_i|, |q_i|, r_x, r_i), over the tolerance)",
     );
     let mut torques = Residual::standard(
         Standard::JointTorques,
@@ -927,6 +928,19 @@ fn verify_planar_disc(hand: &PlanarDiscHand, table: &Table) -> Result<Report> {
                 geometry.record(t, f64::INFINITY);
             }
             geometry.scale_by(radius);
+            // the residuals are differences of coordinates as large as the disc's centre, the
+            // contact point, the tip centre and the joints it comes from (40), which f64 holds
+            // to ε times their size
+            let magnitude = p
+                .norm()
+                .max(c.norm())
+                .max(d.norm())
+                .max(qi[0].abs().max(qi[1].abs()))
+                .max(spacing)
+                .max(tip_radius);
+            geometry.scale_by(
+                verification::rounding_floor(magnitude) / verification::GEOMETRY_TOLERANCE,
+            );
 
             summaries[i].record(t, f.dot(&inward), f.dot(&tangent));
             constraints.record(t, f.dot(&inward), f.dot(&tangent));

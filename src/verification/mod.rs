@@ -44,6 +44,19 @@ pub const DYNAMICS_TOLERANCE: f64 = 1e-9;
 pub const ROLLING_TOLERANCE: f64 = 1e-9;
 /// Tolerance of the contact geometry (distances, tangency), relative to the object's size.
 pub const GEOMETRY_TOLERANCE: f64 = 1e-12;
+/// Units in the last place of a coordinate that a residual formed from coordinates may carry from
+/// their rounding alone: see [`rounding_floor`].
+pub const ROUNDING_ULPS: f64 = 16.0;
+
+/// The rounding floor of a residual formed from coordinates of size `magnitude` (in their unit):
+/// [`ROUNDING_ULPS`] × ε × magnitude. f64 holds a coordinate of size M to ε M/2; a residual such as
+/// |c − p| − R of points at M = 10³ m is rounding of order 10⁻¹³ m however small R is. A check
+/// whose scale is a body's size takes at least this floor over its tolerance as its scale, so that
+/// rounding passes and any error above 16 ulps of the coordinates still counts.
+pub fn rounding_floor(magnitude: f64) -> f64 {
+    ROUNDING_ULPS * f64::EPSILON * magnitude.abs()
+}
+
 /// Tolerance of the boundary conditions, relative to the size of the boundary values (at least 1).
 pub const BOUNDARY_TOLERANCE: f64 = 1e-12;
 /// Tolerance of the re-integration of the kinematics, relative to the object's size.
