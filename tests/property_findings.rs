@@ -210,6 +210,22 @@ fn the_planar_disc_far_from_its_origin_verifies_and_a_wrong_contact_angle_still_
     assert!(plan(&friction).report.passed);
 }
 
+/// The sphere between three planes with a contact point 1000 m out in its plane (`z_c2 = 1000`,
+/// found by `tests/fuzz.rs`): the contact point in K_b is the sum of coordinates of 10³ m, rounded
+/// to 10⁻¹³ m, against 10⁻¹² of R = 1 cm (before: exit 1, `contact_geometry = 5.5e-12`).
+#[test]
+fn three_planes_with_a_contact_point_far_out_in_its_plane_verifies() {
+    let text = std::fs::read_to_string(format!(
+        "{}/hands/sphere_three_planes.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("samples = 1001", "samples = 51")
+    .replacen("z_c2 = 0.0", "z_c2 = 1000.0", 1);
+    let verified = plan(&text);
+    assert!(verified.report.check("contact_geometry").unwrap().passed);
+}
+
 /// Not yet right: a `no_pivoting` plan (κ = 5, ψ turned by 2 rad while θ changes by 0.15 rad) on 51
 /// samples is refused with exit code 1 (`reintegration = 3.1e-9` at y_c, t = 0.06 s) although it
 /// verifies at 101 samples (4e-10) and its quadrature is exact. The input u2 grows tenfold from one

@@ -570,7 +570,8 @@ fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report>
     let mut geometry = Residual::standard(
         Standard::ContactGeometry,
         "contact point in K_b (plane position + contact point in the plane's frame) minus the \
-         centre, against R e_i, relative to R",
+         centre, against R e_i, relative to R (at least the rounding of the coordinates, \
+         16 ε max(|p_di|, |p_Ci|, |p_o|), over the tolerance)",
     );
     let mut input_check = Residual::new(
         "inputs",
@@ -601,6 +602,11 @@ fn verify_columns(hand: &SphereThreePlanesHand, table: &Table) -> Result<Report>
             geometry.record(
                 t,
                 (r - radius * Vector3::from(CONTACT_DIRECTIONS[i])).norm(),
+            );
+            // r is a sum of coordinates as large as these, which f64 holds to ε times their size
+            let magnitude = plane.norm().max(in_plane[i].norm()).max(p.norm());
+            geometry.scale_by(
+                verification::rounding_floor(magnitude) / verification::GEOMETRY_TOLERANCE,
             );
             let relative = spatial_material_velocity(&v, &omega, &r) - plane_velocity;
             let outward = r / r.norm();
