@@ -226,6 +226,30 @@ fn three_planes_with_a_contact_point_far_out_in_its_plane_verifies() {
     assert!(verified.report.check("contact_geometry").unwrap().passed);
 }
 
+/// The special hand with a fingertip of radius 1000 m on the 10 cm ball (found by `tests/fuzz.rs`):
+/// the tip centre, 1000 m from the contact, is rounded to 10⁻¹³ m against 10⁻¹² of R (before:
+/// exit 1, `contact_geometry = 4.6e-12`, at 51 and 1001 samples). A contact angle off by 10⁻⁹ rad
+/// still fails.
+#[test]
+fn the_special_hand_with_a_fingertip_of_1000_m_verifies_and_a_wrong_contact_angle_still_fails() {
+    let text = std::fs::read_to_string(format!(
+        "{}/hands/special_hand.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("samples = 1001", "samples = 51")
+    .replacen("tip_radius = 0.02 ", "tip_radius = 1000.0 ", 1);
+    let verified = plan(&text);
+    assert!(verified.report.check("contact_geometry").unwrap().passed);
+    let mut plan = verified.plan.clone();
+    let column = plan.trajectory.index("sigma2_1").unwrap();
+    for k in 0..plan.trajectory.rows() {
+        plan.trajectory.row_mut(k)[column] += 1e-9;
+    }
+    let report = flathand::verification::verify_plan(&plan).unwrap();
+    assert!(!report.check("contact_geometry").unwrap().passed);
+}
+
 /// Not yet right: a `no_pivoting` plan (κ = 5, ψ turned by 2 rad while θ changes by 0.15 rad) on 51
 /// samples is refused with exit code 1 (`reintegration = 3.1e-9` at y_c, t = 0.06 s) although it
 /// verifies at 101 samples (4e-10) and its quadrature is exact. The input u2 grows tenfold from one

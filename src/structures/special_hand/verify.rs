@@ -125,7 +125,8 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
         Standard::ContactGeometry,
         "c_i against (77) at the exported σ_i, the tip centre of the exported joints (44) against \
          c_i − r n_i and against the d_i columns, c_i as the surface point closest to the tip \
-         centre, the n_i columns against (77), relative to R",
+         centre, the n_i columns against (77), relative to R (at least the rounding of the \
+         coordinates, 16 ε max(|p_o|, |c_i|, |d_i|, |base_i|, |q_i1..3|, r), over the tolerance)",
     );
     let mut torques = Residual::standard(
         Standard::JointTorques,
@@ -235,6 +236,21 @@ fn verify_columns(structure: &SpecialHandStructure, table: &Table) -> Result<Rep
             let nearest = surface.closest_point(&(rotation.transpose() * (d - p)));
             geometry.record(t, (rotation * nearest - r).norm());
             geometry.scale_by(size);
+            // the residuals are differences of coordinates as large as these (the tip centre from
+            // the base and the joints, (44)), which f64 holds to ε times their size
+            let magnitude = [
+                p.norm(),
+                c.norm(),
+                d.norm(),
+                model.base.norm(),
+                model.radius,
+            ]
+            .into_iter()
+            .chain(q[..3].iter().map(|v| v.abs()))
+            .fold(0.0, f64::max);
+            geometry.scale_by(
+                verification::rounding_floor(magnitude) / verification::GEOMETRY_TOLERANCE,
+            );
 
             // rolling: material velocities of both bodies at the contact
             let d_dot = Vector3::new(q_dot[2], q_dot[1], q_dot[0]);
