@@ -271,3 +271,22 @@ fn no_pivoting_at_51_samples_whose_inputs_the_grid_does_not_resolve() {
     );
     assert!(verified.report.passed);
 }
+
+/// Not yet right: the planar disc turned by 1000 rad in 1 s (`start.phi_o = 1000`, found by
+/// `tests/fuzz.rs`) at 51 samples is refused with exit code 1 (`derivatives = 4.4e-7` at
+/// q1_2_ddot, t = 0.86 s) although it verifies at 101 and 1001 samples: the contacts go round the
+/// disc 26 times, two samples a turn, and where the step-h and step-2h finite differences agree
+/// by aliasing the derivative check takes the grid for one that resolves the motion. The fuzz test
+/// counts such coarse-grid refusals (docs/reliability.md).
+#[test]
+#[ignore = "known false refusal of the derivative check on coarse grids (docs/reliability.md)"]
+fn the_planar_disc_turned_by_1000_rad_at_51_samples() {
+    let text = std::fs::read_to_string(format!(
+        "{}/hands/planar_disc.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("samples = 1001", "samples = 51")
+    .replacen("phi_o = 0.0 ", "phi_o = 1000.0 ", 1);
+    assert!(plan(&text).report.passed);
+}
