@@ -1,8 +1,10 @@
 //! Properties over random *valid* hands of every structure (issue 16, item 6): each hand plans and
 //! verifies, or is refused with exit code 2 (a singular configuration, infeasible forces, a range
-//! error) — never exit code 1 (a plan that fails its own verification), never a panic. Each property
-//! also asserts that at least a quarter of its hands plan, so that it is not met by refusing
-//! everything.
+//! error) — never a panic, and never exit code 1 (a plan that fails its own verification) except on
+//! a grid that does not resolve the motion, when the same hand plans and verifies at 1001 samples:
+//! the known false refusals of the checks between samples (docs/reliability.md), counted, printed,
+//! and at most 1 % of the planned hands. Each property also asserts that at least a quarter of its
+//! hands plan, so that it is not met by refusing everything.
 //!
 //! The seed is fixed (`FLATHAND_PROPERTY_SEED` overrides it); a failure prints the seed and the hand
 //! file that failed, so it reproduces with `FLATHAND_PROPERTY_SEED=… cargo test --release --test
@@ -38,20 +40,30 @@ fn scaled(cases: u32) -> u32 {
 }
 
 /// What became of one random hand.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 enum Outcome {
     Planned,
-    Refused,
+    /// Refused with exit code 2, with the message.
+    Refused(String),
+    /// Refused with exit code 1 on a grid coarser than [`FINE_SAMPLES`], where the same hand plans
+    /// and verifies: a known false refusal of the checks between samples (docs/reliability.md).
+    CoarseGrid(String),
 }
 
-/// Plans and verifies `text`: a refusal must have exit code 2 (never 1; a panic fails the property
-/// by itself).
+/// The grid on which a hand refused with exit code 1 is planned again.
+const FINE_SAMPLES: usize = 1001;
+
+/// Largest share of the planned hands that may be [`Outcome::CoarseGrid`].
+const MAX_COARSE_GRID_SHARE: f64 = 0.01;
+
+/// Plans and verifies `text`: a refusal must have exit code 2 — or 1 on a coarse grid when the
+/// hand verifies at [`FINE_SAMPLES`] samples (a panic fails the property by itself).
 fn plans_or_refused_with_exit_2(text: &str) -> Result<Outcome, TestCaseError> {
     let hand = match Hand::from_toml_str(text, "<random>") {
         Ok(hand) => hand,
         Err(e) => {
             prop_assert_eq!(e.exit_code(), 2, "{} in\n{}", e, text);
-            return Ok(Outcome::Refused);
+            return Ok(Outcome::Refused(e.to_string()));
         }
     };
     match plan_and_verify(&hand) {
@@ -63,19 +75,43 @@ fn plans_or_refused_with_exit_2(text: &str) -> Result<Outcome, TestCaseError> {
             );
             Ok(Outcome::Planned)
         }
+        Err(e) if e.exit_code() == 1 => {
+            let mut fine = hand.clone();
+            let samples = match &mut fine {
+                Hand::PlanarDisc(h) => &mut h.motion.samples,
+                Hand::SpherePlane(h) => &mut h.motion.samples,
+                Hand::SphereThreePlanes(h) => &mut h.motion.samples,
+                Hand::SpecialHand(h) => &mut h.motion.samples,
+            };
+            let coarse = *samples;
+            *samples = FINE_SAMPLES;
+            let fine = plan_and_verify(&fine);
+            prop_assert!(
+                coarse < FINE_SAMPLES && fine.is_ok(),
+                "exit code 1 at {} samples ({}), and at {} samples: {:?} in\n{}",
+                coarse,
+                e,
+                FINE_SAMPLES,
+                fine.err().map(|e| e.to_string()),
+                text
+            );
+            Ok(Outcome::CoarseGrid(format!("{coarse} samples: {e}")))
+        }
         Err(e) => {
             prop_assert_eq!(e.exit_code(), 2, "{} in\n{}", e, text);
-            Ok(Outcome::Refused)
+            Ok(Outcome::Refused(e.to_string()))
         }
     }
 }
 
 /// Runs the property over `cases` hands of `strategy` and asserts that at least a quarter of them
-/// planned; prints how many did (`cargo test -- --nocapture`).
+/// planned and that coarse-grid refusals are rare; prints how many planned and why the others
+/// were refused (`cargo test -- --nocapture`).
 fn check_property(name: &str, strategy: impl Strategy<Value = String>, cases: u32) {
     let cases = scaled(cases);
     let seed = seed();
     let planned = std::cell::Cell::new(0u32);
+    let coarse = std::cell::RefCell::new(Vec::<String>::new());
     let refusals = std::cell::RefCell::new(std::collections::BTreeMap::<String, u32>::new());
     let mut runner = TestRunner::new(Config {
         cases,
@@ -88,34 +124,47 @@ fn check_property(name: &str, strategy: impl Strategy<Value = String>, cases: u3
     let start = std::time::Instant::now();
     runner
         .run(&strategy, |text| {
-            if plans_or_refused_with_exit_2(&text)? == Outcome::Planned {
-                planned.set(planned.get() + 1);
-            } else if let Err(e) =
-                Hand::from_toml_str(&text, "<random>").and_then(|h| plan_and_verify(&h))
-            {
-                // the message without its figures, cut: one entry per kind of refusal
-                let message = e.to_string();
-                let reason = message.split(" s: ").nth(1).unwrap_or(&message);
-                let kind: String = reason
-                    .chars()
-                    .map(|c| if c.is_ascii_digit() { '#' } else { c })
-                    .take(110)
-                    .collect();
-                *refusals.borrow_mut().entry(kind).or_default() += 1;
+            match plans_or_refused_with_exit_2(&text)? {
+                Outcome::Planned => planned.set(planned.get() + 1),
+                Outcome::CoarseGrid(refusal) => coarse.borrow_mut().push(refusal),
+                Outcome::Refused(message) => {
+                    // the message without its figures, cut: one entry per kind of refusal
+                    let reason = message.split(" s: ").nth(1).unwrap_or(&message);
+                    let kind: String = reason
+                        .chars()
+                        .map(|c| if c.is_ascii_digit() { '#' } else { c })
+                        .take(110)
+                        .collect();
+                    *refusals.borrow_mut().entry(kind).or_default() += 1;
+                }
             }
             Ok(())
         })
         .unwrap_or_else(|e| panic!("{name} (FLATHAND_PROPERTY_SEED={seed}): {e}"));
+    let coarse = coarse.into_inner();
     eprintln!(
-        "{name}: {} of {cases} random hands planned and verified in {:.2} s (seed {seed}); \
+        "{name}: {} of {cases} random hands planned and verified in {:.2} s (seed {seed}); {} \
+         refused with exit code 1 on a coarse grid and verified at {FINE_SAMPLES} samples{}; \
          refused: {:?}",
         planned.get(),
         start.elapsed().as_secs_f64(),
+        coarse.len(),
+        if coarse.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", coarse.join("; "))
+        },
         refusals.borrow()
     );
     assert!(
         4 * planned.get() >= cases,
         "{name}: only {} of {cases} random hands planned (seed {seed})",
+        planned.get()
+    );
+    assert!(
+        coarse.len() as f64 <= MAX_COARSE_GRID_SHARE * (planned.get() as f64 + 1.0),
+        "{name}: {} coarse-grid refusals of {} planned hands (seed {seed})",
+        coarse.len(),
         planned.get()
     );
 }
@@ -135,9 +184,9 @@ fn array(values: &[f64]) -> String {
 
 /// `no_pivoting` (two inputs, Section 4.2): random radius, duration, start and goal angles with
 /// θ in (−1.3, 1.3) rad and the goal's θ at least 0.01 rad from the start's (the planner refuses an
-/// unchanged θ); κ 2 to 6; 101 samples. (At 51 samples some of these plans are refused by the
-/// re-integration check although they are right: `tests/property_findings.rs`,
-/// `no_pivoting_at_51_samples_whose_inputs_the_grid_does_not_resolve`.)
+/// unchanged θ); κ 2 to 6; 101 samples (at 51, 0.6 % of the plans, those whose ψ turns fastest, are
+/// refused by the re-integration or derivative check although they verify at 1001 samples:
+/// `tests/property_findings.rs`, `no_pivoting_at_51_samples_whose_inputs_the_grid_does_not_resolve`).
 fn no_pivoting_hand() -> impl Strategy<Value = String> {
     (
         (log_uniform(1e-4, 10.0), log_uniform(1e-2, 1e3), 2u32..7),
