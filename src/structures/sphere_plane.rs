@@ -1496,3 +1496,68 @@ fn flat_output_check(table: &Table, radius: f64) -> Result<Check> {
     }
     Ok(residual.finish())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The moments of [`pitch_moments`] against a composite Simpson rule of 20 000 intervals, on
+    /// both sides of the switch between the series and the closed forms (|v| = 1), relative to the
+    /// size of each moment.
+    #[test]
+    fn pitch_moments_agree_with_quadrature_on_both_branches() {
+        for v in [1e-6, -0.01, 0.3, 0.999_999, 1.000_001, -2.0, 3.0] {
+            let [sine, one_minus_cosine, sin_v] = pitch_moments(v);
+            let n = 20_000;
+            let h = v / n as f64;
+            for k in 0..3 {
+                let simpson = |f: &dyn Fn(f64) -> f64| {
+                    (0..=n)
+                        .map(|j| {
+                            let w = if j == 0 || j == n {
+                                1.0
+                            } else if j % 2 == 1 {
+                                4.0
+                            } else {
+                                2.0
+                            };
+                            w * f(j as f64 * h)
+                        })
+                        .sum::<f64>()
+                        * h
+                        / 3.0
+                };
+                let s = simpson(&|w: f64| w.powi(k as i32) * w.sin());
+                // 1 − cos w = 2 sin²(w/2), which does not cancel
+                let c = simpson(&|w: f64| w.powi(k as i32) * 2.0 * (w / 2.0).sin().powi(2));
+                assert!((sine[k] - s).abs() <= 1e-12 * s.abs(), "{v} sin {k}");
+                assert!(
+                    (one_minus_cosine[k] - c).abs() <= 1e-12 * c.abs(),
+                    "{v} 1 - cos {k}"
+                );
+            }
+            assert_eq!(sin_v[0], v.sin());
+        }
+    }
+
+    /// The cubic of Section 4.2 meets its four conditions to rounding, for a small and a large
+    /// pitch change.
+    #[test]
+    fn the_no_pivoting_cubic_meets_its_conditions() {
+        for (start, goal) in [
+            ([0.0, 0.0, 0.0], [-2.2, -0.01, 0.0]),
+            ([1.0, 0.5, -0.3], [0.2, 0.62, 1.4]),
+            ([0.3, -1.2, 2.0], [-1.0, 1.1, -2.0]),
+        ] {
+            let (start, goal) = (Vector3::from(start), Vector3::from(goal));
+            let cubic = NoPivotingCubic::new(&start, &goal).unwrap();
+            let (phi, psi, [_, second, _]) = cubic.at(start[1]);
+            assert_eq!((phi, psi), (start[0], start[2]));
+            let (phi, psi, [_, second_end, _]) = cubic.at(goal[1]);
+            assert!((phi - goal[0]).abs() <= 4.0 * f64::EPSILON * goal[0].abs().max(1.0));
+            assert!((psi - goal[2]).abs() <= 4.0 * f64::EPSILON * goal[2].abs().max(1.0));
+            assert_eq!(second_end, 0.0);
+            assert!(second.is_finite());
+        }
+    }
+}
