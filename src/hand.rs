@@ -377,7 +377,24 @@ impl Motion {
     /// than 2 or more than [`MAX_SAMPLES`] samples, a sample spacing below
     /// [`TIME_RESOLUTION_FACTOR`] times the time resolution at the ends, κ above
     /// [`crate::interpolation::MAX_KAPPA`].
+    ///
+    /// An accepted duration is rounded to the grid of f64 times at the end: T becomes
+    /// $\mathrm{fl}(t_I + T) - t_I$, so that $t_I + T$ is exactly the last sample time and the
+    /// planners reach the goal there (a change of at most ε|t_F|/2, below 10⁻³ of the sample
+    /// spacing by the time-resolution condition; none when t_I = 0).
     pub fn validate(&self, prefix: &str) -> Result<()> {
+        self.resolve(prefix).map(drop)
+    }
+
+    /// [`Motion::validate`], returning the motion with its duration rounded to the grid of f64
+    /// times at the end (what a structure's resolved hand plans with).
+    pub fn resolve(&self, prefix: &str) -> Result<Motion> {
+        let mut motion = self.clone();
+        motion.check_and_round(prefix)?;
+        Ok(motion)
+    }
+
+    fn check_and_round(&mut self, prefix: &str) -> Result<()> {
         finite(format_args!("{prefix}.start_time"), self.start_time)?;
         if self.start_time.abs() > MAX_START_TIME {
             return Err(Error::field(
@@ -434,6 +451,12 @@ impl Motion {
                     crate::interpolation::MAX_KAPPA
                 ),
             ));
+        }
+        // fl(t_I + T) − t_I is exact when t_I and t_F are within a factor of two (Sterbenz);
+        // otherwise |t_I| is small against T and the end time is represented to ε T already
+        let rounded = (self.start_time + self.duration) - self.start_time;
+        if self.start_time + rounded == self.start_time + self.duration {
+            self.duration = rounded;
         }
         Ok(())
     }
@@ -725,12 +748,17 @@ pub fn in_range(field: impl std::fmt::Display, value: f64, range: &Range) -> Res
         Err(Error::field(
             field.to_string(),
             format!(
-                "is {} {unit}, outside the accepted range [{}, {}] {unit} (docs/hand-format.md, \
+                "is {}{unit}, outside the accepted range [{}, {}]{unit} (docs/hand-format.md, \
                  \"Accepted ranges\")",
                 short(value),
                 short(range.low),
                 short(range.high),
-                unit = range.unit,
+                // a dimensionless range has no unit
+                unit = if range.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", range.unit)
+                },
             ),
         ))
     }

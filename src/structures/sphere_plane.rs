@@ -67,10 +67,10 @@ use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart, CHART_TOLERANCE};
 use crate::schema::{derivative, Column, Layout, Schema};
 use crate::singular;
-use crate::verification::sampled::{reintegrate, Interpolant, LocalTimes, Signal};
+use crate::verification::sampled::{reintegrate_inputs, LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
 use crate::{Error, Result};
-use nalgebra::{Matrix4, SVector, Vector2, Vector3, Vector4};
+use nalgebra::{SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
@@ -198,7 +198,7 @@ impl SpherePlaneHand {
     /// needs it (`flat_output`: the rates, the final contact point) or given where it cannot use
     /// it; `no_pivoting` with θ_I = θ_F (module documentation).
     pub fn resolve(&self) -> Result<ResolvedSpherePlane> {
-        self.motion.validate("motion")?;
+        let motion = self.motion.resolve("motion")?;
         let (_, names) = SpherePlaneColumns::declare(&self.planner)?;
         self.motion.check_memory("motion", names.len())?;
         let radius = self.object.radius;
@@ -246,7 +246,7 @@ impl SpherePlaneHand {
             }
         };
         Ok(ResolvedSpherePlane {
-            motion: self.motion.clone(),
+            motion,
             radius,
             ends,
         })
@@ -531,12 +531,8 @@ pub struct SphereKinematics {
 pub struct NoPivoting {
     /// θ(t) of (70).
     theta: RestToRestProfile<1>,
-    /// $a_0..a_3$ of (75).
-    psi: [f64; 4],
-    /// $\varphi_I$.
-    phi_start: f64,
-    /// $F(\theta_I)$, $F$ the antiderivative of (76): $\varphi = \varphi_I + F(\theta) - F(\theta_I)$.
-    antiderivative_start: f64,
+    /// ψ(θ) of (75) and φ(θ) of (76).
+    cubic: NoPivotingCubic,
 }
 
 /// `rest_to_rest`: the three angles, rest-to-rest polynomials (70) with one profile.
@@ -576,12 +572,8 @@ impl AlongProfile for NoPivoting {
         let s = self.theta.profile_derivatives(t);
         let [[th]] = self.theta.derivatives_from_profile::<1>(t, &s);
         let travel = self.theta.travel()[0];
-        let [a0, a1, a2, a3] = self.psi;
-        // (75) and its θ-derivatives; dψ/ds = P′(θ) Δθ and so on
-        let p = th * (th * (th * a3 + a2) + a1) + a0;
-        let p1 = th * (th * 3.0 * a3 + 2.0 * a2) + a1;
-        let p2 = th * 6.0 * a3 + 2.0 * a2;
-        let p3 = 6.0 * a3;
+        // (75) and its θ-derivatives; dψ/ds = ψ′(θ) Δθ and so on
+        let (phi_value, p, [p1, p2, p3]) = self.cubic.at(th);
         let theta_jet = Jet::<3>::from_derivatives(&[th, travel, 0.0]);
         let (st, ct) = theta_jet.sin_cos();
         let psi_slope = Jet::from_derivatives(&[
@@ -590,9 +582,6 @@ impl AlongProfile for NoPivoting {
             p3 * travel * travel * travel,
         ]);
         let phi_slope = st * psi_slope; // (76)
-        let phi_value = (phi_antiderivative(&self.psi, th, st.value(), ct.value())
-            - self.antiderivative_start)
-            + self.phi_start;
         let phi = phi_slope.antiderivative(phi_value);
         let slopes = [phi_slope, Jet::from(travel), psi_slope];
         let g = rotations::angular_velocity_jet(phi.sin_cos(), (st, ct), slopes);
@@ -716,13 +705,10 @@ impl SpherePlane {
         let planner = match &resolved.ends {
             SpherePlaneEnds::NoPivoting(ends) => {
                 let (start, goal) = (ends.start, ends.goal);
-                let psi = no_pivoting_coefficients(&start.into(), &goal.into())?;
-                let (si, ci) = start[1].sin_cos();
+                let cubic = NoPivotingCubic::new(&start.into(), &goal.into())?;
                 let profile = NoPivoting {
                     theta: RestToRestProfile::new(t0, duration, [start[1]], [goal[1]], m.kappa)?,
-                    psi,
-                    phi_start: start[0],
-                    antiderivative_start: phi_antiderivative(&psi, start[1], si, ci),
+                    cubic,
                 };
                 Planner::NoPivoting(Integral::new(profile, ends, m))
             }
@@ -862,9 +848,37 @@ impl SpherePlane {
     /// ([`FlatOutput::check_between`]), the row.
     fn flat_rows(&self, planner: &FlatOutput, times: &[f64], table: &mut Table) -> Result<()> {
         let mut previous: Option<(f64, Watched)> = None;
+        let mut psi_travel = Ok(());
         for &t in times {
-            let watched = self.flat_row(planner, t, previous, table.push_zeroed_row())?;
+            let row = table.push_zeroed_row();
+            let watched = self.flat_row(planner, t, previous, row)?;
+            if psi_travel.is_ok() {
+                psi_travel = self.check_psi_travel(t, row);
+            }
             previous = Some((t, watched));
+        }
+        // after the whole plan: near the singular sets ψ grows without bound, and a crossing of
+        // one is the more telling refusal
+        psi_travel
+    }
+
+    /// Refuses a `flat_output` row whose ψ has turned from its start by more than
+    /// [`MAX_PSI_TRAVEL`].
+    fn check_psi_travel(&self, t: f64, row: &[f64]) -> Result<()> {
+        let SpherePlaneEnds::FlatOutput([start, _]) = &self.resolved.ends else {
+            return Ok(());
+        };
+        let turn = row[self.columns.angles[2]] - start.angles[2];
+        if turn.is_nan() || turn.abs() > MAX_PSI_TRAVEL {
+            return Err(Error::Singular {
+                time: t,
+                reason: format!(
+                    "ψ of (61) has turned by {turn:.3e} rad, more than the {MAX_PSI_TRAVEL:e} \
+                     rad of any angle (where sin and cos lose digits): the plan passes near the \
+                     singular set of the flat output (58), where |ḣ|² = φ̇² cos²θ + θ̇² sin²θ is \
+                     small and ψ grows without bound; change the boundary rates or the duration"
+                ),
+            });
         }
         Ok(())
     }
@@ -939,6 +953,7 @@ impl Structure for SpherePlane {
             Planner::FlatOutput(p) => {
                 let mut row = vec![0.0; self.names.len()];
                 self.flat_row(p, t, None, &mut row)?;
+                self.check_psi_travel(t, &row)?;
                 Ok(row)
             }
         }
@@ -1324,54 +1339,175 @@ pub fn kinematics_rhs(
     )
 }
 
-/// $\varphi(\theta) - \varphi_I$ of Section 4.2: the closed-form integral of (76) from $\theta_I$.
-fn phi_of_theta(a: &[f64; 4], theta_start: f64, theta: f64) -> f64 {
-    let (ss, cs) = theta.sin_cos();
-    let (si, ci) = theta_start.sin_cos();
-    phi_antiderivative(a, theta, ss, cs) - phi_antiderivative(a, theta_start, si, ci)
+/// The cubic ψ(θ) of Section 4.2 (75) and the yaw φ(θ) it gives by (76), written in the pitch
+/// travelled $v = \theta - \theta_I$ so that no formula cancels for a small pitch change
+/// $\Delta = \theta_F - \theta_I$.
+///
+/// The four conditions $\psi(\theta_I) = \psi_I$, $\psi(\theta_F) = \psi_F$,
+/// $\psi''(\theta_F) = 0$ and $\varphi(\theta_F) = \varphi_F$ leave the cubic
+/// $$\psi = \psi_I + \frac{\Delta\psi}{\Delta}\,v + c_3\,P(v),\qquad P(v) = v(v - \Delta)(v - 2\Delta),$$
+/// whose slope is $\psi'(\theta) = \Delta\psi/\Delta + c_3\,p(v)$ with
+/// $p = P' = 3v^2 - 6\Delta v + 2\Delta^2$ (a cubic (75) with $a$ re-expanded about $\theta_I$).
+/// Then $\varphi - \varphi_I = \int_0^v \sin(\theta_I + w)\,\psi'\,dw = \sin\theta_I\,A(v) +
+/// \cos\theta_I\,B(v)$ with
+/// $$A = \tfrac{\Delta\psi}{\Delta}\sin v + c_3\Big(P(v) - \int_0^v p\,(1 - \cos w)\,dw\Big),\qquad
+/// B = \tfrac{\Delta\psi}{\Delta}(1 - \cos v) + c_3\int_0^v p \sin w\,dw,$$
+/// from the moments $\int_0^v w^k \sin w\,dw$ and $\int_0^v w^k (1 - \cos w)\,dw$, $k \le 2$
+/// ([`pitch_moments`]); $c_3$ solves the condition on $\varphi_F$. Since $\int_0^\Delta p = 0$, the
+/// factor of $c_3$ at $\theta_F$ is of order $\cos\theta_I\,\Delta^4/4$ (the pitch change is what
+/// lets the cubic steer φ), where the antiderivative form $F(\theta) - F(\theta_I)$ of the seed
+/// cancels to a few digits for $\Delta \lesssim 0.1$ rad; in the form above every term is of the
+/// size of the motion, and $\varphi(\theta_F) = \varphi_F$, $\psi(\theta_F) = \psi_F$,
+/// $\psi''(\theta_F) = 0$ hold to rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NoPivotingCubic {
+    /// $\theta_I$ and its sine and cosine.
+    theta_start: f64,
+    sin_start: f64,
+    cos_start: f64,
+    /// $\Delta = \theta_F - \theta_I$, rad.
+    delta: f64,
+    /// $\Delta\psi/\Delta$.
+    slope: f64,
+    /// $c_3$, rad⁻².
+    c3: f64,
+    /// $\varphi_I$, $\psi_I$.
+    phi_start: f64,
+    psi_start: f64,
 }
 
-/// An antiderivative of $\sin s\,\psi'(s)$ for the cubic (75), at $s$ with $(\sin s, \cos s)$ given.
-#[inline(always)]
-fn phi_antiderivative(a: &[f64; 4], s: f64, ss: f64, cs: f64) -> f64 {
-    -cs * a[1]
-        + (ss - s * cs) * (2.0 * a[2])
-        + (-(s * s * cs) + s * ss * 2.0 + cs * 2.0) * (3.0 * a[3])
-}
+/// Largest turn of ψ about its start the cubic of Section 4.2 may need (rad): the range of every
+/// angle of a hand file ([`crate::hand::MAX_ANGLE`]), beyond which sin and cos lose digits.
+const MAX_PSI_TRAVEL: f64 = crate::hand::MAX_ANGLE;
 
-/// The coefficients $a_0..a_3$ of (75) from the four linear conditions of Section 4.2.
-fn no_pivoting_coefficients(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result<[f64; 4]> {
-    let (ti, tf) = (start[1], goal[1]);
-    // φ(θ_F) − φ_I is linear in a: the coefficient of a_j is phi_of_theta with a = e_j
-    let unit = |j: usize| {
-        let mut e = [0.0; 4];
-        e[j] = 1.0;
-        phi_of_theta(&e, ti, tf)
-    };
-    #[rustfmt::skip]
-    let matrix = Matrix4::new(
-        0.0, unit(1), unit(2), unit(3),
-        1.0, ti, ti * ti, ti.powi(3),
-        1.0, tf, tf * tf, tf.powi(3),
-        0.0, 0.0, 1.0, 3.0 * tf,
-    );
-    let rhs = Vector4::new(goal[0] - start[0], start[2], goal[2], 0.0);
-    let solution = matrix
-        .lu()
-        .solve(&rhs)
-        .filter(|s| s.iter().all(|v| v.is_finite()));
-    match solution {
-        Some(a) if (matrix * a - rhs).norm() <= 1e-9 * (1.0 + rhs.norm()) => {
-            Ok([a[0], a[1], a[2], a[3]])
+impl NoPivotingCubic {
+    /// Solves the conditions of Section 4.2 between `start` and `goal` (φ, θ, ψ).
+    ///
+    /// # Errors
+    /// A field error on `goal` when the condition on φ_F does not fix $c_3$ (its coefficient is
+    /// zero), or when the cubic would turn ψ by more than [`MAX_PSI_TRAVEL`] (a pitch change too
+    /// small for the yaw change asked).
+    fn new(start: &Vector3<f64>, goal: &Vector3<f64>) -> Result<Self> {
+        let (theta_start, delta) = (start[1], goal[1] - start[1]);
+        let (sin_start, cos_start) = theta_start.sin_cos();
+        let mut cubic = NoPivotingCubic {
+            theta_start,
+            sin_start,
+            cos_start,
+            delta,
+            slope: (goal[2] - start[2]) / delta,
+            c3: 0.0,
+            phi_start: start[0],
+            psi_start: start[2],
+        };
+        let (linear, coefficient) = cubic.phi_parts(delta);
+        let c3 = (goal[0] - start[0] - linear) / coefficient;
+        // max |P| on [0, Δ] is 2|Δ|³/(3√3), at v = Δ(1 − 1/√3)
+        let travel = (goal[2] - start[2]).abs() + c3.abs() * 0.385 * delta.abs().powi(3);
+        if !c3.is_finite() || !travel.is_finite() {
+            return Err(Error::field(
+                "goal",
+                format!(
+                    "gives a singular system for the cubic ψ(θ) of Section 4.2 (θ from {} to {} \
+                     rad): φ(θ_F) does not depend on the cubic's coefficients; choose another goal \
+                     pitch",
+                    start[1], goal[1]
+                ),
+            ));
         }
-        _ => Err(Error::field(
-            "goal",
-            format!(
-                "gives a singular system for the cubic ψ(θ) of Section 4.2 (θ from {ti} to {tf} \
-                 rad): φ(θ_F) does not depend on the cubic's coefficients; choose another goal pitch"
-            ),
-        )),
+        if travel > MAX_PSI_TRAVEL {
+            return Err(Error::field(
+                "goal.theta",
+                format!(
+                    "changes the pitch by {delta:.3e} rad only: to turn φ by {:.3e} rad the cubic \
+                     ψ(θ) of Section 4.2 would turn ψ by about {travel:.3e} rad, more than \
+                     {MAX_PSI_TRAVEL:e} rad; give a larger pitch change or a smaller yaw change",
+                    goal[0] - start[0]
+                ),
+            ));
+        }
+        cubic.c3 = c3;
+        Ok(cubic)
     }
+
+    /// φ − φ_I at the pitch travelled `v`, as (the part of ψ's linear term, the factor of $c_3$).
+    #[inline]
+    fn phi_parts(&self, v: f64) -> (f64, f64) {
+        let [sine, one_minus_cosine, sin_v] = pitch_moments(v);
+        let d = self.delta;
+        let p_cosine = 3.0 * one_minus_cosine[2] - 6.0 * d * one_minus_cosine[1]
+            + 2.0 * d * d * one_minus_cosine[0];
+        let p_sine = 3.0 * sine[2] - 6.0 * d * sine[1] + 2.0 * d * d * sine[0];
+        let big_p = v * (v - d) * (v - 2.0 * d);
+        (
+            self.slope * (self.sin_start * sin_v[0] + self.cos_start * sine[0]),
+            self.sin_start * (big_p - p_cosine) + self.cos_start * p_sine,
+        )
+    }
+
+    /// φ, ψ and the θ-derivatives ψ′, ψ″, ψ‴ at pitch θ.
+    #[inline]
+    fn at(&self, theta: f64) -> (f64, f64, [f64; 3]) {
+        let v = theta - self.theta_start;
+        let d = self.delta;
+        let (linear, coefficient) = self.phi_parts(v);
+        let phi = self.phi_start + (linear + self.c3 * coefficient);
+        let psi = self.psi_start + (self.slope * v + self.c3 * (v * (v - d) * (v - 2.0 * d)));
+        let slopes = [
+            self.slope + self.c3 * (3.0 * v * v - 6.0 * d * v + 2.0 * d * d),
+            self.c3 * (6.0 * v - 6.0 * d),
+            6.0 * self.c3,
+        ];
+        (phi, psi, slopes)
+    }
+}
+
+/// The moments $\int_0^v w^k \sin w\,dw$ and $\int_0^v w^k(1 - \cos w)\,dw$, $k = 0, 1, 2$, and
+/// $\sin v$ (in the first entry of the third array): by their power series
+/// $\sum_n (-1)^n v^{2n+k+2}/((2n+1)!\,(2n+k+2))$ and
+/// $\sum_{n\ge1} (-1)^{n+1} v^{2n+k+1}/((2n)!\,(2n+k+1))$ for $|v| \le 1$ (ten terms: the next
+/// is below 10⁻²⁰ of the first), where the closed forms cancel, and in closed form beyond.
+#[inline]
+fn pitch_moments(v: f64) -> [[f64; 3]; 3] {
+    let (sv, cv) = v.sin_cos();
+    if v.abs() > 1.0 {
+        let cosine = [sv, v * sv + cv - 1.0, v * v * sv + 2.0 * v * cv - 2.0 * sv];
+        return [
+            [
+                1.0 - cv,
+                sv - v * cv,
+                -v * v * cv + 2.0 * v * sv + 2.0 * cv - 2.0,
+            ],
+            [
+                v - cosine[0],
+                v * v / 2.0 - cosine[1],
+                v * v * v / 3.0 - cosine[2],
+            ],
+            [sv, 0.0, 0.0],
+        ];
+    }
+    let v2 = v * v;
+    let mut sine = [0.0; 3];
+    let mut one_minus_cosine = [0.0; 3];
+    // term n of the sine series without its power: (−1)^n / (2n+1)!; of the cosine series: (−1)^(n+1)/(2n)!
+    let mut sine_factor = 1.0;
+    let mut cosine_factor = 0.5;
+    let mut sine_power = v2; // v^(2n+2)
+    let mut cosine_power = v2 * v; // v^(2n+1), from n = 1
+    for n in 0..10 {
+        let m = 2.0 * n as f64;
+        for k in 0..3 {
+            let kf = k as f64;
+            let vk = [1.0, v, v2][k];
+            sine[k] += sine_factor * sine_power * vk / (m + kf + 2.0);
+            one_minus_cosine[k] += cosine_factor * cosine_power * vk / (m + kf + 3.0);
+        }
+        sine_factor /= -(m + 2.0) * (m + 3.0);
+        cosine_factor /= -(m + 3.0) * (m + 4.0);
+        sine_power *= v2;
+        cosine_power *= v2;
+    }
+    [sine, one_minus_cosine, [sv, 0.0, 0.0]]
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1678,19 +1814,29 @@ fn reintegration(
         "integral variables x_C, y_C (Hermite quadrature of u1, u2) against the re-integrated \
          ones, relative to max(R, |x_C|, |y_C|) (allowing the interpolation error)",
     );
-    let (reintegration, quadrature) = reintegration_checks(
-        table,
-        grid,
-        state,
-        radius,
-        &[3, 4],
-        descriptions,
-        |i, tau, x| {
-            let u = |s: &Signal| s.at(grid, i, tau)[0];
-            let inputs = Vector3::new(u(&u1), u(&u2), u3.as_ref().map_or(0.0, u));
-            kinematics_rhs(x, &inputs, radius)
-        },
-    )?;
+    // the allowance of each input separately: θ̇ = (u1 cos φ + u2 sin φ)/R cancels large inputs
+    let (reintegration, quadrature) = match &u3 {
+        Some(u3) => reintegration_checks(
+            table,
+            grid,
+            state,
+            radius,
+            &[3, 4],
+            descriptions,
+            [&u1, &u2, u3],
+            |u, _, x| kinematics_rhs(x, &Vector3::from(*u), radius),
+        )?,
+        None => reintegration_checks(
+            table,
+            grid,
+            state,
+            radius,
+            &[3, 4],
+            descriptions,
+            [&u1, &u2],
+            |u, _, x| kinematics_rhs(x, &Vector3::new(u[0], u[1], 0.0), radius),
+        )?,
+    };
     let flat = matches!(hand.ends, SpherePlaneEnds::FlatOutput(_));
     Ok((reintegration, (!flat).then_some(quadrature)))
 }
@@ -1705,21 +1851,23 @@ fn reintegration(
 ///
 /// # Errors
 /// [`Error::Integration`] when an integration fails.
-pub(crate) fn reintegration_checks<const N: usize>(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn reintegration_checks<const N: usize, const M: usize>(
     table: &Table,
     grid: &LocalTimes,
     state: [Column; N],
     radius: f64,
     integrals: &[usize],
     (description, quadrature_description): (&'static str, &'static str),
-    rhs: impl FnMut(Interpolant, f64, &SVector<f64, N>) -> SVector<f64, N>,
+    inputs: [&Signal; M],
+    rhs: impl FnMut(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N>,
 ) -> Result<(Check, Check)> {
     let names = state.map(|column| table.names()[column.index()].as_str());
     let columns = state.map(|column| table.values(column));
     let exported: Vec<SVector<f64, N>> = (0..grid.tau.len())
         .map(|k| SVector::from(columns.each_ref().map(|c| c[k])))
         .collect();
-    let integrated = reintegrate(grid, &exported, radius, rhs)?;
+    let integrated = reintegrate_inputs(grid, &exported, radius, inputs, rhs)?;
     let mut residual = Residual::standard(Standard::Reintegration, description);
     residual.scale_by(1.0);
     let mut quadrature = Residual::new("quadrature", quadrature_description, 1e-12);
@@ -1888,4 +2036,69 @@ fn flat_output_check(
         residual.scale_by(row[zeta]);
     }
     residual.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The moments of [`pitch_moments`] against a composite Simpson rule of 20 000 intervals, on
+    /// both sides of the switch between the series and the closed forms (|v| = 1), relative to the
+    /// size of each moment.
+    #[test]
+    fn pitch_moments_agree_with_quadrature_on_both_branches() {
+        for v in [1e-6, -0.01, 0.3, 0.999_999, 1.000_001, -2.0, 3.0] {
+            let [sine, one_minus_cosine, sin_v] = pitch_moments(v);
+            let n = 20_000;
+            let h = v / n as f64;
+            for k in 0..3 {
+                let simpson = |f: &dyn Fn(f64) -> f64| {
+                    (0..=n)
+                        .map(|j| {
+                            let w = if j == 0 || j == n {
+                                1.0
+                            } else if j % 2 == 1 {
+                                4.0
+                            } else {
+                                2.0
+                            };
+                            w * f(j as f64 * h)
+                        })
+                        .sum::<f64>()
+                        * h
+                        / 3.0
+                };
+                let s = simpson(&|w: f64| w.powi(k as i32) * w.sin());
+                // 1 − cos w = 2 sin²(w/2), which does not cancel
+                let c = simpson(&|w: f64| w.powi(k as i32) * 2.0 * (w / 2.0).sin().powi(2));
+                assert!((sine[k] - s).abs() <= 1e-12 * s.abs(), "{v} sin {k}");
+                assert!(
+                    (one_minus_cosine[k] - c).abs() <= 1e-12 * c.abs(),
+                    "{v} 1 - cos {k}"
+                );
+            }
+            assert_eq!(sin_v[0], v.sin());
+        }
+    }
+
+    /// The cubic of Section 4.2 meets its four conditions to rounding, for a small and a large
+    /// pitch change.
+    #[test]
+    fn the_no_pivoting_cubic_meets_its_conditions() {
+        for (start, goal) in [
+            ([0.0, 0.0, 0.0], [-2.2, -0.01, 0.0]),
+            ([1.0, 0.5, -0.3], [0.2, 0.62, 1.4]),
+            ([0.3, -1.2, 2.0], [-1.0, 1.1, -2.0]),
+        ] {
+            let (start, goal) = (Vector3::from(start), Vector3::from(goal));
+            let cubic = NoPivotingCubic::new(&start, &goal).unwrap();
+            let (phi, psi, [_, second, _]) = cubic.at(start[1]);
+            assert_eq!((phi, psi), (start[0], start[2]));
+            let (phi, psi, [_, second_end, _]) = cubic.at(goal[1]);
+            assert!((phi - goal[0]).abs() <= 4.0 * f64::EPSILON * goal[0].abs().max(1.0));
+            assert!((psi - goal[2]).abs() <= 4.0 * f64::EPSILON * goal[2].abs().max(1.0));
+            assert_eq!(second_end, 0.0);
+            assert!(second.is_finite());
+        }
+    }
 }

@@ -173,7 +173,7 @@ impl SphereThreePlanesHand {
     /// [`crate::Error::InvalidField`] naming the first field out of its range: timing, radius, a
     /// coordinate that is not finite or too large, a pitch outside the RPY chart.
     pub fn resolve(&self) -> Result<ResolvedSphereThreePlanes> {
-        self.motion.validate("motion")?;
+        let motion = self.motion.resolve("motion")?;
         let (_, names) = ThreePlanesColumns::declare(&())?;
         self.motion.check_memory("motion", names.len())?;
         let radius = self.object.radius;
@@ -207,7 +207,7 @@ impl SphereThreePlanesHand {
         check_pitch("start.theta", start[4])?;
         check_pitch("goal.theta", goal[4])?;
         Ok(ResolvedSphereThreePlanes {
-            motion: self.motion.clone(),
+            motion,
             radius,
             start,
             goal,
@@ -644,8 +644,8 @@ fn reintegration(
         radius,
         &[3, 4, 6],
         descriptions,
-        |i, tau, x| {
-            let u = inputs.each_ref().map(|input| input.at(grid, i, tau)[0]);
+        inputs.each_ref(),
+        |u, _, x| {
             let (sf, cf) = x[0].sin_cos();
             let (st, ct) = x[1].sin_cos();
             let lateral = u[1] * sf + u[2] * cf;
@@ -684,7 +684,8 @@ fn verify_columns(
     let mut geometry = Residual::standard(
         Standard::ContactGeometry,
         "contact point in K_b (plane position + contact point in the plane's frame) minus the \
-         centre, against R e_i, relative to R",
+         centre, against R e_i, relative to R (at least the rounding of the coordinates, \
+         16 ε max(|p_di|, |p_Ci|, |p_o|), over the tolerance)",
     );
     let mut input_check = Residual::new(
         "inputs",
@@ -709,6 +710,12 @@ fn verify_columns(
             geometry.record(
                 t,
                 (r - radius * Vector3::from(CONTACT_DIRECTIONS[i])).norm(),
+            );
+            // r is a sum of coordinates as large as these, which f64 holds to ε times their size
+            let plane = vector(row, c.planes[i]);
+            let magnitude = plane.norm().max(in_plane[i].norm()).max(p.norm());
+            geometry.scale_by(
+                verification::rounding_floor(magnitude) / verification::GEOMETRY_TOLERANCE,
             );
             let relative =
                 spatial_material_velocity(&v, &omega, &r) - vector(row, c.plane_velocities[i]);

@@ -165,7 +165,7 @@ impl SpecialHand {
     /// # Errors
     /// [`Error::InvalidField`] naming the first field the physics cannot accept, and why.
     pub fn resolve(&self) -> Result<ResolvedSpecialHand> {
-        self.motion.validate("motion")?;
+        let motion = self.motion.resolve("motion")?;
         let o = &self.object;
         checked(positive, &MASS_RANGE, o.mass, "object.mass")?;
         checked(positive, &LENGTH_RANGE, o.radius, "object.radius")?;
@@ -225,7 +225,7 @@ impl SpecialHand {
         check_tips_apart("start", o.radius, &fingers, &start)?;
         check_tips_apart("goal", o.radius, &fingers, &self.goal)?;
         Ok(ResolvedSpecialHand {
-            motion: self.motion.clone(),
+            motion,
             object,
             fingers,
             start,
