@@ -778,3 +778,243 @@ fn pictures_of_a_plan_without_its_derived_columns_are_the_same() {
         figures::animation_svg(&full).unwrap()
     );
 }
+
+/// ∫_a^b f by an n-point Gauss–Legendre rule, one value per finger and roller.
+fn gauss_legendre(n: usize, a: f64, b: f64, mut f: impl FnMut(f64) -> Vec<f64>) -> Vec<f64> {
+    let rule = flathand::quadrature::GaussLegendre::new(n);
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut sum: Vec<f64> = Vec::new();
+    for (x, w) in rule.nodes().iter().zip(rule.weights()) {
+        let values = f(mid + half * x);
+        sum.resize(values.len(), 0.0);
+        for (s, v) in sum.iter_mut().zip(values) {
+            *s += w * v;
+        }
+    }
+    sum.iter().map(|s| s * half).collect()
+}
+
+/// Whether a column depends on the contact forces (`f{i}_*`, `tau{i}_*`, `cos_{i}`, `y{i}`).
+fn is_force_column(name: &str) -> bool {
+    let digit_after = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+    };
+    digit_after("f") || digit_after("tau") || digit_after("y") || name.starts_with("cos_")
+}
+
+/// A plan of the special hand is a function of time (issue 21, item 11), for Example 6, the
+/// four-finger hand, the friction-cone hand and Example 6 on an 11-sample grid (where the roller
+/// quadrature takes 20 sub-intervals per sample interval):
+/// * `Plan::at(t_k)` is row k in every column: bit for bit, except the force-dependent columns of
+///   the friction-cone hand (one cone program at t_k alone against the plan's batch, whose
+///   solvers are reused from sample to sample), whose forces agree to 5e-6 of the largest force
+///   component (measured 1.8e-6: the solver's tolerance, the spread between the batch solved with
+///   reused and with fresh solvers) and the torques, `y{i}` and `cos_{i}` to that propagated;
+/// * between samples the pose `x_o … psi` and the contact coordinates `sigma{i}_j` with their
+///   rates are their rest-to-rest polynomials (70), evaluated here with `Polynomial`;
+/// * the roller angles `q{i}_4`, `q{i}_5` between samples are row k's plus a 16-point
+///   Gauss–Legendre quadrature of the rate columns `q{i}_4_dot`, `q{i}_5_dot` evaluated through
+///   `at()` (the rates (69) at each node, independent of any quadrature) over [t_k, t], to 1e-14 of
+///   the largest roller angle of the plan: the planner's Hermite–Lobatto rule (exact to degree 5,
+///   error ≈ h⁷ max|f⁽⁶⁾|/604800 on sub-intervals h ≤ T/200) and the 16-point rule (exact to degree
+///   31) both truncate far below that on a sub-interval, so what remains is rounding of a sum of
+///   angles of that scale (~45 ulp); mid-plan the increment is ≥ 1e3 times the tolerance, so a
+///   flipped sign of the continuation fails;
+/// * t outside [t_I, t_F] is `Error::OutsidePlan` (exit 2), a NaN time is refused, and a table
+///   that is not a plan of the hand is `Error::Column` (exit 2).
+#[test]
+fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
+    use flathand::interpolation::Polynomial;
+    let example_6 = example_6_text();
+    let cases = [
+        ("special_hand", hand(&example_6)),
+        ("four_fingers", four_fingers()),
+        ("friction", hand_file("special_hand_friction.toml")),
+        (
+            "special_hand, 11 samples",
+            hand(&example_6.replace("samples = 1001", "samples = 11")),
+        ),
+    ];
+    for (name, hand) in cases {
+        let (_, plan, _) = plan_and_report(&hand);
+        let table = &plan.trajectory;
+        let Hand::SpecialHand(description) = &plan.hand else {
+            unreachable!()
+        };
+        let resolved = description.resolve().unwrap();
+        let friction = name == "friction";
+        let evaluator = plan.evaluator().unwrap();
+        let at = |t: f64| evaluator.at(t).unwrap();
+        let column = |n: &str| {
+            table
+                .index(n)
+                .unwrap_or_else(|| panic!("{name}: no column {n}"))
+        };
+        // at the samples: row k
+        let scales: Vec<f64> = (0..table.columns())
+            .map(|j| (0..table.rows()).fold(0.0, |m: f64, k| m.max(table.row(k)[j].abs())))
+            .collect();
+        // friction cones: the forces to 5e-6 of the largest force component F (the cone programs
+        // are solved to Clarabel's default tolerances: the planner's own batch solved with fresh
+        // instead of reused solvers moves the forces by 1.8e-6 F, and so does one program at t_k
+        // alone), and what is computed from them to that change propagated: τ_i1..3 add f_i,
+        // τ_i4,5 add a·(t_i × f_i) with |t_i| = r, y_i = |f_i|², cos_i = f_i·n_i/|f_i|
+        let force_scale = (1..=resolved.fingers.len())
+            .flat_map(|i| ["x", "y", "z"].map(|a| scales[column(&format!("f{i}_{a}"))]))
+            .fold(0.0_f64, f64::max);
+        let force_tolerance = 5e-6 * force_scale;
+        let sensitivity = |column_name: &str, row: &[f64]| -> f64 {
+            let finger: usize = column_name
+                .trim_start_matches(|c: char| !c.is_ascii_digit())
+                .split('_')
+                .next()
+                .and_then(|d| d.parse().ok())
+                .unwrap();
+            let norm = ["x", "y", "z"]
+                .map(|a| row[column(&format!("f{finger}_{a}"))])
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            let r = resolved.fingers[finger - 1].tip_radius;
+            let delta = 3f64.sqrt() * force_tolerance;
+            if column_name.starts_with("cos_") {
+                2.0 * delta / norm
+            } else if column_name.starts_with('y') {
+                (2.0 * norm + delta) * delta
+            } else if column_name.ends_with("_4") || column_name.ends_with("_5") {
+                r * delta
+            } else {
+                force_tolerance
+            }
+        };
+        let mut worst_force = 0.0_f64;
+        for k in 0..table.rows() {
+            let row = at(table.row(k)[0]);
+            for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
+                let column_name = &table.names()[j];
+                if friction && is_force_column(column_name) {
+                    if column_name.starts_with('f') {
+                        worst_force = worst_force.max((a - b).abs() / force_scale);
+                    }
+                    assert!(
+                        (a - b).abs() <= sensitivity(column_name, table.row(k)),
+                        "{name} {column_name} at row {k}: {a} vs {b}"
+                    );
+                } else {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{name} {column_name} at row {k}");
+                }
+            }
+        }
+        // between samples
+        let motion = &resolved.motion;
+        let (t0, duration) = (motion.start_time, motion.duration);
+        let h = duration / (motion.samples - 1) as f64;
+        let rest_to_rest = |from: f64, to: f64| {
+            Polynomial::rest_to_rest(t0, duration, from, to, motion.kappa).unwrap()
+        };
+        let (start, goal) = (&resolved.start, &resolved.goal);
+        let mut flat: Vec<(String, Polynomial)> = Vec::new();
+        for (i, n) in ["x_o", "y_o", "z_o"].iter().enumerate() {
+            flat.push((
+                n.to_string(),
+                rest_to_rest(start.position[i], goal.position[i]),
+            ));
+        }
+        for (i, n) in ["phi", "theta", "psi"].iter().enumerate() {
+            let (from, to) = (
+                start.orientation[i].radians(),
+                goal.orientation[i].radians(),
+            );
+            flat.push((n.to_string(), rest_to_rest(from, to)));
+        }
+        for (i, (from, to)) in start.contacts.iter().zip(&goal.contacts).enumerate() {
+            for j in 0..2 {
+                let p = rest_to_rest(from[j].radians(), to[j].radians());
+                flat.push((format!("sigma{}_{}", i + 1, j + 1), p));
+            }
+        }
+        let fingers = resolved.fingers.len();
+        let rollers: Vec<(usize, usize)> = (1..=fingers)
+            .flat_map(|i| {
+                [4, 5].map(|j| {
+                    (
+                        column(&format!("q{i}_{j}")),
+                        column(&format!("q{i}_{j}_dot")),
+                    )
+                })
+            })
+            .collect();
+        let roller_scale = rollers
+            .iter()
+            .fold(0.0_f64, |m, &(angle, _)| m.max(scales[angle]));
+        let tolerance = 1e-14 * roller_scale;
+        let mut worst = 0.0_f64;
+        let last = motion.samples - 1;
+        for fraction in [0.137, 0.5, 0.861] {
+            for k in [0, last / 3, last / 2, last - 1] {
+                let t_k = table.row(k)[0];
+                let t = t_k + fraction * h;
+                let row = at(t);
+                assert_eq!(row[0], t, "{name}: t");
+                for (n, p) in &flat {
+                    let (value, rate) = (row[column(n)], row[column(&format!("{n}_dot"))]);
+                    assert!(
+                        (value - p.value(t)).abs() <= 1e-14 * (1.0 + value.abs()),
+                        "{name} {n} at {t}: {value} vs {}",
+                        p.value(t)
+                    );
+                    assert!(
+                        (rate - p.derivative(t, 1)).abs() <= 1e-13 * (1.0 + rate.abs()),
+                        "{name} {n}_dot at {t}"
+                    );
+                }
+                let increments = gauss_legendre(16, t_k, t, |tau| {
+                    let r = at(tau);
+                    rollers.iter().map(|&(_, rate)| r[rate]).collect()
+                });
+                let mut largest_increment = 0.0_f64;
+                for (&(angle, _), increment) in rollers.iter().zip(&increments) {
+                    let error = row[angle] - (table.row(k)[angle] + increment);
+                    worst = worst.max(error.abs() / roller_scale);
+                    assert!(
+                        error.abs() <= tolerance,
+                        "{name} {} at {t}: {error:e} rad (increment {increment:e})",
+                        table.names()[angle]
+                    );
+                    largest_increment = largest_increment.max(increment.abs());
+                }
+                if k == last / 3 || k == last / 2 {
+                    assert!(
+                        largest_increment >= 1e3 * tolerance,
+                        "{name}: increment {largest_increment:e} rad"
+                    );
+                }
+            }
+        }
+        eprintln!(
+            "{name}: roller continuation within {worst:.1e} of the largest angle, \
+             forces at the samples within {worst_force:.1e} of the largest"
+        );
+        let end = motion.end_time();
+        for outside in [end + 1e-3, t0 - 1e-3, f64::INFINITY, f64::NEG_INFINITY] {
+            let error = plan.at(outside).unwrap_err();
+            assert!(
+                matches!(error, Error::OutsidePlan { .. }),
+                "{name}: {error}"
+            );
+            assert_eq!(error.exit_code(), 2);
+        }
+        assert!(plan.at(f64::NAN).is_err());
+        if !friction {
+            assert_eq!(plan.at(end).unwrap(), table.row(table.rows() - 1));
+        }
+        // the roller angles continue from the table: one that is not this hand's plan is refused
+        let mut other = plan.clone();
+        other.trajectory = flathand::Table::with_capacity(vec!["t".into(), "x_o".into()], 1);
+        let error = other.at(0.5 * (t0 + end)).unwrap_err();
+        assert!(matches!(error, Error::Column { .. }), "{name}: {error}");
+        assert_eq!(error.exit_code(), 2);
+    }
+}

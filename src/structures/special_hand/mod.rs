@@ -83,6 +83,7 @@ use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::RunningSum;
 use crate::rotations::{self, check_chart, rpy_matrix};
 use crate::singular;
+use crate::structures::sphere_plane::last_sample_at_or_before;
 use crate::verification::GRAVITY;
 use crate::{Error, Result};
 use columns::put;
@@ -250,6 +251,18 @@ struct Scratch {
     forces: Vec<Vector3<f64>>,
 }
 
+impl Scratch {
+    /// Buffers for `m` fingers.
+    fn new(m: usize) -> Self {
+        Scratch {
+            states: vec![FingerState::default(); m],
+            levers: vec![Vector3::zeros(); m],
+            normals: vec![Vector3::zeros(); m],
+            forces: vec![Vector3::zeros(); m],
+        }
+    }
+}
+
 /// The running quadrature of the roller angles $\xi_i = (q_{i4}, q_{i5})$ of every finger along the
 /// sample grid, $\xi_i(t) = \xi_i(t_I) + \int_{t_I}^t \dot\xi_i$.
 ///
@@ -299,13 +312,10 @@ struct RollerSum {
 }
 
 impl RollerQuadrature {
-    /// Starts from the initial roller angles (one pair per finger) with `split` sub-intervals per
-    /// sample interval (at least 1).
-    fn new(initial: &[[Angle; 2]], split: usize) -> Self {
-        let m = initial.len();
-        let angles: Vec<Vector2<f64>> = (initial.iter())
-            .map(|a| Vector2::from(a.map(Angle::radians)))
-            .collect();
+    /// Starts from the roller angles `angles` (one pair per finger, rad) with `split`
+    /// sub-intervals per sample interval (at least 1).
+    fn new(angles: Vec<Vector2<f64>>, split: usize) -> Self {
+        let m = angles.len();
         RollerQuadrature {
             split: split.max(1),
             time: f64::NAN,
@@ -463,7 +473,8 @@ impl RpyKinematics {
 
 /// The sines and cosines of the RPY angles along a plan (samples and quadrature nodes, in time
 /// order), one [`SinCosAnchor`] per angle: equal to `sin_cos` ([`RpyKinematics::exact`]) to
-/// rounding, without a `sin_cos` per evaluation. Fresh anchors give `sin_cos` itself.
+/// rounding, without a `sin_cos` per evaluation. The values depend on the angles alone,
+/// not on the evaluations before (so [`Structure::row_at`] reproduces the samples bit for bit).
 #[derive(Debug, Clone, Copy, Default)]
 struct RpyAnchors {
     /// φ, θ, ψ.
@@ -756,20 +767,31 @@ impl SpecialHandStructure {
         let motion = &self.hand.motion;
         let m = self.hand.fingers.len();
         let mut samples = crate::forces::ForceSamples::with_capacity(m, motion.samples);
-        let mut state = FingerState::default();
         for t in sample_times(motion.start_time, motion.duration, motion.samples) {
-            let object = self.object_state(t)?;
-            for i in 0..m {
-                self.finger_state_into(i, t, &object, &mut state, &mut SurfaceTrack::default())?;
-                samples.blocks.push(crate::forces::spatial_block(
-                    &(state.contact[0] - object.position[0]),
-                ));
-                samples.normals.push(state.normal[0]);
-            }
-            samples.times.push(t);
-            samples.wrenches.push(self.required_wrench(&object));
+            self.push_force_sample(t, &mut samples)?;
         }
         Ok(samples)
+    }
+
+    /// Appends to `samples` the force-distribution problem at time `t` (one sample of
+    /// [`SpecialHandStructure::force_samples`]).
+    fn push_force_sample(
+        &self,
+        t: f64,
+        samples: &mut crate::forces::ForceSamples<6, 3>,
+    ) -> Result<()> {
+        let mut state = FingerState::default();
+        let object = self.object_state(t)?;
+        for i in 0..self.hand.fingers.len() {
+            self.finger_state_into(i, t, &object, &mut state, &mut SurfaceTrack::default())?;
+            samples.blocks.push(crate::forces::spatial_block(
+                &(state.contact[0] - object.position[0]),
+            ));
+            samples.normals.push(state.normal[0]);
+        }
+        samples.times.push(t);
+        samples.wrenches.push(self.required_wrench(&object));
+        Ok(())
     }
 
     /// The wrench (Example 6) the contact forces must produce at object state `object`:
@@ -820,6 +842,35 @@ impl SpecialHandStructure {
     /// The object's inertia in its own frame (diagonal: the principal moments), kg m².
     pub fn inertia(&self) -> Matrix3<f64> {
         Matrix3::from_diagonal(&Vector3::from(self.hand.object.inertia))
+    }
+
+    /// The planner's kinematics at time `t`: the object's motion, and every finger's state into
+    /// `states` (the first finger whose rolling system (69) loses rank is reported), the
+    /// trigonometry from `tracks` (whose values depend on the angles alone, [`SinCosAnchor`]).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] outside the RPY chart or where (69) loses rank at `t`.
+    #[inline]
+    fn kinematics_at(
+        &self,
+        t: f64,
+        tracks: &mut Tracks,
+        states: &mut [FingerState],
+    ) -> Result<ObjectState> {
+        let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
+        for (i, (state, track)) in states.iter_mut().zip(&mut tracks.contacts).enumerate() {
+            self.finger_state_into(i, t, &object, state, track)?;
+        }
+        Ok(object)
+    }
+
+    /// The roller quadrature's sub-intervals per sample interval and their length (s): a sample
+    /// interval $T/(N-1)$ split into `ROLLER_QUADRATURE_INTERVALS`/(N − 1) parts, rounded up.
+    fn roller_split(&self) -> (usize, f64) {
+        let motion = &self.hand.motion;
+        let intervals = motion.samples.saturating_sub(1).max(1);
+        let split = ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals);
+        (split, motion.duration / (intervals * split) as f64)
     }
 
     /// One row of the trajectory at time `t` into `row` (by the handles of [`SpecialHandColumns`]),
@@ -891,12 +942,7 @@ impl Structure for SpecialHandStructure {
         let motion = &self.hand.motion;
         let times = sample_times(motion.start_time, motion.duration, motion.samples);
         let m = self.hand.fingers.len();
-        let mut scratch = Scratch {
-            states: vec![FingerState::default(); m],
-            levers: vec![Vector3::zeros(); m],
-            normals: vec![Vector3::zeros(); m],
-            forces: vec![Vector3::zeros(); m],
-        };
+        let mut scratch = Scratch::new(m);
         let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         // Minimum-norm forces are distributed inside the sample loop; friction-cone forces are one
         // cone program per sample, solved for all samples at once (in parallel chunks).
@@ -916,20 +962,15 @@ impl Structure for SpecialHandStructure {
         };
         // The roller angles are integrated along with the samples, from the rates and accelerations
         // the samples compute anyway (RollerQuadrature).
-        let intervals = times.len().saturating_sub(1).max(1);
-        let mut rollers = RollerQuadrature::new(
-            &self.hand.start_roller_angles,
-            ROLLER_QUADRATURE_INTERVALS.div_ceil(intervals),
-        );
+        let start = self.hand.start_roller_angles.iter();
+        let start = start
+            .map(|a| Vector2::from(a.map(Angle::radians)))
+            .collect();
+        let mut rollers = RollerQuadrature::new(start, self.roller_split().0);
         let mut tracks = Tracks::new(m);
         let mut watch = SingularWatch::new(self);
         for (k, &t) in times.iter().enumerate() {
-            let object = self.object_motion(t, |angles| tracks.rpy.kinematics(angles, t))?;
-            // every finger's kinematics (the first whose rolling system loses rank is reported)
-            let fingers = scratch.states.iter_mut().zip(&mut tracks.contacts);
-            for (i, (state, track)) in fingers.enumerate() {
-                self.finger_state_into(i, t, &object, state, track)?;
-            }
+            let object = self.kinematics_at(t, &mut tracks, &mut scratch.states)?;
             watch.sample(self, t, object.profile.s[1], &scratch.states)?;
             if k == 0 {
                 rollers.begin(t, &scratch.states);
@@ -942,6 +983,61 @@ impl Structure for SpecialHandStructure {
         }
         let hand = Hand::SpecialHand(self.hand.description());
         Ok(Plan::new(hand, table).with_force_solver(counts))
+    }
+
+    /// The row at time `t` as the planner computes a sample: the flat output's polynomials at `t`,
+    /// the kinematics and the rolling system (69) there ([`SpecialHandStructure::kinematics_at`],
+    /// with the checks of a sample: the RPY chart and the rank of (69) at `t`); the roller angles
+    /// continued from the last sample $t_k \le t$ of `plan` by the planner's Hermite–Lobatto rule
+    /// (`RollerQuadrature`) on sub-intervals of $[t_k, t]$ no longer than the planner's; the
+    /// contact forces distributed at `t` alone (minimum norm, or one friction-cone program). At
+    /// $t = t_k$ it is row k: the kinematics bit for bit, friction-cone forces to the solver's
+    /// tolerance.
+    ///
+    /// # Errors
+    /// [`Error::Column`] when `plan` is not a table of this hand or has no sample at or before
+    /// `t`; [`Error::Singular`] at a `t` outside the RPY chart or where (69) loses rank; the errors
+    /// of the force distribution at `t`.
+    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
+        let c = &self.columns;
+        let k = last_sample_at_or_before(plan, &self.names, c.t, t)?;
+        let (t_k, from) = (plan.value(k, c.t), plan.row(k));
+        let m = self.hand.fingers.len();
+        let mut scratch = Scratch::new(m);
+        let object = self.kinematics_at(t, &mut Tracks::new(m), &mut scratch.states)?;
+        let start: Vec<Vector2<f64>> = (c.fingers.iter())
+            .map(|f| Vector2::new(from[f.joints[0][3]], from[f.joints[0][4]]))
+            .collect();
+        let angles = if t == t_k {
+            start
+        } else {
+            let (split, length) = self.roller_split();
+            let pieces = ((t - t_k) / length).ceil().clamp(1.0, split as f64) as usize;
+            let mut rollers = RollerQuadrature::new(start, pieces);
+            let (mut tracks, mut states) = (Tracks::new(m), vec![FingerState::default(); m]);
+            self.kinematics_at(t_k, &mut tracks, &mut states)?;
+            rollers.begin(t_k, &states);
+            rollers.advance(self, t, &scratch.states, &mut tracks)?;
+            rollers.angles
+        };
+        let forces = match &self.hand.forces {
+            ForceMethod::MinNorm {} => None,
+            method => {
+                let mut problem = crate::forces::ForceSamples::with_capacity(m, 1);
+                self.push_force_sample(t, &mut problem)?;
+                Some(crate::forces::distribute(method, &problem)?.0)
+            }
+        };
+        let mut row = vec![0.0; self.names.len()];
+        self.sample(
+            t,
+            &object,
+            &angles,
+            forces.as_deref(),
+            &mut scratch,
+            &mut row,
+        )?;
+        Ok(row)
     }
 }
 
@@ -1295,7 +1391,7 @@ mod tests {
     use crate::rotations::{angular_acceleration, angular_velocity};
 
     /// The shared-sin_cos kinematics are those of `rotations`, bit for bit, and fresh anchors are
-    /// `sin_cos`.
+    /// `sin_cos` to the rounding of the turn from their anchor angle (`turned_is_sin_cos`).
     #[test]
     fn rpy_kinematics_match_rotations() {
         for k in 0..50 {
@@ -1306,11 +1402,11 @@ mod tests {
                 Vector3::new(0.5 - 0.02 * x, (x * 1.7).sin(), (x * 0.3).cos() * 4.0);
             let rpy = RpyKinematics::exact(&angles, 0.0).unwrap();
             let fresh = RpyAnchors::default().kinematics(&angles, 0.0).unwrap();
-            // fresh anchors are sin_cos itself
+            // fresh anchors are sin_cos to rounding
             let exact = [rpy.sf, rpy.cf, rpy.st, rpy.ct, rpy.sp, rpy.cp];
             let anchored = [fresh.sf, fresh.cf, fresh.st, fresh.ct, fresh.sp, fresh.cp];
             for (a, b) in exact.iter().zip(&anchored) {
-                assert!((a - b).abs() <= 2.3e-16, "{a} vs {b}");
+                assert!((a - b).abs() <= 4e-16, "{a} vs {b}");
             }
             assert_eq!(rpy.rotation(), rpy_matrix(&angles));
             assert_eq!(rpy.omega(&rates), angular_velocity(&angles, &rates));

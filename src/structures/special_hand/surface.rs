@@ -59,8 +59,9 @@ pub trait Surface {
     /// What the planner keeps of one contact from one evaluation of
     /// [`Surface::point_and_normal_along`] or [`Surface::point_and_normal_rates`] to the next
     /// (they come in time order along the motion), for the implementation to reuse work (the
-    /// sphere: anchors of the sines and cosines of its angles); `()` for nothing. A fresh
-    /// (default) track gives the values of a first evaluation.
+    /// sphere: anchors of the sines and cosines of its angles); `()` for nothing. The values must
+    /// not depend on what the track evaluated before, so that a plan evaluated at one time
+    /// ([`crate::plan::Plan::at`]) gets the bits of its samples.
     type Track: Default + Clone + Copy + std::fmt::Debug;
 
     /// The surface point $p^o_C(\sigma)$ (m, object frame) with its σ-derivatives.
@@ -116,18 +117,19 @@ pub trait Surface {
     fn size(&self) -> f64;
 }
 
-/// One angle's sine and cosine along a motion: an evaluation in time order (samples and
-/// quadrature nodes) moves the angle little from the previous one, so the anchor keeps an angle
-/// $x_0$ with its [`f64::sin_cos`] and turns it by angle addition to every angle within
-/// [`SinCosAnchor::REACH`] of it ([`SinCosAnchor::turned`]); a farther angle gets
-/// [`f64::sin_cos`] and becomes the new anchor. Every value is one turn from an anchor computed
-/// afresh, so it equals [`f64::sin_cos`] to a few units in the last place (test
-/// `turned_is_sin_cos`: 4e-16) and the rounding does not accumulate along a plan; a plan needs
-/// about 64 anchors per radian an angle travels. The default has no anchor: its first
-/// evaluation is [`f64::sin_cos`] itself.
+/// One angle's sine and cosine along a motion without a [`f64::sin_cos`] per evaluation: the
+/// anchor angle $x_0$ is the multiple of [`SinCosAnchor::SPACING`] nearest to $x$, whose
+/// [`f64::sin_cos`] the anchor keeps while the angle stays in its cell (evaluations in time order
+/// move the angle little), and $x$ is turned from it by angle addition
+/// ([`SinCosAnchor::turned`], $|x - x_0| \le$ [`SinCosAnchor::REACH`]). So every value is one turn
+/// from an anchor computed afresh: it equals [`f64::sin_cos`] to a few units in the last place
+/// (test `turned_is_sin_cos`: 4e-16), the rounding does not accumulate along a plan, and — the
+/// anchor being a function of $x$ alone — the value is the same whatever was evaluated before (a
+/// plan evaluated at one time, [`crate::plan::Plan::at`], gets the bits of its samples). A plan
+/// needs one [`f64::sin_cos`] per cell an angle enters, 64 per radian it travels.
 #[derive(Debug, Clone, Copy)]
 pub struct SinCosAnchor {
-    /// $(x_0, \sin x_0, \cos x_0)$; NaN before the first evaluation.
+    /// $(x_0 / \text{SPACING}, \sin x_0, \cos x_0)$; NaN before the first evaluation.
     anchor: (f64, f64, f64),
 }
 
@@ -140,27 +142,30 @@ impl Default for SinCosAnchor {
 }
 
 impl SinCosAnchor {
-    /// Largest step $|x - x_0|$ from the anchor that is taken by [`SinCosAnchor::turned`] (rad).
-    pub const REACH: f64 = 1.0 / 64.0;
+    /// Spacing of the anchor angles $x_0$ (rad): a power of two, so the multiples are exact.
+    pub const SPACING: f64 = 1.0 / 64.0;
 
-    /// $(\sin x, \cos x)$: turned from the anchor when `x` is within [`SinCosAnchor::REACH`] of
-    /// it, otherwise [`f64::sin_cos`], which becomes the anchor (so also for NaN).
+    /// Largest step $|x - x_0|$ from the anchor taken by [`SinCosAnchor::turned`] (rad): half the
+    /// spacing.
+    pub const REACH: f64 = 0.5 * Self::SPACING;
+
+    /// $(\sin x, \cos x)$, turned from the multiple $x_0$ of [`SinCosAnchor::SPACING`] nearest to
+    /// `x` (its [`f64::sin_cos`] computed when `x` enters a new cell). NaN gives NaN.
     #[inline]
     pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
-        let (x0, s0, c0) = self.anchor;
-        let delta = x - x0;
-        if delta.abs() <= Self::REACH {
-            Self::turned(delta, s0, c0)
-        } else {
-            let (s, c) = x.sin_cos();
-            self.anchor = (x, s, c);
-            (s, c)
+        let cell = (x * (1.0 / Self::SPACING)).round();
+        let (anchored, s0, c0) = self.anchor;
+        if cell == anchored {
+            return Self::turned(x - cell * Self::SPACING, s0, c0);
         }
+        let (s0, c0) = (cell * Self::SPACING).sin_cos();
+        self.anchor = (cell, s0, c0);
+        Self::turned(x - cell * Self::SPACING, s0, c0)
     }
 
     /// The anchor angle $x_0$ (NaN before the first evaluation).
     pub fn anchor(&self) -> f64 {
-        self.anchor.0
+        self.anchor.0 * Self::SPACING
     }
 
     /// $(\sin x, \cos x)$ for $x = x_0 + \delta$ from the sine `s0` and cosine `c0` of $x_0$ by
@@ -250,8 +255,8 @@ impl Surface for Sphere {
     }
 
     /// The first-order jets without the Hessians, with the same arithmetic as
-    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`] (bit for bit with a fresh
-    /// track).
+    /// [`Surface::point_and_normal`] followed by [`SurfaceJet::along`], the sines and cosines from
+    /// the track's anchors (equal to rounding).
     #[inline]
     fn point_and_normal_rates(
         &self,
@@ -314,11 +319,21 @@ mod tests {
             let (es, ec) = x.sin_cos();
             assert!((s - es).abs() <= 4e-16 && (c - ec).abs() <= 4e-16, "{k}");
         }
-        // 1.75 rad travelled: an anchor per REACH (64 per radian), the first included
+        // 1.75 rad travelled: an anchor per cell entered (64 per radian), the first included
         assert!((108..=116).contains(&renewed), "{renewed}");
-        // a fresh anchor is sin_cos itself; NaN passes through
-        assert_eq!(SinCosAnchor::default().sin_cos(0.7), 0.7f64.sin_cos());
+        // at an anchor angle it is sin_cos itself; NaN passes through
+        assert_eq!(SinCosAnchor::default().sin_cos(0.75), 0.75f64.sin_cos());
         assert!(SinCosAnchor::default().sin_cos(f64::NAN).0.is_nan());
+        // the value depends on the angle alone, not on what the anchor evaluated before
+        for k in 0..2000 {
+            let x = -3.0 + 0.0031 * k as f64;
+            let mut used = SinCosAnchor::default();
+            used.sin_cos(x - 0.004);
+            used.sin_cos(x + 0.011);
+            let fresh = SinCosAnchor::default().sin_cos(x);
+            assert_eq!(used.sin_cos(x), fresh, "{x}");
+            assert!((used.anchor() - x).abs() <= SinCosAnchor::REACH);
+        }
     }
 
     /// The analytic σ-derivatives of the sphere against central differences.
@@ -356,7 +371,8 @@ mod tests {
                 (both_p, both_n),
                 (sphere.point(&sigma), sphere.inward_normal(&sigma))
             );
-            // the first-order jets agree with the full ones bit for bit, and the default method too
+            // the first-order jets agree with the full ones to rounding (the trigonometry turned from
+            // an anchor), and the default method's bit for bit
             let rate = Vector2::new(0.7, -1.3);
             let along = |jet: &SurfaceJet| jet.along(&rate, &Vector2::zeros());
             let expected = (along(&both_p), along(&both_n));
@@ -364,10 +380,12 @@ mod tests {
                 [expected.0[0], expected.0[1]],
                 [expected.1[0], expected.1[1]],
             );
-            assert_eq!(
-                sphere.point_and_normal_rates(&sigma, &rate, &mut Default::default()),
-                expected
-            );
+            let (p_rates, n_rates) =
+                sphere.point_and_normal_rates(&sigma, &rate, &mut Default::default());
+            for k in 0..2 {
+                assert!((p_rates[k] - expected.0[k]).norm() < 1e-16);
+                assert!((n_rates[k] - expected.1[k]).norm() < 1e-15);
+            }
             struct Generic(Sphere);
             impl Surface for Generic {
                 type Track = ();
@@ -401,13 +419,8 @@ mod tests {
             let mut track = <Sphere as Surface>::Track::default();
             sphere.point_and_normal_rates(&(sigma - Vector2::new(0.01, -0.012)), &rate, &mut track);
             let (p_tracked, n_tracked) = sphere.point_and_normal_along(&sigmas, &mut track);
-            assert_eq!(
-                track.map(|a| a.anchor()),
-                [
-                    (sigma - Vector2::new(0.01, -0.012)).x,
-                    (sigma - Vector2::new(0.01, -0.012)).y
-                ]
-            );
+            let fresh = sphere.point_and_normal_along(&sigmas, &mut Default::default());
+            assert_eq!((p_tracked, n_tracked), fresh);
             for k in 0..3 {
                 assert!((p_tracked[k] - p_along[k]).norm() < 1e-16);
                 assert!((n_tracked[k] - n_along[k]).norm() < 2e-15);
