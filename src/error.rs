@@ -112,14 +112,6 @@ pub enum Error {
         /// $t_F$, s.
         end: f64,
     },
-    /// A plan evaluated between samples by a structure that only plans on its grid.
-    #[error("{structure} plans are evaluated on their sample grid only: {reason}")]
-    NotEvaluable {
-        /// The structure's name.
-        structure: String,
-        /// Why, and what to do instead.
-        reason: String,
-    },
     /// A column of a plan (in memory or read from a plan directory) is missing, duplicated or
     /// unusable for the checks.
     #[error("column `{}` {}", one_line(.column, MAX_VALUE_CHARS), one_line(.reason, MAX_MESSAGE_CHARS))]

@@ -209,13 +209,7 @@ pub trait Structure {
     /// Every variable at time `t` (in the plan's interval, which the caller checks), as one row of
     /// the table the planner writes; `plan` is that table, from which integral variables continue
     /// (from the last sample at or before `t`). See [`Plan::at`].
-    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
-        let _ = (t, plan);
-        Err(crate::Error::NotEvaluable {
-            structure: "this structure's".into(),
-            reason: "read the rows of the plan's table".into(),
-        })
-    }
+    fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>>;
 
     /// Checks a plan of this structure independently of the planning path (Newton–Euler, rolling
     /// velocities from both bodies, re-integration, boundary conditions, derivative consistency):
