@@ -262,14 +262,21 @@ impl Description for CylinderBetweenPlates {
 
         let mut boundary = Residual::standard(Standard::Boundary, "start, goal and rest");
         let rest = rest_columns(table, self.motion.kappa);
+        let with_unit = |(column, value)| (column, value, 1.0);
         let start: Vec<_> = c.pose[0]
             .into_iter()
             .zip(self.start)
+            .map(with_unit)
             .chain(rest.clone())
             .collect();
-        let goal: Vec<_> = c.pose[0].into_iter().zip(self.goal).chain(rest).collect();
-        boundary_columns(table, 0, &start, &mut boundary);
-        boundary_columns(table, table.rows() - 1, &goal, &mut boundary);
+        let goal: Vec<_> = c.pose[0]
+            .into_iter()
+            .zip(self.goal)
+            .map(with_unit)
+            .chain(rest)
+            .collect();
+        boundary_columns(table, c.t, 0, &start, &mut boundary);
+        boundary_columns(table, c.t, table.rows() - 1, &goal, &mut boundary);
 
         let checks = vec![
             force.finish(),

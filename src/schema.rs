@@ -260,6 +260,27 @@ fn duplicated(name: &str) -> Error {
     }
 }
 
+/// The vector of the three `columns` of `row` (a position, a rate, a force…).
+#[inline]
+pub fn vector(row: &[f64], columns: [Column; 3]) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(row[columns[0]], row[columns[1]], row[columns[2]])
+}
+
+/// Writes `values` into `row` at `columns`; given an `Option` of columns (a derived or optional
+/// group), nothing for a group the table does not have.
+#[inline]
+pub fn put<const N: usize>(
+    row: &mut [f64],
+    columns: impl Into<Option<[Column; N]>>,
+    values: [f64; N],
+) {
+    if let Some(columns) = columns.into() {
+        for (column, value) in columns.into_iter().zip(values) {
+            row[column] = value;
+        }
+    }
+}
+
 /// `name` with the suffix of its `order`-th time derivative (`_dot`, `_ddot`; order 0 is `name`),
 /// as docs/output-contract.md spells rates and accelerations.
 pub fn derivative(name: &str, order: usize) -> String {

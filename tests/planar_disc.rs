@@ -294,13 +294,7 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
             resolved.fingers[0].tip_radius / (resolved.fingers[0].tip_radius + resolved.radius);
         let xi = resolved.start_contact_angles[0] + ratio * (phi - resolved.start.phi_o.radians());
         assert!((row[columns.contact_angles[0]] - xi).abs() < 1e-14);
-        let error = plan.at(m.end_time() + 1e-3).unwrap_err();
-        assert!(
-            matches!(error, flathand::Error::OutsidePlan { .. }),
-            "{error}"
-        );
-        assert_eq!(error.exit_code(), 2);
-        assert!(plan.at(f64::NAN).is_err());
+        assert_refused_outside_the_plan(name, &plan);
     }
 }
 

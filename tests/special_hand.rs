@@ -998,15 +998,7 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
              forces at the samples within {worst_force:.1e} of the largest"
         );
         let end = motion.end_time();
-        for outside in [end + 1e-3, t0 - 1e-3, f64::INFINITY, f64::NEG_INFINITY] {
-            let error = plan.at(outside).unwrap_err();
-            assert!(
-                matches!(error, Error::OutsidePlan { .. }),
-                "{name}: {error}"
-            );
-            assert_eq!(error.exit_code(), 2);
-        }
-        assert!(plan.at(f64::NAN).is_err());
+        assert_refused_outside_the_plan(name, &plan);
         if !friction {
             assert_eq!(plan.at(end).unwrap(), table.row(table.rows() - 1));
         }

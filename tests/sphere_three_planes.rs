@@ -251,19 +251,9 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
     for (name, text) in [("shipped", text()), ("11 samples", coarse)] {
         let (_, plan, _) = plan_and_report(&hand(&text));
         let table = &plan.trajectory;
-        let evaluator = plan.evaluator().unwrap();
         let column = |n: &str| table.index(n).unwrap();
-        for k in 0..table.rows() {
-            let row = evaluator.at(table.row(k)[0]).unwrap();
-            for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
-                assert_eq!(
-                    a.to_bits(),
-                    b.to_bits(),
-                    "{name} {} at row {k}",
-                    table.names()[j]
-                );
-            }
-        }
+        assert_at_samples_is_the_table(name, &plan);
+        let evaluator = plan.evaluator().unwrap();
         let Hand::SphereThreePlanes(description) = &plan.hand else {
             unreachable!()
         };
@@ -372,15 +362,7 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
             }
         }
         let end = m.end_time();
-        for outside in [end + 1e-3, t0 - 1e-3, f64::NEG_INFINITY] {
-            let error = plan.at(outside).unwrap_err();
-            assert!(
-                matches!(error, Error::OutsidePlan { .. }),
-                "{name}: {error}"
-            );
-            assert_eq!(error.exit_code(), 2);
-        }
-        assert!(plan.at(f64::NAN).is_err());
+        assert_refused_outside_the_plan(name, &plan);
         let mut other = plan.clone();
         other.trajectory = flathand::Table::with_capacity(vec!["t".into()], 1);
         let error = other.at(0.5 * (t0 + end)).unwrap_err();

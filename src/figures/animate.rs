@@ -22,8 +22,8 @@
 
 use super::PlanFiles;
 use crate::rotations::rpy_matrix;
-use crate::schema::{Column, Schema};
-use crate::structures::special_hand::{columns::vector, surface::Sphere, SpecialHandColumns};
+use crate::schema::{vector, Column, Schema};
+use crate::structures::special_hand::{surface::Sphere, SpecialHandColumns};
 use crate::structures::sphere_plane::{SpherePlaneColumns, SpherePlanePlanner};
 use crate::structures::sphere_three_planes::ThreePlanesColumns;
 use crate::{Error, Result};

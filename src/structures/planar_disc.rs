@@ -1034,25 +1034,35 @@ fn verify_planar_disc(
     let start = &hand.start;
     let pose = c.pose[0];
     let mut expected_start = vec![
-        (pose[0], start.x_o),
-        (pose[1], start.z_o),
-        (pose[2], start.phi_o.radians()),
+        (pose[0], start.x_o, 1.0),
+        (pose[1], start.z_o, 1.0),
+        (pose[2], start.phi_o.radians(), 1.0),
     ];
-    expected_start.extend(c.contact_angles.into_iter().zip(hand.start_contact_angles));
+    expected_start.extend(
+        c.contact_angles
+            .into_iter()
+            .zip(hand.start_contact_angles)
+            .map(|(c, v)| (c, v, 1.0)),
+    );
     for i in 0..2 {
-        expected_start.extend(c.joints[0][i].into_iter().zip(hand.start_joints[i]));
+        expected_start.extend(
+            c.joints[0][i]
+                .into_iter()
+                .zip(hand.start_joints[i])
+                .map(|(c, v)| (c, v, 1.0)),
+        );
     }
     let goal = &hand.goal;
     let mut expected_goal = vec![
-        (pose[0], goal.x_o),
-        (pose[1], goal.z_o),
-        (pose[2], goal.phi_o.radians()),
+        (pose[0], goal.x_o, 1.0),
+        (pose[1], goal.z_o, 1.0),
+        (pose[2], goal.phi_o.radians(), 1.0),
     ];
     let rest = verification::rest_columns(table, hand.motion.kappa);
     expected_start.extend(rest.iter().copied());
     expected_goal.extend(rest.iter().copied());
-    verification::boundary_columns(table, 0, &expected_start, &mut boundary);
-    verification::boundary_columns(table, table.rows() - 1, &expected_goal, &mut boundary);
+    verification::boundary_columns(table, c.t, 0, &expected_start, &mut boundary);
+    verification::boundary_columns(table, c.t, table.rows() - 1, &expected_goal, &mut boundary);
 
     let mut checks = vec![
         force_balance.finish(),

@@ -65,7 +65,7 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature;
 use crate::rotations::{self, angular_velocity, check_chart, CHART_TOLERANCE};
-use crate::schema::{derivative, Column, Layout, Schema};
+use crate::schema::{derivative, put, vector, Column, Layout, Schema};
 use crate::singular;
 use crate::verification::sampled::{reintegrate_inputs, LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
@@ -445,36 +445,6 @@ impl Schema for SpherePlaneColumns {
             plane_velocity: layout.all(["x_d_dot", "y_d_dot"])?,
             zeta: flat.then(|| layout.all(["zeta", "zeta_dot"])).transpose()?,
         })
-    }
-}
-
-/// Writes `values` into the `columns` of `row`.
-#[inline(always)]
-pub(crate) fn put<const N: usize>(row: &mut [f64], columns: [Column; N], values: [f64; N]) {
-    for (column, value) in columns.into_iter().zip(values) {
-        row[column] = value;
-    }
-}
-
-/// The vector of the three `columns` of `row`.
-#[inline(always)]
-pub(crate) fn vector(row: &[f64], columns: [Column; 3]) -> Vector3<f64> {
-    Vector3::new(row[columns[0]], row[columns[1]], row[columns[2]])
-}
-
-/// Records into `residual` the deviation of row `row` of `table` from `expected` — a column, its
-/// value and a unit both are divided by — and scales it by the values in that unit (at least 1).
-pub(crate) fn boundary(
-    table: &Table,
-    t: Column,
-    row: usize,
-    expected: &[(Column, f64, f64)],
-    residual: &mut Residual,
-) {
-    let values = table.row(row);
-    for &(column, value, unit) in expected {
-        residual.record(values[t], values[column] / unit - value / unit);
-        residual.scale_by((value / unit).abs().max(1.0));
     }
 }
 
@@ -1985,7 +1955,7 @@ fn verify_columns(
             expected.extend([(c.inputs[0], u[0], radius), (c.inputs[1], u[1], radius)]);
             expected.extend(c.pivoting.map(|u3| (u3, u[2], 1.0)));
         }
-        boundary(table, c.t, row, &expected, &mut boundary_check);
+        verification::boundary_columns(table, c.t, row, &expected, &mut boundary_check);
     }
 
     let mut checks = vec![rolling.finish(), normal.finish()];

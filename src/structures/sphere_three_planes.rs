@@ -56,11 +56,11 @@ use crate::jet::Jet;
 use crate::plan::{Plan, Structure, Table};
 use crate::quadrature::{self, HermiteSample};
 use crate::rotations::{self, angular_velocity};
-use crate::schema::{derivative, Column, Layout, Schema};
+use crate::schema::{derivative, put, vector, Column, Layout, Schema};
 use crate::singular;
 use crate::structures::sphere_plane::{
-    boundary, check_monotone_chart, check_pitch, continue_quadrature, last_sample_at_or_before,
-    put, reintegration_checks, vector, Sphere,
+    check_monotone_chart, check_pitch, continue_quadrature, last_sample_at_or_before,
+    reintegration_checks, Sphere,
 };
 use crate::verification::sampled::{LocalTimes, Signal};
 use crate::verification::{self, spatial_material_velocity, Check, Report, Residual, Standard};
@@ -750,8 +750,8 @@ fn verify_columns(
         start.extend(rest.iter().map(|&column| (column, 0.0, 1.0)));
         goal.extend(rest.iter().map(|&column| (column, 0.0, 1.0)));
     }
-    boundary(table, c.t, 0, &start, &mut boundary_check);
-    boundary(table, c.t, table.rows() - 1, &goal, &mut boundary_check);
+    verification::boundary_columns(table, c.t, 0, &start, &mut boundary_check);
+    verification::boundary_columns(table, c.t, table.rows() - 1, &goal, &mut boundary_check);
 
     let checks = vec![
         rolling.finish(),

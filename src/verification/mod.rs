@@ -405,21 +405,6 @@ pub fn column(table: &Table, name: &str) -> Result<Vec<f64>> {
     })
 }
 
-/// Several columns of a table at once ([`column()`] for each name, in order).
-///
-/// # Errors
-/// [`Error::Column`] naming the first missing column.
-pub fn columns<const N: usize, S: AsRef<str>>(
-    table: &Table,
-    names: [S; N],
-) -> Result<[Vec<f64>; N]> {
-    let mut out: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
-    for (slot, name) in out.iter_mut().zip(names) {
-        *slot = column(table, name.as_ref())?;
-    }
-    Ok(out)
-}
-
 /// The normal force of one contact along the plan: whether the fingers push (constraint (25),
 /// $f_i \cdot n_i > 0$) or pull.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -648,49 +633,28 @@ pub fn spatial_newton_euler(
     (force.norm(), moment.norm())
 }
 
-/// Largest deviation between the table's first (`row = 0`) or last row and expected values:
-/// `expected` pairs a column name with its value. Records into `residual` and scales it by the values.
-///
-/// # Errors
-/// [`Error::Column`] naming a column the table lacks.
-pub fn boundary(
-    table: &Table,
-    row: usize,
-    expected: &[(&str, f64)],
-    residual: &mut Residual,
-) -> Result<()> {
-    let t = table.row(row)[0];
-    for (name, value) in expected {
-        let j = table.index(name).ok_or_else(|| Error::Column {
-            column: name.to_string(),
-            reason: "is missing: the boundary check needs it".into(),
-        })?;
-        residual.record(t, table.row(row)[j] - value);
-        residual.scale_by(value.abs().max(1.0));
-    }
-    Ok(())
-}
-
-/// [`boundary`] with the columns given by their handles: the largest deviation between row `row`
-/// (the first or the last) and `expected` values, recorded into `residual`, scaled by the values.
+/// The largest deviation between row `row` of a table (the first or the last) and `expected`
+/// values, recorded into `residual` at the row's time (column `t`): each entry is a column, its
+/// expected value and a unit both are divided by (1, or R for lengths compared relative to the
+/// object's size); the residual is scaled by the values in that unit (at least 1).
 pub fn boundary_columns(
     table: &Table,
+    t: Column,
     row: usize,
-    expected: &[(Column, f64)],
+    expected: &[(Column, f64, f64)],
     residual: &mut Residual,
 ) {
     let values = table.row(row);
-    let t = values[0];
-    for &(column, value) in expected {
-        residual.record(t, values[column] - value);
-        residual.scale_by(value.abs().max(1.0));
+    for &(column, value, unit) in expected {
+        residual.record(values[t], values[column] / unit - value / unit);
+        residual.scale_by((value / unit).abs().max(1.0));
     }
 }
 
 /// The derivative columns that vanish at both ends of a rest-to-rest plan with κ vanishing
 /// derivatives (70): every `_dot` column when κ ≥ 1, every `_ddot` column when κ ≥ 2, paired with
-/// their expected value 0 (for [`boundary_columns`]).
-pub fn rest_columns(table: &Table, kappa: usize) -> Vec<(Column, f64)> {
+/// their expected value 0 in unit 1 (for [`boundary_columns`]).
+pub fn rest_columns(table: &Table, kappa: usize) -> Vec<(Column, f64, f64)> {
     table
         .names()
         .iter()
@@ -698,7 +662,7 @@ pub fn rest_columns(table: &Table, kappa: usize) -> Vec<(Column, f64)> {
         .filter(|(_, n)| {
             (kappa >= 1 && n.ends_with("_dot")) || (kappa >= 2 && n.ends_with("_ddot"))
         })
-        .map(|(j, _)| (Column::at(j), 0.0))
+        .map(|(j, _)| (Column::at(j), 0.0, 1.0))
         .collect()
 }
 

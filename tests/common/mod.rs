@@ -127,3 +127,36 @@ impl ByName for flathand::Table {
             .unwrap_or_else(|| panic!("the plan has no column `{name}`"))
     }
 }
+
+/// `Plan::at` at every sample time is that row of the table, bit for bit in every column.
+pub fn assert_at_samples_is_the_table(name: &str, plan: &Plan) {
+    let table = &plan.trajectory;
+    let evaluator = plan.evaluator().unwrap();
+    for k in 0..table.rows() {
+        let row = evaluator.at(table.row(k)[0]).unwrap();
+        for (j, (a, b)) in row.iter().zip(table.row(k)).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "{name} {} at row {k}",
+                table.names()[j]
+            );
+        }
+    }
+}
+
+/// `Plan::at` refuses a time outside [t_I, t_F] (1 ms before and after, ±∞) with
+/// `Error::OutsidePlan`, exit code 2, and a NaN time.
+pub fn assert_refused_outside_the_plan(name: &str, plan: &Plan) {
+    let motion = plan.hand.motion();
+    let (start, end) = (motion.start_time, motion.end_time());
+    for outside in [end + 1e-3, start - 1e-3, f64::INFINITY, f64::NEG_INFINITY] {
+        let error = plan.at(outside).unwrap_err();
+        assert!(
+            matches!(error, flathand::Error::OutsidePlan { .. }),
+            "{name}: {error}"
+        );
+        assert_eq!(error.exit_code(), 2);
+    }
+    assert!(plan.at(f64::NAN).is_err());
+}

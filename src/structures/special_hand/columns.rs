@@ -4,7 +4,7 @@
 
 use super::surface::Surface;
 use crate::rotations::rpy_matrix;
-use crate::schema::{derivative, Column, Layout, Schema};
+use crate::schema::{derivative, vector, Column, Layout, Schema};
 use crate::Result;
 use nalgebra::{Vector2, Vector3};
 use std::sync::{Arc, Mutex, PoisonError};
@@ -183,26 +183,6 @@ impl SpecialHandColumns {
             force.dot(&normal) / norm
         } else {
             0.0
-        }
-    }
-}
-
-/// The vector of the three columns `columns` of `row`.
-#[inline]
-pub fn vector(row: &[f64], columns: [Column; 3]) -> Vector3<f64> {
-    Vector3::new(row[columns[0]], row[columns[1]], row[columns[2]])
-}
-
-/// Writes `values` into `row` at `columns` (nothing for a group the table does not have).
-#[inline]
-pub(super) fn put<const N: usize>(
-    row: &mut [f64],
-    columns: impl Into<Option<[Column; N]>>,
-    values: [f64; N],
-) {
-    if let Some(columns) = columns.into() {
-        for (column, value) in columns.into_iter().zip(values) {
-            row[column] = value;
         }
     }
 }

@@ -15,12 +15,11 @@
 //! the contact coordinates and the joints; where the table has them they are checked against
 //! those values.
 
-use super::columns::vector;
 use super::surface::Surface;
 use super::{tangent_basis, SpecialHand, SpecialHandColumns, SpecialHandStructure};
 use crate::plan::Table;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
-use crate::schema::{Column, Schema};
+use crate::schema::{vector, Column, Schema};
 use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
 use crate::verification::{
     self, spatial_material_velocity, spatial_newton_euler, Check, ContactForces, Report, Residual,
@@ -315,11 +314,8 @@ fn boundary(
         }
     }
     for (k, expected) in [(0, start), (table.rows() - 1, goal)] {
-        let row = table.row(k);
-        for (column, value) in expected {
-            residual.record(row[columns.t], row[column] - value);
-            residual.scale_by(value.abs().max(1.0));
-        }
+        let expected: Vec<_> = expected.into_iter().map(|(c, v)| (c, v, 1.0)).collect();
+        verification::boundary_columns(table, columns.t, k, &expected, &mut residual);
     }
     residual.finish()
 }
