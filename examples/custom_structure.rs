@@ -244,9 +244,9 @@ impl Description for CylinderBetweenPlates {
                 )
             })
             .collect();
-        let integrated = reintegrate(&grid, &exported, radius, |interpolant, tau, _| {
+        let integrated = reintegrate(&grid, &exported, radius, |interpolant, time, _| {
             let [[_, x_dot], [_, phi_dot]] =
-                motion.each_ref().map(|s| s.at(&grid, interpolant, tau));
+                Signal::at_all(motion.each_ref(), &grid, interpolant, time);
             let v = Vector2::new(x_dot, 0.0);
             SVector::<f64, 2>::from_fn(|i, _| planar_material_velocity(&v, phi_dot, &r[i]).x)
         })?;

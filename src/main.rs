@@ -18,7 +18,7 @@
 //! Either way the plan files are already written: the summary is printed after them.
 
 use clap::{Parser, Subcommand};
-use flathand::{figures, output, plan_and_verify, Error, Hand, VerifiedPlan};
+use flathand::{figures, output, Error, Hand, VerifiedPlan};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -341,9 +341,7 @@ fn run_plan(
     out: &Path,
     options: &output::WriteOptions,
 ) -> Result<VerifiedPlan, Error> {
-    let verified = plan_and_verify(hand)?;
-    output::write_plan_with(out, &verified, options)?;
-    Ok(verified)
+    output::plan_verify_and_write(hand, out, options)
 }
 
 /// The summary printed after a plan was written: structure, samples, every verification figure, the

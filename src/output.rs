@@ -193,13 +193,46 @@ pub fn write_plan_files(
     report: &crate::verification::Report,
     options: &WriteOptions,
 ) -> Result<()> {
-    let mut files: Vec<(&str, Vec<u8>)> = vec![("trajectory.csv", trajectory_csv(trajectory))];
+    let mut files = unverified_plan_files(plan_json, trajectory);
+    files.push(("report.json", report.to_json().into_bytes()));
+    write_directory_with(dir, &files, options)
+}
+
+/// The files of a plan before its verification: `trajectory.csv`, `torques.csv` where the table
+/// has torques, and `plan.json`.
+fn unverified_plan_files(plan_json: &str, trajectory: &Table) -> Vec<(&'static str, Vec<u8>)> {
+    let mut files = vec![("trajectory.csv", trajectory_csv(trajectory))];
     if let Some(torques) = torques_csv(trajectory) {
         files.push(("torques.csv", torques));
     }
     files.push(("plan.json", plan_json.as_bytes().to_vec()));
+    files
+}
+
+/// The main job: plans `hand`, verifies the plan and writes its files into `dir` (as
+/// [`write_plan_with`]) when every check passed. The files are formatted while the plan is being
+/// verified, on rayon's thread pool (`RAYON_NUM_THREADS`); nothing is written before the
+/// verification passed.
+///
+/// # Errors
+/// The errors of [`crate::structures::build`], of planning and of verification
+/// ([`Error::Verification`] when a check fails), and those of [`write_directory_with`].
+pub fn plan_verify_and_write(
+    hand: &crate::Hand,
+    dir: &Path,
+    options: &WriteOptions,
+) -> Result<VerifiedPlan> {
+    let structure = crate::structures::build(hand)?;
+    let plan = structure.plan()?;
+    let (report, mut files) = rayon::join(
+        || structure.verify(&plan),
+        || unverified_plan_files(&plan.hand.to_json(), &plan.trajectory),
+    );
+    let report = report?;
+    report.ensure_passed()?;
     files.push(("report.json", report.to_json().into_bytes()));
-    write_directory_with(dir, &files, options)
+    write_directory_with(dir, &files, options)?;
+    Ok(VerifiedPlan { plan, report })
 }
 
 /// [`write_directory_with`] with the default [`WriteOptions`].

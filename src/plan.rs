@@ -201,7 +201,7 @@ impl Evaluator<'_> {
 
 /// A hand-object structure: a type built from its hand description that plans by flatness and checks
 /// the plan with the shared verification harness.
-pub trait Structure {
+pub trait Structure: Send + Sync {
     /// Computes the plan: every variable from the flat output and its derivatives, plus quadratures
     /// of the integral variables. No differential equation is integrated.
     fn plan(&self) -> Result<Plan>;

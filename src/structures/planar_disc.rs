@@ -811,9 +811,9 @@ fn reintegration(
         .collect();
     let motion = [0, 1, 2]
         .map(|j| Signal::from_columns(table, c.pose[0][j], Some(c.pose[1][j]), Some(c.pose[2][j])));
-    let integrated = reintegrate(grid, &exported, radius, |interpolant, tau, y| {
+    let integrated = reintegrate(grid, &exported, radius, |interpolant, time, y| {
         let [[x, x_dot], [z, z_dot], [_, phi_dot]] =
-            [0, 1, 2].map(|i| motion[i].at(grid, interpolant, tau));
+            Signal::at_all(motion.each_ref(), grid, interpolant, time);
         let (p, v) = (Vector2::new(x, z), Vector2::new(x_dot, z_dot));
         let mut dy = SVector::<f64, 4>::zeros();
         for i in 0..2 {

@@ -1830,7 +1830,7 @@ pub(crate) fn reintegration_checks<const N: usize, const M: usize>(
     integrals: &[usize],
     (description, quadrature_description): (&'static str, &'static str),
     inputs: [&Signal; M],
-    rhs: impl FnMut(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N>,
+    rhs: impl Fn(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N> + Sync,
 ) -> Result<(Check, Check)> {
     let names = state.map(|column| table.names()[column.index()].as_str());
     let columns = state.map(|column| table.values(column));

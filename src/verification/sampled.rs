@@ -11,22 +11,36 @@
 //! | `x`, `x_dot`              | cubic Hermite, O(h⁴)       | four-point Lagrange, O(h⁴)   |
 //! | `x`                       | six-point Lagrange, O(h⁶)  | linear, O(h²)                |
 //!
-//! [`reintegrate`] integrates the kinematics over every sample interval from the exported state,
-//! once with each interpolant; the difference of the two solutions, plus the integral of the
-//! difference of the two right-hand sides, bounds the interpolation error of the primary one (it
-//! is dominated by the secondary's error), and the checks allow it on top of their tolerance
-//! ([`super::Residual::record_allowed`]). On a fine grid that allowance is far below the tolerance; on
-//! a coarse grid it says how much the grid can resolve, and a wrong column (a flipped sign, a rate
-//! off by a percent) still fails wherever the grid resolves the motion.
+//! [`reintegrate`] integrates the kinematics $\dot x = f(u, \tau, x)$ over every sample interval
+//! from the exported state with the primary interpolants $u_p$ of the inputs. The secondary ones
+//! $u_s$ give the allowance for the interpolation error: with
+//! $\Delta f = f(u_s, \tau, x) - f(u_p, \tau, x)$ along the interval,
+//! $$a = \lvert x_s(\tau_k) - x_p(\tau_k)\rvert + \int |\Delta f|\,d\tau,$$
+//! the first term the change of the end state from $u_p$ to $u_s$, the second a bound that cannot
+//! cancel. Where $a$ is far below the tolerance ([`FIRST_ORDER_ALLOWANCE`]) the first term is taken
+//! to first order, $|\int \Delta f\,d\tau|$ (the variational equation), from the same three
+//! Gauss–Legendre nodes as the second; elsewhere the end state is integrated again with $u_s$. The
+//! secondary's error dominates the primary's, so $a$ bounds the primary's effect on the end state,
+//! and the checks allow it on top of their tolerance ([`super::Residual::record_allowed`]). On a
+//! fine grid that allowance is far below the tolerance; on a coarse grid it says how much the grid
+//! can resolve, and a wrong column (a flipped sign, a rate off by a percent) still fails wherever
+//! the grid resolves the motion.
 //!
 //! Time is measured from the first sample, $\tau = t - t_0$, so that the checks do not depend on
 //! the start time: a plan at $t_0 = 1.7\cdot 10^9$ s (a Unix time) is checked as the same plan at 0.
+//!
+//! **Parallelism.** Each interval starts again from the exported state, so the intervals are
+//! independent: [`reintegrate`] integrates them on rayon's thread pool (`RAYON_NUM_THREADS`), and
+//! its result does not depend on the number of threads. A right-hand side is therefore `Fn + Sync`,
+//! and it is told the interval it is evaluated in ([`LocalTime`]), so that no search state is
+//! shared between threads.
 
 use super::Table;
 use crate::integrate::{integrate, OdeSettings};
 use crate::schema::Column;
 use crate::{Error, Result};
 use nalgebra::SVector;
+use rayon::prelude::*;
 
 /// The sample times of a plan measured from its first sample, $\tau_k = t_k - t_0$ (s).
 #[derive(Debug, Clone)]
@@ -35,23 +49,16 @@ pub struct LocalTimes {
     pub start: f64,
     /// $\tau_k = t_k - t_0$ (s), strictly increasing.
     pub tau: Vec<f64>,
-    /// The interval found last: the integrations ask for times in one interval many times over, so
-    /// the search starts there.
-    hint: std::cell::Cell<usize>,
-    /// The Lagrange basis evaluated last for each window size (2, 4, 6 points): the signals of a
-    /// right-hand side are evaluated at the same time, and share it.
-    basis: std::cell::RefCell<[Option<LagrangeBasis>; 3]>,
 }
 
-/// The Lagrange basis of one window at one time: the first sample of the window, and the values
-/// and slopes of the basis polynomials.
+/// A time of a plan inside one sample interval: the interval k, $[\tau_k, \tau_{k+1}]$, and the
+/// local time $\tau$ (s) in it, on whose polynomial pieces every [`Signal`] is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct LagrangeBasis {
-    tau_bits: u64,
-    interval: usize,
-    first: usize,
-    weights: [f64; 6],
-    slopes: [f64; 6],
+pub struct LocalTime {
+    /// The index k of the interval $[\tau_k, \tau_{k+1}]$.
+    pub interval: usize,
+    /// $\tau = t - t_0$ (s).
+    pub tau: f64,
 }
 
 impl LocalTimes {
@@ -92,32 +99,19 @@ impl LocalTimes {
                 reason: "starts at a time that is not finite".into(),
             });
         }
-        Ok(LocalTimes {
-            start,
-            tau,
-            hint: std::cell::Cell::new(0),
-            basis: std::cell::RefCell::new([None; 3]),
-        })
+        Ok(LocalTimes { start, tau })
     }
 
-    /// The index k of the interval $[\tau_k, \tau_{k+1}]$ that holds `tau` (clamped to the grid).
-    fn interval(&self, tau: f64) -> usize {
+    /// The local time `tau` (s) in the interval that holds it (a grid point belongs to the interval
+    /// it starts, the last one to the last interval; times outside the grid to the first or last).
+    pub fn locate(&self, tau: f64) -> LocalTime {
         let n = self.tau.len();
-        if n < 2 {
-            return 0;
-        }
-        let k = self.hint.get();
-        // the hinted interval, as `partition_point` would choose it (a grid point belongs to the
-        // interval it starts, the last one to the last interval)
-        if k + 1 < n
-            && self.tau[k] <= tau
-            && (tau < self.tau[k + 1] || (k + 2 == n && tau <= self.tau[k + 1]))
-        {
-            return k;
-        }
-        let k = self.tau.partition_point(|&s| s <= tau).clamp(1, n - 1) - 1;
-        self.hint.set(k);
-        k
+        let interval = if n < 2 {
+            0
+        } else {
+            self.tau.partition_point(|&s| s <= tau).clamp(1, n - 1) - 1
+        };
+        LocalTime { interval, tau }
     }
 }
 
@@ -134,9 +128,38 @@ pub enum Interpolant {
 /// time.
 #[derive(Debug, Clone)]
 pub struct Signal {
-    values: Vec<f64>,
-    first: Option<Vec<f64>>,
-    second: Option<Vec<f64>>,
+    samples: Samples,
+}
+
+/// The samples of a [`Signal`], each sample's value and derivatives side by side.
+#[derive(Debug, Clone)]
+enum Samples {
+    /// The values only.
+    Values(Vec<f64>),
+    /// Value and first derivative.
+    Rates(Vec<[f64; 2]>),
+    /// Value, first and second derivative.
+    Accelerations(Vec<[f64; 3]>),
+}
+
+/// The polynomial piece an interpolant evaluates (the table of the module's documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Form {
+    Quintic,
+    Cubic,
+    Lagrange(usize),
+}
+
+/// The weights of one [`Form`] at one [`LocalTime`], which every signal of that form shares: its
+/// value and derivative are the weighted sums of its data on the interval.
+#[derive(Debug, Clone, Copy)]
+struct Weights {
+    /// The first sample of the Lagrange window (the interval's start for Hermite forms).
+    first: usize,
+    /// The weights of the value.
+    value: [f64; 6],
+    /// The weights of the derivative (per second).
+    slope: [f64; 6],
 }
 
 impl Signal {
@@ -151,14 +174,8 @@ impl Signal {
             reason: "is missing".into(),
         })?;
         let first = table.column(&format!("{name}_dot"));
-        let second = first
-            .as_ref()
-            .and_then(|_| table.column(&format!("{name}_ddot")));
-        Ok(Signal {
-            values,
-            first,
-            second,
-        })
+        let second = table.column(&format!("{name}_ddot"));
+        Ok(Self::from_samples(values, first, second))
     }
 
     /// The column `value` of a table with its rate and acceleration columns where the table has
@@ -178,149 +195,222 @@ impl Signal {
     }
 
     /// A signal from its samples and, where known, those of its first and second derivatives (a
-    /// second derivative without a first is not used).
+    /// second derivative without a first is not used; the samples are as many as the shortest).
     pub fn from_samples(
         values: Vec<f64>,
         first: Option<Vec<f64>>,
         second: Option<Vec<f64>>,
     ) -> Self {
-        let second = first.as_ref().and(second);
-        Signal {
-            values,
-            first,
-            second,
+        let samples = match (first, second) {
+            (None, _) => Samples::Values(values),
+            (Some(first), None) => {
+                Samples::Rates(values.iter().zip(&first).map(|(&p, &v)| [p, v]).collect())
+            }
+            (Some(first), Some(second)) => Samples::Accelerations(
+                values
+                    .iter()
+                    .zip(&first)
+                    .zip(&second)
+                    .map(|((&p, &v), &a)| [p, v, a])
+                    .collect(),
+            ),
+        };
+        Signal { samples }
+    }
+
+    /// The number of samples.
+    fn len(&self) -> usize {
+        match &self.samples {
+            Samples::Values(s) => s.len(),
+            Samples::Rates(s) => s.len(),
+            Samples::Accelerations(s) => s.len(),
         }
     }
 
-    /// The signal's value and first derivative (per second) at local time `tau`, by the chosen
-    /// interpolant.
-    pub fn at(&self, grid: &LocalTimes, interpolant: Interpolant, tau: f64) -> [f64; 2] {
-        let n = self.values.len();
-        if n < 2 {
-            return [self.values.first().copied().unwrap_or(f64::NAN), 0.0];
-        }
-        let k = grid.interval(tau);
-        let h = grid.tau[k + 1] - grid.tau[k];
-        let s = (tau - grid.tau[k]) / h;
-        match (interpolant, &self.first, &self.second) {
-            (Interpolant::Primary, Some(d1), Some(d2)) => {
-                quintic_hermite(s, h, self.ends(k), ends(d1, k), ends(d2, k))
-            }
-            (Interpolant::Primary, Some(d1), None)
-            | (Interpolant::Secondary, Some(d1), Some(_)) => {
-                cubic_hermite(s, h, self.ends(k), ends(d1, k))
-            }
-            (Interpolant::Secondary, Some(_), None) => lagrange(grid, &self.values, k, 4, tau),
-            (Interpolant::Primary, None, _) => lagrange(grid, &self.values, k, 6, tau),
-            (Interpolant::Secondary, _, _) => lagrange(grid, &self.values, k, 2, tau),
+    /// The value of sample k.
+    fn value(&self, k: usize) -> f64 {
+        match &self.samples {
+            Samples::Values(s) => s[k],
+            Samples::Rates(s) => s[k][0],
+            Samples::Accelerations(s) => s[k][0],
         }
     }
 
-    fn ends(&self, k: usize) -> [f64; 2] {
-        ends(&self.values, k)
+    /// The signal's value and first derivative (per second) at a local time, by the chosen
+    /// interpolant on the time's interval.
+    pub fn at(&self, grid: &LocalTimes, interpolant: Interpolant, time: LocalTime) -> [f64; 2] {
+        Self::at_all([self], grid, interpolant, time)[0]
+    }
+
+    /// [`Signal::at`] of several signals at one time, computing the weights of an interpolant form
+    /// once for a run of signals of that form.
+    pub fn at_all<const M: usize>(
+        signals: [&Signal; M],
+        grid: &LocalTimes,
+        interpolant: Interpolant,
+        time: LocalTime,
+    ) -> [[f64; 2]; M] {
+        let n = grid.tau.len();
+        let mut form_of_weights = None;
+        let mut shared = Weights {
+            first: 0,
+            value: [0.0; 6],
+            slope: [0.0; 6],
+        };
+        let mut out = [[0.0; 2]; M];
+        for (out, signal) in out.iter_mut().zip(signals) {
+            if signal.len() < 2 || n < 2 {
+                *out = [
+                    if signal.len() > 0 {
+                        signal.value(0)
+                    } else {
+                        f64::NAN
+                    },
+                    0.0,
+                ];
+                continue;
+            }
+            let form = signal.form(interpolant, n);
+            if form_of_weights != Some(form) {
+                shared = weights(grid, form, time);
+                form_of_weights = Some(form);
+            }
+            *out = signal.apply(form, &shared, time.interval);
+        }
+        out
+    }
+
+    /// The form of an interpolant of this signal on a grid of `n` samples.
+    fn form(&self, interpolant: Interpolant, n: usize) -> Form {
+        let lagrange = |points: usize| Form::Lagrange(points.min(n).min(6));
+        match (interpolant, &self.samples) {
+            (Interpolant::Primary, Samples::Accelerations(_)) => Form::Quintic,
+            (Interpolant::Primary, Samples::Rates(_))
+            | (Interpolant::Secondary, Samples::Accelerations(_)) => Form::Cubic,
+            (Interpolant::Secondary, Samples::Rates(_)) => lagrange(4),
+            (Interpolant::Primary, Samples::Values(_)) => lagrange(6),
+            (Interpolant::Secondary, Samples::Values(_)) => lagrange(2),
+        }
+    }
+
+    /// The weighted sums of the signal's data on interval k: value and derivative.
+    fn apply(&self, form: Form, weights: &Weights, k: usize) -> [f64; 2] {
+        let (w, d) = (&weights.value, &weights.slope);
+        match (form, &self.samples) {
+            (Form::Quintic, Samples::Accelerations(s)) => {
+                let ([p0, v0, a0], [p1, v1, a1]) = (s[k], s[k + 1]);
+                let data = [p0, v0, a0, a1, v1, p1];
+                let dot = |w: &[f64; 6]| (0..6).map(|j| w[j] * data[j]).sum::<f64>();
+                [dot(w), dot(d)]
+            }
+            (Form::Cubic, Samples::Rates(s)) => {
+                let ([p0, v0], [p1, v1]) = (s[k], s[k + 1]);
+                cubic(w, d, [p0, v0, p1, v1])
+            }
+            (Form::Cubic, Samples::Accelerations(s)) => {
+                let ([p0, v0, _], [p1, v1, _]) = (s[k], s[k + 1]);
+                cubic(w, d, [p0, v0, p1, v1])
+            }
+            (Form::Lagrange(points), _) => {
+                let (mut value, mut slope) = (0.0, 0.0);
+                for j in 0..points {
+                    let y = self.value(weights.first + j);
+                    value += w[j] * y;
+                    slope += d[j] * y;
+                }
+                [value, slope]
+            }
+            // a form is always chosen for the signal's samples (`Signal::form`)
+            _ => [f64::NAN; 2],
+        }
     }
 }
 
-fn ends(values: &[f64], k: usize) -> [f64; 2] {
-    [values[k], values[k + 1]]
+/// The cubic Hermite sums of the data p0, v0, p1, v1.
+fn cubic(w: &[f64; 6], d: &[f64; 6], data: [f64; 4]) -> [f64; 2] {
+    let dot = |w: &[f64; 6]| (0..4).map(|j| w[j] * data[j]).sum::<f64>();
+    [dot(w), dot(d)]
 }
 
-/// Quintic Hermite interpolation on $[\tau_k, \tau_k + h]$ at $s = (\tau - \tau_k)/h$ from the
-/// values, first and second derivatives at both ends: value and derivative.
-fn quintic_hermite(s: f64, h: f64, p: [f64; 2], v: [f64; 2], a: [f64; 2]) -> [f64; 2] {
+/// The weights of a form at a local time: for the Hermite forms the basis polynomials on
+/// $s = (\tau - \tau_k)/h$ with the powers of h of the derivative data folded in; for Lagrange the
+/// basis through the window of samples around the interval (as centred as the grid allows), with
+/// the nodes taken relative to $\tau_k$.
+fn weights(grid: &LocalTimes, form: Form, time: LocalTime) -> Weights {
+    let k = time.interval;
+    let h = grid.tau[k + 1] - grid.tau[k];
+    let s = (time.tau - grid.tau[k]) / h;
     let (s2, s3) = (s * s, s * s * s);
     let (s4, s5) = (s3 * s, s3 * s2);
-    let basis = [
-        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
-        s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
-        0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
-        0.5 * s3 - s4 + 0.5 * s5,
-        -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
-        10.0 * s3 - 15.0 * s4 + 6.0 * s5,
-    ];
-    let slope = [
-        -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
-        1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-        s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
-        1.5 * s2 - 4.0 * s3 + 2.5 * s4,
-        -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
-        30.0 * s2 - 60.0 * s3 + 30.0 * s4,
-    ];
-    let data = [p[0], h * v[0], h * h * a[0], h * h * a[1], h * v[1], p[1]];
-    let dot = |w: &[f64; 6]| w.iter().zip(&data).map(|(w, d)| w * d).sum::<f64>();
-    [dot(&basis), dot(&slope) / h]
-}
-
-/// Cubic Hermite interpolation from the values and first derivatives at both ends.
-fn cubic_hermite(s: f64, h: f64, p: [f64; 2], v: [f64; 2]) -> [f64; 2] {
-    let (s2, s3) = (s * s, s * s * s);
-    let basis = [
-        2.0 * s3 - 3.0 * s2 + 1.0,
-        s3 - 2.0 * s2 + s,
-        -2.0 * s3 + 3.0 * s2,
-        s3 - s2,
-    ];
-    let slope = [
-        6.0 * s2 - 6.0 * s,
-        3.0 * s2 - 4.0 * s + 1.0,
-        -6.0 * s2 + 6.0 * s,
-        3.0 * s2 - 2.0 * s,
-    ];
-    let data = [p[0], h * v[0], p[1], h * v[1]];
-    let dot = |w: &[f64; 4]| w.iter().zip(&data).map(|(w, d)| w * d).sum::<f64>();
-    [dot(&basis), dot(&slope) / h]
-}
-
-/// Lagrange interpolation through `points` (at most six) samples around the interval k (as centred as the grid
-/// allows): value and derivative at `tau`. Nodes are taken relative to $\tau_k$.
-fn lagrange(grid: &LocalTimes, values: &[f64], k: usize, points: usize, tau: f64) -> [f64; 2] {
-    let n = values.len().min(grid.tau.len());
-    let points = points.min(n).min(6);
-    let slot = (points / 2).saturating_sub(1).min(2);
-    let cached = grid.basis.borrow()[slot]
-        .filter(|b| b.tau_bits == tau.to_bits() && b.interval == k && points == [2, 4, 6][slot]);
-    let basis = cached.unwrap_or_else(|| {
-        let basis = lagrange_basis(&grid.tau, n, k, points, tau);
-        if points == [2, 4, 6][slot] {
-            grid.basis.borrow_mut()[slot] = Some(basis);
+    match form {
+        // data: p0, v0, a0, a1, v1, p1
+        Form::Quintic => Weights {
+            first: k,
+            value: [
+                1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
+                h * (s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5),
+                h * h * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5),
+                h * h * (0.5 * s3 - s4 + 0.5 * s5),
+                h * (-4.0 * s3 + 7.0 * s4 - 3.0 * s5),
+                10.0 * s3 - 15.0 * s4 + 6.0 * s5,
+            ],
+            slope: [
+                (-30.0 * s2 + 60.0 * s3 - 30.0 * s4) / h,
+                1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+                h * (s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4),
+                h * (1.5 * s2 - 4.0 * s3 + 2.5 * s4),
+                -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
+                (30.0 * s2 - 60.0 * s3 + 30.0 * s4) / h,
+            ],
+        },
+        // data: p0, v0, p1, v1
+        Form::Cubic => Weights {
+            first: k,
+            value: [
+                2.0 * s3 - 3.0 * s2 + 1.0,
+                h * (s3 - 2.0 * s2 + s),
+                -2.0 * s3 + 3.0 * s2,
+                h * (s3 - s2),
+                0.0,
+                0.0,
+            ],
+            slope: [
+                (6.0 * s2 - 6.0 * s) / h,
+                3.0 * s2 - 4.0 * s + 1.0,
+                (-6.0 * s2 + 6.0 * s) / h,
+                3.0 * s2 - 2.0 * s,
+                0.0,
+                0.0,
+            ],
+        },
+        Form::Lagrange(points) => {
+            let n = grid.tau.len();
+            let first = (k + 1).saturating_sub(points / 2).min(n - points);
+            let origin = grid.tau[k];
+            let mut x = [0.0; 6];
+            for (slot, g) in x.iter_mut().zip(&grid.tau[first..first + points]) {
+                *slot = g - origin;
+            }
+            let at = time.tau - origin;
+            let mut weights = Weights {
+                first,
+                value: [0.0; 6],
+                slope: [0.0; 6],
+            };
+            for j in 0..points {
+                let mut weight = 1.0;
+                let mut weight_slope = 0.0;
+                for i in (0..points).filter(|&i| i != j) {
+                    let factor = (at - x[i]) / (x[j] - x[i]);
+                    weight_slope = weight_slope * factor + weight / (x[j] - x[i]);
+                    weight *= factor;
+                }
+                weights.value[j] = weight;
+                weights.slope[j] = weight_slope;
+            }
+            weights
         }
-        basis
-    });
-    let window = &values[basis.first..basis.first + points];
-    let value = window.iter().zip(&basis.weights).map(|(y, w)| y * w).sum();
-    let slope = window.iter().zip(&basis.slopes).map(|(y, w)| y * w).sum();
-    [value, slope]
-}
-
-/// The values and slopes at `tau` of the Lagrange basis through `points` samples around interval
-/// k of a grid of `n` samples.
-fn lagrange_basis(grid: &[f64], n: usize, k: usize, points: usize, tau: f64) -> LagrangeBasis {
-    let first = (k + 1).saturating_sub(points / 2).min(n - points);
-    let origin = grid[k];
-    let mut x = [0.0; 6];
-    for (slot, g) in x.iter_mut().zip(&grid[first..first + points]) {
-        *slot = g - origin;
     }
-    let at = tau - origin;
-    let mut basis = LagrangeBasis {
-        tau_bits: tau.to_bits(),
-        interval: k,
-        first,
-        weights: [0.0; 6],
-        slopes: [0.0; 6],
-    };
-    for j in 0..points {
-        let mut weight = 1.0;
-        let mut weight_slope = 0.0;
-        for i in (0..points).filter(|&i| i != j) {
-            let factor = (at - x[i]) / (x[j] - x[i]);
-            weight_slope = weight_slope * factor + weight / (x[j] - x[i]);
-            weight *= factor;
-        }
-        basis.weights[j] = weight;
-        basis.slopes[j] = weight_slope;
-    }
-    basis
 }
 
 /// The kinematics of a structure integrated over each sample interval from the exported state.
@@ -331,10 +421,7 @@ pub struct Reintegrated<const N: usize> {
     /// state itself.
     pub states: Vec<SVector<f64, N>>,
     /// The allowance for the interpolation of the inputs over the same interval, per component:
-    /// $|x_{\text{primary}} - x_{\text{secondary}}|$ plus the integral of
-    /// $|f(\text{primary inputs}) - f(\text{secondary inputs})|$ along the interval (which cannot
-    /// cancel, so it bounds the effect of the input interpolation to first order even where the
-    /// grid barely resolves the inputs).
+    /// $|\int \Delta f| + \int |\Delta f|$ along the interval (module documentation).
     pub spread: Vec<SVector<f64, N>>,
     /// The running sum of the defects $x_k - x^{\text{exported}}_k$ up to sample k: the drift of
     /// the whole plan from its kinematics to first order (a defect too small to see on one interval
@@ -344,45 +431,92 @@ pub struct Reintegrated<const N: usize> {
     pub drift_spread: Vec<SVector<f64, N>>,
 }
 
-/// Integrates $\dot x = f(\text{interpolant}, \tau, x)$ over every sample interval
-/// $[\tau_{k-1}, \tau_k]$ from the exported state `exported[k − 1]`, once with the primary and once
-/// with the secondary interpolant of the exported inputs, by the adaptive Runge–Kutta method of
-/// [`crate::integrate`] (DOP853, relative tolerance $10^{-13}$, absolute $10^{-15}$ of `scale`, the
-/// size of the state). Each interval starts again from the exported state, so the comparison with
-/// `exported[k]` measures the defect of the plan over that interval alone: an under-resolved burst
-/// of motion does not hide the rest of the plan, and a wrong input or state column shows where it
-/// is wrong.
+/// Integrates $\dot x = f(\text{interpolant}, t, x)$ with the primary interpolant over every
+/// sample interval $[\tau_{k-1}, \tau_k]$ from the exported state `exported[k − 1]`, by the
+/// adaptive Runge–Kutta method of [`crate::integrate`] (DOP853, relative tolerance $10^{-13}$,
+/// absolute $10^{-15}$ of `scale`, the size of the state), with the allowance of the module
+/// documentation from the difference of the two interpolants. Each interval starts again from the
+/// exported state, so the comparison with `exported[k]` measures the defect of the plan over that
+/// interval alone: an under-resolved burst of motion does not hide the rest of the plan, and a
+/// wrong input or state column shows where it is wrong.
 ///
 /// # Errors
-/// [`Error::Integration`] (with the time of the plan, $t_0 + \tau$) when an integration fails.
+/// [`Error::Integration`] (with the time of the plan, $t_0 + \tau$) when an integration fails
+/// (the earliest failing interval).
 pub fn reintegrate<const N: usize>(
     grid: &LocalTimes,
     exported: &[SVector<f64, N>],
     scale: f64,
-    mut rhs: impl FnMut(Interpolant, f64, &SVector<f64, N>) -> SVector<f64, N>,
+    rhs: impl Fn(Interpolant, LocalTime, &SVector<f64, N>) -> SVector<f64, N> + Sync,
 ) -> Result<Reintegrated<N>> {
+    let systems = reintegrate_with(
+        grid,
+        &[exported],
+        scale,
+        |_: &mut (), _, interpolant, time, x| rhs(interpolant, time, x),
+        |_: &mut (), _, time, x| {
+            let change = rhs(Interpolant::Secondary, time, x) - rhs(Interpolant::Primary, time, x);
+            (change, change.abs())
+        },
+    )?;
+    Ok(systems
+        .into_iter()
+        .next()
+        .unwrap_or_else(Reintegrated::empty))
+}
+
+/// [`reintegrate`] for several systems driven by the same inputs — the fingers of a hand by the
+/// object's motion: $\dot x_i = f_i(u, \text{interpolant}, \tau, x_i)$ for the systems i with
+/// the exported states `exported[i]`. The inputs $u$ (`inputs`, from the exported columns) are
+/// evaluated once per time and interpolant for all the systems; `rhs(i, u, …)` is system i's
+/// right-hand side.
+///
+/// # Errors
+/// [`Error::Integration`] (with the time of the plan, $t_0 + \tau$) when an integration fails.
+pub fn reintegrate_systems<const N: usize, U: Copy>(
+    grid: &LocalTimes,
+    exported: &[&[SVector<f64, N>]],
+    scale: f64,
+    inputs: impl Fn(Interpolant, LocalTime) -> U + Sync,
+    rhs: impl Fn(usize, &U, Interpolant, LocalTime, &SVector<f64, N>) -> SVector<f64, N> + Sync,
+) -> Result<Vec<Reintegrated<N>>> {
+    let input =
+        |memo: &mut Vec<(Interpolant, u64, U)>, interpolant: Interpolant, time: LocalTime| {
+            let key = (interpolant, time.tau.to_bits());
+            match memo.iter().find(|(i, t, _)| (*i, *t) == key) {
+                Some(&(_, _, u)) => u,
+                None => {
+                    let u = inputs(interpolant, time);
+                    memo.push((interpolant, key.1, u));
+                    u
+                }
+            }
+        };
     reintegrate_with(
         grid,
         exported,
         scale,
-        |evaluation, tau, x| match evaluation {
-            Evaluation::Rate(interpolant) => rhs(interpolant, tau, x),
-            Evaluation::Allowance => {
-                (rhs(Interpolant::Primary, tau, x) - rhs(Interpolant::Secondary, tau, x)).abs()
-            }
+        |memo, system, interpolant, time, x| {
+            let u = input(memo, interpolant, time);
+            rhs(system, &u, interpolant, time, x)
+        },
+        |memo, system, time, x| {
+            let primary = input(memo, Interpolant::Primary, time);
+            let secondary = input(memo, Interpolant::Secondary, time);
+            let change = rhs(system, &secondary, Interpolant::Secondary, time, x)
+                - rhs(system, &primary, Interpolant::Primary, time, x);
+            (change, change.abs())
         },
     )
 }
 
 /// [`reintegrate`] for kinematics $\dot x = f(u, \tau, x)$ driven by `M` exported input signals
-/// $u_j$ (interpolated here, [`Signal::at`]), with an allowance that cannot cancel between the
-/// inputs: along each interval it integrates $\sum_j |f(u^{(j)}) - f(u)|$, where $u$ are the
-/// primary interpolants and $u^{(j)}$ has the secondary one in input j (at least
+/// $u_j$ (interpolated here, [`Signal::at_all`]), with an allowance that cannot cancel between the
+/// inputs: its second term integrates $\sum_j |f(u^{(j)}) - f(u)|$, where $u$ are the primary
+/// interpolants and $u^{(j)}$ has the secondary one in input j (at least
 /// $|f(u_{\text{secondary}}) - f(u)|$). A state component driven by a combination of inputs whose
 /// secondary errors cancel — θ̇ = (u₁ cos φ + u₂ sin φ)/R of the sphere on a plane, where the
-/// inputs are large and θ̇ small — then keeps the allowance of each input; with the difference of
-/// the combined right-hand sides alone, the primary interpolants' error exceeded three times the
-/// allowance at 51 samples.
+/// inputs are large and θ̇ small — then keeps the allowance of each input.
 ///
 /// # Errors
 /// [`Error::Integration`] (with the time of the plan, $t_0 + \tau$) when an integration fails.
@@ -391,73 +525,86 @@ pub fn reintegrate_inputs<const N: usize, const M: usize>(
     exported: &[SVector<f64, N>],
     scale: f64,
     inputs: [&Signal; M],
-    mut rhs: impl FnMut(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N>,
+    rhs: impl Fn(&[f64; M], f64, &SVector<f64, N>) -> SVector<f64, N> + Sync,
 ) -> Result<Reintegrated<N>> {
-    let values = |interpolant: Interpolant, tau: f64| -> [f64; M] {
-        inputs.map(|signal| signal.at(grid, interpolant, tau)[0])
+    let values = |interpolant: Interpolant, time: LocalTime| -> [f64; M] {
+        Signal::at_all(inputs, grid, interpolant, time).map(|[value, _]| value)
     };
-    reintegrate_with(
+    let systems = reintegrate_with(
         grid,
-        exported,
+        &[exported],
         scale,
-        |evaluation, tau, x| match evaluation {
-            Evaluation::Rate(interpolant) => rhs(&values(interpolant, tau), tau, x),
-            Evaluation::Allowance => {
-                let primary = values(Interpolant::Primary, tau);
-                let secondary = values(Interpolant::Secondary, tau);
-                let rate = rhs(&primary, tau, x);
-                let combined = (rhs(&secondary, tau, x) - rate).abs();
-                let mut each = SVector::<f64, N>::zeros();
-                for j in 0..M {
-                    let mut mixed = primary;
-                    mixed[j] = secondary[j];
-                    each += (rhs(&mixed, tau, x) - rate).abs();
-                }
-                combined.sup(&each)
+        |_: &mut (), _, interpolant, time, x| rhs(&values(interpolant, time), time.tau, x),
+        |_: &mut (), _, time, x| {
+            let primary = values(Interpolant::Primary, time);
+            let secondary = values(Interpolant::Secondary, time);
+            let rate = rhs(&primary, time.tau, x);
+            let combined = rhs(&secondary, time.tau, x) - rate;
+            let mut each = SVector::<f64, N>::zeros();
+            for j in 0..M {
+                let mut mixed = primary;
+                mixed[j] = secondary[j];
+                each += (rhs(&mixed, time.tau, x) - rate).abs();
             }
+            (combined, combined.abs().sup(&each))
         },
-    )
+    )?;
+    Ok(systems
+        .into_iter()
+        .next()
+        .unwrap_or_else(Reintegrated::empty))
 }
 
-/// What [`reintegrate_with`] asks of a structure's kinematics at a time and state.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Evaluation {
-    /// The rate $\dot x$ with the inputs of one interpolant.
-    Rate(Interpolant),
-    /// The integrand of the allowance: the size of the change of $\dot x$ between the
-    /// interpolants, per component.
-    Allowance,
+/// Where the allowance is below this fraction of the state's scale (a thousandth of
+/// [`super::REINTEGRATION_TOLERANCE`]), its first term is the first-order change
+/// $|\int \Delta f|$: an error of a factor two in it could not change a verdict. Above, the end
+/// state is integrated with the secondary inputs too and the first term is the difference of the
+/// two solutions, which holds however coarse the grid (and costs a second integration).
+pub const FIRST_ORDER_ALLOWANCE: f64 = 1e-3 * super::REINTEGRATION_TOLERANCE;
+
+impl<const N: usize> Reintegrated<N> {
+    fn empty() -> Self {
+        Reintegrated {
+            states: Vec::new(),
+            spread: Vec::new(),
+            drift: Vec::new(),
+            drift_spread: Vec::new(),
+        }
+    }
 }
 
-/// The integrations of [`reintegrate`] and [`reintegrate_inputs`].
-fn reintegrate_with<const N: usize>(
+/// The integrations of [`reintegrate`], [`reintegrate_systems`] and [`reintegrate_inputs`], for
+/// the systems with the exported states `exported`: `rate(cache, i, interpolant, time, x)` is
+/// system i's right-hand side with the inputs of an interpolant, `change` the signed change
+/// $\Delta f$ of it from the primary to the secondary inputs and the integrand of the allowance's
+/// second term. `cache` is a fresh `C` for each interval, shared by the systems there.
+fn reintegrate_with<const N: usize, C: Default>(
     grid: &LocalTimes,
-    exported: &[SVector<f64, N>],
+    exported: &[&[SVector<f64, N>]],
     scale: f64,
-    mut evaluate: impl FnMut(Evaluation, f64, &SVector<f64, N>) -> SVector<f64, N>,
-) -> Result<Reintegrated<N>> {
+    rate: impl Fn(&mut C, usize, Interpolant, LocalTime, &SVector<f64, N>) -> SVector<f64, N> + Sync,
+    change: impl Fn(&mut C, usize, LocalTime, &SVector<f64, N>) -> (SVector<f64, N>, SVector<f64, N>)
+        + Sync,
+) -> Result<Vec<Reintegrated<N>>> {
     // three Gauss–Legendre nodes and weights on [0, 1]
     const NODES: [(f64, f64); 3] = [
         (0.112_701_665_379_258_3, 5.0 / 18.0),
         (0.5, 8.0 / 18.0),
         (0.887_298_334_620_741_7, 5.0 / 18.0),
     ];
-    let n = exported.len().min(grid.tau.len());
-    let mut states = Vec::with_capacity(n);
-    let mut spread = Vec::with_capacity(n);
-    let Some(&first) = exported.first() else {
-        return Ok(Reintegrated {
-            states,
-            spread,
-            drift: Vec::new(),
-            drift_spread: Vec::new(),
-        });
-    };
-    states.push(first);
-    spread.push(SVector::zeros());
-    let mut out = Vec::with_capacity(2);
-    for k in 1..n {
+    let n = exported
+        .iter()
+        .map(|states| states.len())
+        .min()
+        .unwrap_or(0)
+        .min(grid.tau.len());
+    // the end state and allowance of every system over interval k
+    let interval = |out: &mut Vec<SVector<f64, N>>, k: usize| -> Result<Vec<_>> {
         let (a, b) = (grid.tau[k - 1], grid.tau[k]);
+        let at = |tau: f64| LocalTime {
+            interval: k - 1,
+            tau,
+        };
         let settings = OdeSettings {
             rtol: 1e-13,
             atol: 1e-15 * scale.max(1.0),
@@ -465,46 +612,71 @@ fn reintegrate_with<const N: usize>(
             max_steps: 100_000,
             ..Default::default()
         };
-        let mut end = |interpolant: Interpolant| -> Result<SVector<f64, N>> {
-            integrate(
-                |tau, x| evaluate(Evaluation::Rate(interpolant), tau, x),
-                &[a, b],
-                exported[k - 1],
-                &settings,
-                &mut out,
-            )
-            .map_err(|e| Error::Integration {
-                time: grid.start + e.time(),
-                reason: e.to_string(),
-            })?;
-            Ok(out[1])
-        };
-        let primary = end(Interpolant::Primary)?;
-        let secondary = end(Interpolant::Secondary)?;
-        let mut allowance = (primary - secondary).abs();
-        for (node, weight) in NODES {
-            let tau = a + node * (b - a);
-            let x = exported[k - 1] * (1.0 - node) + primary * node;
-            allowance += evaluate(Evaluation::Allowance, tau, &x) * (weight * (b - a));
+        let mut cache = C::default();
+        let mut ends = Vec::with_capacity(exported.len());
+        for (system, states) in exported.iter().enumerate() {
+            let start = states[k - 1];
+            let mut end = |cache: &mut C, interpolant: Interpolant| -> Result<SVector<f64, N>> {
+                integrate(
+                    |tau, x| rate(cache, system, interpolant, at(tau), x),
+                    &[a, b],
+                    start,
+                    &settings,
+                    out,
+                )
+                .map_err(|e| Error::Integration {
+                    time: grid.start + e.time(),
+                    reason: e.to_string(),
+                })?;
+                Ok(out[1])
+            };
+            let primary = end(&mut cache, Interpolant::Primary)?;
+            let (mut signed, mut size) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+            for (node, weight) in NODES {
+                let x = start * (1.0 - node) + primary * node;
+                let (difference, bound) = change(&mut cache, system, at(a + node * (b - a)), &x);
+                signed += difference * (weight * (b - a));
+                size += bound * (weight * (b - a));
+            }
+            if size.max() > FIRST_ORDER_ALLOWANCE * scale {
+                signed = end(&mut cache, Interpolant::Secondary)? - primary;
+            }
+            ends.push((primary, signed.abs() + size));
         }
-        states.push(primary);
-        spread.push(allowance);
+        Ok(ends)
+    };
+    let intervals: Vec<Result<Vec<_>>> = (1..n.max(1))
+        .into_par_iter()
+        .with_min_len(16)
+        .map_init(|| Vec::with_capacity(2), interval)
+        .collect();
+    let mut systems: Vec<Reintegrated<N>> = exported
+        .iter()
+        .map(|states| {
+            let mut system = Reintegrated::empty();
+            if n > 0 {
+                system.states.push(states[0]);
+                system.spread.push(SVector::zeros());
+            }
+            system
+        })
+        .collect();
+    for ends in intervals {
+        for (system, (state, allowance)) in systems.iter_mut().zip(ends?) {
+            system.states.push(state);
+            system.spread.push(allowance);
+        }
     }
-    let mut drift = Vec::with_capacity(n);
-    let mut drift_spread = Vec::with_capacity(n);
-    let (mut sum, mut sum_spread) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
-    for k in 0..n {
-        sum += states[k] - exported[k];
-        sum_spread += spread[k];
-        drift.push(sum);
-        drift_spread.push(sum_spread);
+    for (system, states) in systems.iter_mut().zip(exported) {
+        let (mut sum, mut sum_spread) = (SVector::<f64, N>::zeros(), SVector::<f64, N>::zeros());
+        for k in 0..n {
+            sum += system.states[k] - states[k];
+            sum_spread += system.spread[k];
+            system.drift.push(sum);
+            system.drift_spread.push(sum_spread);
+        }
     }
-    Ok(Reintegrated {
-        states,
-        spread,
-        drift,
-        drift_spread,
-    })
+    Ok(systems)
 }
 
 #[cfg(test)]
@@ -558,7 +730,7 @@ mod tests {
             let signal = Signal::of(&table, "x").unwrap();
             for j in 0..=97 {
                 let tau = 2.0 * j as f64 / 97.0;
-                let [value, slope] = signal.at(&grid, interpolant, tau);
+                let [value, slope] = signal.at(&grid, interpolant, grid.locate(tau));
                 let [x, v, _] = f(tau);
                 assert!(
                     (value - x).abs() < 1e-12,
@@ -589,8 +761,8 @@ mod tests {
             let signal = Signal::of(&table, "x").unwrap();
             for j in 0..=200 {
                 let tau = 2.0 * j as f64 / 200.0;
-                let [p, _] = signal.at(&grid, Interpolant::Primary, tau);
-                let [s, _] = signal.at(&grid, Interpolant::Secondary, tau);
+                let [p, _] = signal.at(&grid, Interpolant::Primary, grid.locate(tau));
+                let [s, _] = signal.at(&grid, Interpolant::Secondary, grid.locate(tau));
                 let exact = f(tau)[0];
                 assert!((p - exact).abs() <= (p - s).abs() + 1e-15, "{with} {tau}");
             }
@@ -612,8 +784,8 @@ mod tests {
                 .iter()
                 .map(|t| SVector::<f64, 1>::new(t.sin()))
                 .collect();
-            let x = reintegrate(&grid, &exported, 1.0, |i, tau, _| {
-                SVector::<f64, 1>::new(signal.at(&grid, i, tau)[0])
+            let x = reintegrate(&grid, &exported, 1.0, |i, time, _| {
+                SVector::<f64, 1>::new(signal.at(&grid, i, time)[0])
             })
             .unwrap();
             // ∫ cos = sin over every interval, to the accuracy of the six-point interpolation
@@ -643,8 +815,8 @@ mod tests {
             .iter()
             .map(|t| SVector::<f64, 1>::new(t.sin() + delta * t / duration))
             .collect();
-        let x = reintegrate(&grid, &exported, 1.0, |i, tau, _| {
-            SVector::<f64, 1>::new(signal.at(&grid, i, tau)[0])
+        let x = reintegrate(&grid, &exported, 1.0, |i, time, _| {
+            SVector::<f64, 1>::new(signal.at(&grid, i, time)[0])
         })
         .unwrap();
         let largest_defect = (1..exported.len())
@@ -672,8 +844,8 @@ mod tests {
             .iter()
             .map(|t| SVector::<f64, 1>::new(*t))
             .collect();
-        let combined = reintegrate(&grid, &exported, 1.0, |i, tau, _| {
-            SVector::<f64, 1>::new(u1.at(&grid, i, tau)[0] - u2.at(&grid, i, tau)[0])
+        let combined = reintegrate(&grid, &exported, 1.0, |i, time, _| {
+            SVector::<f64, 1>::new(u1.at(&grid, i, time)[0] - u2.at(&grid, i, time)[0])
         })
         .unwrap();
         let each = reintegrate_inputs(&grid, &exported, 1.0, [&u1, &u2], |u, _, _| {
@@ -698,6 +870,86 @@ mod tests {
         );
         // the states are the same: only the allowance differs
         assert_eq!(combined.states, each.states);
+    }
+
+    /// On a fine grid the allowance is taken to first order (no second integration), and it still
+    /// bounds the primary interpolant's effect: ẋ = −x u(τ) with u = 2 + sin 3τ sampled with its
+    /// rate only (cubic Hermite against four-point Lagrange), against the exact solution
+    /// x(b) = x(a) exp(−∫u).
+    #[test]
+    fn the_first_order_allowance_bounds_the_interpolation_error() {
+        let u = |t: f64| [2.0 + (3.0 * t).sin(), 3.0 * (3.0 * t).cos(), 0.0];
+        let integral = |t: f64| 2.0 * t - (3.0 * t).cos() / 3.0;
+        let table = table(u, 801, 0.0, 1);
+        let grid = LocalTimes::of(&table).unwrap();
+        let signal = Signal::of(&table, "x").unwrap();
+        let exported: Vec<_> = grid
+            .tau
+            .iter()
+            .map(|&t| SVector::<f64, 1>::new((integral(0.0) - integral(t)).exp()))
+            .collect();
+        let x = reintegrate(&grid, &exported, 1.0, |i, time, x| {
+            -x * signal.at(&grid, i, time)[0]
+        })
+        .unwrap();
+        let mut first_order = 0;
+        for (k, planned) in exported.iter().enumerate().skip(1) {
+            let (error, allowance) = ((x.states[k] - planned)[0].abs(), x.spread[k][0]);
+            assert!(error <= allowance + 1e-16, "{k}: {error:e} > {allowance:e}");
+            first_order += usize::from(allowance <= FIRST_ORDER_ALLOWANCE);
+        }
+        assert!(
+            first_order > 400,
+            "{first_order} of 800 intervals to first order"
+        );
+    }
+
+    /// Several systems with shared inputs integrate to the states each would reach alone, and
+    /// their inputs are evaluated once per time and interpolant for all of them (two systems with
+    /// the same steps need no more evaluations than one).
+    #[test]
+    fn systems_share_their_inputs() {
+        let f = |t: f64| [t.cos(), -t.sin(), -t.cos()];
+        let table = table(f, 101, 0.0, 2);
+        let grid = LocalTimes::of(&table).unwrap();
+        let signal = Signal::of(&table, "x").unwrap();
+        // the same kinematics from two offsets, ẋ = ±u: the same steps and allowances
+        let exported: [Vec<SVector<f64, 1>>; 2] =
+            [(1.0, 0.0), (-1.0, 2.0)].map(|(sign, offset)| {
+                grid.tau
+                    .iter()
+                    .map(|t| SVector::<f64, 1>::new(offset + sign * t.sin()))
+                    .collect()
+            });
+        let evaluations = |systems: &[&[SVector<f64, 1>]]| {
+            let count = std::sync::atomic::AtomicUsize::new(0);
+            let integrated = reintegrate_systems(
+                &grid,
+                systems,
+                1.0,
+                |i, time| {
+                    count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    signal.at(&grid, i, time)[0]
+                },
+                |system, u, _, _, _| SVector::<f64, 1>::new(u * [1.0, -1.0][system]),
+            )
+            .unwrap();
+            (integrated, count.into_inner())
+        };
+        let (systems, shared) = evaluations(&[&exported[0], &exported[1]]);
+        for (system, gain) in [1.0, -1.0].into_iter().enumerate() {
+            let alone = reintegrate(&grid, &exported[system], 1.0, |i, time, _| {
+                SVector::<f64, 1>::new(gain * signal.at(&grid, i, time)[0])
+            })
+            .unwrap();
+            assert_eq!(systems[system].states, alone.states);
+            assert_eq!(systems[system].spread, alone.spread);
+        }
+        let (_, one) = evaluations(&[&exported[0]]);
+        assert!(
+            one > 0 && shared == one,
+            "{shared} evaluations for two systems, {one} for one"
+        );
     }
 
     #[test]

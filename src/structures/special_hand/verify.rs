@@ -20,7 +20,7 @@ use super::{tangent_basis, SpecialHand, SpecialHandColumns, SpecialHandStructure
 use crate::plan::Table;
 use crate::rotations::{angular_acceleration, angular_velocity, rpy_matrix};
 use crate::schema::{vector, Column, Schema};
-use crate::verification::sampled::{reintegrate, LocalTimes, Signal};
+use crate::verification::sampled::{reintegrate_systems, LocalTimes, Signal};
 use crate::verification::{
     self, spatial_material_velocity, spatial_newton_euler, Check, ContactForces, Report, Residual,
     Standard, GRAVITY,
@@ -362,6 +362,14 @@ fn reintegration(
     let position: [Signal; 3] =
         std::array::from_fn(|j| signal(columns.position.map(|order| order[j])));
     let angles: [Signal; 3] = std::array::from_fn(|j| signal(columns.angles.map(|order| order[j])));
+    let pose = [
+        &position[0],
+        &position[1],
+        &position[2],
+        &angles[0],
+        &angles[1],
+        &angles[2],
+    ];
     for k in 0..table.rows() {
         for fc in &columns.fingers {
             let [_, _, _, a, b] = fc.joints[0].map(|c| table.row(k)[c]);
@@ -369,45 +377,84 @@ fn reintegration(
         }
     }
     let names = table.names();
-    for (i, (finger, fc)) in hand.fingers.iter().zip(&columns.fingers).enumerate() {
-        let [q, rates, accelerations] = fc.joints;
-        let roller_rates =
-            [3, 4].map(|j| Signal::from_columns(table, rates[j], Some(accelerations[j]), None));
-        let [q1, q2, q3, q4, q5] = q.map(|c| names[c.index()].as_str());
-        let joints = format!("tip of finger {} ({q1}, {q2}, {q3})", i + 1);
-        let q = q.map(|c| table.values(c));
-        let base = Vector3::from(finger.base);
-        let axes = finger.roller_axes.map(Vector3::from);
-        let tip_at = |k: usize| base + Vector3::new(q[2][k], q[1][k], q[0][k]);
-        let exported: Vec<SVector<f64, 5>> = (0..grid.tau.len())
-            .map(|k| {
-                let d = tip_at(k);
-                SVector::<f64, 5>::new(d.x, d.y, d.z, q[3][k], q[4][k])
-            })
-            .collect();
-        let integrated = reintegrate(grid, &exported, size, |interpolant, tau, y| {
-            let [[px, vx], [py, vy], [pz, vz]] =
-                [0, 1, 2].map(|j| position[j].at(grid, interpolant, tau));
-            let [[phi, phi_dot], [theta, theta_dot], [psi, psi_dot]] =
-                [0, 1, 2].map(|j| angles[j].at(grid, interpolant, tau));
-            let x = Vector3::new(phi, theta, psi);
-            let rotation = rpy_matrix(&x);
-            let omega = angular_velocity(&x, &Vector3::new(phi_dot, theta_dot, psi_dot));
-            let rates = [0, 1].map(|j| roller_rates[j].at(grid, interpolant, tau)[0]);
-            let p = Vector3::new(px, py, pz);
+    // each finger's exported tip centre and roller angles, and its roller rates as signals
+    struct Finger<'a> {
+        joints: String,
+        names: [&'a str; 5],
+        q: [Vec<f64>; 5],
+        base: Vector3<f64>,
+        axes: [Vector3<f64>; 2],
+        roller_rates: [Signal; 2],
+        exported: Vec<SVector<f64, 5>>,
+    }
+    let fingers: Vec<Finger> = hand
+        .fingers
+        .iter()
+        .zip(&columns.fingers)
+        .enumerate()
+        .map(|(i, (finger, fc))| {
+            let [q, rates, accelerations] = fc.joints;
+            let names = q.map(|c| names[c.index()].as_str());
+            let [q1, q2, q3, _, _] = names;
+            let q = q.map(|c| table.values(c));
+            let base = Vector3::from(finger.base);
+            let exported = (0..grid.tau.len())
+                .map(|k| {
+                    let d = base + Vector3::new(q[2][k], q[1][k], q[0][k]);
+                    SVector::<f64, 5>::new(d.x, d.y, d.z, q[3][k], q[4][k])
+                })
+                .collect();
+            Finger {
+                joints: format!("tip of finger {} ({q1}, {q2}, {q3})", i + 1),
+                names,
+                q,
+                base,
+                axes: finger.roller_axes.map(Vector3::from),
+                roller_rates: [3, 4]
+                    .map(|j| Signal::from_columns(table, rates[j], Some(accelerations[j]), None)),
+                exported,
+            }
+        })
+        .collect();
+    let exported: Vec<&[SVector<f64, 5>]> = fingers.iter().map(|f| f.exported.as_slice()).collect();
+    // the object's motion, the input of every finger's rolling constraint: p_o, ṗ_o, R, ω
+    let object = |interpolant, time| {
+        let [[px, vx], [py, vy], [pz, vz], [phi, phi_dot], [theta, theta_dot], [psi, psi_dot]] =
+            Signal::at_all(pose, grid, interpolant, time);
+        let x = Vector3::new(phi, theta, psi);
+        (
+            Vector3::new(px, py, pz),
+            Vector3::new(vx, vy, vz),
+            rpy_matrix(&x),
+            angular_velocity(&x, &Vector3::new(phi_dot, theta_dot, psi_dot)),
+        )
+    };
+    let integrated = reintegrate_systems(
+        grid,
+        &exported,
+        size,
+        object,
+        |i, (p, v, rotation, omega), interpolant, time, y| {
+            let finger = &fingers[i];
+            let rates = Signal::at_all(finger.roller_rates.each_ref(), grid, interpolant, time)
+                .map(|[rate, _]| rate);
             let d = Vector3::new(y[0], y[1], y[2]);
             let local = rotation.transpose() * (d - p);
             let r = rotation * surface.closest_point(&local);
             let c = p + r;
-            let tip_omega = rates[0] * axes[0] + rates[1] * axes[1];
-            let d_dot = Vector3::new(vx, vy, vz) + omega.cross(&r) - tip_omega.cross(&(c - d));
+            let tip_omega = rates[0] * finger.axes[0] + rates[1] * finger.axes[1];
+            let d_dot = v + omega.cross(&r) - tip_omega.cross(&(c - d));
             SVector::<f64, 5>::new(d_dot.x, d_dot.y, d_dot.z, rates[0], rates[1])
-        })?;
+        },
+    )?;
+    for (finger, integrated) in fingers.iter().zip(&integrated) {
+        let (q, [_, _, _, q4, q5], joints) = (&finger.q, finger.names, &finger.joints);
+        let tip_at = |k: usize| finger.base + Vector3::new(q[2][k], q[1][k], q[0][k]);
         for (k, (state, spread)) in integrated.states.iter().zip(&integrated.spread).enumerate() {
             let t = grid.start + grid.tau[k];
             let tip = Vector3::new(state[0], state[1], state[2]);
             let allowance = Vector3::new(spread[0], spread[1], spread[2]).norm();
-            tips.record_allowed(t, (tip_at(k) - tip).norm(), allowance, &joints);
+            tips.record_allowed(t, (tip_at(k) - tip).norm(), allowance, joints);
             rollers.record_allowed(t, q[3][k] - state[3], spread[3], q4);
             rollers.record_allowed(t, q[4][k] - state[4], spread[4], q5);
             // the defects summed over the plan: a drift too small to see on one interval
@@ -416,7 +463,7 @@ fn reintegration(
                 t,
                 Vector3::new(drift[0], drift[1], drift[2]).norm(),
                 Vector3::new(allowance[0], allowance[1], allowance[2]).norm(),
-                &joints,
+                joints,
             );
             rollers.record_allowed(t, drift[3], allowance[3], q4);
             rollers.record_allowed(t, drift[4], allowance[4], q5);
