@@ -5,7 +5,8 @@
 //! * `flathand analyze SYSTEM [--param k=v]… [--at q1,q2,…]` — nonholonomy analysis of a catalogue
 //!   system;
 //! * `flathand verify DIR [--tol-scale S]` — re-verifies a plan directory from its files alone;
-//! * `flathand plot DIR [--out FIGDIR]` — draws the plan in DIR (PNG and SVG, the paper's figures);
+//! * `flathand plot DIR [--out FIGDIR] [--format png,svg,pdf] [--width PX] [--dpi D]` — draws the
+//!   plan in DIR (the paper's figures);
 //! * `flathand animate DIR [--out FILE]` — writes an animation of the plan in DIR (one SVG file).
 //!
 //! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
@@ -86,14 +87,25 @@ enum Command {
         #[arg(long, value_name = "Q1,Q2,...", allow_hyphen_values = true)]
         at: Option<String>,
     },
-    /// Draw the plan in DIR: the paper's figures for its structure and the joint torques, as PNG and
-    /// SVG files in FIGDIR.
+    /// Draw the plan in DIR: the paper's figures for its structure and the joint torques, as PNG,
+    /// SVG and PDF files in FIGDIR.
     Plot {
         /// A plan directory written by `flathand plan`.
         dir: PathBuf,
         /// Where the figures go (created if needed); default DIR/figures.
         #[arg(long, short)]
         out: Option<PathBuf>,
+        /// The formats, comma-separated: png (anti-aliased), svg, pdf (vector).
+        #[arg(long, value_name = "LIST", default_value = "png,svg")]
+        format: String,
+        /// Lay every figure out this many pixels wide (200 to 10000; its height in proportion, the
+        /// text keeps its size); default each figure's own width.
+        #[arg(long, value_name = "PX")]
+        width: Option<u32>,
+        /// Resolution of the PNG files, dots per inch (the layout is at 96: `--dpi 192` doubles the
+        /// pixels); SVG and PDF are vector files.
+        #[arg(long, default_value_t = 96.0)]
+        dpi: f64,
     },
     /// Animate the plan in DIR: one self-contained SVG file (SMIL; open it in a browser).
     Animate {
@@ -133,9 +145,17 @@ fn main() -> ExitCode {
         Some(Command::Analyze { system, params, at }) => {
             run_analyze(&system, &params, at.as_deref())
         }
-        Some(Command::Plot { dir, out }) => {
+        Some(Command::Plot {
+            dir,
+            out,
+            format,
+            width,
+            dpi,
+        }) => {
             let out = out.unwrap_or_else(|| dir.join("figures"));
-            report(figures::plot_directory(&dir, &out).map(|files| {
+            let options = plot_options(&format, width, dpi);
+            let plotted = options.and_then(|o| figures::plot_directory_with(&dir, &out, &o));
+            report(plotted.map(|files| {
                 let mut text = String::new();
                 for file in files {
                     let _ = writeln!(text, "wrote {}", file.display());
@@ -151,6 +171,32 @@ fn main() -> ExitCode {
             )
         }
     }
+}
+
+/// The [`figures::PlotOptions`] of `plot --format LIST --width PX --dpi D`.
+fn plot_options(list: &str, width: Option<u32>, dpi: f64) -> Result<figures::PlotOptions, Error> {
+    let mut formats = Vec::new();
+    for name in list.split(',').filter(|n| !n.trim().is_empty()) {
+        let format = figures::Format::from_name(name).ok_or_else(|| {
+            Error::field(
+                "--format",
+                format!(
+                    "names `{}`; the formats are png, svg and pdf",
+                    flathand::error::one_line(name, flathand::error::MAX_VALUE_CHARS)
+                ),
+            )
+        })?;
+        if !formats.contains(&format) {
+            formats.push(format);
+        }
+    }
+    let options = figures::PlotOptions {
+        formats,
+        width,
+        dpi,
+    };
+    options.validate()?;
+    Ok(options)
 }
 
 /// Prints `text` on standard output: `Ok` when it was written; a closed standard output is exit code

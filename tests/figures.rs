@@ -292,9 +292,9 @@ fn planar_disc_figures_render() {
     assert_eq!(
         sizes,
         [
-            ("figure8_configurations", 1500, 440),
-            ("figure8_forces", 1260, 440),
-            ("torques", 920, 440),
+            ("figure8_configurations", 1260, 844),
+            ("figure8_forces", 940, 444),
+            ("torques", 940, 444),
         ]
     );
 }
@@ -337,9 +337,10 @@ fn special_hand_figures_render() {
             FigureKind::Torques,
         ],
     );
-    // Three fingers and their sum; torques: 3 fingers × (prismatic N, roller N·m).
-    assert_eq!((list[0].width, list[0].height), (1680, 440));
-    assert_eq!((list[2].width, list[2].height), (1380, 840));
+    // One panel per force component (x, y, z) in a row; torques: one panel per joint, five
+    // panels in two rows of three.
+    assert_eq!((list[0].width, list[0].height), (1410, 444));
+    assert_eq!((list[2].width, list[2].height), (1410, 844));
 }
 
 #[test]
@@ -399,9 +400,12 @@ fn bad_plan_directories_are_clear_errors() {
     let e = figures::render(&plan, &list[0], Format::Png)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("trajectory.csv") && e.contains("c1_x"), "{e}");
+    assert!(
+        e.contains("trajectory.csv") && e.contains("`x_o_dot`"),
+        "{e}"
+    );
     let e = figures::animation_svg(&plan).unwrap_err().to_string();
-    assert!(e.contains("c1_x"), "{e}");
+    assert!(e.contains("`x_o_dot`"), "{e}");
 
     // A missing geometry parameter names plan.json and the field.
     let dir = planar_disc_plan(&root.path().join("again").tap_create());

@@ -188,20 +188,6 @@ fn frame_rows(rows: usize) -> Vec<usize> {
     frames
 }
 
-/// Columns of the plan restricted to the frames.
-fn columns<const N: usize>(
-    plan: &PlanFiles,
-    names: [&str; N],
-    frames: &[usize],
-) -> Result<[Vec<f64>; N]> {
-    let mut out: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
-    for (slot, name) in out.iter_mut().zip(names) {
-        let column = plan.column(name)?;
-        *slot = frames.iter().map(|&k| column[k]).collect();
-    }
-    Ok(out)
-}
-
 /// Scale of the force arrows: the largest force is drawn `length` long.
 fn force_scale(forces: &[Vec<f64>], length: f64) -> f64 {
     let mut largest = 0.0_f64;
@@ -223,29 +209,19 @@ fn force_scale(forces: &[Vec<f64>], length: f64) -> f64 {
 fn planar_disc(plan: &PlanFiles, frames: &[usize]) -> Result<Vec<Vec<Item>>> {
     let radius = plan.require("object.radius")?;
     let spacing = plan.parameter("hand.finger_spacing");
-    let [x_o, z_o, phi] = columns(plan, ["x_o", "z_o", "phi_o"], frames)?;
-    let fingers = plan.indexed("c", "_x");
-    if fingers.is_empty() {
-        return Err(plan.column("c1_x").unwrap_err());
-    }
+    let c: crate::structures::planar_disc::PlanarDiscColumns = plan.schema(&())?;
+    let at_frames = |values: Vec<f64>| -> Vec<f64> { frames.iter().map(|&k| values[k]).collect() };
+    let [x_o, z_o, phi] = c.pose[0].map(|column| at_frames(plan.trajectory.values(column)));
+    let contacts = super::planar_contacts(plan, &c, radius);
     let mut finger_data = Vec::new();
     let mut all_forces = Vec::new();
-    for &i in &fingers {
-        let [cx, cz] = columns(plan, [&format!("c{i}_x"), &format!("c{i}_z")], frames)?;
-        let tip_radius = plan.require(&format!("fingers[{}].tip_radius", i - 1))?;
-        let forces = match (
-            plan.trajectory.index(&format!("f{i}_x")),
-            plan.trajectory.index(&format!("f{i}_z")),
-        ) {
-            (Some(_), Some(_)) => {
-                let [fx, fz] = columns(plan, [&format!("f{i}_x"), &format!("f{i}_z")], frames)?;
-                all_forces.push(fx.clone());
-                all_forces.push(fz.clone());
-                Some((fx, fz))
-            }
-            _ => None,
-        };
-        finger_data.push((cx, cz, tip_radius, forces));
+    for (i, (cx, cz)) in contacts.into_iter().enumerate() {
+        let (cx, cz) = (at_frames(cx), at_frames(cz));
+        let tip_radius = plan.require(&format!("fingers[{i}].tip_radius"))?;
+        let [fx, fz] = c.contact_forces[i].map(|column| at_frames(plan.trajectory.values(column)));
+        all_forces.push(fx.clone());
+        all_forces.push(fz.clone());
+        finger_data.push((cx, cz, tip_radius, Some((fx, fz))));
     }
     let scale = force_scale(&all_forces, 0.9 * radius);
     let path: Vec<(f64, f64)> = x_o.iter().copied().zip(z_o.iter().copied()).collect();

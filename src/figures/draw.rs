@@ -3,8 +3,9 @@
 //! Every function first reads the columns and parameters it needs (a missing one is an
 //! [`Error::Figure`] naming it), then draws; a drawing failure is an [`Error::Figure`] too.
 
-use super::{joint_unit, Figure, FigureKind, PlanFiles};
+use super::{grid_columns, Dynamics, Figure, FigureKind, PlanFiles};
 use crate::schema::Column;
+use crate::structures::planar_disc::PlanarDiscColumns;
 use crate::structures::sphere_plane::{SpherePlaneColumns, SpherePlanePlanner};
 use crate::structures::sphere_three_planes::ThreePlanesColumns;
 use crate::{Error, Result};
@@ -13,23 +14,28 @@ use plotters::prelude::*;
 
 type Area<DB> = DrawingArea<DB, Shift>;
 
+/// The figures are drawn `K` times larger than their layout and the SVG's `width`/`height` set to
+/// the layout: plotters places everything on integer pixels, so this puts the curves on a quarter
+/// of a layout pixel (no staircase in a PNG at a high `--dpi`). Every size below is in layout
+/// pixels times `K`.
+pub(super) const K: u32 = 4;
+
 /// Font family registered by [`super::register_font`].
 const FONT: &str = "sans-serif";
 /// Sizes of the figure title, panel captions, axis descriptions and tick labels, pixels.
-const TITLE_SIZE: u32 = 24;
-const CAPTION_SIZE: u32 = 20;
-const AXIS_SIZE: u32 = 17;
-const LABEL_SIZE: u32 = 14;
+const TITLE_SIZE: u32 = 24 * K;
+const CAPTION_SIZE: u32 = 20 * K;
+const AXIS_SIZE: u32 = 17 * K;
+const LABEL_SIZE: u32 = 14 * K;
 /// Margins and label areas of a panel, pixels (used to keep path plots at equal aspect).
-const MARGIN: u32 = 12;
-const X_LABEL_AREA: u32 = 48;
-const Y_LABEL_AREA: u32 = 78;
-const CAPTION_HEIGHT: u32 = 32;
+const MARGIN: u32 = 12 * K;
+const X_LABEL_AREA: u32 = 48 * K;
+const Y_LABEL_AREA: u32 = 78 * K;
+const CAPTION_HEIGHT: u32 = 32 * K;
+/// Height of the legend strip under a time panel, pixels.
+const LEGEND_HEIGHT: u32 = 30 * K;
 
 /// Colours of the components x, y, z and of successive series.
-const X_COLOR: RGBColor = RGBColor(31, 119, 180);
-const Y_COLOR: RGBColor = RGBColor(44, 160, 44);
-const Z_COLOR: RGBColor = RGBColor(214, 39, 40);
 const SERIES: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -38,10 +44,11 @@ const SERIES: [RGBColor; 6] = [
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
 ];
-const FINGER_COLORS: [RGBColor; 3] = [
+const FINGER_COLORS: [RGBColor; 4] = [
     RGBColor(230, 120, 20),
     RGBColor(40, 150, 60),
     RGBColor(150, 80, 190),
+    RGBColor(31, 119, 180),
 ];
 const DISC_FILL: RGBColor = RGBColor(198, 219, 239);
 const DISC_EDGE: RGBColor = RGBColor(33, 70, 140);
@@ -73,9 +80,7 @@ where
 {
     let root = backend.into_drawing_area();
     root.fill(&WHITE).drawn(plan)?;
-    let body = root
-        .titled(figure.caption, (FONT, TITLE_SIZE))
-        .drawn(plan)?;
+    let body = root.titled(figure.title, (FONT, TITLE_SIZE)).drawn(plan)?;
     match figure.kind {
         FigureKind::PlanarConfigurations => planar_configurations(plan, &body)?,
         FigureKind::ContactForces => contact_forces(plan, &body)?,
@@ -108,15 +113,59 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
+/// The dash pattern of a curve: successive curves differ in colour and in dash, so that a curve
+/// hidden under another still shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Dash {
+    Solid,
+    /// (dash, gap) in pixels.
+    Pattern(u32, u32),
+}
+
+/// The dash patterns of successive curves: solid, dashed, dotted, long-dashed.
+const DASHES: [Dash; 4] = [
+    Dash::Solid,
+    Dash::Pattern(9, 5),
+    Dash::Pattern(2, 4),
+    Dash::Pattern(16, 6),
+];
+
 /// A curve of a time plot.
 struct Series {
     label: String,
     values: Vec<f64>,
     color: RGBColor,
-    dashed: bool,
+    dash: Dash,
+    width: u32,
 }
 
-/// `[lo, hi]` of the finite values with 6 % padding; a constant gets a small band around it.
+impl Series {
+    /// The `k`-th of a group of curves (finger k + 1, the k-th angle…): its colour and dash.
+    fn nth(k: usize, label: String, values: Vec<f64>) -> Series {
+        Series {
+            label,
+            values,
+            color: FINGER_COLORS[k % FINGER_COLORS.len()],
+            dash: DASHES[k % DASHES.len()],
+            width: 2,
+        }
+    }
+
+    /// A total (the net force): black, thick and long-dashed over the curves it adds up.
+    fn total(label: String, values: Vec<f64>) -> Series {
+        Series {
+            label,
+            values,
+            color: BLACK,
+            dash: Dash::Pattern(12, 6),
+            width: 3,
+        }
+    }
+}
+
+/// `[lo, hi]` of the finite values, tight (5 % padding); symmetric about 0 when the values take
+/// both signs and the smaller side is at least a fifth of the larger (a quantity that swings about
+/// zero reads best with zero in the middle); a constant gets a small band around it.
 fn range<'a>(values: impl IntoIterator<Item = &'a f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &v in values {
@@ -133,7 +182,32 @@ fn range<'a>(values: impl IntoIterator<Item = &'a f64>) -> (f64, f64) {
         let pad = 0.1 * lo.abs().max(1e-3);
         return (lo - pad, hi + pad);
     }
-    (lo - 0.06 * span, hi + 0.06 * span)
+    if lo < 0.0 && hi > 0.0 && (-lo).min(hi) >= 0.2 * (-lo).max(hi) {
+        let m = 1.05 * (-lo).max(hi);
+        return (-m, m);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+/// `[lo, hi]` of the finite values with 5 % padding, never symmetrised (for geometry and for
+/// ranges that must include a limit).
+fn tight<'a>(values: impl IntoIterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in values {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= 1e-12 * (1.0 + lo.abs().max(hi.abs())) {
+        let pad = 0.1 * lo.abs().max(1e-3);
+        return (lo - pad, hi + pad);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
 }
 
 /// Widens one of the ranges so that one unit has the same length in x and y on a panel of `size`
@@ -153,7 +227,8 @@ fn equal_aspect(x: (f64, f64), y: (f64, f64), size: (u32, u32)) -> ((f64, f64), 
     (grow(x, width), grow(y, height))
 }
 
-/// A time plot of `series` on `area`.
+/// A time plot of `series` on `area`, its legend in a strip below it (so it never hides a curve,
+/// and the y-range stays tight: [`range`] of the values unless `y_range` is given).
 fn time_panel<DB: DrawingBackend>(
     plan: &PlanFiles,
     area: &Area<DB>,
@@ -167,37 +242,37 @@ where
     DB::ErrorType: 'static,
 {
     let (t0, t1) = (times[0], times[times.len() - 1]);
-    let (y0, mut y1) =
-        y_range.unwrap_or_else(|| range(series.iter().flat_map(|s| s.values.iter())));
-    let (mut legend_at, covered) = legend_corner(times, series, (t0, t1), (y0, y1));
-    if covered > 0 {
-        // Every corner has data: make room above it for the legend.
-        y1 += LEGEND_ROOM * (y1 - y0);
-        legend_at = legend_corner(times, series, (t0, t1), (y0, y1)).0;
-    }
-    let mut chart = ChartBuilder::on(area)
+    let (y0, y1) = y_range.unwrap_or_else(|| range(series.iter().flat_map(|s| s.values.iter())));
+    let height = area.dim_in_pixel().1;
+    let (chart_area, legend_area) = area.split_vertically(height.saturating_sub(LEGEND_HEIGHT));
+    let mut chart = ChartBuilder::on(&chart_area)
         .caption(caption, (FONT, CAPTION_SIZE))
         .margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(t0..t1, y0..y1)
         .drawn(plan)?;
+    // about one time label per 70 layout pixels, so a narrow panel does not crowd them
+    let x_labels = (area.dim_in_pixel().0 / (70 * K)).clamp(3, 11) as usize;
     chart
         .configure_mesh()
         .y_label_formatter(&|v| tick(*v, y1 - y0))
+        .x_labels(x_labels)
         .x_desc("t [s]")
         .y_desc(y_desc)
         .axis_desc_style((FONT, AXIS_SIZE))
         .label_style((FONT, LABEL_SIZE))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(238, 238, 238).stroke_width(K / 2))
+        .bold_line_style(RGBColor(215, 215, 215).stroke_width(K))
+        .axis_style(BLACK.stroke_width(K))
+        .set_all_tick_mark_size(5 * K)
         .draw()
         .drawn(plan)?;
     if y0 < 0.0 && y1 > 0.0 {
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(t0, 0.0), (t1, 0.0)],
-                BLACK.mix(0.5),
+                BLACK.mix(0.5).stroke_width(K),
             )))
             .drawn(plan)?;
     }
@@ -208,52 +283,71 @@ where
             .filter(|(t, v)| t.is_finite() && v.is_finite())
             .map(|(t, v)| (*t, *v))
             .collect();
-        let style = s.color.stroke_width(2);
-        let drawn = if s.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(points, 8, 5, style))
-                .drawn(plan)?
-        } else {
-            chart
+        let style = s.color.stroke_width(s.width * K);
+        match s.dash {
+            Dash::Solid => chart
                 .draw_series(LineSeries::new(points, style))
-                .drawn(plan)?
+                .drawn(plan)?,
+            Dash::Pattern(dash, gap) => chart
+                .draw_series(DashedLineSeries::new(points, dash * K, gap * K, style))
+                .drawn(plan)?,
         };
-        drawn
-            .label(s.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], style));
     }
-    chart
-        .configure_series_labels()
-        .position(legend_at)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font((FONT, LABEL_SIZE))
-        .draw()
-        .drawn(plan)?;
-    Ok(())
+    legend_strip(plan, &legend_area, series)
 }
 
-/// Extra height above the data that leaves a legend corner free (the corner box is 30 % high).
-const LEGEND_ROOM: f64 = 0.45;
-
-/// `range` with [`LEGEND_ROOM`] above it: the shared range of a row of panels.
-fn with_legend_room((lo, hi): (f64, f64)) -> (f64, f64) {
-    (lo, hi + LEGEND_ROOM * (hi - lo))
-}
-
-/// The corner of a time plot where the legend hides the fewest samples (a box of 30 % × 30 %), and
-/// how many it hides there.
-fn legend_corner(
-    times: &[f64],
+/// The legend of `series` on one line, centred in `area`: a sample of each curve's line and its
+/// label.
+fn legend_strip<DB: DrawingBackend>(
+    plan: &PlanFiles,
+    area: &Area<DB>,
     series: &[Series],
-    (t0, t1): (f64, f64),
-    (y0, y1): (f64, f64),
-) -> (SeriesLabelPosition, usize) {
-    let points: Vec<(f64, f64)> = series
-        .iter()
-        .flat_map(|s| times.iter().copied().zip(s.values.iter().copied()))
-        .collect();
-    least_covered_corner(&points, (t0, t1), (y0, y1))
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    const SAMPLE: i32 = 30 * K as i32;
+    const GAP: i32 = 8 * K as i32;
+    const SPACING: i32 = 22 * K as i32;
+    let font: TextStyle = (FONT, LABEL_SIZE).into_font().into();
+    let mut widths = Vec::with_capacity(series.len());
+    for s in series {
+        widths.push(area.estimate_text_size(&s.label, &font).drawn(plan)?.0 as i32);
+    }
+    let total: i32 = widths.iter().map(|w| SAMPLE + GAP + w).sum::<i32>()
+        + SPACING * (series.len() as i32 - 1).max(0);
+    let (width, height) = area.dim_in_pixel();
+    let mut x = ((width as i32 - total) / 2).max(0);
+    let y = height as i32 / 2;
+    for (s, w) in series.iter().zip(widths) {
+        let style = s.color.stroke_width(s.width * K);
+        match s.dash {
+            Dash::Solid => area
+                .draw(&PathElement::new(vec![(x, y), (x + SAMPLE, y)], style))
+                .drawn(plan)?,
+            Dash::Pattern(dash, gap) => {
+                let mut a = x;
+                while a < x + SAMPLE {
+                    let b = (a + (dash * K) as i32).min(x + SAMPLE);
+                    area.draw(&PathElement::new(vec![(a, y), (b, y)], style))
+                        .drawn(plan)?;
+                    a = b + (gap * K) as i32;
+                }
+            }
+        }
+        let text_style = font.pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Left,
+            plotters::style::text_anchor::VPos::Center,
+        ));
+        area.draw(&Text::new(
+            s.label.clone(),
+            (x + SAMPLE + GAP, y),
+            text_style,
+        ))
+        .drawn(plan)?;
+        x += SAMPLE + GAP + w + SPACING;
+    }
+    Ok(())
 }
 
 /// The corner (30 % × 30 % box) of the frame `x × y` holding the fewest of `points`, and how many.
@@ -309,7 +403,7 @@ fn path_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let (xr, yr) = equal_aspect(range(x), range(y), area.dim_in_pixel());
+    let (xr, yr) = equal_aspect(tight(x), tight(y), area.dim_in_pixel());
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, CAPTION_SIZE))
         .margin(MARGIN)
@@ -325,8 +419,10 @@ where
         .y_desc(y_desc)
         .axis_desc_style((FONT, AXIS_SIZE))
         .label_style((FONT, LABEL_SIZE))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(235, 235, 235).stroke_width(K / 2))
+        .bold_line_style(RGBColor(215, 215, 215).stroke_width(K))
+        .axis_style(BLACK.stroke_width(K))
+        .set_all_tick_mark_size(5 * K)
         .draw()
         .drawn(plan)?;
     let points: Vec<(f64, f64)> = x
@@ -338,23 +434,31 @@ where
     chart
         .draw_series(LineSeries::new(
             points.iter().copied(),
-            color.stroke_width(2),
+            color.stroke_width(2 * K),
         ))
         .drawn(plan)?;
     if let (Some(first), Some(last)) = (points.first(), points.last()) {
         chart
-            .draw_series(std::iter::once(Circle::new(*first, 6, color.filled())))
+            .draw_series(std::iter::once(Circle::new(*first, 6 * K, color.filled())))
             .drawn(plan)?
             .label("start")
-            .legend(move |(a, b)| Circle::new((a + 10, b), 6, color.filled()));
+            .legend(move |(a, b)| Circle::new((a + 10 * K as i32, b), 6 * K, color.filled()));
         chart
-            .draw_series(std::iter::once(Cross::new(*last, 7, BLACK.stroke_width(2))))
+            .draw_series(std::iter::once(Cross::new(
+                *last,
+                7 * K,
+                BLACK.stroke_width(2 * K),
+            )))
             .drawn(plan)?
             .label("end")
-            .legend(move |(a, b)| Cross::new((a + 10, b), 7, BLACK.stroke_width(2)));
+            .legend(move |(a, b)| {
+                Cross::new((a + 10 * K as i32, b), 7 * K, BLACK.stroke_width(2 * K))
+            });
         chart
             .configure_series_labels()
             .position(least_covered_corner(&points, xr, yr).0)
+            .margin(5 * K)
+            .legend_area_size(24 * K)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.4))
             .label_font((FONT, LABEL_SIZE))
@@ -381,39 +485,29 @@ fn planar_configurations<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) 
 where
     DB::ErrorType: 'static,
 {
-    let times = plan.times()?;
-    let (x_o, z_o, phi) = (
-        plan.column("x_o")?,
-        plan.column("z_o")?,
-        plan.column("phi_o")?,
-    );
+    let c: PlanarDiscColumns = plan.schema(&())?;
+    let table = &plan.trajectory;
+    let times = table.values(c.t);
+    let [x_o, z_o, phi] = c.pose[0].map(|column| table.values(column));
     let radius = plan.require("object.radius")?;
     let spacing = plan.parameter("hand.finger_spacing");
-    let fingers = plan.indexed("c", "_x");
-    if fingers.is_empty() {
-        return Err(plan.column("c1_x").unwrap_err());
-    }
     struct Finger {
         contact: (Vec<f64>, Vec<f64>),
         tip: (Vec<f64>, Vec<f64>),
         tip_radius: f64,
     }
     let mut tips = Vec::new();
-    for &i in &fingers {
-        let (cx, cz) = (
-            plan.column(&format!("c{i}_x"))?,
-            plan.column(&format!("c{i}_z"))?,
-        );
-        let tip_radius = plan.require(&format!("fingers[{}].tip_radius", i - 1))?;
-        let tip = match (
-            plan.trajectory.column(&format!("d{i}_x")),
-            plan.trajectory.column(&format!("d{i}_z")),
-        ) {
-            (Some(dx), Some(dz)) => (dx, dz),
-            _ => outward(&cx, &cz, &x_o, &z_o, tip_radius),
+    for (i, contact) in super::planar_contacts(plan, &c, radius)
+        .into_iter()
+        .enumerate()
+    {
+        let tip_radius = plan.require(&format!("fingers[{i}].tip_radius"))?;
+        let tip = match c.tip_centres {
+            Some(centres) => (table.values(centres[i][0]), table.values(centres[i][1])),
+            None => outward(&contact.0, &contact.1, &x_o, &z_o, tip_radius),
         };
         tips.push(Finger {
-            contact: (cx, cz),
+            contact,
             tip,
             tip_radius,
         });
@@ -432,8 +526,8 @@ where
         xs.extend([0.0, rx]);
         zs.push(0.0);
     }
-    let panels = area.split_evenly((1, 5));
-    let (xr, zr) = equal_aspect(range(&xs), range(&zs), panels[0].dim_in_pixel());
+    let panels = area.split_evenly((2, 3));
+    let (xr, zr) = equal_aspect(tight(&xs), tight(&zs), panels[0].dim_in_pixel());
     let n = times.len();
     for (k, panel) in panels.iter().enumerate() {
         let row = (k * (n - 1)) / (panels.len() - 1);
@@ -453,24 +547,26 @@ where
             .x_labels(4)
             .axis_desc_style((FONT, AXIS_SIZE))
             .label_style((FONT, LABEL_SIZE))
-            .light_line_style(RGBColor(240, 240, 240))
-            .bold_line_style(RGBColor(220, 220, 220))
+            .light_line_style(RGBColor(240, 240, 240).stroke_width(K / 2))
+            .bold_line_style(RGBColor(220, 220, 220).stroke_width(K))
+            .axis_style(BLACK.stroke_width(K))
+            .set_all_tick_mark_size(5 * K)
             .draw()
             .drawn(plan)?;
         // The whole path of the centre, and the start configuration, faintly.
         chart
             .draw_series(DashedLineSeries::new(
                 x_o.iter().copied().zip(z_o.iter().copied()),
-                4,
-                4,
-                GRAY.stroke_width(1),
+                4 * K,
+                4 * K,
+                GRAY.stroke_width(K),
             ))
             .drawn(plan)?;
         if row > 0 {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     circle(x_o[0], z_o[0], radius),
-                    GRAY.mix(0.5),
+                    GRAY.mix(0.5).stroke_width(K),
                 )))
                 .drawn(plan)?;
         }
@@ -481,7 +577,7 @@ where
                 chart
                     .draw_series(std::iter::once(PathElement::new(
                         vec![(base_x, 0.0), (base_x, dz), (dx, dz)],
-                        GRAY.stroke_width(4),
+                        GRAY.stroke_width(4 * K),
                     )))
                     .drawn(plan)?;
                 chart
@@ -506,7 +602,7 @@ where
         chart
             .draw_series(std::iter::once(PathElement::new(
                 circle(cx, cz, radius),
-                DISC_EDGE.stroke_width(2),
+                DISC_EDGE.stroke_width(2 * K),
             )))
             .drawn(plan)?;
         chart
@@ -515,13 +611,13 @@ where
                     (cx - radius * p.cos(), cz + radius * p.sin()),
                     (cx + radius * p.cos(), cz - radius * p.sin()),
                 ],
-                DISC_EDGE.stroke_width(2),
+                DISC_EDGE.stroke_width(2 * K),
             )))
             .drawn(plan)?;
         chart
             .draw_series(std::iter::once(Circle::new(
                 (cx + radius * p.cos(), cz - radius * p.sin()),
-                4,
+                4 * K,
                 DISC_EDGE.filled(),
             )))
             .drawn(plan)?;
@@ -537,13 +633,13 @@ where
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     circle(dx, dz, f.tip_radius),
-                    color.stroke_width(2),
+                    color.stroke_width(2 * K),
                 )))
                 .drawn(plan)?;
             chart
                 .draw_series(std::iter::once(Circle::new(
                     (f.contact.0[row], f.contact.1[row]),
-                    4,
+                    4 * K,
                     CONTACT.filled(),
                 )))
                 .drawn(plan)?;
@@ -565,72 +661,63 @@ fn outward(cx: &[f64], cz: &[f64], px: &[f64], pz: &[f64], r: f64) -> (Vec<f64>,
     (x, z)
 }
 
-/// Figures 8 and 12: one panel per finger with its force components, and one with their sum.
+/// The plan's [`Dynamics`], required.
+fn required_dynamics(plan: &PlanFiles) -> Result<Dynamics> {
+    plan.dynamics()?.ok_or_else(|| Error::Figure {
+        path: plan.dir.join("plan.json"),
+        reason: format!(
+            "names the structure {}, which has no contact forces",
+            plan.structure
+        ),
+    })
+}
+
+/// Draws `panels` (caption, series, y description) on a grid of at most three columns.
+fn time_grid<DB: DrawingBackend>(
+    plan: &PlanFiles,
+    area: &Area<DB>,
+    times: &[f64],
+    panels: &[(String, Vec<Series>, String)],
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let columns = grid_columns(panels.len());
+    let rows = panels.len().div_ceil(columns);
+    let areas = area.split_evenly((rows, columns));
+    for (panel, (caption, series, y_desc)) in areas.iter().zip(panels) {
+        time_panel(plan, panel, caption, times, series, y_desc, None)?;
+    }
+    Ok(())
+}
+
+/// Figures 8 and 12: one panel per force component, one curve per finger and their sum.
 fn contact_forces<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let times = plan.times()?;
-    let fingers = plan.indexed("f", "_x");
-    if fingers.is_empty() {
-        return Err(plan.column("f1_x").unwrap_err());
-    }
-    let components: Vec<(&str, RGBColor)> = [("x", X_COLOR), ("y", Y_COLOR), ("z", Z_COLOR)]
-        .into_iter()
-        .filter(|(c, _)| {
-            plan.trajectory
-                .index(&format!("f{}_{c}", fingers[0]))
-                .is_some()
-        })
-        .collect();
-    let mut panels_data = Vec::new();
-    let mut net: Vec<Vec<f64>> = vec![vec![0.0; times.len()]; components.len()];
-    for &i in &fingers {
+    let d = required_dynamics(plan)?;
+    let table = &plan.trajectory;
+    let times = table.values(d.t);
+    let mut panels = Vec::new();
+    for (a, axis) in d.axes.iter().enumerate() {
         let mut series = Vec::new();
-        for (k, (c, color)) in components.iter().enumerate() {
-            let values = plan.column(&format!("f{i}_{c}"))?;
-            for (sum, v) in net[k].iter_mut().zip(&values) {
+        let mut net = vec![0.0; times.len()];
+        for (k, finger) in d.forces.iter().enumerate() {
+            let values = table.values(finger[a]);
+            for (sum, v) in net.iter_mut().zip(&values) {
                 *sum += v;
             }
-            series.push(Series {
-                label: format!("f{i},{c}"),
-                values,
-                color: *color,
-                dashed: false,
-            });
+            series.push(Series::nth(k, format!("finger {}", k + 1), values));
         }
-        panels_data.push((format!("finger {i}: force on the object"), series));
-    }
-    let net_series = components
-        .iter()
-        .zip(net)
-        .map(|((c, color), values)| Series {
-            label: format!("Σ f{c}"),
-            values,
-            color: *color,
-            dashed: true,
-        })
-        .collect();
-    panels_data.push(("net contact force Σ f_i".to_string(), net_series));
-    // One y-range for every panel, so that the fingers compare at a glance.
-    let shared = with_legend_room(range(
-        panels_data
-            .iter()
-            .flat_map(|(_, s)| s.iter().flat_map(|s| s.values.iter())),
-    ));
-    let panels = area.split_evenly((1, panels_data.len()));
-    for (panel, (caption, series)) in panels.iter().zip(&panels_data) {
-        time_panel(
-            plan,
-            panel,
-            caption,
-            &times,
+        series.push(Series::total("sum Σ f_i".into(), net));
+        panels.push((
+            format!("component along {axis}"),
             series,
-            "force [N]",
-            Some(shared),
-        )?;
+            format!("f_{axis} [N]"),
+        ));
     }
-    Ok(())
+    time_grid(plan, area, &times, &panels)
 }
 
 /// The RPY angles (79), the columns `angles`, against the times `t`.
@@ -643,15 +730,15 @@ fn orientation<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let labels = [("φ", SERIES[0]), ("θ", SERIES[1]), ("ψ", SERIES[2])];
+    let labels = ["roll φ", "pitch θ", "yaw ψ"];
     let series: Vec<Series> = angles
         .into_iter()
         .zip(labels)
-        .map(|(column, (label, color))| Series {
-            label: label.into(),
-            values: plan.trajectory.values(column),
-            color,
-            dashed: false,
+        .enumerate()
+        .map(|(k, (column, label))| {
+            let mut s = Series::nth(k, label.into(), plan.trajectory.values(column));
+            s.color = SERIES[k];
+            s
         })
         .collect();
     let times = plan.trajectory.values(t);
@@ -720,82 +807,67 @@ where
     Ok(())
 }
 
-/// Figure 13: $\cos\angle(f_i, n_i)$; constraint (25) holds where it is positive.
+/// Figure 13: $\cos\angle(f_i, n_i)$; constraint (25) holds where it is positive. The y-range is
+/// that of the cosines and of the limit 0, so the margin to the limit shows.
 fn force_normal_cosines<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let (columns, sphere) = super::animate::special_hand_columns(plan)?;
     let table = &plan.trajectory;
-    let series: Vec<Series> = (0..columns.fingers.len())
-        .map(|k| Series {
-            label: format!("cos(f{i}, n{i})", i = k + 1),
-            values: (0..table.rows())
+    let mut series: Vec<Series> = (0..columns.fingers.len())
+        .map(|k| {
+            let values = (0..table.rows())
                 .map(|row| columns.cosine(table.row(row), k, &sphere))
-                .collect(),
-            color: FINGER_COLORS[k % FINGER_COLORS.len()],
-            dashed: false,
+                .collect();
+            Series::nth(k, format!("finger {}", k + 1), values)
         })
         .collect();
+    let (lo, hi) = tight(series.iter().flat_map(|s| s.values.iter()).chain([&0.0]));
+    series.push(Series {
+        label: "limit: the finger lets go".into(),
+        values: vec![0.0; table.rows()],
+        color: CONTACT,
+        dash: Dash::Pattern(6, 4),
+        width: 2,
+    });
     time_panel(
         plan,
         area,
-        "constraint (25) f·n > 0 holds above the zero line",
+        "the finger pushes where the cosine is positive",
         &table.values(columns.t),
         &series,
-        "cosine [–]",
-        Some((-1.05, 1.05)),
+        "cos∠(f_i, n_i) [–]",
+        Some((lo.max(-1.05), hi.min(1.05))),
     )
 }
 
-/// The joint torques: one column of panels per finger, one row per unit (N for prismatic joints,
-/// N·m for revolute ones).
+/// The joint torques: one panel per joint, one curve per finger; the unit is the joint's (N for a
+/// prismatic joint, N·m for a revolute one).
 fn torques<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
-    let times = plan.times()?;
-    let groups = plan.torque_columns();
-    let units = super::torque_unit_rows(plan);
-    let panels = area.split_evenly((units.len(), groups.len()));
-    for (row, unit) in units.iter().enumerate() {
-        let mut data = Vec::new();
-        for (i, joints) in &groups {
-            let mut series = Vec::new();
-            for (k, (j, name)) in joints.iter().enumerate() {
-                if joint_unit(&plan.structure, *j) != *unit {
-                    continue;
-                }
-                series.push(Series {
-                    label: format!("τ{i},{j}"),
-                    values: plan.column(name)?,
-                    color: SERIES[k % SERIES.len()],
-                    dashed: false,
-                });
-            }
-            data.push((*i, series));
-        }
-        let shared = with_legend_room(range(
-            data.iter()
-                .flat_map(|(_, s)| s.iter().flat_map(|s| s.values.iter())),
-        ));
-        let kind = if *unit == "N" {
-            "prismatic joints"
-        } else {
-            "revolute joints"
-        };
-        for (col, (i, series)) in data.iter().enumerate() {
-            let panel = &panels[row * groups.len() + col];
-            time_panel(
-                plan,
-                panel,
-                &format!("finger {i}: {kind}"),
-                &times,
+    let d = required_dynamics(plan)?;
+    let table = &plan.trajectory;
+    let panels: Vec<(String, Vec<Series>, String)> = d
+        .joints
+        .iter()
+        .map(|joint| {
+            let series = joint
+                .torques
+                .iter()
+                .enumerate()
+                .map(|(k, &column)| {
+                    Series::nth(k, format!("finger {}", k + 1), table.values(column))
+                })
+                .collect();
+            (
+                format!("joint {}: {}", joint.number, joint.description),
                 series,
-                &format!("τ [{unit}]"),
-                Some(shared),
-            )?;
-        }
-    }
-    Ok(())
+                format!("τ_i{} [{}]", joint.number, joint.kind.unit()),
+            )
+        })
+        .collect();
+    time_grid(plan, area, &table.values(d.t), &panels)
 }
