@@ -78,8 +78,14 @@ enum Command {
     /// Nonholonomy analysis of a catalogue system at a point: Lie brackets, ranks, growth vector,
     /// degree of nonholonomy, rank condition (see docs/nonholonomy.md).
     Analyze {
-        /// Catalogue system (e.g. unicycle, car_rear_drive, n_trailer, sphere_three_planes).
-        system: String,
+        /// Catalogue system (e.g. unicycle, car_rear_drive, n_trailer, sphere_three_planes); see
+        /// `--list`.
+        #[arg(required_unless_present = "list")]
+        system: Option<String>,
+        /// List the catalogue: each system's name, dimension n, number of inputs m, parameters and
+        /// its source in the seed documents.
+        #[arg(long, conflicts_with_all = ["params", "at"])]
+        list: bool,
         /// Parameter `name=value` (repeatable), e.g. `--param trailers=3`.
         #[arg(long = "param", value_name = "K=V")]
         params: Vec<String>,
@@ -142,9 +148,21 @@ fn main() -> ExitCode {
             )
         }
         Some(Command::Verify { dir, tol_scale }) => verify_command(&dir, tol_scale),
-        Some(Command::Analyze { system, params, at }) => {
-            run_analyze(&system, &params, at.as_deref())
-        }
+        Some(Command::Analyze {
+            system,
+            list,
+            params,
+            at,
+        }) => match (list, system) {
+            (false, Some(system)) => run_analyze(&system, &params, at.as_deref()),
+            _ => match flathand::nonholonomy::cli::catalogue_list() {
+                Ok(text) => finish(&text),
+                Err(error) => {
+                    print_error(&error.to_string());
+                    ExitCode::from(error.exit_code() as u8)
+                }
+            },
+        },
         Some(Command::Plot {
             dir,
             out,
@@ -393,7 +411,7 @@ fn run_plan(
 }
 
 /// The summary printed after a plan was written: structure, samples, every verification figure, the
-/// contact forces and the peak joint torque.
+/// contact forces and the peak torque of every joint with its unit.
 fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
     let mut text = String::new();
     let table = &verified.plan.trajectory;
@@ -441,19 +459,24 @@ fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
             );
         }
     }
-    let torques = verified.plan.torque_columns();
-    if !torques.is_empty() {
-        let mut peak = 0.0_f64;
-        for name in &torques {
-            for v in table.column(name).unwrap_or_default() {
-                peak = peak.max(v.abs());
-            }
-        }
+    let peaks = &verified.report.peak_joint_torques;
+    if !peaks.is_empty() {
         let _ = writeln!(
             text,
-            "joint torques: {} columns, peak |τ| = {peak:.6}",
-            torques.len()
+            "peak joint torques |τ_ij| (N for prismatic joints, N·m for revolute ones):"
         );
+        let mut finger = 0;
+        for peak in peaks {
+            if peak.finger != finger {
+                if finger != 0 {
+                    text.push('\n');
+                }
+                finger = peak.finger;
+                let _ = write!(text, "  finger {finger}:");
+            }
+            let _ = write!(text, "  τ{} = {:.6} {}", peak.joint, peak.peak, peak.unit);
+        }
+        text.push('\n');
     }
     let _ = writeln!(text, "wrote {}/", out.display());
     text

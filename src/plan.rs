@@ -233,8 +233,11 @@ pub struct VerifiedPlan {
 pub fn plan_and_verify(hand: &Hand) -> Result<VerifiedPlan> {
     let structure = crate::structures::build(hand)?;
     let plan = structure.plan()?;
-    let report = structure.verify(&plan)?;
+    let mut report = structure.verify(&plan)?;
     report.ensure_passed()?;
+    let parameters: serde_json::Value = serde_json::from_str(&hand.to_json()).unwrap_or_default();
+    report.peak_joint_torques =
+        crate::figures::peak_torques(hand.structure_name(), &parameters, &plan.trajectory)?;
     Ok(VerifiedPlan { plan, report })
 }
 

@@ -80,6 +80,71 @@ fn list(v: &[usize]) -> String {
     parts.join(", ")
 }
 
+/// The seed documents (`/work/shared/seeds/README.md` numbering) a catalogue summary cites, from
+/// the authors it names: `002` Murray, Li & Sastry (MLS), `001` Oriolo, `000` Bona, `003` the paper
+/// (Kiss, Lévine & Lantos).
+fn seeds_of(summary: &str) -> String {
+    let cited: Vec<&str> = [
+        ("paper", "003"),
+        ("MLS", "002"),
+        ("Oriolo", "001"),
+        ("Bona", "000"),
+    ]
+    .into_iter()
+    .filter(|(author, _)| summary.contains(author))
+    .map(|(_, seed)| seed)
+    .collect();
+    if cited.is_empty() {
+        "—".into()
+    } else {
+        cited.join(", ")
+    }
+}
+
+/// `flathand analyze --list`: every catalogue system with its dimension n and number of input
+/// fields m at its default parameters, the seed documents it comes from and its summary (which
+/// names the example or equation).
+///
+/// # Errors
+/// Those of [`catalogue::build`] for an entry whose defaults do not build (none does).
+pub fn catalogue_list() -> Result<String> {
+    let mut out = String::new();
+    let width = catalogue::ENTRIES
+        .iter()
+        .map(|e| e.name.len())
+        .max()
+        .unwrap_or(6);
+    let _ = writeln!(
+        out,
+        "{:<width$}  {:>2}  {:>2}  {:<14}  source",
+        "system", "n", "m", "seeds"
+    );
+    for entry in catalogue::ENTRIES {
+        let model = catalogue::build(entry.name, &[])?;
+        let fields: &dyn DynVectorFields = model.fields();
+        let parameters: Vec<String> = entry
+            .parameters
+            .iter()
+            .map(|p| format!("{}={}", p.name, p.default))
+            .collect();
+        let _ = writeln!(
+            out,
+            "{:<width$}  {:>2}  {:>2}  {:<14}  {}{}",
+            entry.name,
+            fields.dim(),
+            fields.count(),
+            seeds_of(entry.summary),
+            entry.summary,
+            if parameters.is_empty() {
+                String::new()
+            } else {
+                format!(" [--param {}]", parameters.join(" "))
+            }
+        );
+    }
+    Ok(out)
+}
+
 /// Runs the analysis of catalogue system `system` with raw `k=v` parameters at the point `at`
 /// (comma-separated, default [`default_point`]) and returns the printable report.
 pub fn analyze(system: &str, params: &[String], at: Option<&str>) -> Result<String> {

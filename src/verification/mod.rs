@@ -466,6 +466,11 @@ pub struct Report {
     /// The force distribution's method and solver outcomes (dynamic structures).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub force_solver: Option<SolverCounts>,
+    /// The peak $\lvert\tau_{ij}\rvert$ of every joint of every finger with its unit, N for a
+    /// prismatic joint and N·m for a revolute one (structures with joint torques;
+    /// [`crate::figures::peak_torques`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub peak_joint_torques: Vec<crate::figures::PeakTorque>,
 }
 
 impl Report {
@@ -484,6 +489,7 @@ impl Report {
             checks,
             contact_forces,
             force_solver: None,
+            peak_joint_torques: Vec::new(),
         }
     }
 
