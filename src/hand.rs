@@ -177,7 +177,7 @@ pub const MAX_HAND_FILE_BYTES: u64 = 1 << 20;
 
 /// Reads the hand file `path` as text, refusing what is not a regular file of at most
 /// [`MAX_HAND_FILE_BYTES`] bytes of UTF-8 (see [`Hand::from_file`]).
-fn read_hand_file(path: &Path) -> Result<String> {
+pub fn read_hand_file(path: &Path) -> Result<String> {
     use std::io::Read;
     let refuse = |reason: String| Error::Read {
         path: path.to_path_buf(),

@@ -106,6 +106,7 @@ pub mod rotations;
 pub mod schema;
 mod singular;
 pub mod structures;
+pub mod sweep;
 pub mod verification;
 
 /// Everything a hand built in code and its plan need, in one import: `use flathand::prelude::*;`.

@@ -50,18 +50,41 @@ struct Cli {
 enum Command {
     /// Plan a hand file: writes trajectory.csv, torques.csv, plan.json and report.json into DIR.
     Plan {
-        /// The hand description (TOML; see docs/hand-format.md).
-        hand: PathBuf,
-        /// Output directory, created with its missing parents. An existing one is written only if
-        /// it is empty or flathand wrote it (it holds `.flathand-plan.json`); only the plan's files
-        /// are replaced there, everything else (figures, notes) is kept.
+        /// The hand descriptions (TOML; see docs/hand-format.md): one file, or several with an
+        /// `--out` containing `{name}`.
+        #[arg(required = true, num_args = 1..)]
+        hands: Vec<PathBuf>,
+        /// Output directory, created with its missing parents; `{name}` in it is replaced by each
+        /// hand file's name without `.toml` (`--out runs/{name}`). An existing one is written only
+        /// if it is empty or flathand wrote it (it holds `.flathand-plan.json`); only the plan's
+        /// files are replaced there, everything else (figures, notes) is kept.
         #[arg(long, short, default_value = "out")]
         out: PathBuf,
+        /// Change a value of the hand file before it is read, by its dotted key (repeatable):
+        /// `--set motion.duration=2 --set object.mass=0.5`, `--set fingers[0].tip_radius=0.03`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
         /// Write into an existing non-empty directory that flathand did not write: the plan's files
         /// are overwritten there, nothing else is touched. Never `/`, `$HOME`, the current directory
         /// or a parent of it, the hand file's directory or a parent of it.
         #[arg(long)]
         force: bool,
+    },
+    /// Plan a hand file for each value of a range, in parallel: `--set object.mass=0.1:1.0:10`
+    /// writes ten plan directories into DIR and `DIR/sweep.csv` (per value: feasible, the smallest
+    /// normal force, the friction needed, the peak |τ| of each joint). An infeasible value is a row
+    /// of sweep.csv, not a failure: exit 0 when sweep.csv is written, 2 for bad input (nothing
+    /// written), 1 when writing fails.
+    Sweep {
+        /// The hand description (TOML).
+        hand: PathBuf,
+        /// `KEY=START:END:COUNT` for the swept value (exactly one), `KEY=VALUE` for fixed changes.
+        #[arg(long = "set", value_name = "KEY=VALUE", required = true)]
+        set: Vec<String>,
+        /// The sweep's directory: missing, empty, or an earlier sweep's (it holds a sweep.csv
+        /// written by flathand).
+        #[arg(long, short)]
+        out: PathBuf,
     },
     /// Re-verify a plan directory from its files alone (trajectory.csv, torques.csv, plan.json), with
     /// no access to the planner: exit 0 when every check passes, 1 naming the failed checks, 2 when
@@ -135,18 +158,13 @@ fn main() -> ExitCode {
             Path::new("out"),
             &output::WriteOptions::default(),
         ),
-        Some(Command::Plan { hand, out, force }) => {
-            let options = output::WriteOptions {
-                force,
-                hand: Some(hand.clone()),
-            };
-            plan_command(
-                &hand.display().to_string(),
-                || Hand::from_file(&hand),
-                &out,
-                &options,
-            )
-        }
+        Some(Command::Plan {
+            hands,
+            out,
+            force,
+            set,
+        }) => plan_files_command(&hands, &out, force, &set),
+        Some(Command::Sweep { hand, set, out }) => sweep_command(&hand, &set, &out),
         Some(Command::Verify { dir, tol_scale }) => verify_command(&dir, tol_scale),
         Some(Command::Analyze {
             system,
@@ -397,6 +415,239 @@ fn plan_command(
             }
             ExitCode::from(e.exit_code() as u8)
         }
+    }
+}
+
+/// Prints `error` on one line on stderr, naming `name` (a hand file) unless the message already
+/// names a file, and returns its exit code.
+fn hand_error(name: &str, e: &Error) -> u8 {
+    match e {
+        Error::Parse { .. }
+        | Error::Read { .. }
+        | Error::Output { .. }
+        | Error::OutputRefused { .. }
+        | Error::OutputIncomplete { .. } => print_error(&e.to_string()),
+        _ => print_error(&format!(
+            "{}: {e}",
+            flathand::error::one_line(name, flathand::error::MAX_PATH_CHARS)
+        )),
+    }
+    e.exit_code() as u8
+}
+
+/// The `--set` settings, parsed.
+fn settings(set: &[String]) -> Result<Vec<flathand::sweep::Setting>, Error> {
+    set.iter()
+        .map(|s| flathand::sweep::Setting::parse(s))
+        .collect()
+}
+
+/// `flathand plan HAND… [--set K=V]… --out DIR`: every hand file is read (with the settings) and
+/// every output directory checked before the first plan, so bad input writes nothing (exit 2).
+/// Then each hand is planned and written in turn; one that fails is reported on one line and the
+/// others still run; the exit code is the largest of theirs.
+fn plan_files_command(hands: &[PathBuf], out: &Path, force: bool, set: &[String]) -> ExitCode {
+    let settings = match settings(set) {
+        Ok(s) => s,
+        Err(e) => return ExitCode::from(hand_error("--set", &e)),
+    };
+    let pattern = out.to_string_lossy();
+    if hands.len() > 1 && !pattern.contains("{name}") {
+        print_error(&format!(
+            "invalid `--out`: {} hand files need an --out containing {{name}} (e.g. --out \
+             runs/{{name}}), one directory each",
+            hands.len()
+        ));
+        return ExitCode::from(2);
+    }
+    let mut jobs = Vec::with_capacity(hands.len());
+    for hand in hands {
+        let name = hand.display().to_string();
+        let stem = hand.file_stem().unwrap_or_default().to_string_lossy();
+        let dir = PathBuf::from(pattern.replace("{name}", &stem));
+        if let Some((other, _, _)) = jobs
+            .iter()
+            .find(|(_, d, _): &&(String, PathBuf, _)| *d == dir)
+        {
+            print_error(&format!(
+                "invalid `--out`: {name} and {other} would both be written into {}",
+                dir.display()
+            ));
+            return ExitCode::from(2);
+        }
+        let options = output::WriteOptions {
+            force,
+            hand: Some(hand.clone()),
+        };
+        let loaded = output::check_plan_directory(&dir, &options)
+            .and_then(|()| flathand::hand::read_hand_file(hand))
+            .and_then(|text| flathand::sweep::hand_with(&text, &name, &settings));
+        match loaded {
+            Ok(loaded) => jobs.push((name, dir, (loaded, options))),
+            Err(e) => return ExitCode::from(hand_error(&name, &e)),
+        }
+    }
+    let mut code = 0;
+    for (name, dir, (hand, options)) in &jobs {
+        match run_plan(hand, dir, options) {
+            Ok(verified) => {
+                if let Err(c) = print_stdout(&summary(name, dir, &verified)) {
+                    return c;
+                }
+            }
+            Err(e) => code = code.max(hand_error(name, &e)),
+        }
+    }
+    ExitCode::from(code)
+}
+
+/// `flathand sweep HAND --set KEY=START:END:COUNT [--set K=V]… --out DIR`.
+///
+/// Before planning: the settings parse, exactly one is a range, the hand is read and validated
+/// with every value, and DIR and every plan directory in it may be written (exit 2 otherwise,
+/// nothing written). Then the values are planned in parallel (rayon), each feasible plan written
+/// into its directory; a value whose plan fails (forces outside the cones, a singular
+/// configuration, a failed verification) is a row `feasible = false` with the reason. Last,
+/// `DIR/sweep.csv`. A progress bar is drawn on stderr when it is a terminal.
+fn sweep_command(hand: &Path, set: &[String], out: &Path) -> ExitCode {
+    match sweep(hand, set, out) {
+        Ok(text) => finish(&text),
+        Err(e) => ExitCode::from(hand_error(&hand.display().to_string(), &e)),
+    }
+}
+
+fn sweep(hand: &Path, set: &[String], out: &Path) -> Result<String, Error> {
+    use flathand::sweep::{self, Outcome, Row, Setting, Summary};
+    use rayon::prelude::*;
+    let settings = settings(set)?;
+    let mut swept: Option<(usize, Vec<f64>)> = None;
+    for (k, setting) in settings.iter().enumerate() {
+        if let Some(values) = sweep::range(&format!("--set {}", setting.key), &setting.value)? {
+            if let Some((first, _)) = &swept {
+                return Err(Error::field(
+                    "--set",
+                    format!(
+                        "both {} and {} are ranges; a sweep varies one value",
+                        settings[*first].key, setting.key
+                    ),
+                ));
+            }
+            swept = Some((k, values));
+        }
+    }
+    let Some((at, values)) = swept else {
+        return Err(Error::field(
+            "--set",
+            "names no range KEY=START:END:COUNT to sweep (e.g. --set object.mass=0.1:1.0:10)",
+        ));
+    };
+    let key = settings[at].key.clone();
+    let name = hand.display().to_string();
+    let text = flathand::hand::read_hand_file(hand)?;
+    check_sweep_directory(out)?;
+    let options = output::WriteOptions {
+        force: false,
+        hand: Some(hand.to_path_buf()),
+    };
+    let mut jobs = Vec::with_capacity(values.len());
+    for (index, &value) in values.iter().enumerate() {
+        let mut these = settings.clone();
+        these[at] = Setting {
+            key: key.clone(),
+            value: ryu::Buffer::new().format(value).to_string(),
+        };
+        let hand = sweep::hand_with(&text, &name, &these)?;
+        let dir = sweep::plan_dir_name(&key, index, values.len(), value);
+        output::check_plan_directory(&out.join(&dir), &options)?;
+        jobs.push((value, dir, hand));
+    }
+    let bar = progress_bar(jobs.len());
+    let rows: Vec<Result<Row, Error>> = jobs
+        .par_iter()
+        .map(|(value, dir, hand)| {
+            let outcome = match plan_and_verify(hand) {
+                Ok(verified) => {
+                    output::write_plan_with(&out.join(dir), &verified, &options)?;
+                    Outcome::Feasible(Summary::of(&verified))
+                }
+                Err(e) => Outcome::Infeasible(flathand::error::one_line(
+                    &e.to_string(),
+                    flathand::error::MAX_MESSAGE_CHARS,
+                )),
+            };
+            bar.inc(1);
+            Ok(Row {
+                value: *value,
+                dir: dir.clone(),
+                outcome,
+            })
+        })
+        .collect();
+    bar.finish_and_clear();
+    let rows: Vec<Row> = rows.into_iter().collect::<Result<_, _>>()?;
+    let csv = sweep::sweep_csv(&rows);
+    output::replace_files(out, &[("sweep.csv".to_string(), csv.into_bytes())])?;
+    let feasible = rows
+        .iter()
+        .filter(|r| matches!(r.outcome, Outcome::Feasible(_)))
+        .count();
+    let mut text = format!(
+        "{name}: swept {key} over {} values: {feasible} feasible, {} infeasible\n",
+        rows.len(),
+        rows.len() - feasible
+    );
+    for row in &rows {
+        if let Outcome::Infeasible(reason) = &row.outcome {
+            let _ = writeln!(text, "  {key} = {}: {reason}", row.value);
+        }
+    }
+    let _ = writeln!(text, "wrote {}", out.join("sweep.csv").display());
+    Ok(text)
+}
+
+/// A sweep writes into a missing or empty directory, or one holding a `sweep.csv` that flathand
+/// wrote (its first columns are [`flathand::sweep::SWEEP_CSV_FIRST_COLUMNS`]): never over a
+/// user's file of that name.
+fn check_sweep_directory(out: &Path) -> Result<(), Error> {
+    let refuse = |reason: &str| Error::OutputRefused {
+        path: out.to_path_buf(),
+        reason: reason.to_string(),
+    };
+    if !out.exists() {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        return Err(refuse("is not a directory"));
+    }
+    let csv = out.join("sweep.csv");
+    if csv.exists() {
+        let first = std::fs::read_to_string(&csv).unwrap_or_default();
+        if first.starts_with(flathand::sweep::SWEEP_CSV_FIRST_COLUMNS) {
+            return Ok(());
+        }
+        return Err(refuse(
+            "holds a sweep.csv that flathand did not write; choose another --out",
+        ));
+    }
+    let empty = std::fs::read_dir(out)
+        .map(|mut entries| entries.next().is_none())
+        .unwrap_or(false);
+    if empty {
+        Ok(())
+    } else {
+        Err(refuse(
+            "is not empty and holds no sweep of flathand (sweep.csv); choose another --out",
+        ))
+    }
+}
+
+/// A progress bar on stderr when it is a terminal, else a hidden one.
+fn progress_bar(count: usize) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(count as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
     }
 }
 
