@@ -1,6 +1,6 @@
 //! Regenerates the paper's figures from the hand files: plans every `hands/*.toml` through the
 //! library, writes the plan into a temporary directory (the output contract), and renders its figures
-//! (PNG) and its animation (SVG) into `OUT/<hand>/` — default `docs/figures/`.
+//! (PNG and PDF) and its animation (SVG) into `OUT/<hand>/` — default `docs/figures/`.
 //!
 //! Run: `cargo run --release --example paper_figures [OUT]`.
 //!
@@ -91,8 +91,11 @@ fn draw(hand_file: &Path, plan_dir: &Path, out: &Path) -> flathand::Result<Optio
     })?;
     let mut written = Vec::new();
     for figure in figures::figures(&plan)? {
-        let png = figures::render(&plan, &figure, Format::Png)?;
-        written.push(write(out.join(format!("{}.png", figure.name)), &png)?);
+        for format in [Format::Png, Format::Pdf] {
+            let bytes = figures::render(&plan, &figure, format)?;
+            let file = format!("{}.{}", figure.name, format.extension());
+            written.push(write(out.join(file), &bytes)?);
+        }
     }
     let svg = figures::animation_svg(&plan)?;
     written.push(write(out.join("animation.svg"), svg.as_bytes())?);
