@@ -1,9 +1,12 @@
 //! The `flathand` command: a thin layer over the library.
 //!
 //! * `flathand` — plans the default hand into `./out/` and prints a summary;
-//! * `flathand plan HAND.toml [--out DIR]` — plans a hand file;
+//! * `flathand plan HAND.toml… [--out DIR] [--set KEY=VALUE]…` — plans hand files (several with
+//!   `{name}` in `--out`), with values of the files changed;
+//! * `flathand sweep HAND.toml --set KEY=START:END:COUNT … --out DIR` — one plan per value and
+//!   `DIR/sweep.csv`;
 //! * `flathand analyze SYSTEM [--param k=v]… [--at q1,q2,…]` — nonholonomy analysis of a catalogue
-//!   system;
+//!   system; `flathand analyze --list` lists the catalogue;
 //! * `flathand verify DIR [--tol-scale S]` — re-verifies a plan directory from its files alone;
 //! * `flathand plot DIR [--out FIGDIR] [--format png,svg,pdf] [--width PX] [--dpi D]` — draws the
 //!   plan in DIR (the paper's figures);

@@ -276,6 +276,58 @@ fn check_every_figure(dir: &Path, expected: &[FigureKind]) -> Vec<Figure> {
     list
 }
 
+/// Every figure of every shipped hand that plans, in every format: a PNG of the figure's size (and
+/// of twice it at 192 dpi) that is not blank, an SVG of its size, a PDF with a page of its size in
+/// points (0.75 pt a layout pixel).
+#[test]
+fn every_figure_of_every_shipped_hand_renders_in_every_format() {
+    let root = tempfile::tempdir().unwrap();
+    let hands = Path::new(env!("CARGO_MANIFEST_DIR")).join("hands");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&hands)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    let mut drawn = 0;
+    for file in files {
+        let stem = file.file_stem().unwrap().to_string_lossy().to_string();
+        let hand = flathand::Hand::from_file(&file).unwrap();
+        let Ok(verified) = plan_and_verify(&hand) else {
+            assert!(stem.contains("infeasible"), "{stem} does not plan");
+            continue;
+        };
+        let dir = root.path().join(&stem);
+        output::write_plan(&dir, &verified).unwrap();
+        let plan = PlanFiles::read(&dir).unwrap();
+        for figure in figures::figures(&plan).unwrap() {
+            let what = format!("{stem} {}", figure.name);
+            let png = figures::render(&plan, &figure, Format::Png).unwrap();
+            assert_png(&png, figure.width, figure.height, &what);
+            let sharp = figures::render_at(&plan, &figure, Format::Png, 192.0).unwrap();
+            assert_png(&sharp, 2 * figure.width, 2 * figure.height, &what);
+            let svg = figures::render(&plan, &figure, Format::Svg).unwrap();
+            assert_svg(
+                &String::from_utf8(svg).unwrap(),
+                figure.width,
+                figure.height,
+                &what,
+            );
+            let pdf = figures::render(&plan, &figure, Format::Pdf).unwrap();
+            assert!(pdf.starts_with(b"%PDF-") && pdf.len() > 5000, "{what}: PDF");
+            let text = String::from_utf8_lossy(&pdf);
+            let page = format!(
+                "/MediaBox [0 0 {} {}]",
+                0.75 * f64::from(figure.width),
+                0.75 * f64::from(figure.height)
+            );
+            assert!(text.contains(&page), "{what}: no {page}");
+            drawn += 1;
+        }
+    }
+    assert!(drawn >= 15, "only {drawn} figures");
+}
+
 #[test]
 fn planar_disc_figures_render() {
     let root = tempfile::tempdir().unwrap();

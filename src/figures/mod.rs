@@ -2,10 +2,12 @@
 //!
 //! Everything here reads a *plan directory* — the files of the output contract (`docs/output-contract.md`):
 //! `trajectory.csv` for the samples and `plan.json` for the structure's name and its geometry (object
-//! radius, fingertip radii, finger spacing). The drawing code knows the structures only through the
-//! contract's column names, so a plan written by any version of a structure, or a synthetic table with
-//! the contract's columns, can be drawn. The figures are *column-driven*: the forces are "every
-//! `f{i}_x`, `f{i}_y`, `f{i}_z`", the torques "every `tau{i}_{j}`", so any number of fingers works.
+//! radius, fingertip radii, finger spacing). The columns are read through the structures' typed
+//! schemas ([`crate::schema`]: `PlanarDiscColumns`, `SpherePlaneColumns`, `ThreePlanesColumns`,
+//! `SpecialHandColumns`), so a plan written by any tool that follows the contract can be drawn, a
+//! missing column is an error naming it, and no column name is spelled here. The forces and torques
+//! of the structures with fingers are [`Dynamics`]; the number of fingers of a special hand is that
+//! of its `fingers` list.
 //!
 //! | structure | figures (seed 003) |
 //! | --- | --- |
@@ -13,12 +15,14 @@
 //! | `sphere_plane` | Figure 9: the RPY angles $(\varphi, \theta, \psi)$ of (79) and the contact point's path $(x_C, y_C)$ on the plane |
 //! | `sphere_three_planes` | Figure 10: the RPY angles; Figure 11: the contact points in the three planes' frames, (15) |
 //! | `special_hand` | Figure 12: the contact-force components; Figure 13: the cosines between $f_i$ and the inward normals $n_i$, constraint (25) |
-//! | every plan with `tau…` columns | the joint torques (forces for prismatic joints, N; torques for revolute ones, N·m) |
+//! | every plan with joint torques | the joint torques (forces for prismatic joints, N; torques for revolute ones, N·m) |
 //!
-//! [`plot_directory`] writes each figure as PNG (drawn with `plotters`' bitmap backend, text rasterised
-//! from the DejaVu Sans font embedded in the library — no system font is read) and SVG.
-//! [`animation_svg`] builds one self-contained SVG file with SMIL animation of the whole plan (see
-//! [`animate`]).
+//! [`render_at`] draws a figure once as SVG with `plotters` (at 4 times its layout, so that curves are
+//! placed on a quarter of a layout pixel) and converts it: PNG rendered
+//! anti-aliased by `resvg` at any resolution, PDF by `svg2pdf` (text as outlines). Text is DejaVu
+//! Sans embedded in the library; no system font is read. [`plot_directory_with`] writes every figure
+//! of a plan in the chosen formats. [`animation_svg`] builds one self-contained SVG file with SMIL
+//! animation of the whole plan (see [`animate`]).
 
 pub mod animate;
 mod draw;
