@@ -55,7 +55,7 @@ enum Command {
     Plan {
         /// The hand descriptions (TOML; see docs/hand-format.md): one file, or several with an
         /// `--out` containing `{name}`.
-        #[arg(required = true, num_args = 1..)]
+        #[arg(required = true, num_args = 1.., value_name = "HAND")]
         hands: Vec<PathBuf>,
         /// Output directory, created with its missing parents; `{name}` in it is replaced by each
         /// hand file's name without `.toml` (`--out runs/{name}`). An existing one is written only

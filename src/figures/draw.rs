@@ -92,6 +92,7 @@ where
         FigureKind::PlaneContacts => plane_contacts(plan, &body)?,
         FigureKind::ForceNormalCosines => force_normal_cosines(plan, &body)?,
         FigureKind::Torques => torques(plan, &body)?,
+        FigureKind::FrictionUse => friction_use(plan, &body)?,
     }
     root.present().drawn(plan)
 }
@@ -870,4 +871,76 @@ where
         })
         .collect();
     time_grid(plan, area, &table.values(d.t), &panels)
+}
+
+/// The friction use $\lVert f_{i,t}\rVert/(\mu f_i\cdot n_i)$ of every contact, against the limit 1
+/// of the cone; a sample where the finger does not push ($f_i\cdot n_i \le 0$) is left out.
+fn friction_use<DB: DrawingBackend>(plan: &PlanFiles, area: &Area<DB>) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let mu = plan.friction().ok_or_else(|| Error::Figure {
+        path: plan.dir.join("plan.json"),
+        reason: "has no friction-cone forces (`forces.method`, `forces.friction`)".into(),
+    })?;
+    let d = required_dynamics(plan)?;
+    let normals = plan.contact_normals()?;
+    let table = &plan.trajectory;
+    let mut series: Vec<Series> = d
+        .forces
+        .iter()
+        .zip(&normals)
+        .enumerate()
+        .map(|(k, (force, normal))| {
+            let values = (0..table.rows())
+                .map(|row| {
+                    // the planar disc's (x, z) in the xz-plane
+                    let f = match force[..] {
+                        [x, z] => {
+                            nalgebra::Vector3::new(table.value(row, x), 0.0, table.value(row, z))
+                        }
+                        _ => nalgebra::Vector3::new(
+                            table.value(row, force[0]),
+                            table.value(row, force[1]),
+                            table.value(row, force[2]),
+                        ),
+                    };
+                    let n = normal[row];
+                    let f_n = f.dot(&n);
+                    if f_n > 0.0 {
+                        (f - n * f_n).norm() / (mu * f_n)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect();
+            Series::nth(k, format!("finger {}", k + 1), values)
+        })
+        .collect();
+    let (lo, hi) = tight(
+        series
+            .iter()
+            .flat_map(|s| s.values.iter())
+            .chain([&0.0, &1.0]),
+    );
+    // the limit first, so that a contact on it is drawn over it
+    series.insert(
+        0,
+        Series {
+            label: "cone limit |f_t| = μ f·n".into(),
+            values: vec![1.0; table.rows()],
+            color: CONTACT,
+            dash: Dash::Pattern(6, 4),
+            width: 2,
+        },
+    );
+    time_panel(
+        plan,
+        area,
+        &format!("share of the friction cone used (μ = {mu})"),
+        &table.values(d.t),
+        &series,
+        "|f_t| / (μ f·n) [–]",
+        Some((lo.max(0.0), hi)),
+    )
 }

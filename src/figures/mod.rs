@@ -267,6 +267,73 @@ impl PlanFiles {
         finger_count(&self.parameters)
     }
 
+    /// The friction coefficient μ of a plan whose forces were chosen in friction cones
+    /// (`forces.method = "friction_cone"` in `plan.json`), else `None`.
+    pub fn friction(&self) -> Option<f64> {
+        let method = self.lookup("forces.method")?.as_str()?;
+        (method == "friction_cone")
+            .then(|| self.parameter("forces.friction"))
+            .flatten()
+    }
+
+    /// The inward unit normal $n_i$ of every finger's contact at every sample (`normals[i][row]`),
+    /// in the base frame (the planar disc's in its xz-plane, y = 0): the structure's normal columns
+    /// where the table has them, else recomputed from the pose and the contact coordinates.
+    ///
+    /// # Errors
+    /// [`Error::Figure`] for a structure without contacts of fingers, or a column or parameter
+    /// the recomputation needs.
+    pub fn contact_normals(&self) -> Result<Vec<Vec<nalgebra::Vector3<f64>>>> {
+        use crate::structures::planar_disc::PlanarDiscColumns;
+        use crate::structures::Registered;
+        use crate::structures::{planar_disc::PlanarDiscHand, special_hand::SpecialHand};
+        use nalgebra::Vector3;
+        let table = &self.trajectory;
+        match self.structure.as_str() {
+            PlanarDiscHand::NAME => {
+                let c: PlanarDiscColumns = self.schema(&())?;
+                let radius = self.require("object.radius")?;
+                let contacts = planar_contacts(self, &c, radius);
+                let [x_o, z_o, _] = c.pose[0].map(|column| table.values(column));
+                Ok((0..2)
+                    .map(|i| {
+                        (0..table.rows())
+                            .map(|row| match c.normals {
+                                Some(n) => Vector3::new(
+                                    table.value(row, n[i][0]),
+                                    0.0,
+                                    table.value(row, n[i][1]),
+                                ),
+                                None => {
+                                    let d = Vector3::new(
+                                        x_o[row] - contacts[i].0[row],
+                                        0.0,
+                                        z_o[row] - contacts[i].1[row],
+                                    );
+                                    d / d.norm().max(f64::MIN_POSITIVE)
+                                }
+                            })
+                            .collect()
+                    })
+                    .collect())
+            }
+            SpecialHand::NAME => {
+                let (columns, sphere) = animate::special_hand_columns(self)?;
+                Ok((0..columns.fingers.len())
+                    .map(|i| {
+                        (0..table.rows())
+                            .map(|row| columns.contact_and_normal(table.row(row), i, &sphere).1)
+                            .collect()
+                    })
+                    .collect())
+            }
+            other => Err(Error::Figure {
+                path: self.dir.join("plan.json"),
+                reason: format!("names the structure {other}, which has no finger contacts"),
+            }),
+        }
+    }
+
     /// The contact forces and joint torques of the plan by its structure's schema (see
     /// [`dynamics`]).
     ///
@@ -522,6 +589,9 @@ pub enum FigureKind {
     ForceNormalCosines,
     /// The joint torques: one panel per joint, every finger in it.
     Torques,
+    /// The friction use $\lVert f_{i,t}\rVert/(\mu f_i\cdot n_i)$ of every contact, for plans whose
+    /// forces lie in friction cones.
+    FrictionUse,
 }
 
 /// A figure to render: its file stem, what it shows and its size.
@@ -714,6 +784,17 @@ pub fn figures(plan: &PlanFiles) -> Result<Vec<Figure>> {
                       of the rollers in N·m), one panel per joint with every finger in it.",
             width,
             height,
+        });
+    }
+    if plan.friction().is_some() && matches!(plan.dynamics(), Ok(Some(_))) {
+        list.push(Figure {
+            kind: FigureKind::FrictionUse,
+            name: "friction_use",
+            title: "Friction use of each contact",
+            caption: "How much of its friction cone each contact uses, |f_t| / (μ f·n), with the \
+                      limit 1 of the cone |f_t| ≤ μ f·n that the friction-cone forces respect.",
+            width: 800,
+            height: PANEL_HEIGHT + TITLE_HEIGHT + 40,
         });
     }
     Ok(list)
