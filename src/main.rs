@@ -22,7 +22,7 @@
 //! Either way the plan files are already written: the summary is printed after them.
 
 use clap::{Parser, Subcommand};
-use flathand::{figures, output, Error, Hand, VerifiedPlan};
+use flathand::{figures, output, plan_and_verify, Error, Hand, VerifiedPlan};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -228,8 +228,9 @@ pub fn plan_verify_and_write(
         || structure.verify(&plan),
         || unverified_plan_files(&plan.hand.to_json(), &plan.trajectory),
     );
-    let report = report?;
+    let mut report = report?;
     report.ensure_passed()?;
+    crate::plan::add_peak_torques(&plan, &mut report)?;
     files.push(("report.json", report.to_json().into_bytes()));
     write_directory_with(dir, &files, options)?;
     Ok(VerifiedPlan { plan, report })

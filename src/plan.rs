@@ -235,10 +235,24 @@ pub fn plan_and_verify(hand: &Hand) -> Result<VerifiedPlan> {
     let plan = structure.plan()?;
     let mut report = structure.verify(&plan)?;
     report.ensure_passed()?;
-    let parameters: serde_json::Value = serde_json::from_str(&hand.to_json()).unwrap_or_default();
-    report.peak_joint_torques =
-        crate::figures::peak_torques(hand.structure_name(), &parameters, &plan.trajectory)?;
+    add_peak_torques(&plan, &mut report)?;
     Ok(VerifiedPlan { plan, report })
+}
+
+/// Puts the peak |τ| of every joint of a verified plan into its report
+/// ([`crate::verification::Report::peak_joint_torques`]).
+///
+/// # Errors
+/// The errors of [`crate::figures::peak_torques`].
+pub(crate) fn add_peak_torques(
+    plan: &Plan,
+    report: &mut crate::verification::Report,
+) -> Result<()> {
+    let parameters: serde_json::Value =
+        serde_json::from_str(&plan.hand.to_json()).unwrap_or_default();
+    report.peak_joint_torques =
+        crate::figures::peak_torques(plan.hand.structure_name(), &parameters, &plan.trajectory)?;
+    Ok(())
 }
 
 #[cfg(test)]
