@@ -98,6 +98,7 @@ pub mod hand;
 pub mod integrate;
 pub mod interpolation;
 pub mod jet;
+pub mod mjcf;
 pub mod nonholonomy;
 pub mod output;
 pub mod plan;

@@ -6,6 +6,7 @@
 //!   system;
 //! * `flathand verify DIR [--tol-scale S]` — re-verifies a plan directory from its files alone;
 //! * `flathand plot DIR [--out FIGDIR]` — draws the plan in DIR (PNG and SVG, the paper's figures);
+//! * `flathand export-mjcf DIR [--out FILE]` — writes a MuJoCo model of the plan in DIR;
 //! * `flathand animate DIR [--out FILE]` — writes an animation of the plan in DIR (one SVG file).
 //!
 //! Bad input prints one line on stderr and exits with code 2; a plan that fails its own verification
@@ -95,6 +96,14 @@ enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
+    /// Write a MuJoCo model (MJCF) of the hand and object of the plan in DIR (docs/mujoco.md).
+    ExportMjcf {
+        /// A plan directory (plan.json and trajectory.csv).
+        dir: PathBuf,
+        /// The model file; default DIR/model.xml.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
     /// Animate the plan in DIR: one self-contained SVG file (SMIL; open it in a browser).
     Animate {
         /// A plan directory written by `flathand plan`.
@@ -142,6 +151,10 @@ fn main() -> ExitCode {
                 }
                 text
             }))
+        }
+        Some(Command::ExportMjcf { dir, out }) => {
+            let out = out.unwrap_or_else(|| dir.join("model.xml"));
+            report(flathand::mjcf::export_directory(&dir, &out))
         }
         Some(Command::Animate { dir, out }) => {
             let out = out.unwrap_or_else(|| dir.join("animation.svg"));

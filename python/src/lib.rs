@@ -2,7 +2,7 @@
 //! repository's `pyproject.toml`.
 //!
 //! A thin layer over the Rust library's public API: [`flathand::plan_and_verify`],
-//! [`flathand::verify_dir`], [`flathand::output::write_plan`] and the
+//! [`flathand::verify_dir`], [`flathand::output::write_plan`], [`flathand::mjcf`] and the
 //! nonholonomy catalogue. Every [`flathand::Error`] becomes a Python exception carrying the error's
 //! one-line message ([`to_python_error`]). Planning runs with the GIL released; [`plan_many`] plans
 //! on a rayon pool.
@@ -236,6 +236,12 @@ impl Plan {
             dict.set_item(name, value)?;
         }
         Ok(dict)
+    }
+
+    /// A MuJoCo model (MJCF XML text) of the plan's hand and object at the plan's start, as
+    /// `flathand export-mjcf DIR` writes it (docs/mujoco.md).
+    fn to_mjcf(&self) -> PyResult<String> {
+        flathand::mjcf::to_mjcf(&self.verified.plan).map_err(|e| to_python_error(e, None))
     }
 
     fn __repr__(&self) -> String {
