@@ -363,6 +363,36 @@ pub fn rpy_quaternion(phi: f64, theta: f64, psi: f64) -> [f64; 4] {
 mod tests {
     use super::*;
 
+    fn plan(file: &str) -> Plan {
+        let hand = crate::Hand::from_file(format!("{}/hands/{file}", env!("CARGO_MANIFEST_DIR")))
+            .expect("a shipped hand file");
+        crate::plan_and_verify(&hand)
+            .expect("a shipped hand plans")
+            .plan
+    }
+
+    #[test]
+    fn planar_disc_model_starts_at_the_first_sample() {
+        let plan = plan("planar_disc.toml");
+        let model = to_mjcf(&plan).unwrap();
+        assert!(model.contains(r#"<joint name="phi_o" type="hinge" axis="0 1 0"/>"#));
+        assert!(model.contains(r#"<joint name="q2_2" type="slide" axis="-1 0 0"/>"#));
+        let table = &plan.trajectory;
+        let first: Vec<String> = ["x_o", "z_o", "phi_o", "q1_1", "q1_2", "q2_1", "q2_2"]
+            .iter()
+            .map(|c| table.column(c).unwrap()[0].to_string())
+            .collect();
+        assert!(model.contains(&format!("qpos=\"{}\"", first.join(" "))));
+        // no friction in a minimum-norm hand file: MuJoCo's default μ = 1
+        assert!(model.contains(r#"friction="1 0.005 0.0001""#));
+    }
+
+    #[test]
+    fn kinematic_structures_have_no_model() {
+        let error = to_mjcf(&plan("sphere_three_planes.toml")).unwrap_err();
+        assert!(matches!(error, Error::InvalidField { ref field, .. } if field == "structure"));
+    }
+
     #[test]
     fn quaternion_is_the_rpy_rotation() {
         let (phi, theta, psi) = (0.7, -0.4, 1.9);
