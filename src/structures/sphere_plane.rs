@@ -57,6 +57,8 @@
 //! The columns are [`SpherePlaneColumns`]; the hand file ([`SpherePlaneHand`]) is resolved once
 //! ([`SpherePlaneHand::resolve`]) into the [`ResolvedSpherePlane`] that planners and checks use.
 
+pub mod rolls;
+
 use crate::hand::{
     finite, in_range, positive, Angle, Hand, Motion, COORDINATE_RANGE, LENGTH_RANGE, RATE_RANGE,
 };
@@ -126,8 +128,10 @@ pub struct SpherePlaneState {
     pub theta: Angle,
     /// ψ (about x), rad.
     pub psi: Angle,
-    /// Contact point $x_C$ on the plane (plane frame), m. At the start default 0; at the goal only
-    /// with `flat_output` (an integral variable otherwise, Remark 6).
+    /// Contact point $x_C$ on the plane (plane frame), m. At the start default 0; at the goal
+    /// required by `flat_output`, optional with `no_pivoting` (given with `y_c`, the plan reaches
+    /// the full five-dimensional goal by straight rolls, [`rolls`]; otherwise an integral variable,
+    /// Remark 6), refused by `rest_to_rest`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x_c: Option<f64>,
     /// Contact point $y_C$, m; as `x_c`.
@@ -159,8 +163,10 @@ pub struct ResolvedSpherePlane {
 /// The planner of a sphere-on-a-plane plan and its boundary states.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpherePlaneEnds {
-    /// `no_pivoting`, from rest to rest.
+    /// `no_pivoting`, from rest to rest, the final contact point the quadrature's result.
     NoPivoting(RestToRestEnds),
+    /// `no_pivoting` with the final contact point prescribed: straight rolls ([`rolls`]).
+    FullConfiguration(FullConfigurationEnds),
     /// `rest_to_rest`.
     RestToRest(RestToRestEnds),
     /// `flat_output`, between two states with rates: start and goal.
@@ -177,6 +183,20 @@ pub struct RestToRestEnds {
     pub contact: [f64; 2],
     /// (φ, θ, ψ) at the goal, rad.
     pub goal: [f64; 3],
+}
+
+/// The boundary states of a `no_pivoting` plan to a full five-dimensional goal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FullConfigurationEnds {
+    /// (φ, θ, ψ) at the start, rad.
+    pub start: [f64; 3],
+    /// $(x_C, y_C)$ at the start, m.
+    pub contact: [f64; 2],
+    /// (φ, θ, ψ) at the goal, rad: the goal orientation is the rotation they give (the plan's
+    /// final angles may differ from them by multiples of 2π).
+    pub goal: [f64; 3],
+    /// $(x_C, y_C)$ at the goal, m.
+    pub goal_contact: [f64; 2],
 }
 
 /// A boundary state of `flat_output`.
@@ -206,11 +226,14 @@ impl SpherePlaneHand {
         in_range("object.radius", radius, &LENGTH_RANGE)?;
         let (start, goal) = (&self.start, &self.goal);
         let flat = self.planner == SpherePlanePlanner::FlatOutput;
-        let (start_angles, start_contact) =
-            (start.angles("start")?, start.contact("start", false)?);
+        let (start_angles, start_contact) = (
+            start.angles("start")?,
+            start.contact("start", self.planner)?,
+        );
         let start_rates = start.rates("start", flat)?;
         let goal_angles = goal.angles("goal")?;
-        let goal_contact = goal.contact("goal", flat)?;
+        let goal_contact = goal.contact("goal", self.planner)?;
+        let full = self.planner == SpherePlanePlanner::NoPivoting && goal.x_c.is_some();
         let ends = match (start_rates, goal.rates("goal", flat)?) {
             (Some(start_rates), Some(goal_rates)) => SpherePlaneEnds::FlatOutput([
                 FlatOutputState {
@@ -231,13 +254,21 @@ impl SpherePlaneHand {
                     goal: goal_angles,
                 };
                 match self.planner {
+                    SpherePlanePlanner::NoPivoting if full => {
+                        SpherePlaneEnds::FullConfiguration(FullConfigurationEnds {
+                            start: start_angles,
+                            contact: start_contact,
+                            goal: goal_angles,
+                            goal_contact,
+                        })
+                    }
                     SpherePlanePlanner::NoPivoting if ends.start[1] == ends.goal[1] => {
                         return Err(Error::field(
                             "goal.theta",
                             "equals start.theta: the no_pivoting planner (Section 4.2) follows ψ \
                              and φ as functions of θ, so θ must change; choose another goal \
-                             pitch, plan in two legs through an intermediate pitch, or use a \
-                             three-input planner",
+                             pitch, give the goal contact point (goal.x_c, goal.y_c: the plan is \
+                             then made of straight rolls), or use a three-input planner",
                         ))
                     }
                     SpherePlanePlanner::NoPivoting => SpherePlaneEnds::NoPivoting(ends),
@@ -273,8 +304,11 @@ impl SpherePlaneState {
     }
 
     /// The contact point of the state `name`, m: 0 where not given at the start; at the goal
-    /// required by `flat_output` and refused by the other planners (0 is returned, unused).
-    fn contact(&self, name: &str, flat: bool) -> Result<[f64; 2]> {
+    /// required by `flat_output`, optional with `no_pivoting` (both coordinates or neither) and
+    /// refused by `rest_to_rest` (0 is returned where not given, unused).
+    fn contact(&self, name: &str, planner: SpherePlanePlanner) -> Result<[f64; 2]> {
+        let flat = planner == SpherePlanePlanner::FlatOutput;
+        let optional = planner == SpherePlanePlanner::NoPivoting;
         let mut contact = [0.0; 2];
         for ((field, value), slot) in [("x_c", self.x_c), ("y_c", self.y_c)]
             .into_iter()
@@ -295,13 +329,28 @@ impl SpherePlaneState {
                 }
                 None => {}
             }
-            if name == "goal" && !flat && value.is_some() {
+            if name == "goal" && !flat && !optional && value.is_some() {
                 return Err(Error::field(
                     field,
                     "cannot be prescribed with this planner: the contact point is an integral \
-                     variable (Remark 6); use planner = \"flat_output\"",
+                     variable (Remark 6); use planner = \"no_pivoting\" or \"flat_output\"",
                 ));
             }
+        }
+        if name == "goal" && optional && self.x_c.is_some() != self.y_c.is_some() {
+            let (given, missing) = if self.x_c.is_some() {
+                ("x_c", "y_c")
+            } else {
+                ("y_c", "x_c")
+            };
+            return Err(Error::field(
+                format!("goal.{missing}"),
+                format!(
+                    "is required with goal.{given}: the no_pivoting planner reaches a prescribed \
+                     final contact point (both coordinates) or leaves it to the quadrature \
+                     (neither)"
+                ),
+            ));
         }
         Ok(contact)
     }
@@ -362,7 +411,9 @@ impl ResolvedSpherePlane {
     /// The planner.
     pub fn planner(&self) -> SpherePlanePlanner {
         match self.ends {
-            SpherePlaneEnds::NoPivoting(_) => SpherePlanePlanner::NoPivoting,
+            SpherePlaneEnds::NoPivoting(_) | SpherePlaneEnds::FullConfiguration(_) => {
+                SpherePlanePlanner::NoPivoting
+            }
             SpherePlaneEnds::RestToRest(_) => SpherePlanePlanner::RestToRest,
             SpherePlaneEnds::FlatOutput(_) => SpherePlanePlanner::FlatOutput,
         }
@@ -376,6 +427,10 @@ impl ResolvedSpherePlane {
             SpherePlaneEnds::NoPivoting(e) | SpherePlaneEnds::RestToRest(e) => {
                 [(e.start, Some(e.contact), None), (e.goal, None, None)]
             }
+            SpherePlaneEnds::FullConfiguration(e) => [
+                (e.start, Some(e.contact), None),
+                (e.goal, Some(e.goal_contact), None),
+            ],
             SpherePlaneEnds::FlatOutput(states) => states
                 .clone()
                 .map(|s| (s.angles, Some(s.contact), Some(s.rates))),
@@ -648,6 +703,7 @@ struct Sample {
 #[derive(Debug, Clone)]
 enum Planner {
     NoPivoting(Integral<NoPivoting>),
+    Rolls(rolls::RollPlan),
     RestToRest(Integral<RestToRest>),
     FlatOutput(FlatOutput),
 }
@@ -682,6 +738,13 @@ impl SpherePlane {
                 };
                 Planner::NoPivoting(Integral::new(profile, ends, m))
             }
+            SpherePlaneEnds::FullConfiguration(ends) => Planner::Rolls(rolls::RollPlan::new(
+                (&ends.start.into(), &ends.contact.into()),
+                (&ends.goal.into(), &ends.goal_contact.into()),
+                (t0, m.end_time()),
+                m.kappa.max(rolls::JOIN_KAPPA),
+                resolved.radius,
+            )?),
             SpherePlaneEnds::RestToRest(ends) => {
                 let angles = RestToRestProfile::new(t0, duration, ends.start, ends.goal, m.kappa)?;
                 Planner::RestToRest(Integral::new(RestToRest { angles }, ends, m))
@@ -709,6 +772,7 @@ impl SpherePlane {
         let radius = self.resolved.radius;
         match &self.planner {
             Planner::NoPivoting(p) => p.sample(t, radius).0.kinematics,
+            Planner::Rolls(p) => roll_sample(p, t).0.kinematics,
             Planner::RestToRest(p) => p.sample(t, radius).0.kinematics,
             Planner::FlatOutput(p) => p.values(t, radius).kinematics,
         }
@@ -813,6 +877,19 @@ impl SpherePlane {
         Ok(row)
     }
 
+    /// One row of a plan by straight rolls at t ([`rolls::RollPlan::at`], every column in closed
+    /// form), checked in the RPY chart at t (the rolls keep $|\cos\theta| \ge$
+    /// [`rolls::MIN_MARGIN`] by construction, [`rolls::roll_margin`]).
+    #[inline(always)]
+    fn roll_row(&self, planner: &rolls::RollPlan, t: f64, row: &mut [f64]) -> Result<()> {
+        let (sample, theta) = roll_sample(planner, t);
+        if sample.cos_theta.abs() < 2.0 * CHART_TOLERANCE {
+            check_chart(theta, t)?;
+        }
+        self.write_row(row, t, &sample);
+        Ok(())
+    }
+
     /// The rows of a `flat_output` plan, sample by sample ([`FlatOutput::values`]): the chart and
     /// the distance to the flat output's singular set at the sample and since the previous one
     /// ([`FlatOutput::check_between`]), the row.
@@ -894,6 +971,12 @@ impl Structure for SpherePlane {
         let mut table = Table::with_shared_names(Arc::clone(&self.names), times.len());
         match &self.planner {
             Planner::NoPivoting(p) => self.integral_rows(p, &times, &mut table)?,
+            Planner::Rolls(p) => {
+                for &t in &times {
+                    let row = table.push_zeroed_row();
+                    self.roll_row(p, t, row)?;
+                }
+            }
             Planner::RestToRest(p) => self.integral_rows(p, &times, &mut table)?,
             // the contact point is algebraic: one pass
             Planner::FlatOutput(p) => self.flat_rows(p, &times, &mut table)?,
@@ -919,6 +1002,12 @@ impl Structure for SpherePlane {
     fn row_at(&self, t: f64, plan: &Table) -> Result<Vec<f64>> {
         match &self.planner {
             Planner::NoPivoting(p) => self.integral_row_at(p, t, plan),
+            Planner::Rolls(p) => {
+                last_sample_at_or_before(plan, &self.names, self.columns.t, t)?;
+                let mut row = vec![0.0; self.names.len()];
+                self.roll_row(p, t, &mut row)?;
+                Ok(row)
+            }
             Planner::RestToRest(p) => self.integral_row_at(p, t, plan),
             Planner::FlatOutput(p) => {
                 let mut row = vec![0.0; self.names.len()];
@@ -928,6 +1017,24 @@ impl Structure for SpherePlane {
             }
         }
     }
+}
+
+/// The kinematics of a plan by straight rolls at t, and θ.
+#[inline(always)]
+fn roll_sample(planner: &rolls::RollPlan, t: f64) -> (Sample, f64) {
+    let roll = planner.at(t);
+    let sample = Sample {
+        kinematics: SphereKinematics {
+            angles: roll.angles,
+            rates: roll.rates,
+            inputs: Vector3::new(roll.inputs[0], roll.inputs[1], 0.0),
+            contact: roll.contact,
+            zeta: [f64::NAN; 2],
+        },
+        omega: roll.omega.into(),
+        cos_theta: roll.cos_theta,
+    };
+    (sample, roll.angles[1])
 }
 
 /// The index k of the last row of `plan` whose time (column `t`) is at or before `t`, for
@@ -1932,14 +2039,27 @@ fn verify_columns(
          their inputs (62) for flat_output)",
     );
     let rows = [0, table.rows() - 1];
+    let full = matches!(hand.ends, SpherePlaneEnds::FullConfiguration(_));
+    let mut windings = None;
     for (row, (angles, contact, rates)) in rows.into_iter().zip(hand.boundary_states()) {
         // angles in rad, rates in rad/s: x_c, y_c, u1, u2 are compared divided by R
-        let mut expected: Vec<(Column, f64, f64)> = c
-            .angles
-            .into_iter()
-            .zip(angles)
-            .map(|(c, v)| (c, v, 1.0))
-            .collect();
+        let mut expected: Vec<(Column, f64, f64)> = Vec::new();
+        if full && row > 0 {
+            // the goal orientation is a rotation: ‖Ω_a − Ω_b‖_F = 2√2 sin(ϑ/2), ϑ the angle of
+            // Ω_aᵀ Ω_b
+            let exported = vector(table.row(row), c.angles);
+            let distance =
+                (rotations::rpy_matrix(&exported) - rotations::rpy_matrix(&angles.into())).norm();
+            let angle = 2.0
+                * (distance / (2.0 * std::f64::consts::SQRT_2))
+                    .min(1.0)
+                    .asin();
+            boundary_check.record(table.value(row, c.t), angle);
+            let turns = |i: usize| ((exported[i] - angles[i]) / (2.0 * PI)).round();
+            windings = Some([turns(0), turns(1), turns(2)]);
+        } else {
+            expected.extend(c.angles.into_iter().zip(angles).map(|(c, v)| (c, v, 1.0)));
+        }
         if let Some(contact) = contact {
             expected.extend(
                 c.contact
@@ -1958,13 +2078,20 @@ fn verify_columns(
         verification::boundary_columns(table, c.t, row, &expected, &mut boundary_check);
     }
 
+    let mut boundary_check = boundary_check.finish();
+    if let Some([phi, theta, psi]) = windings {
+        boundary_check.description.push_str(&format!(
+            "; the goal orientation compared as a rotation (angle of Ω_goalᵀ Ω_final, rad): the \
+             final (φ, θ, ψ) are the goal's plus ({phi}, {theta}, {psi}) × 2π to the nearest turn"
+        ));
+    }
     let mut checks = vec![rolling.finish(), normal.finish()];
     if c.omega.is_some() {
         checks.push(omega_check.finish());
     }
     checks.extend([
         pivoting.finish(),
-        boundary_check.finish(),
+        boundary_check,
         verification::derivative_consistency(table),
     ]);
     if let (Some([zeta, _]), Some(u3)) = (c.zeta, c.pivoting) {
