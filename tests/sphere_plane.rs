@@ -118,9 +118,10 @@ fn equal_start_and_goal_pitch_is_refused() {
 }
 
 #[test]
-fn a_prescribed_final_contact_is_refused_without_the_flat_planner() {
+fn a_half_prescribed_final_contact_is_refused() {
+    // no_pivoting reaches a final contact point given in full (tests/sphere_plane_full.rs)
     let t = text("sphere_plane.toml").replace("psi = \"pi/3\"", "psi = \"pi/3\"\nx_c = 0.01");
-    assert!(refused(&t).to_string().contains("goal.x_c"));
+    assert!(refused(&t).to_string().contains("goal.y_c"));
 }
 
 #[test]
@@ -782,6 +783,8 @@ fn a_plan_is_a_function_of_time_equal_to_its_rows_on_the_grid() {
                             assert!(omega[2].abs() <= 1e-15, "{name} ω_z at {t}");
                         }
                     }
+                    // the full configuration between samples: tests/sphere_plane_full.rs
+                    SpherePlaneEnds::FullConfiguration(_) => {}
                     SpherePlaneEnds::FlatOutput(states) => {
                         let y = states.clone().map(|s| {
                             let angles = Vector3::from(s.angles);

@@ -303,3 +303,52 @@ fn mutations_are_caught_by_named_checks() {
     let mutated = with_column(&plan, "y_c", |v| v + 1e-6);
     assert_fails(&structure.verify(&mutated).unwrap(), "boundary");
 }
+
+/// `Plan::at` between samples evaluates the same plan: every column at a time between two samples
+/// against the Lagrange polynomial of degree 9 through the ten samples around it (relative to the
+/// column's largest value), u3 ≡ 0 by (12) and rolling ($u = R(\omega_y, -\omega_x)$, ω by (10)
+/// of the row's angles and rates) there; outside the plan it is refused.
+#[test]
+fn the_plan_between_samples_is_the_same_plan() {
+    let hand = hand_file("sphere_plane_full.toml");
+    let (_, plan, _) = plan_and_report(&hand);
+    let table = &plan.trajectory;
+    let evaluator = plan.evaluator().unwrap();
+    let t = table.times();
+    let n = t.len();
+    for k in [3, 100, 250, 333, 500, 667, 800, 995] {
+        for fraction in [0.137, 0.5, 0.861] {
+            let time = t[k] + fraction * (t[k + 1] - t[k]);
+            let row = evaluator.at(time).unwrap();
+            let first = k.saturating_sub(4).min(n - 10);
+            for (j, name) in table.names().iter().enumerate().skip(1) {
+                let column = table.expect(name);
+                let largest = column.iter().fold(1e-300_f64, |m, v| m.max(v.abs()));
+                let mut interpolated = 0.0;
+                for a in first..first + 10 {
+                    let mut weight = 1.0;
+                    for b in first..first + 10 {
+                        if a != b {
+                            weight *= (time - t[b]) / (t[a] - t[b]);
+                        }
+                    }
+                    interpolated += weight * column[a];
+                }
+                assert!(
+                    (row[j] - interpolated).abs() <= 1e-7 * largest,
+                    "{name} at {time}: {} vs {interpolated}",
+                    row[j]
+                );
+            }
+            let value = |name: &str| row[table.index(name).unwrap()];
+            let angles = Vector3::new(value("phi"), value("theta"), value("psi"));
+            let rates = Vector3::new(value("phi_dot"), value("theta_dot"), value("psi_dot"));
+            let omega = flathand::rotations::angular_velocity(&angles, &rates);
+            let scale = omega.norm().max(1e-300);
+            assert!(omega[2].abs() <= 1e-14 * scale.max(1.0));
+            assert!((value("u1") - 0.01 * omega[1]).abs() <= 1e-14 * scale);
+            assert!((value("u2") + 0.01 * omega[0]).abs() <= 1e-14 * scale);
+        }
+    }
+    assert_refused_outside_the_plan("sphere_plane_full", &plan);
+}

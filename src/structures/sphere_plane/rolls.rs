@@ -174,29 +174,28 @@ fn newton(
     d: &Vector2<f64>,
     target_transpose: &Matrix3<f64>,
 ) -> Option<Vector4<f64>> {
-    let (mut r, _) = residual(&x, d, target_transpose, false);
+    let (mut r, mut j) = residual(&x, d, target_transpose, true);
     let mut size = r.norm();
     for iteration in 0..30 {
-        if iteration >= 12 && size > 1e-6 {
-            break;
-        }
-        #[cfg(test)]
-        ITERATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if size <= SOLVED {
             return Some(x);
         }
-        let (_, j) = residual(&x, d, target_transpose, true);
-        let j = j?;
-        let normal = j * j.transpose();
-        let step = -j.transpose() * normal.try_inverse()? * r;
+        // far from a solution after a dozen steps: another start is cheaper
+        if iteration >= 12 && size > 1e-6 {
+            break;
+        }
+        let jacobian = j?;
+        let normal = jacobian * jacobian.transpose();
+        let step = -jacobian.transpose() * normal.try_inverse()? * r;
         let mut scale = (1.0 / step.norm()).min(1.0);
         let mut improved = false;
         for _ in 0..8 {
             let trial = x + step * scale;
-            let (tr, _) = residual(&trial, d, target_transpose, false);
+            // the Jacobian with the residual: a full step is the rule
+            let (tr, tj) = residual(&trial, d, target_transpose, true);
             let trial_size = tr.norm();
             if trial_size < size {
-                (x, r, size) = (trial, tr, trial_size);
+                (x, r, j, size) = (trial, tr, tj, trial_size);
                 improved = true;
                 break;
             }
@@ -208,9 +207,6 @@ fn newton(
     }
     (size <= SOLVED).then_some(x)
 }
-
-#[cfg(test)]
-static ITERATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 /// The smallest $|\cos\theta|$ along a roll by `length` rad about the horizontal unit axis `axis`
 /// from the orientation `start`: the body x-axis $b = \Omega e_x$ turns about the axis, its height
@@ -349,7 +345,11 @@ pub(crate) struct RollSample {
 #[inline(always)]
 fn unwrapped_angles(m: [f64; 5], flipped: bool, reference: &Vector3<f64>) -> Vector3<f64> {
     let [m00, m10, m20, m21, m22] = m;
-    let mut raw = Vector3::new(m10.atan2(m00), (-m20).atan2(m21.hypot(m22)), m21.atan2(m22));
+    let mut raw = Vector3::new(
+        m10.atan2(m00),
+        (-m20).atan2((m21 * m21 + m22 * m22).sqrt()),
+        m21.atan2(m22),
+    );
     if flipped {
         raw = Vector3::new(raw[0] + PI, PI - raw[1], raw[2] + PI);
     }
@@ -395,7 +395,7 @@ impl RollPlan {
         radius: f64,
     ) -> Result<Self> {
         let d = (goal_contact - start_contact) / radius;
-        if !(d.norm() <= MAX_DISPLACEMENT) {
+        if d.norm().is_nan() || d.norm() > MAX_DISPLACEMENT {
             return Err(Error::field(
                 "goal",
                 format!(
@@ -521,14 +521,20 @@ impl RollPlan {
             roll.profile.derivatives_from_profile::<2>(t, &s);
         let index =
             ((alpha / roll.spacing).floor().max(0.0) as usize).min(roll.checkpoints.len() - 1);
+        let m = roll.entries(alpha);
         let angles = if alpha == 0.0 && std::ptr::eq(roll, &self.rolls[0]) {
             self.start_angles
         } else {
-            unwrapped_angles(roll.entries(alpha), self.flipped, &roll.checkpoints[index])
+            unwrapped_angles(m, self.flipped, &roll.checkpoints[index])
         };
+        // the sines and cosines of φ and θ from Ω itself: Ω₂₀ = −sin θ, (Ω₂₁, Ω₂₂) = cos θ (sin ψ,
+        // cos ψ), (Ω₀₀, Ω₁₀) = cos θ (cos φ, sin φ), cos θ of the branch's sign
+        let [m00, m10, m20, m21, m22] = m;
+        let sign = if self.flipped { -1.0 } else { 1.0 };
+        let ct = (m21 * m21 + m22 * m22).sqrt() * sign;
+        let st = -m20;
+        let (cf, sf) = (m00 / ct, m10 / ct);
         let omega = roll.axis * alpha_dot;
-        let (sf, cf) = angles[0].sin_cos();
-        let (st, ct) = angles[1].sin_cos();
         let psi_dot = (omega[0] * cf + omega[1] * sf) / ct;
         let theta_dot = -omega[0] * sf + omega[1] * cf;
         let phi_dot = psi_dot * st;
@@ -679,109 +685,45 @@ mod tests {
         }
     }
 
+    /// [`roll_margin`] against |cos θ| sampled densely along random rolls: never above the
+    /// samples' smallest, and within the sampling error of it.
     #[test]
-    fn newton_stats() {
-        let mut seed = 11;
-        let (mut conv, mut total) = (0, 0);
-        let t0 = std::time::Instant::now();
-        for _ in 0..2000 {
+    fn the_roll_margin_is_the_smallest_cosine_of_the_pitch() {
+        let mut seed = 3;
+        for _ in 0..200 {
             let mut r = || random(&mut seed);
-            let start = Vector3::new(
-                (r() * 2.0 - 1.0) * PI,
-                (r() * 2.0 - 1.0) * 1.2,
-                (r() * 2.0 - 1.0) * PI,
-            );
-            let goal = Vector3::new(
-                (r() * 2.0 - 1.0) * PI,
-                (r() * 2.0 - 1.0) * 1.2,
-                (r() * 2.0 - 1.0) * PI,
-            );
-            let (a, l) = (r() * TAU, r() * 10.0);
-            let c = Vector2::new(a.cos(), a.sin()) * l;
-            let (os, og) = (
-                crate::rotations::rpy_matrix(&start),
-                crate::rotations::rpy_matrix(&goal),
-            );
-            let sols = solve_corners(&os, &og, &c, 0);
-            conv += sols.len();
-            total += 9;
+            let start = exp_so3(&(Vector3::new(r(), r(), r()) * 3.0 - Vector3::repeat(1.5)));
+            let direction = r() * TAU;
+            let axis = Vector3::new(-direction.sin(), direction.cos(), 0.0);
+            let length = r() * 8.0;
+            let margin = roll_margin(&start, &axis, length);
+            let smallest = (0..=20_000)
+                .map(|k| {
+                    let alpha = length * k as f64 / 20_000.0;
+                    let b = exp_so3(&(axis * alpha)) * start.column(0);
+                    (1.0 - b[2] * b[2]).max(0.0).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(margin <= smallest + 1e-12, "{margin} {smallest}");
+            assert!(smallest - margin <= 1e-6, "{margin} {smallest}");
         }
-        println!(
-            "converged {conv} of {total}, {:?} per start, iterations {}",
-            t0.elapsed() / total as u32,
-            ITERATIONS.load(std::sync::atomic::Ordering::Relaxed) as f64 / total as f64
-        );
     }
 
+    /// Three rolls of a solved member reach the goal rotation and the displacement exactly.
     #[test]
-    fn survey() {
-        let mut seed = 11;
-        let (mut failed, mut worst_margin, mut longest, mut poor) = (0, f64::INFINITY, 0.0_f64, 0);
-        let n = 10_000;
-        let mut times = Vec::new();
-        let t0 = std::time::Instant::now();
-        for _ in 0..n {
-            let mut r = || random(&mut seed);
-            let start = Vector3::new(
-                (r() * 2.0 - 1.0) * PI,
-                (r() * 2.0 - 1.0) * 1.2,
-                (r() * 2.0 - 1.0) * PI,
-            );
-            let goal = Vector3::new(
-                (r() * 2.0 - 1.0) * PI,
-                (r() * 2.0 - 1.0) * 1.2,
-                (r() * 2.0 - 1.0) * PI,
-            );
-            let (a, l) = (r() * TAU, r() * 10.0);
-            let c = Vector2::new(a.cos(), a.sin()) * l;
-            let t1 = std::time::Instant::now();
-            let plan = RollPlan::new(
-                (&start, &Vector2::zeros()),
-                (&goal, &c),
-                (0.0, 10.0),
-                4,
-                1.0,
-            );
-            times.push(t1.elapsed().as_secs_f64() * 1e6);
-            match plan {
-                Ok(p) => {
-                    if p.margin < GOOD_MARGIN {
-                        poor += 1;
-                    }
-                    worst_margin = worst_margin.min(p.margin);
-                    longest = longest.max(p.length);
-                }
-                Err(_) => {
-                    failed += 1;
-                    let (os, og) = (
-                        crate::rotations::rpy_matrix(&start),
-                        crate::rotations::rpy_matrix(&goal),
-                    );
-                    let sols = solve_corners(&os, &og, &c, 1);
-                    let margins: Vec<f64> = sols
-                        .iter()
-                        .map(|x| path_margin(&os, &segments(x, &c)).0)
-                        .collect();
-                    if failed < 25 {
-                        println!(
-                            "fail: {:?} {:?} {:?} sols {} margins {margins:?}",
-                            start.as_slice(),
-                            goal.as_slice(),
-                            c.as_slice(),
-                            sols.len()
-                        );
-                    }
-                }
-            }
+    fn solved_corners_reach_the_goal() {
+        let mut seed = 5;
+        for _ in 0..200 {
+            let mut r = || random(&mut seed) * 2.0 - 1.0;
+            let start = crate::rotations::rpy_matrix(&Vector3::new(r() * PI, r() * 1.2, r() * PI));
+            let goal = crate::rotations::rpy_matrix(&Vector3::new(r() * PI, r() * 1.2, r() * PI));
+            let d = Vector2::new(r() * 7.0, r() * 7.0);
+            let (margin, _, vectors) = find_segments(&start, &goal, &d).expect("a member");
+            assert!(margin >= MIN_MARGIN);
+            let (_, _, end) = path_margin(&start, &vectors);
+            let sum: Vector2<f64> = vectors.iter().sum();
+            assert!((sum - d).norm() < 1e-13);
+            assert!((end - goal).norm() < 1e-13, "{}", (end - goal).norm());
         }
-        println!("failed {failed} of {n}, poor {poor}, worst margin {worst_margin}, longest {longest}, {:?} each", t0.elapsed() / n);
-        times.sort_by(f64::total_cmp);
-        println!(
-            "median {} p90 {} p99 {} max {}",
-            times[n as usize / 2],
-            times[n as usize * 9 / 10],
-            times[n as usize * 99 / 100],
-            times[n as usize - 1]
-        );
     }
 }
