@@ -27,6 +27,13 @@
 //!   the parameter of the whole path, and with $\theta_I = \theta_F$ the conditions on $\psi$ are
 //!   contradictory (unless $\psi_I = \psi_F$) and the one on $\varphi$ is void. Give a different goal
 //!   pitch (or plan in two legs through an intermediate pitch).
+//!
+//!   **With `goal.x_c` and `goal.y_c`** the same two inputs reach the full five-dimensional goal,
+//!   orientation and contact point, by straight rolls ([`rolls`], Hammersley's construction): the
+//!   contact point moves along three (at most four) segments, the ball turning about the horizontal
+//!   axis $\hat z \times d$ of each in closed form, resting at the corners; the corners solve the
+//!   rotation equation by Newton's method with its exact Jacobian. Any pitch change is allowed; the
+//!   goal orientation is compared as a rotation.
 //! * [`FlatOutput`] — Proposition 3, three inputs. The flat output $Y = (\varphi, \theta, \zeta)$ of
 //!   (58) is Hermite-interpolated between two states *with their rates*; the boundary derivatives
 //!   of $Y$ are those of the motion with constant inputs through each boundary state (a Taylor
@@ -544,7 +551,7 @@ pub struct SphereKinematics {
     /// $(u_1, u_2, u_3) = (\dot x_C, \dot y_C, \omega_z)$ in m/s, m/s, rad/s.
     pub inputs: Vector3<f64>,
     /// Contact point $(x_C, y_C)$, m (for `no_pivoting` and `rest_to_rest` the quadrature, NaN from
-    /// [`SpherePlane::kinematics`]).
+    /// [`SpherePlane::kinematics`]; to a full goal the closed form of the rolls).
     pub contact: Vector2<f64>,
     /// $(\zeta, \dot\zeta)$ of (58) (`flat_output` only, NaN otherwise).
     pub zeta: [f64; 2],
@@ -723,7 +730,8 @@ impl SpherePlane {
     /// # Errors
     /// As [`SpherePlaneHand::resolve`]; [`Error::Singular`] when a boundary state of
     /// `flat_output` lies on the flat output's singular set; a singular system (75)–(76) for
-    /// `no_pivoting`.
+    /// `no_pivoting`; for `no_pivoting` to a full goal, the refusals of
+    /// [`rolls::RollPlan::new`].
     pub fn new(hand: &SpherePlaneHand) -> Result<Self> {
         let resolved = hand.resolve()?;
         let m = &resolved.motion;

@@ -19,6 +19,8 @@
 //!
 //! Each segment is rolled by the rest-to-rest law (70) in the roll angle α, so the plan rests at
 //! every corner; the angles, rates, inputs and contact point are closed forms of α at any time.
+//! Where no tier of starting corners gives a member with [`GOOD_MARGIN`], a first roll by π/2 or
+//! π in one of eight directions precedes three rolls from where it ends ([`find_segments`]).
 
 use crate::interpolation::RestToRestProfile;
 use crate::rotations::skew;
@@ -323,7 +325,7 @@ pub struct RollPlan {
     flipped: bool,
     /// The start angles, returned exactly at the start time.
     start_angles: Vector3<f64>,
-    /// Smallest |cos θ| along the plan, the total roll angle (rad) and the number of rolls.
+    /// Smallest |cos θ| along the plan ([`roll_margin`] of every roll).
     pub margin: f64,
     /// Σ |v_i|, rad (= path length / R).
     pub length: f64,
@@ -332,11 +334,17 @@ pub struct RollPlan {
 /// One evaluation of a [`RollPlan`].
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RollSample {
+    /// (φ, θ, ψ), rad, unwrapped from the start.
     pub angles: Vector3<f64>,
+    /// $(\dot\varphi, \dot\theta, \dot\psi)$, rad/s.
     pub rates: Vector3<f64>,
+    /// ω = α̇ a, rad/s.
     pub omega: Vector3<f64>,
+    /// $(x_C, y_C)$, m.
     pub contact: Vector2<f64>,
+    /// $(u_1, u_2) = (\dot x_C, \dot y_C)$, m/s.
     pub inputs: Vector2<f64>,
+    /// cos θ.
     pub cos_theta: f64,
 }
 
