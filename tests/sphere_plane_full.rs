@@ -352,3 +352,35 @@ fn the_plan_between_samples_is_the_same_plan() {
     }
     assert_refused_outside_the_plan("sphere_plane_full", &plan);
 }
+
+/// Coarse grids: a random full goal with 51 samples is either refused naming `motion.samples` and
+/// the number it needs (more than 51), or plans and passes every check.
+#[test]
+fn coarse_grids_are_refused_with_the_samples_needed_or_verify() {
+    let mut random = Random(51);
+    let mut refused = 0;
+    for i in 0..40 {
+        let text = random_hand(&mut random, 51);
+        match SpherePlane::new(&sphere_plane(&text)) {
+            Ok(structure) => {
+                let plan = structure.plan().unwrap();
+                let report = structure.verify(&plan).unwrap();
+                assert!(report.passed, "goal {i}: {:#?}\n{text}", report.checks);
+            }
+            Err(e) => {
+                assert_eq!(e.exit_code(), 2);
+                let message = e.to_string();
+                assert!(message.contains("motion.samples"), "{message}");
+                let needed: usize = message
+                    .split("at least ")
+                    .nth(1)
+                    .and_then(|rest| rest.split(' ').next())
+                    .and_then(|n| n.parse().ok())
+                    .unwrap_or_else(|| panic!("{message}"));
+                assert!(needed > 51, "{message}");
+                refused += 1;
+            }
+        }
+    }
+    assert!(refused > 0);
+}

@@ -746,13 +746,28 @@ impl SpherePlane {
                 };
                 Planner::NoPivoting(Integral::new(profile, ends, m))
             }
-            SpherePlaneEnds::FullConfiguration(ends) => Planner::Rolls(rolls::RollPlan::new(
-                (&ends.start.into(), &ends.contact.into()),
-                (&ends.goal.into(), &ends.goal_contact.into()),
-                (t0, m.end_time()),
-                m.kappa.max(rolls::JOIN_KAPPA),
-                resolved.radius,
-            )?),
+            SpherePlaneEnds::FullConfiguration(ends) => {
+                let plan = rolls::RollPlan::new(
+                    (&ends.start.into(), &ends.contact.into()),
+                    (&ends.goal.into(), &ends.goal_contact.into()),
+                    (t0, m.end_time()),
+                    m.kappa.max(rolls::JOIN_KAPPA),
+                    resolved.radius,
+                )?;
+                let needed = plan.required_samples((t0, m.end_time()));
+                if m.samples < needed {
+                    return Err(Error::field(
+                        "motion.samples",
+                        format!(
+                            "is {}: the rolls to this goal need at least {needed} samples to be \
+                             resolved (the ball turns by at most {} rad between samples)",
+                            m.samples,
+                            rolls::MAX_TURN_PER_SAMPLE
+                        ),
+                    ));
+                }
+                Planner::Rolls(plan)
+            }
             SpherePlaneEnds::RestToRest(ends) => {
                 let angles = RestToRestProfile::new(t0, duration, ends.start, ends.goal, m.kappa)?;
                 Planner::RestToRest(Integral::new(RestToRest { angles }, ends, m))

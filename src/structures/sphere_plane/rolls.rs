@@ -41,6 +41,14 @@ pub const GOOD_MARGIN: f64 = 0.2;
 /// $C^8$ at the corners, where it rests ([`crate::interpolation::MAX_KAPPA`]; every κ a hand may give is met).
 pub const JOIN_KAPPA: usize = crate::interpolation::MAX_KAPPA;
 
+/// Largest angle (rad) the ball may turn between two samples of a plan by straight rolls
+/// ([`RollPlan::required_samples`]): the RPY angles then turn by at most
+/// 0.1/[`MIN_MARGIN`] rad, 0.5 rad where the margin is [`GOOD_MARGIN`].
+pub const MAX_TURN_PER_SAMPLE: f64 = 0.1;
+
+/// Fewest sample intervals a roll may span ([`RollPlan::required_samples`]).
+pub const MIN_INTERVALS_PER_ROLL: f64 = 60.0;
+
 /// Largest residual of the rotation equation (rad) at which a member of the family is accepted.
 const SOLVED: f64 = 1e-14;
 
@@ -512,6 +520,40 @@ impl RollPlan {
     /// The number of straight rolls.
     pub fn rolls(&self) -> usize {
         self.rolls.len()
+    }
+
+    /// The fewest samples over the plan (from `start_time` to `end_time`, s) that resolve it: the
+    /// ball turns by at most [`MAX_TURN_PER_SAMPLE`] between two samples, and every roll spans at
+    /// least [`MIN_INTERVALS_PER_ROLL`] sample intervals (the inputs are polynomials of degree 16
+    /// in time on each roll, which the checks' interpolants of the exported inputs must resolve).
+    /// A roll of angle L over
+    /// the time T by (70) turns fastest at its middle, at $\dot\alpha = L\,C/(4^\kappa T)$ with
+    /// $C = (2\kappa + 1)!/(\kappa!)^2$.
+    pub fn required_samples(&self, (start_time, end_time): (f64, f64)) -> usize {
+        let fastest = self
+            .rolls
+            .iter()
+            .map(|roll| {
+                let profile = roll.profile.profile();
+                let [alpha] = [roll.profile.travel()[0]];
+                let kappa = JOIN_KAPPA as i32;
+                let scale = ((kappa + 1)..=(2 * kappa + 1))
+                    .map(f64::from)
+                    .product::<f64>()
+                    / (1..=kappa).map(f64::from).product::<f64>();
+                alpha * scale / (4f64.powi(kappa) * profile.duration())
+            })
+            .fold(0.0_f64, f64::max);
+        let shortest = self
+            .rolls
+            .iter()
+            .map(|roll| roll.profile.profile().duration())
+            .fold(f64::INFINITY, f64::min);
+        let duration = end_time - start_time;
+        let intervals = (fastest * duration / MAX_TURN_PER_SAMPLE)
+            .max(MIN_INTERVALS_PER_ROLL * duration / shortest)
+            .ceil();
+        (intervals as usize).saturating_add(1).max(2)
     }
 
     /// The plan at t (s): angles (unwrapped from the start), RPY rates from ω = α̇ a by the
