@@ -39,7 +39,16 @@ fn every_hand_verifies_on_coarse_grids() {
         let text = std::fs::read_to_string(format!("{directory}/{name}")).unwrap();
         let (_, fine, _) = plan_and_report(&hand(&with_samples(&text, 1001)));
         for samples in [9, 11, 21, 51] {
-            let (_, plan, report) = plan_and_report(&hand(&with_samples(&text, samples)));
+            let coarse = hand(&with_samples(&text, samples));
+            if name == "sphere_plane_full.toml" {
+                // the rolls to a full goal refuse a grid that cannot resolve them, naming the
+                // samples they need (docs/spheres.md, "The full configuration")
+                let error = flathand::structures::build(&coarse).err().expect("refused");
+                assert_eq!(error.exit_code(), 2);
+                assert!(error.to_string().contains("motion.samples"), "{error}");
+                continue;
+            }
+            let (_, plan, report) = plan_and_report(&coarse);
             assert_eq!(plan.trajectory.rows(), samples, "{name}");
             let failed: Vec<_> = report
                 .checks
