@@ -1,5 +1,6 @@
 //! Force distribution over 1001 samples — the planar disc's side grasp and Example 6 — by minimum norm
-//! and by friction cones (Clarabel) with a fresh solver per sample or a reused one, serial or parallel.
+//! and by friction cones: the reduced method (`cone_fast`, one core, warm-started along the samples)
+//! and Clarabel alone with a fresh solver per sample or a reused one, serial or parallel.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flathand::forces::{distribute_with, Execution, ForceSamples};
@@ -26,15 +27,17 @@ fn forces(c: &mut Criterion) {
     group.bench_function("min_norm", |b| {
         b.iter(|| distribute_with(&min_norm, black_box(&samples), Execution::default()).unwrap())
     });
-    for (name, reuse_solver, parallel) in [
-        ("cone_fresh_serial", false, false),
-        ("cone_reused_serial", true, false),
-        ("cone_fresh_parallel", false, true),
-        ("cone_reused_parallel", true, true),
+    for (name, reuse_solver, parallel, fast) in [
+        ("cone_fast", true, false, true),
+        ("cone_fresh_serial", false, false, false),
+        ("cone_reused_serial", true, false, false),
+        ("cone_fresh_parallel", false, true, false),
+        ("cone_reused_parallel", true, true, false),
     ] {
         let execution = Execution {
             reuse_solver,
             parallel,
+            fast,
         };
         group.bench_function(name, |b| {
             b.iter(|| distribute_with(cone, black_box(&samples), execution).unwrap())
@@ -65,15 +68,17 @@ fn forces(c: &mut Criterion) {
     group.bench_function("min_norm", |b| {
         b.iter(|| distribute_with(&min_norm, black_box(&samples), Execution::default()).unwrap())
     });
-    for (name, reuse_solver, parallel) in [
-        ("cone_fresh_serial", false, false),
-        ("cone_reused_serial", true, false),
-        ("cone_fresh_parallel", false, true),
-        ("cone_reused_parallel", true, true),
+    for (name, reuse_solver, parallel, fast) in [
+        ("cone_fast", true, false, true),
+        ("cone_fresh_serial", false, false, false),
+        ("cone_reused_serial", true, false, false),
+        ("cone_fresh_parallel", false, true, false),
+        ("cone_reused_parallel", true, true, false),
     ] {
         let execution = Execution {
             reuse_solver,
             parallel,
+            fast,
         };
         group.bench_function(name, |b| {
             b.iter(|| distribute_with(cone, black_box(&samples), execution).unwrap())

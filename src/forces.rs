@@ -256,6 +256,8 @@ mod tests {
 // Friction cones: a second-order-cone program per sample, solved with Clarabel.
 // ---------------------------------------------------------------------------------------------------
 
+pub mod reduced;
+
 use crate::hand::{in_range, Range};
 use crate::{Error, Result};
 use clarabel::algebra::CscMatrix;
@@ -290,6 +292,11 @@ pub struct FrictionCone {
     /// instead of stopping at the first infeasible sample (default false).
     #[serde(default)]
     pub report_all_infeasible: bool,
+    /// Safety margin $\delta$ in [`MARGIN_RANGE`] (default 0): every force is kept inside the cone
+    /// of $(1 - \delta)\mu$ instead of $\mu$, so that the plan tolerates a friction coefficient
+    /// (or a load) that is off by that fraction.
+    #[serde(default)]
+    pub margin: f64,
 }
 
 /// Friction coefficients μ accepted (dimensionless): from 0 (no tangential force) to 100, a cone of
@@ -308,7 +315,40 @@ pub const NORMAL_FORCE_RANGE: Range = Range::new(0.0, 1e6, "N");
 /// ratio stays below 10¹².
 pub const WEIGHT_RANGE: Range = Range::new(1e-6, 1e6, "");
 
+/// Friction margins accepted (dimensionless): 0 (the forces may reach the cone's edge) to 0.9 (the
+/// forces stay in the cone of a tenth of μ); a margin of 1 would leave no tangential force at all,
+/// which `friction = 0` says directly.
+pub const MARGIN_RANGE: Range = Range::new(0.0, 0.9, "");
+
 impl FrictionCone {
+    /// The friction coefficient of the cones the forces are kept in, $(1 - \delta)\mu$ (the margin
+    /// $\delta$ applied).
+    pub fn effective_friction(&self) -> f64 {
+        (1.0 - self.margin) * self.friction
+    }
+
+    /// The per-contact data of the program for `contacts` contacts: $(1 - \delta)\mu$ at every
+    /// contact, the weights and reference forces (an entry the settings leave out has its default,
+    /// weight 1 and reference 0, so that settings not yet validated give the documented problem
+    /// rather than a panic).
+    pub fn cone_data<const K: usize>(&self, contacts: usize) -> reduced::ConeData<K> {
+        reduced::ConeData {
+            friction: vec![self.effective_friction(); contacts],
+            min_normal_force: self.min_normal_force,
+            weights: (0..contacts)
+                .map(|i| self.weights.get(i).copied().unwrap_or(1.0))
+                .collect(),
+            reference: (0..contacts)
+                .map(|i| {
+                    let given = self.reference.get(i);
+                    SVector::<f64, K>::from_fn(|j, _| {
+                        given.and_then(|f| f.get(j)).copied().unwrap_or(0.0)
+                    })
+                })
+                .collect(),
+        }
+    }
+
     /// Validates the settings for `contacts` contacts with `components` force components each,
     /// filling the default weights and reference; `prefix` names the table in errors.
     ///
@@ -323,6 +363,8 @@ impl FrictionCone {
             self.friction,
             &FRICTION_RANGE,
         )?;
+        crate::hand::non_negative(&format!("{prefix}.margin"), self.margin)?;
+        in_range(format_args!("{prefix}.margin"), self.margin, &MARGIN_RANGE)?;
         crate::hand::non_negative(&format!("{prefix}.min_normal_force"), self.min_normal_force)?;
         in_range(
             format_args!("{prefix}.min_normal_force"),
@@ -442,17 +484,33 @@ pub struct Execution {
     /// Reuse one Clarabel solver for consecutive samples, updating its data in place (`update_A`,
     /// `update_b`), instead of building a fresh one per sample.
     pub reuse_solver: bool,
-    /// Solve chunks of samples in parallel on rayon's thread pool (`RAYON_NUM_THREADS`).
+    /// Solve chunks of samples in parallel on rayon's thread pool (`RAYON_NUM_THREADS`); Clarabel
+    /// alone (`fast` false).
     pub parallel: bool,
+    /// Solve each sample by the reduced method ([`reduced`]) in time order, warm-started from the
+    /// previous sample, with Clarabel where it does not return a certified optimum; `false`:
+    /// Clarabel alone, the reference.
+    pub fast: bool,
 }
 
 impl Default for Execution {
     fn default() -> Self {
         Execution {
             reuse_solver: true,
-            parallel: true,
+            parallel: false,
+            fast: true,
         }
     }
+}
+
+impl Execution {
+    /// Clarabel alone on every sample (the reference of the reduced method), one reused solver per
+    /// chunk of [`CHUNK`] samples, serial.
+    pub const CLARABEL: Execution = Execution {
+        reuse_solver: true,
+        parallel: false,
+        fast: false,
+    };
 }
 
 /// Samples per chunk of the parallel friction-cone solve. Fixed, so that the result does not depend
@@ -468,8 +526,14 @@ pub struct SolverCounts {
     pub solved: usize,
     /// Samples solved to reduced accuracy (Clarabel's `AlmostSolved`; forces accurate to ≈ 1e-5 N).
     pub almost_solved: usize,
-    /// Largest number of interior-point iterations of one sample.
+    /// Largest number of interior-point iterations of one sample solved by Clarabel.
     pub max_iterations: u32,
+    /// Samples solved by the reduced method ([`reduced`]; counted in `solved` too); the others were
+    /// solved by Clarabel.
+    pub fast_solved: usize,
+    /// Largest number of Newton steps of one sample solved by the reduced method (0 for the closed
+    /// form).
+    pub max_newton_steps: u32,
 }
 
 /// Contact forces of every sample by the chosen method; `forces[k * contacts + i]` is $f_i$ at sample
@@ -509,6 +573,58 @@ pub fn distribute_with<const R: usize, const K: usize>(
     }
 }
 
+/// One sample's friction-cone solution, as [`friction_cone_each`] gives it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SampleSolution<const K: usize> {
+    /// The forces, one per contact, and whether the reduced method found them (`fast`) or Clarabel.
+    Solved {
+        /// $f_i$, N.
+        forces: Vec<SVector<f64, K>>,
+        /// Found by the reduced method.
+        fast: bool,
+    },
+    /// No admissible force (Clarabel's certificate), blaming contact `contact` (0-based).
+    Infeasible {
+        /// The contact whose constraints carry the largest part of the certificate.
+        contact: usize,
+    },
+    /// Clarabel stopped without a solution or a certificate.
+    Failed,
+}
+
+/// The friction-cone program of every sample solved on its own terms — the samples are not
+/// stopped at the first infeasible one — by `execution` (the reduced method warm-started along the
+/// samples, or Clarabel alone): for comparing the two.
+pub fn friction_cone_each<const R: usize, const K: usize>(
+    settings: &FrictionCone,
+    samples: &ForceSamples<R, K>,
+    execution: Execution,
+) -> Vec<SampleSolution<K>> {
+    let m = samples.contacts;
+    let data = settings.cone_data::<K>(m);
+    let mut solver = SampleSolver::<R, K>::new(data.clone(), m, execution.reuse_solver);
+    let mut program = ConeProgram::<R, K>::new(&data, m);
+    (0..samples.len())
+        .map(|k| {
+            let mut forces = vec![SVector::<f64, K>::zeros(); m];
+            let sample = samples.sample(k);
+            let outcome = if execution.fast {
+                solver.solve(sample, &mut forces)
+            } else {
+                if !execution.reuse_solver {
+                    program = ConeProgram::<R, K>::new(&data, m);
+                }
+                program.solve(sample.blocks, sample.normals, sample.wrench, &mut forces)
+            };
+            match outcome {
+                SampleOutcome::Solved { fast, .. } => SampleSolution::Solved { forces, fast },
+                SampleOutcome::Infeasible { contact } => SampleSolution::Infeasible { contact },
+                SampleOutcome::Failed { .. } => SampleSolution::Failed,
+            }
+        })
+        .collect()
+}
+
 fn singular_gram(time: f64) -> Error {
     Error::Singular {
         time,
@@ -518,10 +634,14 @@ fn singular_gram(time: f64) -> Error {
 }
 
 /// Outcome of one sample's cone program.
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum SampleOutcome {
+    /// Solved by Clarabel (`fast` false: `iterations` interior-point iterations, `almost` for
+    /// reduced accuracy) or by the reduced method (`fast` true: `iterations` Newton steps).
     Solved {
         almost: bool,
         iterations: u32,
+        fast: bool,
     },
     /// No admissible force: the contact most responsible (by the infeasibility certificate).
     Infeasible {
@@ -540,14 +660,15 @@ fn friction_cone_forces<const R: usize, const K: usize>(
 ) -> Result<SolverCounts> {
     use rayon::prelude::*;
     let m = samples.contacts;
+    let data = settings.cone_data::<K>(m);
     let solve_chunk = |(chunk, out): (usize, &mut [SVector<f64, K>])| {
-        let mut program = ConeProgram::<R, K>::new(settings, m);
+        let mut program = ConeProgram::<R, K>::new(&data, m);
         let first = chunk * CHUNK;
         let mut outcomes = Vec::with_capacity(out.len() / m.max(1));
         for (j, f) in out.chunks_mut(m).enumerate() {
             let k = first + j;
             if !execution.reuse_solver {
-                program = ConeProgram::<R, K>::new(settings, m);
+                program = ConeProgram::<R, K>::new(&data, m);
             }
             let outcome = program.solve(
                 &samples.blocks[k * m..(k + 1) * m],
@@ -559,7 +680,15 @@ fn friction_cone_forces<const R: usize, const K: usize>(
         }
         outcomes
     };
-    let outcomes: Vec<(usize, SampleOutcome)> = if execution.parallel {
+    let outcomes: Vec<(usize, SampleOutcome)> = if execution.fast {
+        // one pass in time order, each sample warm-started from the one before
+        let mut solver = SampleSolver::<R, K>::new(data.clone(), m, execution.reuse_solver);
+        forces
+            .chunks_mut(m.max(1))
+            .enumerate()
+            .map(|(k, f)| (k, solver.solve(samples.sample(k), f)))
+            .collect()
+    } else if execution.parallel {
         forces
             .par_chunks_mut(CHUNK * m)
             .enumerate()
@@ -580,13 +709,22 @@ fn friction_cone_forces<const R: usize, const K: usize>(
     for (k, outcome) in outcomes {
         let t = samples.times[k];
         match outcome {
-            SampleOutcome::Solved { almost, iterations } => {
+            SampleOutcome::Solved {
+                almost,
+                iterations,
+                fast,
+            } => {
                 if almost {
                     counts.almost_solved += 1;
                 } else {
                     counts.solved += 1;
                 }
-                counts.max_iterations = counts.max_iterations.max(iterations);
+                if fast {
+                    counts.fast_solved += 1;
+                    counts.max_newton_steps = counts.max_newton_steps.max(iterations);
+                } else {
+                    counts.max_iterations = counts.max_iterations.max(iterations);
+                }
             }
             SampleOutcome::Infeasible { contact } => {
                 if !settings.report_all_infeasible {
@@ -637,6 +775,162 @@ fn friction_cone_forces<const R: usize, const K: usize>(
     Ok(counts)
 }
 
+/// Clarabel's tolerances on the duality gap (absolute and relative), on primal and dual feasibility
+/// and on the KKT ratio (its defaults are 1e-8, 1e-8, 1e-8 and 1e-6): tighter, so that its forces
+/// — the reference of the reduced method and its fallback — are accurate to about 1e-9 of their
+/// size.
+pub const CLARABEL_TOLERANCE: f64 = 1e-11;
+
+/// One sample's problem, borrowed from [`ForceSamples`]: blocks, normals and wrench.
+#[derive(Debug, Clone, Copy)]
+struct SampleRef<'a, const R: usize, const K: usize> {
+    blocks: &'a [SMatrix<f64, R, K>],
+    normals: &'a [SVector<f64, K>],
+    wrench: &'a SVector<f64, R>,
+}
+
+impl<const R: usize, const K: usize> ForceSamples<R, K> {
+    fn sample(&self, k: usize) -> SampleRef<'_, R, K> {
+        let m = self.contacts;
+        SampleRef {
+            blocks: &self.blocks[k * m..(k + 1) * m],
+            normals: &self.normals[k * m..(k + 1) * m],
+            wrench: &self.wrenches[k],
+        }
+    }
+}
+
+/// Largest violation of a cone or of the normal-force bound, relative to the force scale, that the
+/// reduced method's forces may have (a defensive check after its own residual test).
+const FAST_ADMISSIBLE: f64 = 1e-10;
+
+/// The friction-cone forces of consecutive samples: the reduced method ([`reduced`]), warm-started
+/// from the previous sample, and Clarabel where the reduced method does not return a certified
+/// optimum (no reduction, no convergence, an infeasible sample).
+struct SampleSolver<const R: usize, const K: usize> {
+    data: reduced::ConeData<K>,
+    contacts: usize,
+    newton: reduced::Newton,
+    /// Multipliers of the last solved sample (empty: none yet).
+    warm: Vec<f64>,
+    scratch: Vec<f64>,
+    clarabel: Option<ConeProgram<R, K>>,
+    reuse_clarabel: bool,
+}
+
+impl<const R: usize, const K: usize> SampleSolver<R, K> {
+    fn new(data: reduced::ConeData<K>, contacts: usize, reuse_clarabel: bool) -> Self {
+        SampleSolver {
+            data,
+            contacts,
+            newton: reduced::Newton::default(),
+            warm: Vec::new(),
+            scratch: Vec::new(),
+            clarabel: None,
+            reuse_clarabel,
+        }
+    }
+
+    /// Whether `forces` lie in their cones and above the floor to [`FAST_ADMISSIBLE`].
+    fn admissible(&self, normals: &[SVector<f64, K>], forces: &[SVector<f64, K>]) -> bool {
+        let scale = forces
+            .iter()
+            .map(|f| f.norm())
+            .fold(self.data.min_normal_force, f64::max);
+        let tolerance = FAST_ADMISSIBLE * scale;
+        forces.iter().zip(normals).enumerate().all(|(i, (f, n))| {
+            let normal = f.dot(n);
+            let tangential = (f - n * normal).norm();
+            normal >= self.data.min_normal_force - tolerance
+                && tangential <= self.data.friction[i] * normal + tolerance
+        })
+    }
+
+    /// The reduced method alone: `Some(steps)` with the forces written when it returns a certified
+    /// optimum.
+    fn solve_fast(
+        &mut self,
+        sample: SampleRef<'_, R, K>,
+        forces: &mut [SVector<f64, K>],
+    ) -> Option<u32> {
+        let reduction = reduced::reduce(sample.blocks, sample.wrench, &self.data)?;
+        let constraints = reduced::constraints(&reduction, sample.normals, &self.data);
+        let per = reduced::rows_per_contact(K);
+        let rows = constraints.h.len();
+        let outcome = if K == 2 && reduction.dimension == 1 {
+            reduced::closed_form(&constraints, self.contacts)
+        } else {
+            let warm = self.warm.len() == rows;
+            self.scratch.clear();
+            if warm {
+                self.scratch.extend_from_slice(&self.warm);
+            } else {
+                self.scratch.resize(rows, 0.0);
+            }
+            let floor = self.data.min_normal_force;
+            let mut outcome = self
+                .newton
+                .solve(&constraints, per, floor, &mut self.scratch);
+            if !matches!(outcome, reduced::Fast::Solved { .. }) {
+                // no usable warm start: the barrier method's multipliers
+                let scale = reduction
+                    .particular
+                    .iter()
+                    .map(|p| p.norm())
+                    .fold(floor, f64::max);
+                if let Some(start) = reduced::barrier_start(&constraints, per, scale) {
+                    self.scratch = start;
+                    outcome = self
+                        .newton
+                        .solve(&constraints, per, floor, &mut self.scratch);
+                }
+            }
+            outcome
+        };
+        let reduced::Fast::Solved {
+            z,
+            multipliers,
+            steps,
+        } = outcome
+        else {
+            return None;
+        };
+        reduction.forces(&z, forces);
+        if !self.admissible(sample.normals, forces) {
+            return None;
+        }
+        if !multipliers.is_empty() {
+            self.warm = multipliers;
+        }
+        Some(steps as u32)
+    }
+
+    fn solve(
+        &mut self,
+        sample: SampleRef<'_, R, K>,
+        forces: &mut [SVector<f64, K>],
+    ) -> SampleOutcome {
+        if let Some(steps) = self.solve_fast(sample, forces) {
+            return SampleOutcome::Solved {
+                almost: false,
+                iterations: steps,
+                fast: true,
+            };
+        }
+        if !self.reuse_clarabel {
+            self.clarabel = None;
+        }
+        let program = self
+            .clarabel
+            .get_or_insert_with(|| ConeProgram::new(&self.data, self.contacts));
+        let outcome = program.solve(sample.blocks, sample.normals, sample.wrench, forces);
+        if let SampleOutcome::Solved { .. } = outcome {
+            program.multipliers(&mut self.warm);
+        }
+        outcome
+    }
+}
+
 fn cannot_hold(
     settings: &FrictionCone,
     time: f64,
@@ -673,10 +967,7 @@ fn cannot_hold(
 /// zeros included — so that a reused solver can take new values in place.
 struct ConeProgram<const R: usize, const K: usize> {
     contacts: usize,
-    friction: f64,
-    min_normal_force: f64,
-    weights: Vec<f64>,
-    reference: Vec<SVector<f64, K>>,
+    data: reduced::ConeData<K>,
     settings: DefaultSettings<f64>,
     /// Non-zero values of A in CSC order (rebuilt per sample).
     a_values: Vec<f64>,
@@ -693,7 +984,7 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
     /// Rows per contact: the normal-force bound and the cone.
     const CONTACT_ROWS: usize = 1 + Self::CONE_ROWS;
 
-    fn new(settings: &FrictionCone, contacts: usize) -> Self {
+    fn new(data: &reduced::ConeData<K>, contacts: usize) -> Self {
         let n = K * contacts;
         let rows = R + contacts * Self::CONTACT_ROWS;
         let mut a_colptr = Vec::with_capacity(n + 1);
@@ -719,25 +1010,15 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
         let solver_settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
+            .tol_gap_abs(CLARABEL_TOLERANCE)
+            .tol_gap_rel(CLARABEL_TOLERANCE)
+            .tol_feas(CLARABEL_TOLERANCE)
+            .tol_ktratio(CLARABEL_TOLERANCE)
             .build()
             .expect("the friction-cone solver settings are valid");
         ConeProgram {
             contacts,
-            friction: settings.friction,
-            min_normal_force: settings.min_normal_force,
-            // an entry the settings leave out has its default (weight 1, reference force 0), so
-            // that settings not yet validated give the documented problem rather than a panic
-            weights: (0..contacts)
-                .map(|i| settings.weights.get(i).copied().unwrap_or(1.0))
-                .collect(),
-            reference: (0..contacts)
-                .map(|i| {
-                    let given = settings.reference.get(i);
-                    SVector::<f64, K>::from_fn(|j, _| {
-                        given.and_then(|f| f.get(j)).copied().unwrap_or(0.0)
-                    })
-                })
-                .collect(),
+            data: data.clone(),
             settings: solver_settings,
             a_values: vec![0.0; a_rowval.len()],
             a_colptr,
@@ -748,28 +1029,16 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
         }
     }
 
-    /// The cone rows of contact i (before negation): μ n, then the tangent directions.
-    fn cone_rows(&self, normal: &SVector<f64, K>) -> [SVector<f64, K>; 3] {
-        let mu_n = self.friction * normal;
-        let mut rows = [SVector::<f64, K>::zeros(); 3];
+    /// The cone rows of contact i (before negation): μ_i n, then the tangent directions
+    /// ([`reduced::tangents`]); in the plane the two rows μ_i n ∓ t.
+    fn cone_rows(&self, i: usize, normal: &SVector<f64, K>) -> [SVector<f64, K>; 3] {
+        let mu_n = self.data.friction[i] * normal;
+        let [t1, t2] = reduced::tangents(normal);
         if K == 3 {
-            let n = nalgebra::Vector3::new(normal[0], normal[1], normal[2]);
-            let helper = if n.x.abs() < 0.9 {
-                nalgebra::Vector3::x()
-            } else {
-                nalgebra::Vector3::y()
-            };
-            let t1 = n.cross(&helper).normalize();
-            let t2 = n.cross(&t1);
-            rows[0] = mu_n;
-            rows[1] = SVector::<f64, K>::from_iterator(t1.iter().copied());
-            rows[2] = SVector::<f64, K>::from_iterator(t2.iter().copied());
+            [mu_n, t1, t2]
         } else {
-            let t = SVector::<f64, K>::from_iterator([-normal[1], normal[0]]);
-            rows[0] = mu_n - t;
-            rows[1] = mu_n + t;
+            [mu_n - t1, mu_n + t1, t2]
         }
-        rows
     }
 
     fn solve(
@@ -782,7 +1051,7 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
         // A's values, column by column, in the pattern's order
         let mut at = 0;
         for i in 0..self.contacts {
-            let cone = self.cone_rows(&normals[i]);
+            let cone = self.cone_rows(i, &normals[i]);
             for c in 0..K {
                 for r in 0..R {
                     self.a_values[at] = blocks[i][(r, c)];
@@ -799,7 +1068,7 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
         self.b[..R].copy_from_slice(wrench.as_slice());
         for i in 0..self.contacts {
             let first = R + i * Self::CONTACT_ROWS;
-            self.b[first] = -self.min_normal_force;
+            self.b[first] = -self.data.min_normal_force;
             for v in &mut self.b[first + 1..first + Self::CONTACT_ROWS] {
                 *v = 0.0;
             }
@@ -848,6 +1117,7 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
                 SampleOutcome::Solved {
                     almost: solution.status == SolverStatus::AlmostSolved,
                     iterations: solution.iterations,
+                    fast: false,
                 }
             }
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -871,13 +1141,34 @@ impl<const R: usize, const K: usize> ConeProgram<R, K> {
         }
     }
 
+    /// The multipliers of the last solution's bound and cone rows in the layout of
+    /// [`reduced::constraints`] (Clarabel's $z$; in the plane, the rows $\mu n \mp t$ with
+    /// multipliers $z_1, z_2$ are the cone block $(\mu n, t)$ with $(z_1 + z_2, z_2 - z_1)$).
+    fn multipliers(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let Some(solver) = self.solver.as_ref() else {
+            return;
+        };
+        let z = &solver.solution.z;
+        for i in 0..self.contacts {
+            let first = R + i * Self::CONTACT_ROWS;
+            out.push(z[first]);
+            if K == 3 {
+                out.extend_from_slice(&z[first + 1..first + 4]);
+            } else {
+                out.push(z[first + 1] + z[first + 2]);
+                out.push(z[first + 2] - z[first + 1]);
+            }
+        }
+    }
+
     /// $P = W$ (diagonal, upper triangle) and $q = -W f_{\mathrm{ref}}$.
     fn objective(&self) -> (CscMatrix<f64>, Vec<f64>) {
         let n = K * self.contacts;
-        let diagonal: Vec<f64> = (0..n).map(|j| self.weights[j / K]).collect();
+        let diagonal: Vec<f64> = (0..n).map(|j| self.data.weights[j / K]).collect();
         let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diagonal.clone());
         let q = (0..n)
-            .map(|j| -diagonal[j] * self.reference[j / K][j % K])
+            .map(|j| -diagonal[j] * self.data.reference[j / K][j % K])
             .collect();
         (p, q)
     }

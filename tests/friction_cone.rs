@@ -174,6 +174,7 @@ fn execution_strategies_agree() {
             Execution {
                 reuse_solver,
                 parallel,
+                fast: false,
             },
         )
         .unwrap()
