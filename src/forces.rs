@@ -534,6 +534,8 @@ pub struct SolverCounts {
     /// Largest number of Newton steps of one sample solved by the reduced method (0 for the closed
     /// form).
     pub max_newton_steps: u32,
+    /// Newton steps of all the samples solved by the reduced method.
+    pub newton_steps: usize,
 }
 
 /// Contact forces of every sample by the chosen method; `forces[k * contacts + i]` is $f_i$ at sample
@@ -722,6 +724,7 @@ fn friction_cone_forces<const R: usize, const K: usize>(
                 if fast {
                     counts.fast_solved += 1;
                     counts.max_newton_steps = counts.max_newton_steps.max(iterations);
+                    counts.newton_steps += iterations as usize;
                 } else {
                     counts.max_iterations = counts.max_iterations.max(iterations);
                 }
@@ -813,6 +816,8 @@ struct SampleSolver<const R: usize, const K: usize> {
     newton: reduced::Newton,
     /// Multipliers of the last solved sample (empty: none yet).
     warm: Vec<f64>,
+    /// Multipliers of the sample solved before it (empty: none, or not by the reduced method).
+    earlier: Vec<f64>,
     scratch: Vec<f64>,
     clarabel: Option<ConeProgram<R, K>>,
     reuse_clarabel: bool,
@@ -825,6 +830,7 @@ impl<const R: usize, const K: usize> SampleSolver<R, K> {
             contacts,
             newton: reduced::Newton::default(),
             warm: Vec::new(),
+            earlier: Vec::new(),
             scratch: Vec::new(),
             clarabel: None,
             reuse_clarabel,
@@ -860,17 +866,25 @@ impl<const R: usize, const K: usize> SampleSolver<R, K> {
         let outcome = if K == 2 && reduction.dimension == 1 {
             reduced::closed_form(&constraints, self.contacts)
         } else {
-            let warm = self.warm.len() == rows;
-            self.scratch.clear();
-            if warm {
-                self.scratch.extend_from_slice(&self.warm);
-            } else {
-                self.scratch.resize(rows, 0.0);
-            }
+            // start from the multipliers extrapolated from the last two samples, else from the
+            // last sample's, else from the barrier method's
             let floor = self.data.min_normal_force;
-            let mut outcome = self
-                .newton
-                .solve(&constraints, per, floor, &mut self.scratch);
+            let mut outcome = reduced::Fast::NotConverged;
+            if self.warm.len() == rows && self.earlier.len() == rows {
+                self.scratch.clear();
+                self.scratch
+                    .extend(self.warm.iter().zip(&self.earlier).map(|(a, b)| 2.0 * a - b));
+                outcome = self
+                    .newton
+                    .solve(&constraints, per, floor, &mut self.scratch);
+            }
+            if !matches!(outcome, reduced::Fast::Solved { .. }) && self.warm.len() == rows {
+                self.scratch.clear();
+                self.scratch.extend_from_slice(&self.warm);
+                outcome = self
+                    .newton
+                    .solve(&constraints, per, floor, &mut self.scratch);
+            }
             if !matches!(outcome, reduced::Fast::Solved { .. }) {
                 // no usable warm start: the barrier method's multipliers
                 let scale = reduction
@@ -900,7 +914,7 @@ impl<const R: usize, const K: usize> SampleSolver<R, K> {
             return None;
         }
         if !multipliers.is_empty() {
-            self.warm = multipliers;
+            self.earlier = std::mem::replace(&mut self.warm, multipliers);
         }
         Some(steps as u32)
     }
@@ -924,6 +938,7 @@ impl<const R: usize, const K: usize> SampleSolver<R, K> {
             .clarabel
             .get_or_insert_with(|| ConeProgram::new(&self.data, self.contacts));
         let outcome = program.solve(sample.blocks, sample.normals, sample.wrench, forces);
+        self.earlier.clear();
         if let SampleOutcome::Solved { .. } = outcome {
             program.multipliers(&mut self.warm);
         }

@@ -333,6 +333,62 @@ fn project(x: &[f64], projection: &mut [f64], jacobian: &mut [f64]) {
     }
 }
 
+/// Newton's direction $J\Delta\lambda = $ `rhs`, with the rows of the blocks where $D = I$ (inactive
+/// constraints: there $J$'s row is the unit row, so $\Delta\lambda_r = \mathrm{rhs}_r$) eliminated
+/// first and nalgebra's LU factorisation on the rest. `block` holds the $D$ blocks as
+/// [`Newton::evaluate`] writes them.
+fn newton_direction(
+    jacobian: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    block: &[f64],
+    per: usize,
+) -> Option<DVector<f64>> {
+    let rows = rhs.len();
+    let cone = per - 1;
+    let mut unit = vec![false; rows];
+    for i in 0..rows / per {
+        let first = i * per;
+        unit[first] = block[first * per] == 1.0;
+        let d = &block[first * per + 1..first * per + 1 + cone * cone];
+        let identity = (0..cone).all(|a| {
+            (0..cone).all(|b| d[a * cone + b] == if a == b { 1.0 } else { 0.0 })
+        });
+        for flag in &mut unit[first + 1..first + per] {
+            *flag = identity;
+        }
+    }
+    let rest: Vec<usize> = (0..rows).filter(|&r| !unit[r]).collect();
+    let mut direction = DVector::<f64>::zeros(rows);
+    for r in 0..rows {
+        if unit[r] {
+            direction[r] = rhs[r];
+        }
+    }
+    if rest.is_empty() {
+        return Some(direction);
+    }
+    let n = rest.len();
+    let mut matrix = DMatrix::<f64>::zeros(n, n);
+    let mut right = DVector::<f64>::zeros(n);
+    for (a, &r) in rest.iter().enumerate() {
+        let mut v = rhs[r];
+        for c in 0..rows {
+            if unit[c] {
+                v -= jacobian[(r, c)] * direction[c];
+            }
+        }
+        right[a] = v;
+        for (b, &c) in rest.iter().enumerate() {
+            matrix[(a, b)] = jacobian[(r, c)];
+        }
+    }
+    let solved = matrix.lu().solve(&right)?;
+    for (a, &r) in rest.iter().enumerate() {
+        direction[r] = solved[a];
+    }
+    Some(direction)
+}
+
 /// Workspace of the Newton method (reused between samples).
 #[derive(Debug, Clone, Default)]
 pub struct Newton {
@@ -480,7 +536,7 @@ impl Newton {
             let mut accepted = false;
             for regularisation in [0.0, relative, 1e2 * relative, 1e4 * relative] {
                 let direction = if regularisation == 0.0 {
-                    jacobian.clone().lu().solve(&rhs)
+                    newton_direction(&jacobian, &rhs, &self.block, per)
                 } else {
                     let mut normal = jacobian.tr_mul(&jacobian);
                     for r in 0..rows {
