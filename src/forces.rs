@@ -256,6 +256,7 @@ mod tests {
 // Friction cones: a second-order-cone program per sample, solved with Clarabel.
 // ---------------------------------------------------------------------------------------------------
 
+pub mod friction_needed;
 pub mod reduced;
 
 use crate::hand::{in_range, Range};
@@ -536,6 +537,10 @@ pub struct SolverCounts {
     pub max_newton_steps: u32,
     /// Newton steps of all the samples solved by the reduced method.
     pub newton_steps: usize,
+    /// The smallest friction coefficient the plan needs, for the plan and per contact (friction
+    /// cones; [`distribute_plan`] fills it; `report.json` writes it beside the checks, not here).
+    #[serde(skip)]
+    pub friction_needed: Option<friction_needed::FrictionNeededReport>,
 }
 
 /// Contact forces of every sample by the chosen method; `forces[k * contacts + i]` is $f_i$ at sample
@@ -545,6 +550,19 @@ pub fn distribute<const R: usize, const K: usize>(
     samples: &ForceSamples<R, K>,
 ) -> Result<(Vec<SVector<f64, K>>, SolverCounts)> {
     distribute_with(method, samples, Execution::default())
+}
+
+/// As [`distribute`] for the samples of a whole plan, with, for friction cones, the friction the
+/// plan needs ([`friction_needed::friction_needed`]) in the counts.
+pub fn distribute_plan<const R: usize, const K: usize>(
+    method: &crate::hand::ForceMethod,
+    samples: &ForceSamples<R, K>,
+) -> Result<(Vec<SVector<f64, K>>, SolverCounts)> {
+    let (forces, mut counts) = distribute(method, samples)?;
+    if let crate::hand::ForceMethod::FrictionCone(settings) = method {
+        counts.friction_needed = Some(friction_needed::friction_needed(settings, samples, &forces));
+    }
+    Ok((forces, counts))
 }
 
 /// As [`distribute`], with an explicit [`Execution`] strategy.
@@ -872,8 +890,12 @@ impl<const R: usize, const K: usize> SampleSolver<R, K> {
             let mut outcome = reduced::Fast::NotConverged;
             if self.warm.len() == rows && self.earlier.len() == rows {
                 self.scratch.clear();
-                self.scratch
-                    .extend(self.warm.iter().zip(&self.earlier).map(|(a, b)| 2.0 * a - b));
+                self.scratch.extend(
+                    self.warm
+                        .iter()
+                        .zip(&self.earlier)
+                        .map(|(a, b)| 2.0 * a - b),
+                );
                 outcome = self
                     .newton
                     .solve(&constraints, per, floor, &mut self.scratch);

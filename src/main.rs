@@ -366,10 +366,22 @@ fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
         if counts.method == "friction_cone" {
             let _ = writeln!(
                 text,
-                "forces: friction cones (Clarabel) — {} samples solved, {} to reduced accuracy, at \
-                 most {} iterations",
-                counts.solved, counts.almost_solved, counts.max_iterations
+                "forces: friction cones — {} samples solved ({} by the reduced method, the others \
+                 by Clarabel), {} to reduced accuracy",
+                counts.solved + counts.almost_solved,
+                counts.fast_solved,
+                counts.almost_solved
             );
+            if let Some(needed) = &verified.report.friction_needed {
+                let _ = match (needed.at_time, needed.contact) {
+                    (Some(t), Some(contact)) => writeln!(
+                        text,
+                        "friction needed: μ* = {:.6}, binding at t = {t:.4} s at contact {contact}",
+                        needed.value
+                    ),
+                    _ => writeln!(text, "friction needed: none (μ* = 0)"),
+                };
+            }
         } else {
             let _ = writeln!(text, "forces: minimum norm (73)–(74)");
         }
@@ -380,9 +392,14 @@ fn summary(name: &str, out: &Path, verified: &VerifiedPlan) -> String {
             "contact forces (normal force f_i·n_i > 0 means the finger pushes, (25)):"
         );
         for c in &verified.report.contact_forces {
+            let needed = c
+                .friction_needed
+                .as_ref()
+                .map(|n| format!("; needs μ ≥ {:.6}", n.value))
+                .unwrap_or_default();
             let _ = writeln!(
                 text,
-                "  contact {}: min f·n = {:.6} N at t = {:.3} s; max |f_t|/f_n = {:.4}{}",
+                "  contact {}: min f·n = {:.6} N at t = {:.3} s; max |f_t|/f_n = {:.4}{needed}{}",
                 c.contact,
                 c.min_normal_force,
                 c.at_time,

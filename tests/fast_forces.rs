@@ -312,3 +312,106 @@ fn random_grasps_agree_with_clarabel() {
     );
     assert_eq!(planar.clarabel_off, 0, "{planar:?}");
 }
+
+/// Replaces the `friction = …` line of a hand file's `[forces]` table.
+fn with_friction(text: &str, friction: f64) -> String {
+    let mut out = String::new();
+    for line in text.lines() {
+        if line.trim_start().starts_with("friction =") {
+            out.push_str(&format!("friction = {friction:e}\n"));
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Example 6 needs μ* ≈ 0.221, binding near the goal at finger 3 (issue 17): planning with μ 0.1 %
+/// above μ* succeeds and 0.1 % below is refused, at a time and finger named.
+#[test]
+fn friction_needed_is_the_boundary_of_feasibility() {
+    let path = format!(
+        "{}/hands/special_hand_friction.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let hand = Hand::from_toml_str(&text, "special_hand_friction.toml").unwrap();
+    let verified = flathand::plan_and_verify(&hand).unwrap();
+    let needed = verified.report.friction_needed.clone().unwrap();
+    assert!((needed.value - 0.221).abs() < 1e-3, "{needed:?}");
+    assert_eq!(needed.contact, Some(3));
+    assert!(needed.at_time.unwrap() > 0.9, "{needed:?}");
+    // per contact, finger 3 needs the plan's μ* (to the bisection's accuracy near the boundary,
+    // where the feasibility decisions are Clarabel's, about 1e-6); the others less
+    let contacts: Vec<_> = verified
+        .report
+        .contact_forces
+        .iter()
+        .map(|c| c.friction_needed.clone().unwrap().value)
+        .collect();
+    assert!(
+        (contacts[2] - needed.value).abs() <= 1e-5 * needed.value,
+        "{contacts:?}"
+    );
+    assert!(contacts[0] < needed.value && contacts[1] < needed.value);
+    let json = verified.report.to_json();
+    assert!(json.contains("\"friction_needed\""), "{json}");
+
+    let above = with_friction(&text, needed.value * 1.001);
+    let hand = Hand::from_toml_str(&above, "above.toml").unwrap();
+    let report = flathand::plan_and_verify(&hand).unwrap().report;
+    assert!(report.passed);
+    let below = with_friction(&text, needed.value * 0.999);
+    let hand = Hand::from_toml_str(&below, "below.toml").unwrap();
+    match flathand::plan_and_verify(&hand) {
+        Err(flathand::Error::Infeasible { time, contact, .. }) => {
+            assert!(time > 0.9, "refused at t = {time}");
+            assert!((1..=3).contains(&contact));
+        }
+        other => panic!(
+            "μ below μ* was not refused: {:?}",
+            other.map(|v| v.report.passed)
+        ),
+    }
+}
+
+/// A margin δ keeps every force inside the cone of (1 − δ) μ: the verification checks that cone, and
+/// a margin that leaves too little friction is refused like too small a μ.
+#[test]
+fn margin_keeps_the_forces_inside_the_smaller_cone() {
+    let path = format!(
+        "{}/hands/special_hand_friction.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    // [forces] is the file's last table
+    let with_margin = |margin: f64| format!("{text}\nmargin = {margin}\n");
+    let hand = Hand::from_toml_str(&with_margin(0.3), "margin.toml").unwrap();
+    let verified = flathand::plan_and_verify(&hand).unwrap();
+    let largest = verified
+        .report
+        .contact_forces
+        .iter()
+        .map(|c| c.max_tangential_ratio)
+        .fold(0.0, f64::max);
+    assert!(largest <= 0.35 * (1.0 + 1e-9), "largest ratio {largest}");
+    assert!(
+        largest > 0.349,
+        "the cone of 0.35 binds somewhere: {largest}"
+    );
+    // 0.5 (1 − 0.6) = 0.2 < μ* ≈ 0.221: refused
+    let hand = Hand::from_toml_str(&with_margin(0.6), "margin.toml").unwrap();
+    assert!(matches!(
+        flathand::plan_and_verify(&hand),
+        Err(flathand::Error::Infeasible { .. })
+    ));
+    // the range
+    for bad in [-0.1, 0.95, f64::NAN] {
+        let text = with_margin(bad).replace("margin = NaN", "margin = nan");
+        let error = Hand::from_toml_str(&text, "margin.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("forces.margin"), "{bad}: {error}");
+    }
+}

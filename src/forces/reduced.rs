@@ -52,6 +52,10 @@
 //! zero, a singular Newton matrix, an infeasible sample) the caller solves the sample with Clarabel,
 //! whose certificate of infeasibility names the contact.
 
+// The negated comparisons refuse NaN on purpose; the index loops run over small dense matrices
+// stored row-major, where the indices are the equations' own.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector, SVector};
 
 /// Newton steps allowed from one starting point.
@@ -350,9 +354,8 @@ fn newton_direction(
         let first = i * per;
         unit[first] = block[first * per] == 1.0;
         let d = &block[first * per + 1..first * per + 1 + cone * cone];
-        let identity = (0..cone).all(|a| {
-            (0..cone).all(|b| d[a * cone + b] == if a == b { 1.0 } else { 0.0 })
-        });
+        let identity =
+            (0..cone).all(|a| (0..cone).all(|b| d[a * cone + b] == if a == b { 1.0 } else { 0.0 }));
         for flag in &mut unit[first + 1..first + per] {
             *flag = identity;
         }

@@ -729,7 +729,7 @@ impl Structure for PlanarDisc {
                 for t in sample_times(m.start_time, m.duration, m.samples) {
                     problems.push(t, self.kinematics(t, table.push_zeroed_row()));
                 }
-                let (contact_forces, counts) = forces::distribute(method, &problems)?;
+                let (contact_forces, counts) = forces::distribute_plan(method, &problems)?;
                 for (k, f) in contact_forces.chunks_exact(2).enumerate() {
                     self.dynamics(table.row_mut(k), f);
                 }

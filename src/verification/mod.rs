@@ -364,6 +364,16 @@ pub const MIN_SAMPLES: usize = 9;
 pub fn verify_plan(plan: &Plan) -> Result<Report> {
     let mut report = verify(&plan.hand, &plan.trajectory)?;
     report.force_solver = plan.force_solver.clone();
+    if let Some(needed) = plan
+        .force_solver
+        .as_ref()
+        .and_then(|c| c.friction_needed.as_ref())
+    {
+        report.friction_needed = Some(needed.plan.clone());
+        for (summary, contact) in report.contact_forces.iter_mut().zip(&needed.contacts) {
+            summary.friction_needed = Some(contact.clone());
+        }
+    }
     Ok(report)
 }
 
@@ -415,12 +425,17 @@ pub struct ContactForces {
     pub min_normal_force: f64,
     /// Time of the smallest normal force, seconds.
     pub at_time: f64,
-    /// Largest ratio $\lVert f_{i,t}\rVert / (f_i\cdot n_i)$ over the samples (the friction
-    /// coefficient the plan needs); infinite if the finger pulls somewhere, since then no friction
-    /// coefficient holds it — written as `null` in `report.json` (JSON has no infinity).
+    /// Largest ratio $\lVert f_{i,t}\rVert / (f_i\cdot n_i)$ over the samples: the friction these
+    /// forces use, not the least the plan needs (other balancing forces may use less; that is
+    /// `friction_needed`); infinite if the finger pulls somewhere, since then no friction
+    /// coefficient holds these forces — written as `null` in `report.json` (JSON has no infinity).
     pub max_tangential_ratio: f64,
     /// Whether (25) holds at every sample.
     pub pushes_everywhere: bool,
+    /// With friction-cone forces: the smallest friction coefficient of this contact for which the
+    /// plan is feasible, the others keeping their cones ([`crate::forces::friction_needed`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_needed: Option<crate::forces::friction_needed::FrictionNeeded>,
 }
 
 impl ContactForces {
@@ -432,6 +447,7 @@ impl ContactForces {
             at_time: f64::NAN,
             max_tangential_ratio: 0.0,
             pushes_everywhere: true,
+            friction_needed: None,
         }
     }
 
@@ -466,6 +482,11 @@ pub struct Report {
     /// The force distribution's method and solver outcomes (dynamic structures).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub force_solver: Option<SolverCounts>,
+    /// With friction-cone forces: the smallest friction coefficient, common to every contact, for
+    /// which the plan is feasible with the hand file's minimum normal force, with the time and
+    /// contact where it binds ([`crate::forces::friction_needed`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction_needed: Option<crate::forces::friction_needed::FrictionNeeded>,
 }
 
 impl Report {
@@ -484,6 +505,7 @@ impl Report {
             checks,
             contact_forces,
             force_solver: None,
+            friction_needed: None,
         }
     }
 
@@ -535,7 +557,7 @@ impl ForceConstraints {
     pub fn new(method: &ForceMethod) -> Self {
         let limits = match method {
             ForceMethod::MinNorm {} => None,
-            ForceMethod::FrictionCone(c) => Some((c.friction, c.min_normal_force)),
+            ForceMethod::FrictionCone(c) => Some((c.effective_friction(), c.min_normal_force)),
         };
         ForceConstraints {
             limits,

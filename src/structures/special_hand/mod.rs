@@ -956,7 +956,8 @@ impl Structure for SpecialHandStructure {
                 },
             ),
             method => {
-                let (forces, counts) = crate::forces::distribute(method, &self.force_samples()?)?;
+                let (forces, counts) =
+                    crate::forces::distribute_plan(method, &self.force_samples()?)?;
                 (Some(forces), counts)
             }
         };
