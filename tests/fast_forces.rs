@@ -366,7 +366,11 @@ fn friction_needed_is_the_boundary_of_feasibility() {
     let hand = Hand::from_toml_str(&below, "below.toml").unwrap();
     match flathand::plan_and_verify(&hand) {
         Err(flathand::Error::Infeasible { time, contact, .. }) => {
-            assert!(time > 0.9, "refused at t = {time}");
+            // the first sample of the infeasible interval around the binding one
+            assert!(
+                time > 0.8 && time <= needed.at_time.unwrap(),
+                "refused at t = {time}"
+            );
             assert!((1..=3).contains(&contact));
         }
         other => panic!(
