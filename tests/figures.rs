@@ -580,6 +580,12 @@ fn screenshot(chromium: &Path, file: &Path, png: &Path, budget_ms: Option<u32>) 
 #[test]
 fn animation_loads_in_headless_chromium() {
     let chromium = Path::new("/usr/bin/chromium");
+    // CI installs Chromium and sets FLATHAND_REQUIRE_CHROMIUM: there a missing browser fails
+    assert!(
+        chromium.exists() || std::env::var_os("FLATHAND_REQUIRE_CHROMIUM").is_none(),
+        "/usr/bin/chromium is absent and FLATHAND_REQUIRE_CHROMIUM is set (apt-get install -y \
+         chromium)"
+    );
     if !chromium.exists() {
         println!(
             "SKIPPED animation_loads_in_headless_chromium: /usr/bin/chromium is absent \

@@ -585,8 +585,11 @@ fn mutated_hand_files_are_planned_or_refused_with_exit_2() {
         slowest.0.as_secs_f64()
     );
     assert_eq!(violations, 0, "violations of the property (listed above)");
+    // (a share: one reproduced case, FLATHAND_FUZZ_ONLY, may be a coarse-grid refusal)
     assert!(
-        tally.coarse_grid_refusals as f64 <= MAX_COARSE_GRID_SHARE * (tally.planned as f64 + 1.0),
+        only.is_some()
+            || tally.coarse_grid_refusals as f64
+                <= MAX_COARSE_GRID_SHARE * (tally.planned as f64 + 1.0),
         "{} coarse-grid refusals of {} planned cases",
         tally.coarse_grid_refusals,
         tally.planned

@@ -465,6 +465,11 @@ pub fn reintegrate<const N: usize>(
         .unwrap_or_else(Reintegrated::empty))
 }
 
+/// How many (interpolant, time) evaluations of the shared inputs [`reintegrate_systems`] keeps
+/// per interval: those of one step of DOP853 with each interpolant and of the allowance's nodes
+/// fit several times over.
+const MEMO_TIMES: usize = 64;
+
 /// [`reintegrate`] for several systems driven by the same inputs — the fingers of a hand by the
 /// object's motion: $\dot x_i = f_i(u, \text{interpolant}, \tau, x_i)$ for the systems i with
 /// the exported states `exported[i]`. The inputs $u$ (`inputs`, from the exported columns) are
@@ -487,6 +492,11 @@ pub fn reintegrate_systems<const N: usize, U: Copy>(
                 Some(&(_, _, u)) => u,
                 None => {
                     let u = inputs(interpolant, time);
+                    // the times of one interval's steps; an integration that needs many more
+                    // steps (a grid that does not resolve the motion) starts the memo again
+                    if memo.len() == MEMO_TIMES {
+                        memo.clear();
+                    }
                     memo.push((interpolant, key.1, u));
                     u
                 }
