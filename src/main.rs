@@ -417,20 +417,7 @@ fn plan_command(
         .and_then(|hand| run_plan(&hand, out, options));
     match result {
         Ok(verified) => finish(&summary(name, out, &verified)),
-        Err(e) => {
-            match e {
-                Error::Parse { .. }
-                | Error::Read { .. }
-                | Error::Output { .. }
-                | Error::OutputRefused { .. }
-                | Error::OutputIncomplete { .. } => print_error(&e.to_string()),
-                _ => print_error(&format!(
-                    "{}: {e}",
-                    flathand::error::one_line(name, flathand::error::MAX_PATH_CHARS)
-                )),
-            }
-            ExitCode::from(e.exit_code() as u8)
-        }
+        Err(e) => ExitCode::from(hand_error(name, &e)),
     }
 }
 
